@@ -1,0 +1,1 @@
+"""sns-compiler: declarative synthetic nervous systems."""
