@@ -1,0 +1,90 @@
+"""Diagnostics: every problem in an input file is reported as ``file:line:col: what; expected``.
+
+One exception type, :class:`SNSError`, carries one or more :class:`Diagnostic`. The CLI prints
+them and exits with code 2; nothing else in the package raises to the user.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Loc:
+    """A place in a source file (1-based line and column)."""
+
+    file: str
+    line: int = 0
+    col: int = 0
+
+    def __str__(self) -> str:
+        if self.line <= 0:
+            return self.file
+        return f"{self.file}:{self.line}:{self.col}"
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """One problem: where, what was found, and what was expected."""
+
+    loc: Loc | None
+    message: str
+    expected: str = ""
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    def __str__(self) -> str:
+        where = f"{self.loc}: " if self.loc is not None else ""
+        text = f"{where}{self.message}"
+        if self.expected:
+            text += f"; expected {self.expected}"
+        for note in self.notes:
+            text += f"\n    {note}"
+        return text
+
+
+class SNSError(Exception):
+    """A user-facing error: one or more diagnostics, each with its file position."""
+
+    def __init__(self, diagnostics: Diagnostic | Iterable[Diagnostic]):
+        if isinstance(diagnostics, Diagnostic):
+            diagnostics = [diagnostics]
+        self.diagnostics: list[Diagnostic] = list(diagnostics)
+        super().__init__("\n".join(str(d) for d in self.diagnostics))
+
+    @classmethod
+    def at(cls, loc: Loc | None, message: str, expected: str = "", *notes: str) -> SNSError:
+        return cls(Diagnostic(loc, message, expected, tuple(notes)))
+
+    def with_note(self, note: str) -> SNSError:
+        """The same error with a note appended to every diagnostic (e.g. an instantiation chain)."""
+        return SNSError(
+            Diagnostic(d.loc, d.message, d.expected, d.notes + (note,)) for d in self.diagnostics
+        )
+
+
+class ErrorCollector:
+    """Collects diagnostics so that a file reports all its errors at once."""
+
+    def __init__(self) -> None:
+        self.diagnostics: list[Diagnostic] = []
+
+    def add(self, loc: Loc | None, message: str, expected: str = "") -> None:
+        self.diagnostics.append(Diagnostic(loc, message, expected))
+
+    def extend(self, err: SNSError) -> None:
+        self.diagnostics.extend(err.diagnostics)
+
+    def __bool__(self) -> bool:
+        return bool(self.diagnostics)
+
+    def raise_if_any(self) -> None:
+        if self.diagnostics:
+            raise SNSError(self.diagnostics)
+
+
+def did_you_mean(word: str, candidates: Iterable[str]) -> str:
+    """A ' (did you mean 'x'?)' suffix, or '' when nothing is close."""
+    close = difflib.get_close_matches(str(word), [str(c) for c in candidates], n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
