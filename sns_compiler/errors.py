@@ -59,9 +59,7 @@ class SNSError(Exception):
 
     def with_note(self, note: str) -> SNSError:
         """The same error with a note appended to every diagnostic (e.g. an instantiation chain)."""
-        return SNSError(
-            Diagnostic(d.loc, d.message, d.expected, d.notes + (note,)) for d in self.diagnostics
-        )
+        return SNSError(Diagnostic(d.loc, d.message, d.expected, d.notes + (note,)) for d in self.diagnostics)
 
 
 class ErrorCollector:

@@ -115,8 +115,9 @@ def errors_to_diagnostics(
             continue
         if kind == "missing":
             key = path[-1] if path else "?"
-            diags.append(Diagnostic(marks.loc(full[:-1]), f"missing required key '{key}'",
-                                    f"a '{key}' entry"))
+            diags.append(
+                Diagnostic(marks.loc(full[:-1]), f"missing required key '{key}'", f"a '{key}' entry")
+            )
             continue
         sig = (full, kind)
         if sig in seen:
@@ -124,9 +125,9 @@ def errors_to_diagnostics(
         seen.add(sig)
         msg = err["msg"]
         if msg.startswith("Value error, "):
-            msg = msg[len("Value error, "):]
+            msg = msg[len("Value error, ") :]
         if msg.startswith("Assertion failed, "):
-            msg = msg[len("Assertion failed, "):]
+            msg = msg[len("Assertion failed, ") :]
         what = ".".join(str(p) for p in path) or "document"
         expected = _EXPECTED.get(kind, "")
         if kind in ("literal_error",):

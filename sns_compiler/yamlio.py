@@ -25,6 +25,13 @@ class Marks:
     file: str
     values: dict[PathKey, tuple[int, int]] = field(default_factory=dict)
     keys: dict[PathKey, tuple[int, int]] = field(default_factory=dict)
+    quoted: set[PathKey] = field(default_factory=set)
+
+    def text_loc(self, path: PathKey, offset: int) -> Loc:
+        """Position of character ``offset`` inside the scalar at ``path`` (single-line scalars)."""
+        base = self.loc(path)
+        shift = 1 if tuple(path) in self.quoted else 0
+        return Loc(base.file, base.line, base.col + shift + max(offset, 0))
 
     def loc(self, path: PathKey, key: bool = False) -> Loc:
         """Position of the value at ``path`` (or of its key); falls back to the nearest parent."""
@@ -80,19 +87,24 @@ def _build(loader: yaml.SafeLoader, node: yaml.Node, path: PathKey, marks: Marks
     marks.values[path] = _pos(node)
     if isinstance(node, yaml.MappingNode):
         if node.tag not in ("tag:yaml.org,2002:map",):
-            raise SNSError.at(Loc(marks.file, *_pos(node)), f"YAML tag '{node.tag}' is not allowed",
-                              "a plain mapping")
+            raise SNSError.at(
+                Loc(marks.file, *_pos(node)), f"YAML tag '{node.tag}' is not allowed", "a plain mapping"
+            )
         out: dict[str, Any] = {}
         first_seen: dict[str, tuple[int, int]] = {}
         for key_node, value_node in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge":
-                raise SNSError.at(Loc(marks.file, *_pos(key_node)), "YAML merge keys ('<<') are not supported",
-                                  "explicit keys")
+                raise SNSError.at(
+                    Loc(marks.file, *_pos(key_node)),
+                    "YAML merge keys ('<<') are not supported",
+                    "explicit keys",
+                )
             key = _build(loader, key_node, path + ("__key__",), marks, depth + 1)
             marks.values.pop(path + ("__key__",), None)
             if isinstance(key, bool) or not isinstance(key, str | int | float):
-                raise SNSError.at(Loc(marks.file, *_pos(key_node)), f"mapping key {key!r} is not a name",
-                                  "a string key")
+                raise SNSError.at(
+                    Loc(marks.file, *_pos(key_node)), f"mapping key {key!r} is not a name", "a string key"
+                )
             key = str(key)
             if key in first_seen:
                 line, col = first_seen[key]
@@ -107,9 +119,12 @@ def _build(loader: yaml.SafeLoader, node: yaml.Node, path: PathKey, marks: Marks
         return out
     if isinstance(node, yaml.SequenceNode):
         if node.tag != "tag:yaml.org,2002:seq":
-            raise SNSError.at(Loc(marks.file, *_pos(node)), f"YAML tag '{node.tag}' is not allowed",
-                              "a plain list")
+            raise SNSError.at(
+                Loc(marks.file, *_pos(node)), f"YAML tag '{node.tag}' is not allowed", "a plain list"
+            )
         return [_build(loader, n, path + (i,), marks, depth + 1) for i, n in enumerate(node.value)]
+    if isinstance(node, yaml.ScalarNode) and node.style in ("'", '"'):
+        marks.quoted.add(path)
     return _construct_scalar(loader, node, marks)
 
 
@@ -124,8 +139,9 @@ def parse_yaml(text: str, file: str) -> tuple[Any, Marks]:
             mark = exc.problem_mark or exc.context_mark
             line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
             problem = exc.problem or exc.context or "invalid YAML"
-            raise SNSError(Diagnostic(Loc(file, line, col), f"YAML syntax error: {problem}",
-                                      "valid YAML")) from None
+            raise SNSError(
+                Diagnostic(Loc(file, line, col), f"YAML syntax error: {problem}", "valid YAML")
+            ) from None
         except yaml.YAMLError as exc:
             raise SNSError.at(Loc(file, 1, 1), f"YAML error: {exc}", "valid YAML") from None
         if root is None:
@@ -135,8 +151,9 @@ def parse_yaml(text: str, file: str) -> tuple[Any, Marks]:
         except yaml.constructor.ConstructorError as exc:
             mark = exc.problem_mark
             line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-            raise SNSError.at(Loc(file, line, col), f"YAML value error: {exc.problem}",
-                              "a plain YAML value") from None
+            raise SNSError.at(
+                Loc(file, line, col), f"YAML value error: {exc.problem}", "a plain YAML value"
+            ) from None
         except RecursionError:
             raise SNSError.at(Loc(file, 1, 1), "YAML nesting is too deep", "≤ 200 levels") from None
     finally:

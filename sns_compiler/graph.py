@@ -1,0 +1,191 @@
+"""The flattened network: columnar neuron and synapse tables, and a networkx view of them.
+
+Elaboration produces a :class:`NetworkGraph`; the compiler reads it. Its ``to_networkx()`` gives a
+MultiDiGraph whose nodes are neurons (hierarchical names, parameters in canonical units, the
+instance path) and whose edges are synapses, for users to inspect; ``from_networkx`` turns an
+edited graph back into tables that compile.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+NEURON_FIELDS = ("C", "G_m", "E_r", "I_bias", "R", "V0")
+NAP_FIELDS = ("G_Na", "E_Na", "S_m", "E_m", "K_m", "S_h", "E_h", "K_h", "tau_h_max")
+SYN_FIELDS = ("g_max", "E_syn", "E_lo", "E_hi")
+UNITS = {
+    "C": "nF",
+    "G_m": "uS",
+    "E_r": "mV",
+    "I_bias": "nA",
+    "R": "mV",
+    "V0": "mV",
+    "G_Na": "uS",
+    "E_Na": "mV",
+    "S_m": "1/mV",
+    "E_m": "mV",
+    "K_m": "",
+    "S_h": "1/mV",
+    "E_h": "mV",
+    "K_h": "",
+    "tau_h_max": "ms",
+    "g_max": "uS",
+    "E_syn": "mV",
+    "E_lo": "mV",
+    "E_hi": "mV",
+}
+
+
+@dataclass
+class InstanceInfo:
+    """One template instance in the hierarchy."""
+
+    path: str
+    template: str
+    loc: str
+    params: dict[str, str] = field(default_factory=dict)
+    ports: dict[str, tuple[str, list[int]]] = field(default_factory=dict)  # name -> (dir, indices)
+    first: int = 0
+    stop: int = 0  # neurons [first, stop) belong to this instance (contiguous)
+
+
+@dataclass
+class InputChannel:
+    name: str
+    targets: np.ndarray  # neuron indices
+    scale: float  # nA per unit value
+
+
+@dataclass
+class NetworkGraph:
+    """Flattened network in canonical units (mV, nA, µS, nF, ms). Absolute potentials."""
+
+    names: list[str]
+    neurons: dict[str, np.ndarray]  # NEURON_FIELDS -> float64[N]
+    nap: dict[str, np.ndarray]  # NAP_FIELDS -> float64[N] (NaN where the neuron has no NaP)
+    neuron_type: list[str]
+    neuron_instance: list[str]
+    neuron_loc: list[str]
+    pre: np.ndarray  # int64[S]
+    post: np.ndarray
+    syn: dict[str, np.ndarray]  # SYN_FIELDS -> float64[S]
+    syn_type: np.ndarray  # int32[S] index into syn_type_names
+    syn_stmt: np.ndarray  # int32[S] index into syn_stmt_locs
+    syn_type_names: list[str]
+    syn_stmt_locs: list[str]
+    instances: dict[str, InstanceInfo]
+    inputs: dict[str, InputChannel]
+    stimuli: list[dict[str, Any]]
+    record: list[str]
+    dt: float | None = None
+    duration: float | None = None
+    sources: dict[str, str] = field(default_factory=dict)  # display path -> sha256
+    params: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def n_neurons(self) -> int:
+        return len(self.names)
+
+    @property
+    def n_synapses(self) -> int:
+        return int(self.pre.shape[0])
+
+    @property
+    def has_nap(self) -> np.ndarray:
+        return ~np.isnan(self.nap["G_Na"])
+
+    def index(self) -> dict[str, int]:
+        return {n: i for i, n in enumerate(self.names)}
+
+    def to_networkx(self) -> nx.MultiDiGraph:
+        """A MultiDiGraph view: nodes = neurons, edges = synapses, all attributes canonical."""
+        g = nx.MultiDiGraph(sources=dict(self.sources), units=dict(UNITS))
+        has_nap = self.has_nap
+        for i, name in enumerate(self.names):
+            attrs: dict[str, Any] = {f: float(self.neurons[f][i]) for f in NEURON_FIELDS}
+            if has_nap[i]:
+                attrs["nap"] = {f: float(self.nap[f][i]) for f in NAP_FIELDS}
+            attrs.update(
+                index=i, type=self.neuron_type[i], instance=self.neuron_instance[i], loc=self.neuron_loc[i]
+            )
+            g.add_node(name, **attrs)
+        for s in range(self.n_synapses):
+            a, b = int(self.pre[s]), int(self.post[s])
+            g.add_edge(
+                self.names[a],
+                self.names[b],
+                key=s,
+                type=self.syn_type_names[self.syn_type[s]],
+                loc=self.syn_stmt_locs[self.syn_stmt[s]],
+                **{f: float(self.syn[f][s]) for f in SYN_FIELDS},
+            )
+        g.graph["instances"] = {
+            p: {
+                "template": inf.template,
+                "loc": inf.loc,
+                "params": inf.params,
+                "ports": {k: v[0] for k, v in inf.ports.items()},
+            }
+            for p, inf in self.instances.items()
+        }
+        return g
+
+    @classmethod
+    def from_networkx(cls, g: nx.MultiDiGraph) -> NetworkGraph:
+        """Tables from a (possibly edited) MultiDiGraph laid out as :meth:`to_networkx` makes it."""
+        names = list(g.nodes)
+        idx = {n: i for i, n in enumerate(names)}
+        nd = g.nodes
+        neurons = {f: np.array([float(nd[n][f]) for n in names]) for f in NEURON_FIELDS}
+        nap = {
+            f: np.array([float(nd[n]["nap"][f]) if nd[n].get("nap") else np.nan for n in names])
+            for f in NAP_FIELDS
+        }
+        edges = list(g.edges(data=True))
+        type_names = sorted({str(d.get("type", "")) for _, _, d in edges})
+        tix = {t: i for i, t in enumerate(type_names)}
+        locs = sorted({str(d.get("loc", "")) for _, _, d in edges})
+        lix = {t: i for i, t in enumerate(locs)}
+        return cls(
+            names=names,
+            neurons=neurons,
+            nap=nap,
+            neuron_type=[str(nd[n].get("type", "")) for n in names],
+            neuron_instance=[str(nd[n].get("instance", "")) for n in names],
+            neuron_loc=[str(nd[n].get("loc", "")) for n in names],
+            pre=np.array([idx[a] for a, _, _ in edges], dtype=np.int64),
+            post=np.array([idx[b] for _, b, _ in edges], dtype=np.int64),
+            syn={f: np.array([float(d[f]) for _, _, d in edges]) for f in SYN_FIELDS},
+            syn_type=np.array([tix[str(d.get("type", ""))] for _, _, d in edges], dtype=np.int32),
+            syn_stmt=np.array([lix[str(d.get("loc", ""))] for _, _, d in edges], dtype=np.int32),
+            syn_type_names=type_names,
+            syn_stmt_locs=locs,
+            instances={},
+            inputs={},
+            stimuli=[],
+            record=[],
+            sources=dict(g.graph.get("sources", {})),
+        )
+
+    def summary(self) -> dict[str, Any]:
+        """Counts for ``sns inspect``."""
+        types: dict[str, int] = {}
+        for t in self.neuron_type:
+            types[t] = types.get(t, 0) + 1
+        stypes: dict[str, int] = {}
+        if self.n_synapses:
+            counts = np.bincount(self.syn_type, minlength=len(self.syn_type_names))
+            stypes = {t: int(c) for t, c in zip(self.syn_type_names, counts) if c}
+        return {
+            "neurons": self.n_neurons,
+            "synapses": self.n_synapses,
+            "nap_neurons": int(self.has_nap.sum()),
+            "neuron_types": types,
+            "synapse_types": stypes,
+            "instances": len(self.instances),
+            "inputs": {k: len(v.targets) for k, v in self.inputs.items()},
+        }

@@ -1,0 +1,168 @@
+"""Read network files: parse, validate against the models, follow imports, build name scopes.
+
+Each file is read once (by resolved path). An import cycle is an error naming the cycle. A
+definition that arrives twice under the same name must be identical, or both places are named.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import Diagnostic, ErrorCollector, Loc, SNSError, did_you_mean
+from .models import NetworkFile
+from .validation import validate
+from .yamlio import Marks, PathKey, load_yaml
+
+KINDS = ("neuron_types", "synapse_types", "templates")
+
+
+@dataclass
+class Source:
+    """One parsed, validated file."""
+
+    path: Path
+    display: str
+    model: NetworkFile
+    marks: Marks
+    digest: str
+    scope: Scope | None = None
+
+    def loc(self, path: PathKey, key: bool = False) -> Loc:
+        return self.marks.loc(path, key=key)
+
+
+@dataclass
+class Def:
+    """A named definition (neuron type, synapse type, template) and where it was written."""
+
+    kind: str
+    name: str
+    model: Any
+    src: Source
+    path: PathKey
+
+    @property
+    def loc(self) -> Loc:
+        return self.src.loc(self.path, key=True)
+
+
+@dataclass
+class Scope:
+    """The definitions visible in one file: its own and those it imports."""
+
+    src: Source
+    defs: dict[str, dict[str, Def]] = field(default_factory=lambda: {k: {} for k in KINDS})
+
+    def lookup(self, kind: str, name: str) -> Def | None:
+        return self.defs[kind].get(name)
+
+    def names(self, kind: str) -> list[str]:
+        return sorted(self.defs[kind])
+
+
+def _same(a: Def, b: Def) -> bool:
+    return a.model.model_dump(by_alias=True) == b.model.model_dump(by_alias=True)
+
+
+class Loader:
+    """Loads a root file and everything it imports."""
+
+    def __init__(self) -> None:
+        self.sources: dict[Path, Source] = {}
+        self._stack: list[Path] = []
+
+    def load(self, path: str | Path, display: str | None = None) -> Source:
+        """Load a file (and its imports) and return its Source with a built scope."""
+        p = Path(path)
+        resolved = p.resolve()
+        if resolved in self.sources:
+            return self.sources[resolved]
+        data, marks = load_yaml(p, display or str(path))
+        if not isinstance(data, dict):
+            raise SNSError.at(
+                Loc(marks.file, 1, 1),
+                f"a network file must be a mapping, found {type(data).__name__}",
+                "keys such as 'version', 'neurons', 'synapses'",
+            )
+        model = validate(NetworkFile, data, marks)
+        digest = hashlib.sha256(p.read_bytes()).hexdigest()
+        src = Source(resolved, marks.file, model, marks, digest)
+        self._stack.append(resolved)
+        try:
+            src.scope = self._build_scope(src)
+        finally:
+            self._stack.pop()
+        self.sources[resolved] = src
+        return src
+
+    def _build_scope(self, src: Source) -> Scope:
+        scope = Scope(src)
+        errors = ErrorCollector()
+        # own definitions first
+        for kind in KINDS:
+            for name, model in getattr(src.model, kind).items():
+                scope.defs[kind][name] = Def(kind, name, model, src, (kind, name))
+        for i, spec in enumerate(src.model.imports):
+            rel, alias = (spec, None) if isinstance(spec, str) else (spec.path, spec.as_)
+            ipath = src.path.parent / rel
+            loc = src.loc(("imports", i))
+            resolved = ipath.resolve()
+            if resolved in self._stack:
+                cycle = self._stack[self._stack.index(resolved) :] + [resolved]
+                names = " -> ".join(_short(c) for c in cycle)
+                errors.add(loc, f"import cycle: {names}", "imports that form no cycle")
+                continue
+            if not ipath.exists():
+                errors.add(
+                    loc,
+                    f"imported file '{rel}' not found (looked for {ipath})",
+                    "a path relative to this file",
+                )
+                continue
+            try:
+                child = self.load(ipath, _display(ipath))
+            except SNSError as exc:
+                errors.extend(exc.with_note(f"imported from {loc}"))
+                continue
+            assert child.scope is not None
+            for kind in KINDS:
+                for name, d in child.scope.defs[kind].items():
+                    if d.src is not child and alias is not None:
+                        # re-exported definitions keep their own qualified names
+                        pass
+                    qname = f"{alias}.{name}" if alias else name
+                    prev = scope.defs[kind].get(qname)
+                    if prev is None:
+                        scope.defs[kind][qname] = d
+                    elif prev is d or _same(prev, d):
+                        continue
+                    else:
+                        errors.diagnostics.append(
+                            Diagnostic(
+                                d.loc,
+                                f"{kind[:-1].replace('_', ' ')} '{qname}' is defined differently "
+                                "in two places",
+                                "identical definitions or distinct names",
+                                (f"other definition at {prev.loc}", f"imported by {loc}"),
+                            )
+                        )
+        errors.raise_if_any()
+        return scope
+
+
+def _display(p: Path) -> str:
+    try:
+        return str(p.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(p)
+
+
+def _short(p: Path) -> str:
+    return _display(p)
+
+
+def suggest_def(scope: Scope, kind: str, name: str) -> str:
+    return did_you_mean(name, scope.names(kind))

@@ -1,0 +1,203 @@
+"""The simulator: owns the state of one compiled network and steps it with the numba kernel.
+
+``run()`` simulates a duration in chunks (stimuli evaluated per chunk, recording into
+preallocated arrays, progress reported, partial results kept on interruption); ``step()`` and
+``advance()`` are the entry points for closed loop with a physics body.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .compiler import CompiledNetwork, atomic_savez
+from .errors import SNSError, did_you_mean
+from .kernel import NAP_EH, NAP_KH, NAP_SH, run_steps, work_array
+from .stimuli import channel_currents
+
+_EMPTY_F2 = np.zeros((0, 0))
+_EMPTY_I = np.zeros(0, dtype=np.int64)
+
+
+@dataclass
+class Recording:
+    """Recorded membrane potentials (mV) at times ``t`` (ms), one column per neuron name."""
+
+    t: np.ndarray
+    names: list[str]
+    V: np.ndarray  # (len(t), len(names))
+    meta: dict[str, Any] = field(default_factory=dict)
+    complete: bool = True
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.V[:, self.names.index(name)]
+        except ValueError:
+            raise KeyError(f"'{name}' was not recorded{did_you_mean(name, self.names)}") from None
+
+    def U(self, name: str, E_r: float) -> np.ndarray:
+        return self[name] - E_r
+
+    def select(self, pattern: str) -> dict[str, np.ndarray]:
+        return {n: self.V[:, i] for i, n in enumerate(self.names) if fnmatch.fnmatchcase(n, pattern)}
+
+    def save(self, path: str | Path) -> None:
+        """Atomic .npz: 't' (ms), 'names', 'V' (mV), 'complete', plus extra arrays in meta."""
+        arrays = {"t": self.t, "names": np.array(self.names, dtype=np.str_), "V": self.V,
+                  "complete": np.array(self.complete)}
+        for k, v in self.meta.items():
+            if isinstance(v, np.ndarray):
+                arrays[k] = v
+        atomic_savez(path, arrays)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Recording:
+        with np.load(path, allow_pickle=False) as z:
+            extra = {k: z[k] for k in z.files if k not in ("t", "names", "V", "complete")}
+            return cls(z["t"], [str(s) for s in z["names"]], z["V"], extra,
+                       bool(z["complete"]) if "complete" in z.files else True)
+
+
+class Simulator:
+    """State and stepping of one network. Units: ms, mV, nA."""
+
+    def __init__(self, net: CompiledNetwork, dt: float | None = None):
+        self.net = net
+        self.dt = float(dt if dt is not None else (net.dt or 0.1))
+        if not (self.dt > 0 and math.isfinite(self.dt)):
+            raise SNSError.at(None, f"time step {dt} ms is not positive", "dt > 0")
+        n = net.n_neurons
+        self.I_ext = np.zeros(n)
+        self._V = np.zeros(n)
+        self.h = np.zeros(net.nap_idx.shape[0])
+        self._work = work_array(n, net.cls_pre.shape[0])
+        self._no_ch_ptr = np.zeros(1, dtype=np.int64)
+        self._no_rec = np.zeros((0, 0))
+        self.reset()
+
+    @property
+    def V(self) -> np.ndarray:
+        """Membrane potentials (mV), read-only view."""
+        v = self._V.view()
+        v.flags.writeable = False
+        return v
+
+    def reset(self) -> None:
+        """Back to t = 0: V = V0, h = h∞(V0), external currents zero."""
+        net = self.net
+        self.t = 0.0
+        self.steps = 0
+        self._V[:] = net.V0
+        self.I_ext[:] = 0.0
+        if len(self.h):
+            p = net.nap_par
+            z = p[NAP_KH] * np.exp(p[NAP_SH] * (p[NAP_EH] - net.V0[net.nap_idx]))
+            self.h[:] = 1.0 / (1.0 + z)
+
+    def set_state(self, V: np.ndarray | None = None, h: np.ndarray | None = None) -> None:
+        if V is not None:
+            self._V[:] = V
+        if h is not None:
+            self.h[:] = h
+
+    def _call(self, n_steps: int, ch_vals: np.ndarray, ch_ptr: np.ndarray, ch_idx: np.ndarray,
+              rec_idx: np.ndarray, rec_every: int, rec_out: np.ndarray, phase: int) -> int:
+        net = self.net
+        return run_steps(n_steps, self.dt, self._V, self.h, net.nrn, self.I_ext, net.cls_pre, net.cls_par,
+                         net.indptr, net.syn_cls, net.syn_w, net.nap_idx, net.nap_par, ch_vals, ch_ptr,
+                         ch_idx, rec_idx, rec_every, rec_out, phase, self._work)
+
+    def advance(self, n_steps: int = 1) -> None:
+        """``n_steps`` neural steps with the current ``I_ext`` (closed-loop entry point)."""
+        self._call(n_steps, _EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, 1, self._no_rec, 0)
+        self.steps += n_steps
+        self.t = self.steps * self.dt
+
+    def step(self, inputs: dict[str, float] | None = None) -> np.ndarray:
+        """One step; ``inputs`` are input-channel values (× the channel scale) for this step."""
+        if inputs:
+            net = self.net
+            vals = np.zeros((1, len(net.input_names)))
+            for name, v in inputs.items():
+                c = net.input_index(name)
+                vals[0, c] = v * net.ch_scale[c]
+            self._call(1, vals, net.ch_ptr, net.ch_idx, _EMPTY_I, 1, self._no_rec, 0)
+            self.steps += 1
+            self.t = self.steps * self.dt
+        else:
+            self.advance(1)
+        return self.V
+
+    def record_indices(self, patterns: list[str] | None) -> np.ndarray:
+        names = self.net.names
+        if not patterns:
+            return np.arange(len(names), dtype=np.int64)
+        idx: list[int] = []
+        seen: set[int] = set()
+        for pat in patterns:
+            hits = [i for i, n in enumerate(names) if fnmatch.fnmatchcase(n, pat)]
+            if not hits:
+                raise SNSError.at(None, f"record pattern '{pat}' matches no neuron"
+                                  + did_you_mean(pat, names[:5000]), "a glob over neuron names, e.g. 'hc.*'")
+            for i in hits:
+                if i not in seen:
+                    seen.add(i)
+                    idx.append(i)
+        return np.asarray(idx, dtype=np.int64)
+
+    def run(self, duration: float, record: list[str] | None = None,
+            stimuli: list[dict[str, Any]] | None = None, record_every: int = 1, chunk_steps: int = 20000,
+            progress: Callable[[float, float], None] | None = None) -> Recording:
+        """Simulate ``duration`` ms from the current state; returns the recording.
+
+        Stimuli default to those of the network file. On KeyboardInterrupt the recording made so
+        far is returned with ``complete=False``.
+        """
+        net = self.net
+        n_steps = int(round(duration / self.dt))
+        if n_steps < 0 or not math.isfinite(duration):
+            raise SNSError.at(None, f"duration {duration} ms is not valid", "a positive duration")
+        rec_idx = self.record_indices(record if record is not None else net.meta.get("record") or None)
+        rec_every = max(1, int(record_every))
+        n_rows = n_steps // rec_every
+        out = np.empty((n_rows + 1, len(rec_idx)))
+        out[0] = self._V[rec_idx]
+        t = np.empty(n_rows + 1)
+        t[0] = self.t
+        stims = list(net.meta.get("stimuli", [])) if stimuli is None else stimuli
+        channels = net.input_names
+        cache: dict[str, Any] = {}
+        rows = 1
+        done = 0
+        phase = 0
+        complete = True
+        try:
+            while done < n_steps:
+                k = min(chunk_steps, n_steps - done)
+                t_steps = (self.steps + np.arange(k)) * self.dt
+                ch = channel_currents(stims, channels, t_steps, cache) if (stims and channels) else \
+                    np.zeros((k, len(channels)))
+                r0 = rows
+                got = self._call(k, ch, net.ch_ptr, net.ch_idx, rec_idx, rec_every, out[rows:], phase)
+                phase = (phase + k) % rec_every
+                rows += got
+                t[r0:rows] = (self.steps + rec_every * (np.arange(got) + 1) - ((self.steps - (r0 - 1)
+                              * rec_every) if False else 0)) * self.dt
+                done += k
+                self.steps += k
+                self.t = self.steps * self.dt
+                if progress is not None:
+                    progress(done * self.dt, n_steps * self.dt)
+        except KeyboardInterrupt:
+            complete = False
+        # times of recorded rows: row r (r ≥ 1) is after r·rec_every steps from the start
+        t0 = t[0]
+        t[1:rows] = t0 + np.arange(1, rows) * rec_every * self.dt
+        return Recording(t[:rows].copy(), [net.names[i] for i in rec_idx], out[:rows].copy(),
+                         {"E_r": net.E_r[rec_idx].copy(), "R": net.R[rec_idx].copy()}, complete)

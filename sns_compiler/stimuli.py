@@ -1,0 +1,176 @@
+"""Stimuli: time courses of input-channel currents (nA), from YAML or the command line.
+
+Kinds: constant, step, pulse (optionally repeating with ``period``), ramp, sine and csv. Each
+stimulus is a dict in canonical units (times in ms, currents in nA); the value during the step
+that starts at time t is the stimulus evaluated at t.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import Loc, SNSError
+from .units import DIMENSIONS, UnitError, parse_quantity
+
+KINDS = ("constant", "step", "pulse", "ramp", "sine", "csv")
+_KEY_DIMS = {"start": "time", "stop": "time", "width": "time", "period": "time", "frequency": "rate",
+             "phase": "dimensionless"}
+
+
+def _window(t: np.ndarray, st: dict[str, Any], default_start: float = 0.0) -> np.ndarray:
+    start = st.get("start", default_start)
+    stop = st.get("stop", math.inf)
+    return (t >= start) & (t < stop)
+
+
+def evaluate_stimulus(st: dict[str, Any], t: np.ndarray, cache: dict[str, Any] | None = None) -> np.ndarray:
+    """Current (nA) of one stimulus at times ``t`` (ms)."""
+    kind = st["kind"]
+    out = np.zeros_like(t, dtype=np.float64)
+    if kind == "constant":
+        out[_window(t, st)] = st["value"]
+    elif kind == "step":
+        out[_window(t, st)] = st["value"]
+    elif kind == "pulse":
+        start, width = st["start"], st["width"]
+        period = st.get("period")
+        rel = t - start
+        if period:
+            rel = np.where(rel >= 0, np.mod(rel, period), rel)
+        on = (rel >= 0) & (rel < width) & (t < st.get("stop", math.inf))
+        out[on] = st["value"]
+    elif kind == "ramp":
+        start = st.get("start", 0.0)
+        w = _window(t, st)
+        out[w] = st.get("offset", 0.0) + st["slope"] * (t[w] - start)
+    elif kind == "sine":
+        start = st.get("start", 0.0)
+        freq = st["frequency"] if "frequency" in st else 1.0 / st["period"]
+        w = _window(t, st)
+        out[w] = st.get("offset", 0.0) + st["amplitude"] * np.sin(
+            2 * math.pi * freq * (t[w] - start) + st.get("phase", 0.0))
+    elif kind == "csv":
+        tt, vv = load_csv(st, cache)
+        out = np.interp(t, tt, vv, left=vv[0], right=vv[-1]) * st.get("scale", 1.0)
+    return out
+
+
+def load_csv(st: dict[str, Any], cache: dict[str, Any] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Read a stimulus CSV: a header row, a time column ('t_ms' or 't_s'), a value column."""
+    key = f"{st['file']}::{st.get('column')}"
+    if cache is not None and key in cache:
+        return cache[key]
+    where = Loc(str(st.get("loc", st["file"])))
+    path = Path(st["file"])
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except OSError as exc:
+        raise SNSError.at(where, f"cannot read stimulus file '{path}' ({exc.strerror})",
+                          "a CSV file with a header row") from None
+    if len(rows) < 2:
+        raise SNSError.at(Loc(str(path), 1, 1), "stimulus CSV has no data rows", "a header and ≥ 1 rows")
+    header = [h.strip() for h in rows[0]]
+    tcol = next((i for i, h in enumerate(header) if h in ("t_ms", "time_ms", "t", "t_s", "time_s")), None)
+    if tcol is None:
+        raise SNSError.at(Loc(str(path), 1, 1), f"no time column in header {header}",
+                          "a column named t_ms or t_s")
+    tscale = 1000.0 if header[tcol] in ("t_s", "time_s") else 1.0
+    col = st.get("column")
+    if col is None:
+        vcol = next((i for i in range(len(header)) if i != tcol), None)
+    else:
+        vcol = header.index(col) if col in header else None
+    if vcol is None:
+        raise SNSError.at(Loc(str(path), 1, 1), f"no value column '{col}' in header {header}",
+                          "the name of a column")
+    tt, vv = [], []
+    for r, row in enumerate(rows[1:], start=2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        try:
+            tt.append(float(row[tcol]) * tscale)
+            vv.append(float(row[vcol]))
+        except (ValueError, IndexError):
+            raise SNSError.at(Loc(str(path), r, 1), f"row {r} is not numeric: {row}",
+                              "numbers in every column") from None
+    t_arr, v_arr = np.asarray(tt), np.asarray(vv)
+    if np.any(np.diff(t_arr) < 0):
+        raise SNSError.at(Loc(str(path), 2, tcol + 1), "times are not increasing", "sorted times")
+    if cache is not None:
+        cache[key] = (t_arr, v_arr)
+    return t_arr, v_arr
+
+
+def channel_currents(stimuli: list[dict[str, Any]], channels: list[str], t: np.ndarray,
+                     cache: dict[str, Any] | None = None) -> np.ndarray:
+    """Summed current (nA) per channel at times ``t``: array of shape (len(t), len(channels))."""
+    out = np.zeros((len(t), len(channels)))
+    for st in stimuli:
+        c = channels.index(st["input"])
+        out[:, c] += evaluate_stimulus(st, t, cache)
+    return out
+
+
+def parse_cli_stimulus(text: str, channels: list[str], scales: list[float]) -> dict[str, Any]:
+    """``INPUT:KIND[:key=value,...]``, e.g. ``drive:step:value=2nA,start=1s``."""
+    where = Loc("--stim", 1, 1)
+    parts = text.split(":", 2)
+    if len(parts) < 2:
+        raise SNSError.at(where, f"stimulus '{text}' is not INPUT:KIND[:key=value,...]",
+                          "e.g. drive:step:value=2nA,start=100ms")
+    name, kind = parts[0].strip(), parts[1].strip()
+    if name not in channels:
+        from .errors import did_you_mean
+
+        raise SNSError.at(where, f"unknown input '{name}'{did_you_mean(name, channels)}",
+                          "one of: " + (", ".join(channels) or "(the network declares no inputs)"))
+    if kind not in KINDS:
+        raise SNSError.at(Loc("--stim", 1, len(name) + 2), f"unknown stimulus kind '{kind}'",
+                          "one of " + ", ".join(KINDS))
+    scale = scales[channels.index(name)]
+    st: dict[str, Any] = {"input": name, "kind": kind}
+    col = len(name) + len(kind) + 3
+    if len(parts) == 3 and parts[2].strip():
+        for item in parts[2].split(","):
+            if "=" not in item:
+                raise SNSError.at(Loc("--stim", 1, col), f"'{item}' is not key=value", "key=value")
+            key, val = (s.strip() for s in item.split("=", 1))
+            try:
+                if key in _KEY_DIMS:
+                    st[key] = parse_quantity(val, _KEY_DIMS[key]).value
+                elif key in ("value", "amplitude", "offset"):
+                    q = parse_quantity(val)
+                    if q.dim == DIMENSIONS["current"]:
+                        st[key] = q.value
+                    elif q.is_dimensionless:
+                        st[key] = q.value * scale
+                    else:
+                        raise UnitError(f"'{key}' must be a number or a current, found '{val}'")
+                elif key == "slope":
+                    q = parse_quantity(val)
+                    st[key] = q.value * (scale if q.dim == DIMENSIONS["rate"] else 1.0)
+                elif key == "file":
+                    st["file"] = val
+                elif key == "column":
+                    st["column"] = val
+                else:
+                    raise UnitError(f"unknown stimulus key '{key}'")
+            except UnitError as exc:
+                raise SNSError.at(Loc("--stim", 1, col), str(exc),
+                                  "keys value, start, stop, width, period, slope, amplitude, frequency, "
+                                  "offset, phase") from None
+            col += len(item) + 1
+    needed = {"constant": ("value",), "step": ("value", "start"), "pulse": ("value", "start", "width"),
+              "ramp": ("slope",), "sine": ("amplitude",), "csv": ("file",)}[kind]
+    missing = [k for k in needed if k not in st]
+    if kind == "sine" and "frequency" not in st and "period" not in st:
+        missing.append("frequency")
+    if missing:
+        raise SNSError.at(where, f"a {kind} stimulus needs {', '.join(missing)}", f"{kind} with {needed}")
+    return st
