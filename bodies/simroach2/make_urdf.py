@@ -187,7 +187,7 @@ def _joint(name, jtype, parent, child, origin, axis=None, limit=None):
     text = (f'  <joint name="{name}" type="{jtype}">\n    <parent link="{parent}"/>\n'
             f'    <child link="{child}"/>\n    <origin xyz="{_vec(origin)}" rpy="0 0 0"/>\n')
     if axis is not None:
-        text += f'    <axis xyz="{_vec(axis)}"/>\n'
+        text += f'    <axis xyz="{" ".join(repr(float(c)) for c in _unit(axis))}"/>\n'
     if limit is not None:
         text += (f'    <limit lower="{_fmt(-limit)}" upper="{_fmt(limit)}" '
                  f'effort="{_fmt(EFFORT)}" velocity="{_fmt(VELOCITY)}"/>\n'

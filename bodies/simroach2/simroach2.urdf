@@ -43,7 +43,7 @@
     <parent link="thorax"/>
     <child link="L1_thc_a"/>
     <origin xyz="0.8 0.35 -0.05" rpy="0 0 0"/>
-    <axis xyz="0.6427876097 -0.7660444431 0"/>
+    <axis xyz="0.6427876096865394 -0.7660444431189781 0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -58,7 +58,7 @@
     <parent link="L1_thc_a"/>
     <child link="L1_thc_b"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 -1"/>
+    <axis xyz="0.0 0.0 -1.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -73,7 +73,7 @@
     <parent link="L1_thc_b"/>
     <child link="L1_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0.2620026302 0.2198463104 -0.9396926208"/>
+    <axis xyz="0.2620026302293851 0.21984631039295424 -0.9396926207859084"/>
     <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -93,7 +93,7 @@
     <parent link="L1_coxa"/>
     <child link="L1_femur"/>
     <origin xyz="0.1179011836 0.09893083968 -0.4228616794" rpy="0 0 0"/>
-    <axis xyz="0.6427876097 -0.7660444431 0"/>
+    <axis xyz="0.6427876096865394 -0.7660444431189781 0.0"/>
     <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -113,7 +113,7 @@
     <parent link="L1_femur"/>
     <child link="L1_tibia"/>
     <origin xyz="0.4149235787 0.3481622219 -0.09550649772" rpy="0 0 0"/>
-    <axis xyz="0.6427876097 -0.7660444431 0"/>
+    <axis xyz="0.6427876096865394 -0.7660444431189781 0.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -154,7 +154,7 @@
     <parent link="thorax"/>
     <child link="L2_thc_a"/>
     <origin xyz="0.1 0.35 -0.05" rpy="0 0 0"/>
-    <axis xyz="0.9961946981 0.08715574275 -0"/>
+    <axis xyz="0.9961946980917455 0.08715574274765824 -0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -169,7 +169,7 @@
     <parent link="L2_thc_a"/>
     <child link="L2_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 -1"/>
+    <axis xyz="0.0 0.0 -1.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -189,7 +189,7 @@
     <parent link="L2_coxa"/>
     <child link="L2_trochanter"/>
     <origin xyz="-0.01341405883 0.153323394 -0.4228616794" rpy="0 0 0"/>
-    <axis xyz="0.9961946981 0.08715574275 -0"/>
+    <axis xyz="0.9961946980917455 0.08715574274765824 -0.0"/>
     <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -209,7 +209,7 @@
     <parent link="L2_trochanter"/>
     <child link="L2_femur"/>
     <origin xyz="-0.008715574275 0.09961946981 0" rpy="0 0 0"/>
-    <axis xyz="-0.08715574275 0.9961946981 0"/>
+    <axis xyz="-0.08715574274765824 0.9961946980917455 0.0"/>
     <limit lower="-0.5" upper="0.5" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -229,7 +229,7 @@
     <parent link="L2_femur"/>
     <child link="L2_tibia"/>
     <origin xyz="-0.05229344565 0.5977168189 0" rpy="0 0 0"/>
-    <axis xyz="0.9961946981 0.08715574275 -0"/>
+    <axis xyz="0.9961946980917455 0.08715574274765824 -0.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -270,7 +270,7 @@
     <parent link="thorax"/>
     <child link="L3_thc_a"/>
     <origin xyz="-0.5 0.35 -0.05" rpy="0 0 0"/>
-    <axis xyz="0.6427876097 0.7660444431 -0"/>
+    <axis xyz="0.6427876096865395 0.7660444431189779 -0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -285,7 +285,7 @@
     <parent link="L3_thc_a"/>
     <child link="L3_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 -1"/>
+    <axis xyz="0.0 0.0 -1.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -305,7 +305,7 @@
     <parent link="L3_coxa"/>
     <child link="L3_trochanter"/>
     <origin xyz="-0.1310013151 0.1099231552 -0.4698463104" rpy="0 0 0"/>
-    <axis xyz="0.6427876097 0.7660444431 -0"/>
+    <axis xyz="0.6427876096865395 0.7660444431189779 -0.0"/>
     <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -325,7 +325,7 @@
     <parent link="L3_trochanter"/>
     <child link="L3_femur"/>
     <origin xyz="-0.07544065067 0.06330222216 0.01736481777" rpy="0 0 0"/>
-    <axis xyz="-0.7544065067 0.6330222216 0.1736481777"/>
+    <axis xyz="-0.7544065067354889 0.6330222215594893 0.17364817766693036"/>
     <limit lower="-0.5" upper="0.5" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -345,7 +345,7 @@
     <parent link="L3_femur"/>
     <child link="L3_tibia"/>
     <origin xyz="-0.7544065067 0.6330222216 0.1736481777" rpy="0 0 0"/>
-    <axis xyz="0.6427876097 0.7660444431 -0"/>
+    <axis xyz="0.6427876096865395 0.7660444431189779 -0.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -386,7 +386,7 @@
     <parent link="thorax"/>
     <child link="R1_thc_a"/>
     <origin xyz="0.8 -0.35 -0.05" rpy="0 0 0"/>
-    <axis xyz="-0.6427876097 -0.7660444431 0"/>
+    <axis xyz="-0.6427876096865394 -0.7660444431189781 0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -401,7 +401,7 @@
     <parent link="R1_thc_a"/>
     <child link="R1_thc_b"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
+    <axis xyz="0.0 0.0 1.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -416,7 +416,7 @@
     <parent link="R1_thc_b"/>
     <child link="R1_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="-0.2620026302 0.2198463104 0.9396926208"/>
+    <axis xyz="-0.2620026302293851 0.21984631039295424 0.9396926207859084"/>
     <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -436,7 +436,7 @@
     <parent link="R1_coxa"/>
     <child link="R1_femur"/>
     <origin xyz="0.1179011836 -0.09893083968 -0.4228616794" rpy="0 0 0"/>
-    <axis xyz="-0.6427876097 -0.7660444431 0"/>
+    <axis xyz="-0.6427876096865394 -0.7660444431189781 0.0"/>
     <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -456,7 +456,7 @@
     <parent link="R1_femur"/>
     <child link="R1_tibia"/>
     <origin xyz="0.4149235787 -0.3481622219 -0.09550649772" rpy="0 0 0"/>
-    <axis xyz="-0.6427876097 -0.7660444431 0"/>
+    <axis xyz="-0.6427876096865394 -0.7660444431189781 0.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -497,7 +497,7 @@
     <parent link="thorax"/>
     <child link="R2_thc_a"/>
     <origin xyz="0.1 -0.35 -0.05" rpy="0 0 0"/>
-    <axis xyz="-0.9961946981 0.08715574275 0"/>
+    <axis xyz="-0.9961946980917455 0.08715574274765824 0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -512,7 +512,7 @@
     <parent link="R2_thc_a"/>
     <child link="R2_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
+    <axis xyz="0.0 0.0 1.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -532,7 +532,7 @@
     <parent link="R2_coxa"/>
     <child link="R2_trochanter"/>
     <origin xyz="-0.01341405883 -0.153323394 -0.4228616794" rpy="0 0 0"/>
-    <axis xyz="-0.9961946981 0.08715574275 0"/>
+    <axis xyz="-0.9961946980917455 0.08715574274765824 0.0"/>
     <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -552,7 +552,7 @@
     <parent link="R2_trochanter"/>
     <child link="R2_femur"/>
     <origin xyz="-0.008715574275 -0.09961946981 0" rpy="0 0 0"/>
-    <axis xyz="0.08715574275 0.9961946981 -0"/>
+    <axis xyz="0.08715574274765824 0.9961946980917455 -0.0"/>
     <limit lower="-0.5" upper="0.5" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -572,7 +572,7 @@
     <parent link="R2_femur"/>
     <child link="R2_tibia"/>
     <origin xyz="-0.05229344565 -0.5977168189 0" rpy="0 0 0"/>
-    <axis xyz="-0.9961946981 0.08715574275 0"/>
+    <axis xyz="-0.9961946980917455 0.08715574274765824 0.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -613,7 +613,7 @@
     <parent link="thorax"/>
     <child link="R3_thc_a"/>
     <origin xyz="-0.5 -0.35 -0.05" rpy="0 0 0"/>
-    <axis xyz="-0.6427876097 0.7660444431 0"/>
+    <axis xyz="-0.6427876096865395 0.7660444431189779 0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -628,7 +628,7 @@
     <parent link="R3_thc_a"/>
     <child link="R3_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
+    <axis xyz="0.0 0.0 1.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -648,7 +648,7 @@
     <parent link="R3_coxa"/>
     <child link="R3_trochanter"/>
     <origin xyz="-0.1310013151 -0.1099231552 -0.4698463104" rpy="0 0 0"/>
-    <axis xyz="-0.6427876097 0.7660444431 0"/>
+    <axis xyz="-0.6427876096865395 0.7660444431189779 0.0"/>
     <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -668,7 +668,7 @@
     <parent link="R3_trochanter"/>
     <child link="R3_femur"/>
     <origin xyz="-0.07544065067 -0.06330222216 0.01736481777" rpy="0 0 0"/>
-    <axis xyz="0.7544065067 0.6330222216 -0.1736481777"/>
+    <axis xyz="0.7544065067354889 0.6330222215594893 -0.17364817766693036"/>
     <limit lower="-0.5" upper="0.5" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
@@ -688,7 +688,7 @@
     <parent link="R3_femur"/>
     <child link="R3_tibia"/>
     <origin xyz="-0.7544065067 -0.6330222216 0.1736481777" rpy="0 0 0"/>
-    <axis xyz="-0.6427876097 0.7660444431 0"/>
+    <axis xyz="-0.6427876096865395 0.7660444431189779 0.0"/>
     <limit lower="-1" upper="1" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>

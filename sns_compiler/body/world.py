@@ -1,0 +1,324 @@
+"""PyBullet world for an insect-scale body: units, ground, solver, torque control, sticky feet.
+
+Settings follow shared/reference/pybullet-insect-scale.md and walking-feasibility.md:
+
+* CGS units (cm, g, s; gravity -981 cm/s²; :mod:`sns_compiler.body.units`).
+* A flat ground plane built with ``GEOM_PLANE`` (no data files needed), friction 1.
+* ``fixedTimeStep`` = dt with one substep (substeps divide reported contact forces), 50 solver
+  iterations, default ERP/CFM (large global CFM lets the body sink).
+* Inertias from the URDF (``URDF_USE_INERTIA_FROM_FILE``); link and joint damping forced to 0.
+* The default velocity motors are disabled (VELOCITY_CONTROL with force 0), then every step
+  applies torques with TORQUE_CONTROL; commanded torques are logged by the caller (PyBullet
+  reports 0 for them).
+* Sticky feet: a ``JOINT_POINT2POINT`` constraint from the tarsus centre to the world, capped at
+  ``foot_max_force`` per axis (2000 dyn ≈ 0.8 body weight; larger caps launch the body). A point
+  to point constraint is a ball joint to the ground: it is SimRoach2's passive ball-and-socket
+  tarsus in stance (paper §2.3, Fig. 2c). The tarsus sphere's centre is its COM, so the
+  constraint's parent frame position is 0.
+
+:class:`MusculoskeletalBody` adds the muscles and passive elements and the implicit
+(backward-Euler) passive damper τ = -C·(M + dt·C)⁻¹·M·q̇, with M the joint block of
+``calculateMassMatrix`` refreshed every ``damper_refresh`` steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from .muscles import MuscleSet, PassiveSet, apply_damper, implicit_damper_matrix
+from .units import GRAVITY
+from .urdf_model import URDFModel, load_urdf
+
+
+@dataclass
+class WorldSettings:
+    dt: float = 1e-4  # s (physics step)
+    solver_iterations: int = 50
+    friction: float = 1.0
+    gravity: float = GRAVITY  # cm/s²
+    foot_max_force: float = 2000.0  # dyn per axis
+    fixed_base: bool = False
+    base_height: float | None = None  # cm above the ground of the base link frame; None: feet
+    damper_refresh: int = 20  # physics steps between mass-matrix refreshes
+
+
+class BodyWorld:
+    """A PyBullet DIRECT client with a ground plane and one body loaded from a URDF."""
+
+    def __init__(self, urdf: str | Path | URDFModel, settings: WorldSettings | None = None,
+                 feet: dict[str, str] | None = None):
+        self.settings = s = settings or WorldSettings()
+        self.model = urdf if isinstance(urdf, URDFModel) else load_urdf(urdf)
+        self.client = pb.connect(pb.DIRECT)
+        c = self.client
+        pb.resetSimulation(physicsClientId=c)
+        pb.setPhysicsEngineParameter(fixedTimeStep=s.dt, numSubSteps=0,
+                                     numSolverIterations=s.solver_iterations,
+                                     deterministicOverlappingPairs=1, physicsClientId=c)
+        pb.setGravity(0, 0, -s.gravity, physicsClientId=c)
+        plane_shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
+        self.plane = pb.createMultiBody(0, plane_shape, physicsClientId=c)
+        pb.changeDynamics(self.plane, -1, lateralFriction=s.friction, physicsClientId=c)
+
+        m = self.model
+        feet = feet if feet is not None else _default_feet(m)
+        self.foot_names = list(feet)
+        radius = 0.0
+        if s.base_height is None:
+            zs = [m.point(link)[2] for link in feet.values()]
+            radius = _sphere_radius(m.file, list(feet.values()))
+            z0 = -min(zs) + radius if zs else 1.0
+        else:
+            z0 = s.base_height
+        self.spawn_height = z0
+        self.body = pb.loadURDF(str(m.file), basePosition=[0, 0, z0],
+                                useFixedBase=s.fixed_base,
+                                flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        nj = pb.getNumJoints(self.body, physicsClientId=c)
+        self.joint_index: dict[str, int] = {}
+        self.link_index: dict[str, int] = {}
+        for j in range(nj):
+            info = pb.getJointInfo(self.body, j, physicsClientId=c)
+            self.joint_index[info[1].decode()] = j
+            self.link_index[info[12].decode()] = j
+        self.link_index[m.root] = -1
+        self.joints = [n for n in m.movable_joints if m.joints[n].type == "revolute"]
+        self.jidx = [self.joint_index[n] for n in self.joints]
+        self.n = len(self.joints)
+        for j in range(-1, nj):
+            pb.changeDynamics(self.body, j, linearDamping=0.0, angularDamping=0.0,
+                              jointDamping=0.0, lateralFriction=s.friction, physicsClientId=c)
+        pb.setJointMotorControlArray(self.body, self.jidx, pb.VELOCITY_CONTROL,
+                                     forces=[0.0] * self.n, physicsClientId=c)
+        self.foot_link = {f: self.link_index[link] for f, link in feet.items()}
+        self.foot_radius = radius
+        self.constraints: dict[str, int | None] = {f: None for f in self.foot_names}
+        self.q = np.zeros(self.n)
+        self.qd = np.zeros(self.n)
+        self.t = 0.0
+        self.steps = 0
+        # mass-matrix ordering: PyBullet orders DOFs by joint index
+        self._mm_order = np.argsort(np.argsort(self.jidx))
+        self._all_movable = sorted(self.jidx)
+        self._masses = np.array([pb.getDynamicsInfo(self.body, j, physicsClientId=c)[0]
+                                 for j in range(-1, nj)])
+        self._inertia = np.array([pb.getDynamicsInfo(self.body, j, physicsClientId=c)[2]
+                                  for j in range(-1, nj)])
+        self.total_mass = float(self._masses.sum())
+
+    # ---- state -----------------------------------------------------------------------------------
+    def read_joints(self) -> tuple[np.ndarray, np.ndarray]:
+        states = pb.getJointStates(self.body, self.jidx, physicsClientId=self.client)
+        for i, st in enumerate(states):
+            self.q[i] = st[0]
+            self.qd[i] = st[1]
+        return self.q, self.qd
+
+    def set_joint_positions(self, q) -> None:
+        for i, j in enumerate(self.jidx):
+            pb.resetJointState(self.body, j, float(q[i]), 0.0, physicsClientId=self.client)
+        self.read_joints()
+
+    def apply_torques(self, tau) -> None:
+        pb.setJointMotorControlArray(self.body, self.jidx, pb.TORQUE_CONTROL,
+                                     forces=tau.tolist(), physicsClientId=self.client)
+
+    def step(self) -> None:
+        pb.stepSimulation(physicsClientId=self.client)
+        self.t += self.settings.dt
+        self.steps += 1
+
+    def base_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """(position of the base COM (cm), quaternion xyzw)."""
+        p, o = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        return np.array(p), np.array(o)
+
+    def base_velocity(self) -> tuple[np.ndarray, np.ndarray]:
+        v, w = pb.getBaseVelocity(self.body, physicsClientId=self.client)
+        return np.array(v), np.array(w)
+
+    def mass_matrix(self) -> np.ndarray:
+        """Joint-space block (n x n, actuated-joint order) of the mass matrix at the current q."""
+        qs = [0.0] * len(self._all_movable)
+        order = {j: k for k, j in enumerate(self._all_movable)}
+        for i, j in enumerate(self.jidx):
+            qs[order[j]] = float(self.q[i])
+        M = np.asarray(pb.calculateMassMatrix(self.body, qs, physicsClientId=self.client))
+        k = M.shape[0] - len(self._all_movable)
+        M = M[k:, k:]
+        idx = [order[j] for j in self.jidx]
+        return M[np.ix_(idx, idx)]
+
+    # ---- feet -----------------------------------------------------------------------------------
+    def foot_position(self, foot: str) -> np.ndarray:
+        st = pb.getLinkState(self.body, self.foot_link[foot], computeForwardKinematics=1,
+                             physicsClientId=self.client)
+        return np.array(st[0])
+
+    def foot_positions(self) -> np.ndarray:
+        links = [self.foot_link[f] for f in self.foot_names]
+        sts = pb.getLinkStates(self.body, links, computeForwardKinematics=1,
+                               physicsClientId=self.client)
+        return np.array([st[0] for st in sts])
+
+    def stick(self, foot: str) -> None:
+        """Glue a tarsus to the ground where it is (a ball joint to the world)."""
+        if self.constraints[foot] is not None:
+            return
+        pos = self.foot_position(foot)
+        cid = pb.createConstraint(self.body, self.foot_link[foot], -1, -1, pb.JOINT_POINT2POINT,
+                                  [0, 0, 0], [0, 0, 0], pos.tolist(),
+                                  physicsClientId=self.client)
+        pb.changeConstraint(cid, maxForce=self.settings.foot_max_force,
+                            physicsClientId=self.client)
+        self.constraints[foot] = cid
+
+    def release(self, foot: str) -> None:
+        cid = self.constraints[foot]
+        if cid is not None:
+            pb.removeConstraint(cid, physicsClientId=self.client)
+            self.constraints[foot] = None
+
+    def is_stuck(self, foot: str) -> bool:
+        return self.constraints[foot] is not None
+
+    def constraint_forces(self) -> np.ndarray:
+        """Per foot, the 3 constraint force components (0 for free feet), dyn."""
+        out = np.zeros((len(self.foot_names), 3))
+        for i, f in enumerate(self.foot_names):
+            cid = self.constraints[f]
+            if cid is not None:
+                out[i] = pb.getConstraintState(cid, physicsClientId=self.client)[:3]
+        return out
+
+    def contact_forces(self) -> np.ndarray:
+        """Per foot, the ground's normal force on the tarsus (dyn)."""
+        out = np.zeros(len(self.foot_names))
+        link_to_foot = {self.foot_link[f]: i for i, f in enumerate(self.foot_names)}
+        for cp in pb.getContactPoints(self.body, self.plane, physicsClientId=self.client):
+            i = link_to_foot.get(cp[3])
+            if i is not None and cp[8] <= 0.0:
+                out[i] += cp[9]
+        return out
+
+    def ground_force_total(self) -> float:
+        """Sum of all ground normal forces on the body (feet and anything else), dyn."""
+        return float(sum(cp[9] for cp in pb.getContactPoints(self.body, self.plane,
+                                                               physicsClientId=self.client)))
+
+    def foot_loads(self) -> np.ndarray:
+        """Vertical load carried by each foot: ground normal force plus the constraint's vertical
+        support (dyn)."""
+        return self.contact_forces() + np.abs(self.constraint_forces()[:, 2])
+
+    # ---- energy ---------------------------------------------------------------------------------
+    def mechanical_energy(self) -> tuple[float, float]:
+        """(kinetic, gravitational potential) energy of the body, erg (g·cm²/s²)."""
+        c = self.client
+        g = self.settings.gravity
+        p, o = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        v, w = pb.getBaseVelocity(self.body, physicsClientId=c)
+        ke = 0.5 * self._masses[0] * float(np.dot(v, v))
+        ke += _rot_ke(o, w, self._inertia[0])
+        pe = self._masses[0] * g * p[2]
+        n = len(self._masses) - 1
+        sts = pb.getLinkStates(self.body, list(range(n)), computeLinkVelocity=1,
+                               computeForwardKinematics=1, physicsClientId=c)
+        for k, st in enumerate(sts):
+            m = self._masses[k + 1]
+            ke += 0.5 * m * float(np.dot(st[6], st[6])) + _rot_ke(st[1], st[7],
+                                                                  self._inertia[k + 1])
+            pe += m * g * st[0][2]
+        return float(ke), float(pe)
+
+    def close(self) -> None:
+        if self.client is not None and pb.isConnected(self.client):
+            pb.disconnect(self.client)
+        self.client = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
+
+
+def _rot_ke(orn, w, inertia_diag) -> float:
+    R = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
+    wl = R.T @ np.asarray(w)
+    return 0.5 * float(np.sum(np.asarray(inertia_diag) * wl * wl))
+
+
+def _default_feet(model: URDFModel) -> dict[str, str]:
+    """Links named '<leg>_tarsus' -> {leg: link}."""
+    return {name[: -len("_tarsus")]: name for name in model.links if name.endswith("_tarsus")}
+
+
+def _sphere_radius(file: str, links: list[str]) -> float:
+    """Radius of the first collision sphere of the given links (0 if none)."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(file).getroot()
+    for link in root.findall("link"):
+        if link.get("name") in links:
+            sph = link.find("collision/geometry/sphere")
+            if sph is not None:
+                return float(sph.get("radius"))
+    return 0.0
+
+
+class MusculoskeletalBody:
+    """A :class:`BodyWorld` with muscles, passive elements and the implicit damper.
+
+    ``step(V)`` does one physics step with motor-neuron voltages ``V`` (mV, one per muscle):
+    read joints, update muscles (eqs. 1-3) and passive springs (eq. 4), apply the implicit
+    damper, send the torques, step PyBullet.
+    """
+
+    def __init__(self, world: BodyWorld, muscles: MuscleSet, passive: PassiveSet):
+        self.world = world
+        self.muscles = muscles
+        self.passive = passive
+        n = world.n
+        self.tau = np.zeros(n)
+        self.tau_muscle = np.zeros(n)
+        self.tau_passive = np.zeros(n)
+        self.c_joint = np.zeros(n)
+        self.tau_damp = np.zeros(n)
+        self.D = np.zeros((n, n))
+        self._since_refresh = 10**9
+        self.dissipated = 0.0  # energy removed by the passive damper (erg)
+        world.read_joints()
+
+    def refresh_damper(self) -> None:
+        w = self.world
+        M = w.mass_matrix()
+        self.D = np.ascontiguousarray(implicit_damper_matrix(M, self.c_joint, w.settings.dt))
+        self._since_refresh = 0
+
+    def compute_torques(self, V) -> np.ndarray:
+        w = self.world
+        q, qd = w.read_joints()
+        self.tau_muscle[:] = 0.0
+        self.muscles.step(q, qd, V, w.settings.dt, self.tau_muscle)
+        self.tau_passive[:] = 0.0
+        self.passive.step(q, qd, self.tau_passive, self.c_joint)
+        if self._since_refresh >= w.settings.damper_refresh:
+            self.refresh_damper()
+        self._since_refresh += 1
+        self.tau_damp[:] = 0.0
+        apply_damper(self.D, qd, self.tau_damp)
+        # power removed by the damper: qd·D·qd
+        self.dissipated -= float(np.dot(self.tau_damp, qd)) * w.settings.dt
+        self.tau_passive += self.tau_damp
+        np.add(self.tau_muscle, self.tau_passive, out=self.tau)
+        return self.tau
+
+    def step(self, V) -> None:
+        self.compute_torques(V)
+        self.world.apply_torques(self.tau)
+        self.world.step()
