@@ -15,8 +15,17 @@ from .errors import SNSError
 from .graph import NetworkGraph
 from .simulator import Recording, Simulator
 
-__all__ = ["CompiledNetwork", "NetworkGraph", "Recording", "SNSError", "Simulator", "compile_file",
-           "compile_graph", "load_graph", "run_file"]
+__all__ = [
+    "CompiledNetwork",
+    "NetworkGraph",
+    "Recording",
+    "SNSError",
+    "Simulator",
+    "compile_file",
+    "compile_graph",
+    "load_graph",
+    "run_file",
+]
 __version__ = "0.1.0"
 
 
@@ -32,8 +41,13 @@ def compile_file(path: str | Path, params: dict[str, str] | None = None) -> Comp
     return compile_graph(elaborate(path, params))
 
 
-def run_file(path: str | Path, duration: float, record: list[str] | None = None,
-             dt: float | None = None, params: dict[str, str] | None = None) -> Recording:
+def run_file(
+    path: str | Path,
+    duration: float,
+    record: list[str] | None = None,
+    dt: float | None = None,
+    params: dict[str, str] | None = None,
+) -> Recording:
     """Compile and run a network file for ``duration`` ms."""
     net = compile_file(path, params)
     return Simulator(net, dt).run(duration, record)

@@ -66,22 +66,29 @@ class CompiledNetwork:
         try:
             return self._index[name]
         except KeyError:
-            raise SNSError.at(None, f"no neuron named '{name}'{did_you_mean(name, self.names)}",
-                              "a hierarchical neuron name such as 'hc.left'") from None
+            raise SNSError.at(
+                None,
+                f"no neuron named '{name}'{did_you_mean(name, self.names)}",
+                "a hierarchical neuron name such as 'hc.left'",
+            ) from None
 
     def indices(self, pattern: str) -> np.ndarray:
         """Indices of neurons whose names match a glob (in network order)."""
         import fnmatch
 
-        return np.array([i for i, n in enumerate(self.names) if fnmatch.fnmatchcase(n, pattern)],
-                        dtype=np.int64)
+        return np.array(
+            [i for i, n in enumerate(self.names) if fnmatch.fnmatchcase(n, pattern)], dtype=np.int64
+        )
 
     def input_index(self, name: str) -> int:
         try:
             return self.input_names.index(name)
         except ValueError:
-            raise SNSError.at(None, f"no input channel '{name}'{did_you_mean(name, self.input_names)}",
-                              "an input declared under 'inputs'") from None
+            raise SNSError.at(
+                None,
+                f"no input channel '{name}'{did_you_mean(name, self.input_names)}",
+                "an input declared under 'inputs'",
+            ) from None
 
     # ------------------------------------------------------------------ persistence
     def save(self, path: str | Path) -> None:
@@ -104,20 +111,44 @@ class CompiledNetwork:
             raise SNSError.at(Loc(str(path)), f"not a compiled network ({exc})", "a .snsc file") from None
         missing = [k for k in (*_ARRAYS, "names", "meta") if k not in data]
         if missing:
-            raise SNSError.at(Loc(str(path)), f"not a compiled network (missing {', '.join(missing)})",
-                              "a .snsc file written by 'sns compile'")
+            raise SNSError.at(
+                Loc(str(path)),
+                f"not a compiled network (missing {', '.join(missing)})",
+                "a .snsc file written by 'sns compile'",
+            )
         meta = json.loads(bytes(data["meta"]).decode())
         if meta.get("format_version") != FORMAT_VERSION:
-            raise SNSError.at(Loc(str(path)), f"compiled with format {meta.get('format_version')}",
-                              f"format {FORMAT_VERSION}; recompile it")
+            raise SNSError.at(
+                Loc(str(path)),
+                f"compiled with format {meta.get('format_version')}",
+                f"format {FORMAT_VERSION}; recompile it",
+            )
         kw = {k: data[k] for k in _ARRAYS}
-        return cls(names=[str(s) for s in data["names"]],
-                   input_names=[str(s) for s in data.get("input_names", np.array([], dtype=np.str_))],
-                   meta=meta, **kw)
+        return cls(
+            names=[str(s) for s in data["names"]],
+            input_names=[str(s) for s in data.get("input_names", np.array([], dtype=np.str_))],
+            meta=meta,
+            **kw,
+        )
 
 
-_ARRAYS = ("nrn", "E_r", "V0", "R", "cls_pre", "cls_par", "indptr", "syn_cls", "syn_w", "syn_pre",
-           "nap_idx", "nap_par", "ch_ptr", "ch_idx", "ch_scale")
+_ARRAYS = (
+    "nrn",
+    "E_r",
+    "V0",
+    "R",
+    "cls_pre",
+    "cls_par",
+    "indptr",
+    "syn_cls",
+    "syn_w",
+    "syn_pre",
+    "nap_idx",
+    "nap_par",
+    "ch_ptr",
+    "ch_idx",
+    "ch_scale",
+)
 
 
 def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
@@ -195,12 +226,29 @@ def compile_graph(g: NetworkGraph) -> CompiledNetwork:
         "stimuli": g.stimuli,
         "dt": g.dt,
         "duration": g.duration,
-        "instances": {p: {"template": i.template, "first": i.first, "stop": i.stop, "loc": i.loc}
-                      for p, i in g.instances.items()},
+        "instances": {
+            p: {"template": i.template, "first": i.first, "stop": i.stop, "loc": i.loc}
+            for p, i in g.instances.items()
+        },
         "syn_type_names": g.syn_type_names,
     }
     return CompiledNetwork(
-        names=list(g.names), nrn=nrn, E_r=nb["E_r"].copy(), V0=nb["V0"].copy(), R=nb["R"].copy(),
-        cls_pre=cls_pre, cls_par=cls_par, indptr=indptr, syn_cls=syn_cls, syn_w=syn_w,
-        syn_pre=syn_pre, nap_idx=nap_idx, nap_par=nap_par, input_names=input_names, ch_ptr=ch_ptr,
-        ch_idx=ch_idx, ch_scale=ch_scale, meta=meta)
+        names=list(g.names),
+        nrn=nrn,
+        E_r=nb["E_r"].copy(),
+        V0=nb["V0"].copy(),
+        R=nb["R"].copy(),
+        cls_pre=cls_pre,
+        cls_par=cls_par,
+        indptr=indptr,
+        syn_cls=syn_cls,
+        syn_w=syn_w,
+        syn_pre=syn_pre,
+        nap_idx=nap_idx,
+        nap_par=nap_par,
+        input_names=input_names,
+        ch_ptr=ch_ptr,
+        ch_idx=ch_idx,
+        ch_scale=ch_scale,
+        meta=meta,
+    )

@@ -49,8 +49,12 @@ class Recording:
 
     def save(self, path: str | Path) -> None:
         """Atomic .npz: 't' (ms), 'names', 'V' (mV), 'complete', plus extra arrays in meta."""
-        arrays = {"t": self.t, "names": np.array(self.names, dtype=np.str_), "V": self.V,
-                  "complete": np.array(self.complete)}
+        arrays = {
+            "t": self.t,
+            "names": np.array(self.names, dtype=np.str_),
+            "V": self.V,
+            "complete": np.array(self.complete),
+        }
         for k, v in self.meta.items():
             if isinstance(v, np.ndarray):
                 arrays[k] = v
@@ -60,8 +64,13 @@ class Recording:
     def load(cls, path: str | Path) -> Recording:
         with np.load(path, allow_pickle=False) as z:
             extra = {k: z[k] for k in z.files if k not in ("t", "names", "V", "complete")}
-            return cls(z["t"], [str(s) for s in z["names"]], z["V"], extra,
-                       bool(z["complete"]) if "complete" in z.files else True)
+            return cls(
+                z["t"],
+                [str(s) for s in z["names"]],
+                z["V"],
+                extra,
+                bool(z["complete"]) if "complete" in z.files else True,
+            )
 
 
 class Simulator:
@@ -106,12 +115,41 @@ class Simulator:
         if h is not None:
             self.h[:] = h
 
-    def _call(self, n_steps: int, ch_vals: np.ndarray, ch_ptr: np.ndarray, ch_idx: np.ndarray,
-              rec_idx: np.ndarray, rec_every: int, rec_out: np.ndarray, phase: int) -> int:
+    def _call(
+        self,
+        n_steps: int,
+        ch_vals: np.ndarray,
+        ch_ptr: np.ndarray,
+        ch_idx: np.ndarray,
+        rec_idx: np.ndarray,
+        rec_every: int,
+        rec_out: np.ndarray,
+        phase: int,
+    ) -> int:
         net = self.net
-        return run_steps(n_steps, self.dt, self._V, self.h, net.nrn, self.I_ext, net.cls_pre, net.cls_par,
-                         net.indptr, net.syn_cls, net.syn_w, net.nap_idx, net.nap_par, ch_vals, ch_ptr,
-                         ch_idx, rec_idx, rec_every, rec_out, phase, self._work)
+        return run_steps(
+            n_steps,
+            self.dt,
+            self._V,
+            self.h,
+            net.nrn,
+            self.I_ext,
+            net.cls_pre,
+            net.cls_par,
+            net.indptr,
+            net.syn_cls,
+            net.syn_w,
+            net.nap_idx,
+            net.nap_par,
+            ch_vals,
+            ch_ptr,
+            ch_idx,
+            rec_idx,
+            rec_every,
+            rec_out,
+            phase,
+            self._work,
+        )
 
     def advance(self, n_steps: int = 1) -> None:
         """``n_steps`` neural steps with the current ``I_ext`` (closed-loop entry point)."""
@@ -143,17 +181,26 @@ class Simulator:
         for pat in patterns:
             hits = [i for i, n in enumerate(names) if fnmatch.fnmatchcase(n, pat)]
             if not hits:
-                raise SNSError.at(None, f"record pattern '{pat}' matches no neuron"
-                                  + did_you_mean(pat, names[:5000]), "a glob over neuron names, e.g. 'hc.*'")
+                raise SNSError.at(
+                    None,
+                    f"record pattern '{pat}' matches no neuron" + did_you_mean(pat, names[:5000]),
+                    "a glob over neuron names, e.g. 'hc.*'",
+                )
             for i in hits:
                 if i not in seen:
                     seen.add(i)
                     idx.append(i)
         return np.asarray(idx, dtype=np.int64)
 
-    def run(self, duration: float, record: list[str] | None = None,
-            stimuli: list[dict[str, Any]] | None = None, record_every: int = 1, chunk_steps: int = 20000,
-            progress: Callable[[float, float], None] | None = None) -> Recording:
+    def run(
+        self,
+        duration: float,
+        record: list[str] | None = None,
+        stimuli: list[dict[str, Any]] | None = None,
+        record_every: int = 1,
+        chunk_steps: int = 20000,
+        progress: Callable[[float, float], None] | None = None,
+    ) -> Recording:
         """Simulate ``duration`` ms from the current state; returns the recording.
 
         Stimuli default to those of the network file. On KeyboardInterrupt the recording made so
@@ -181,14 +228,20 @@ class Simulator:
             while done < n_steps:
                 k = min(chunk_steps, n_steps - done)
                 t_steps = (self.steps + np.arange(k)) * self.dt
-                ch = channel_currents(stims, channels, t_steps, cache) if (stims and channels) else \
-                    np.zeros((k, len(channels)))
+                ch = (
+                    channel_currents(stims, channels, t_steps, cache)
+                    if (stims and channels)
+                    else np.zeros((k, len(channels)))
+                )
                 r0 = rows
                 got = self._call(k, ch, net.ch_ptr, net.ch_idx, rec_idx, rec_every, out[rows:], phase)
                 phase = (phase + k) % rec_every
                 rows += got
-                t[r0:rows] = (self.steps + rec_every * (np.arange(got) + 1) - ((self.steps - (r0 - 1)
-                              * rec_every) if False else 0)) * self.dt
+                t[r0:rows] = (
+                    self.steps
+                    + rec_every * (np.arange(got) + 1)
+                    - ((self.steps - (r0 - 1) * rec_every) if False else 0)
+                ) * self.dt
                 done += k
                 self.steps += k
                 self.t = self.steps * self.dt
@@ -199,5 +252,10 @@ class Simulator:
         # times of recorded rows: row r (r ≥ 1) is after r·rec_every steps from the start
         t0 = t[0]
         t[1:rows] = t0 + np.arange(1, rows) * rec_every * self.dt
-        return Recording(t[:rows].copy(), [net.names[i] for i in rec_idx], out[:rows].copy(),
-                         {"E_r": net.E_r[rec_idx].copy(), "R": net.R[rec_idx].copy()}, complete)
+        return Recording(
+            t[:rows].copy(),
+            [net.names[i] for i in rec_idx],
+            out[:rows].copy(),
+            {"E_r": net.E_r[rec_idx].copy(), "R": net.R[rec_idx].copy()},
+            complete,
+        )

@@ -18,8 +18,14 @@ from .errors import Loc, SNSError
 from .units import DIMENSIONS, UnitError, parse_quantity
 
 KINDS = ("constant", "step", "pulse", "ramp", "sine", "csv")
-_KEY_DIMS = {"start": "time", "stop": "time", "width": "time", "period": "time", "frequency": "rate",
-             "phase": "dimensionless"}
+_KEY_DIMS = {
+    "start": "time",
+    "stop": "time",
+    "width": "time",
+    "period": "time",
+    "frequency": "rate",
+    "phase": "dimensionless",
+}
 
 
 def _window(t: np.ndarray, st: dict[str, Any], default_start: float = 0.0) -> np.ndarray:
@@ -53,7 +59,8 @@ def evaluate_stimulus(st: dict[str, Any], t: np.ndarray, cache: dict[str, Any] |
         freq = st["frequency"] if "frequency" in st else 1.0 / st["period"]
         w = _window(t, st)
         out[w] = st.get("offset", 0.0) + st["amplitude"] * np.sin(
-            2 * math.pi * freq * (t[w] - start) + st.get("phase", 0.0))
+            2 * math.pi * freq * (t[w] - start) + st.get("phase", 0.0)
+        )
     elif kind == "csv":
         tt, vv = load_csv(st, cache)
         out = np.interp(t, tt, vv, left=vv[0], right=vv[-1]) * st.get("scale", 1.0)
@@ -71,15 +78,17 @@ def load_csv(st: dict[str, Any], cache: dict[str, Any] | None = None) -> tuple[n
         with path.open(newline="", encoding="utf-8") as fh:
             rows = list(csv.reader(fh))
     except OSError as exc:
-        raise SNSError.at(where, f"cannot read stimulus file '{path}' ({exc.strerror})",
-                          "a CSV file with a header row") from None
+        raise SNSError.at(
+            where, f"cannot read stimulus file '{path}' ({exc.strerror})", "a CSV file with a header row"
+        ) from None
     if len(rows) < 2:
         raise SNSError.at(Loc(str(path), 1, 1), "stimulus CSV has no data rows", "a header and ≥ 1 rows")
     header = [h.strip() for h in rows[0]]
     tcol = next((i for i, h in enumerate(header) if h in ("t_ms", "time_ms", "t", "t_s", "time_s")), None)
     if tcol is None:
-        raise SNSError.at(Loc(str(path), 1, 1), f"no time column in header {header}",
-                          "a column named t_ms or t_s")
+        raise SNSError.at(
+            Loc(str(path), 1, 1), f"no time column in header {header}", "a column named t_ms or t_s"
+        )
     tscale = 1000.0 if header[tcol] in ("t_s", "time_s") else 1.0
     col = st.get("column")
     if col is None:
@@ -87,8 +96,9 @@ def load_csv(st: dict[str, Any], cache: dict[str, Any] | None = None) -> tuple[n
     else:
         vcol = header.index(col) if col in header else None
     if vcol is None:
-        raise SNSError.at(Loc(str(path), 1, 1), f"no value column '{col}' in header {header}",
-                          "the name of a column")
+        raise SNSError.at(
+            Loc(str(path), 1, 1), f"no value column '{col}' in header {header}", "the name of a column"
+        )
     tt, vv = [], []
     for r, row in enumerate(rows[1:], start=2):
         if not row or all(not c.strip() for c in row):
@@ -97,8 +107,9 @@ def load_csv(st: dict[str, Any], cache: dict[str, Any] | None = None) -> tuple[n
             tt.append(float(row[tcol]) * tscale)
             vv.append(float(row[vcol]))
         except (ValueError, IndexError):
-            raise SNSError.at(Loc(str(path), r, 1), f"row {r} is not numeric: {row}",
-                              "numbers in every column") from None
+            raise SNSError.at(
+                Loc(str(path), r, 1), f"row {r} is not numeric: {row}", "numbers in every column"
+            ) from None
     t_arr, v_arr = np.asarray(tt), np.asarray(vv)
     if np.any(np.diff(t_arr) < 0):
         raise SNSError.at(Loc(str(path), 2, tcol + 1), "times are not increasing", "sorted times")
@@ -107,8 +118,9 @@ def load_csv(st: dict[str, Any], cache: dict[str, Any] | None = None) -> tuple[n
     return t_arr, v_arr
 
 
-def channel_currents(stimuli: list[dict[str, Any]], channels: list[str], t: np.ndarray,
-                     cache: dict[str, Any] | None = None) -> np.ndarray:
+def channel_currents(
+    stimuli: list[dict[str, Any]], channels: list[str], t: np.ndarray, cache: dict[str, Any] | None = None
+) -> np.ndarray:
     """Summed current (nA) per channel at times ``t``: array of shape (len(t), len(channels))."""
     out = np.zeros((len(t), len(channels)))
     for st in stimuli:
@@ -122,17 +134,24 @@ def parse_cli_stimulus(text: str, channels: list[str], scales: list[float]) -> d
     where = Loc("--stim", 1, 1)
     parts = text.split(":", 2)
     if len(parts) < 2:
-        raise SNSError.at(where, f"stimulus '{text}' is not INPUT:KIND[:key=value,...]",
-                          "e.g. drive:step:value=2nA,start=100ms")
+        raise SNSError.at(
+            where,
+            f"stimulus '{text}' is not INPUT:KIND[:key=value,...]",
+            "e.g. drive:step:value=2nA,start=100ms",
+        )
     name, kind = parts[0].strip(), parts[1].strip()
     if name not in channels:
         from .errors import did_you_mean
 
-        raise SNSError.at(where, f"unknown input '{name}'{did_you_mean(name, channels)}",
-                          "one of: " + (", ".join(channels) or "(the network declares no inputs)"))
+        raise SNSError.at(
+            where,
+            f"unknown input '{name}'{did_you_mean(name, channels)}",
+            "one of: " + (", ".join(channels) or "(the network declares no inputs)"),
+        )
     if kind not in KINDS:
-        raise SNSError.at(Loc("--stim", 1, len(name) + 2), f"unknown stimulus kind '{kind}'",
-                          "one of " + ", ".join(KINDS))
+        raise SNSError.at(
+            Loc("--stim", 1, len(name) + 2), f"unknown stimulus kind '{kind}'", "one of " + ", ".join(KINDS)
+        )
     scale = scales[channels.index(name)]
     st: dict[str, Any] = {"input": name, "kind": kind}
     col = len(name) + len(kind) + 3
@@ -162,12 +181,20 @@ def parse_cli_stimulus(text: str, channels: list[str], scales: list[float]) -> d
                 else:
                     raise UnitError(f"unknown stimulus key '{key}'")
             except UnitError as exc:
-                raise SNSError.at(Loc("--stim", 1, col), str(exc),
-                                  "keys value, start, stop, width, period, slope, amplitude, frequency, "
-                                  "offset, phase") from None
+                raise SNSError.at(
+                    Loc("--stim", 1, col),
+                    str(exc),
+                    "keys value, start, stop, width, period, slope, amplitude, frequency, offset, phase",
+                ) from None
             col += len(item) + 1
-    needed = {"constant": ("value",), "step": ("value", "start"), "pulse": ("value", "start", "width"),
-              "ramp": ("slope",), "sine": ("amplitude",), "csv": ("file",)}[kind]
+    needed = {
+        "constant": ("value",),
+        "step": ("value", "start"),
+        "pulse": ("value", "start", "width"),
+        "ramp": ("slope",),
+        "sine": ("amplitude",),
+        "csv": ("file",),
+    }[kind]
     missing = [k for k in needed if k not in st]
     if kind == "sine" and "frequency" not in st and "period" not in st:
         missing.append("frequency")
