@@ -1,0 +1,352 @@
+"""Step a network and a body together; record; write an .npz atomically; optional video.
+
+One physics step (dt_physics, from the mapping) is:
+
+1. sensors → ``sim.I_ext`` (joint angle I = A·clip(θ) + B, foot load, foot contact);
+2. ``sim.advance(k)``: k = dt_physics/dt_neural neural steps with those currents held;
+3. motor-neuron voltages ``sim.V`` → muscles (eqs. 1-3) and passive elements (eq. 4) → torques;
+4. the foot rule sticks or releases tarsi;
+5. ``stepSimulation``.
+
+Every ``record_every`` physics steps the state is written into preallocated arrays: time, base
+position and orientation, joint angles and speeds, commanded torques, muscle tensions,
+activations and motor-neuron voltages, foot loads, contact forces and stick states. On
+KeyboardInterrupt the run stops and what was recorded is saved (``interrupted = True``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from ..errors import Loc, SNSError
+from .mapping import Mapping, load_mapping
+
+CONTACT_TOL = 1e-3  # cm: a tarsus within 10 µm of the ground touches it
+
+
+@dataclass
+class RunResult:
+    data: dict[str, np.ndarray]
+    steps: int
+    sim_time: float  # s
+    wall_time: float  # s
+    interrupted: bool = False
+    out: Path | None = None
+    video: Path | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+
+
+class Binding:
+    """Neuron indices of a mapping in a compiled network (errors at the mapping's positions)."""
+
+    def __init__(self, mapping: Mapping, net: Any):
+        def idx(name: str) -> int:
+            try:
+                return int(net.neuron_index(name))
+            except SNSError as exc:
+                loc = mapping.neuron_locs.get(name, Loc(mapping.file))
+                d = exc.diagnostics[0]
+                raise SNSError.at(loc, d.message, d.expected or "a neuron of the network",
+                                  *d.notes) from None
+
+        self.mn = np.array([idx(m.motor_neuron) if m.motor_neuron else -1
+                            for m in mapping.muscles], dtype=np.int64)
+        self.sensor = np.array([idx(s.neuron) for s in mapping.sensors], dtype=np.int64)
+        self.foot = np.array([idx(f.neuron) if f.neuron else -1 for f in mapping.feet],
+                             dtype=np.int64)
+
+
+class ClosedLoop:
+    """A network simulator bound to a musculoskeletal body through a mapping."""
+
+    def __init__(self, mapping: Mapping, sim: Any, fixed_base: bool = False,
+                 base_height: float | None = None):
+        self.mapping = mapping
+        self.sim = sim
+        if abs(sim.dt - mapping.dt_neural) > 1e-12 * mapping.dt_neural:
+            raise SNSError.at(Loc(mapping.file), f"simulator dt {sim.dt} ms differs from the "
+                              f"mapping's neural step {mapping.dt_neural} ms",
+                              "the same neural step")
+        self.bind = Binding(mapping, sim.net)
+        self.body = mapping.build_body(fixed_base=fixed_base, base_height=base_height)
+        self.world = self.body.world
+        w = self.world
+        self.foot_order = [w.foot_names.index(f.name) for f in mapping.feet]
+        self.joint_pos = {j: i for i, j in enumerate(mapping.joints)}
+        n_m = len(mapping.muscles)
+        self.V_m = np.full(n_m, mapping.motor_rest)
+        self._has_mn = self.bind.mn >= 0
+        self._mn = self.bind.mn[self._has_mn]
+        s = mapping.sensors
+        self._s_kind = [x.kind for x in s]
+        self._s_target = [self.joint_pos[x.target] if x.kind == "joint_angle"
+                          else w.foot_names.index(x.target) for x in s]
+        self._s_A = np.array([x.A for x in s])
+        self._s_B = np.array([x.B for x in s])
+        self._s_lo = np.array([x.lo for x in s])
+        self._s_hi = np.array([x.hi for x in s])
+        self._s_cur = np.array([x.current for x in s])
+        self._sensor_neurons = np.unique(self.bind.sensor)
+        self._need_feet = any(k != "joint_angle" for k in self._s_kind) or any(
+            f.neuron for f in mapping.feet)
+        self.loads = np.zeros(len(w.foot_names))
+        self.contact = np.zeros(len(w.foot_names))
+        self.touching = np.zeros(len(w.foot_names), dtype=bool)
+
+    def sense(self) -> None:
+        w = self.world
+        q, _ = w.read_joints()
+        if self._need_feet:
+            self.contact[:] = w.contact_forces()
+            self.loads[:] = self.contact + np.abs(w.constraint_forces()[:, 2])
+            self.touching[:] = self.contact > 0.0
+            if not self.touching.all():
+                z = w.foot_positions()[:, 2]
+                self.touching |= z <= w.foot_radius + CONTACT_TOL
+        I = self.sim.I_ext
+        I[self._sensor_neurons] = 0.0
+        for k, kind in enumerate(self._s_kind):
+            t = self._s_target[k]
+            if kind == "joint_angle":
+                x = min(max(q[t], self._s_lo[k]), self._s_hi[k])
+                I[self.bind.sensor[k]] += self._s_A[k] * x + self._s_B[k]
+            elif kind == "load":
+                I[self.bind.sensor[k]] += self._s_A[k] * self.loads[t] + self._s_B[k]
+            elif self.touching[t]:
+                I[self.bind.sensor[k]] += self._s_cur[k]
+
+    def feet_rule(self) -> None:
+        V = self.sim.V
+        w = self.world
+        for k, f in enumerate(self.mapping.feet):
+            ni = self.bind.foot[k]
+            if ni < 0:
+                continue
+            v = V[ni]
+            i = self.foot_order[k]
+            stuck = w.is_stuck(f.name)
+            if not stuck and v > f.stick_above and (f.contact == "any" or self.touching[i]):
+                w.stick(f.name)
+            elif stuck and v < f.release_below:
+                w.release(f.name)
+
+    def step(self) -> None:
+        self.sense()
+        self.sim.advance(self.mapping.substeps)
+        V = self.sim.V
+        self.V_m[self._has_mn] = V[self._mn]
+        self.feet_rule()
+        self.body.step(self.V_m)
+
+
+def run_closed_loop(
+    network: str | Path | Any,
+    mapping: str | Path | Mapping,
+    duration_ms: float,
+    *,
+    out: str | Path | None = None,
+    video: str | Path | None = None,
+    record_every_ms: float = 1.0,
+    progress: bool = True,
+    stream: TextIO | None = None,
+    fixed_base: bool = False,
+    stick_at_start: bool = False,
+    video_fps: float = 30.0,
+    video_size: tuple[int, int] = (320, 240),
+    playback_speed: float = 1.0,
+    simulator: Any = None,
+) -> RunResult:
+    """Run ``network`` (a YAML/.snsc path or a CompiledNetwork) on the body of ``mapping`` for
+    ``duration_ms`` ms; save an .npz to ``out`` (atomically) and an mp4 to ``video``.
+
+    Prints progress and the real-time factor to ``stream`` (stderr by default) when
+    ``progress``. ``stick_at_start`` glues every touching foot before the first step. A
+    pre-built ``simulator`` (with ``.net``, ``.dt``, ``.I_ext``, ``.V``, ``.advance``) may be
+    passed instead of building one from ``network``.
+    """
+    stream = stream if stream is not None else sys.stderr
+    mp = mapping if isinstance(mapping, Mapping) else load_mapping(mapping)
+    if simulator is None:
+        import sns_compiler as sns
+
+        net = network if not isinstance(network, str | Path) else sns.compile_file(network)
+        simulator = sns.Simulator(net, dt=mp.dt_neural)
+    writer = _VideoWriter(video, video_fps, video_size) if video is not None else None
+    loop = ClosedLoop(mp, simulator, fixed_base=fixed_base)
+    w = loop.world
+    if stick_at_start:
+        for f in w.foot_names:
+            w.stick(f)
+    dt = mp.dt_physics
+    n_steps = int(round(duration_ms * 1e-3 / dt))
+    every = max(1, int(round(record_every_ms * 1e-3 / dt)))
+    n_rec = n_steps // every + 1
+    nj, nm, nf = w.n, len(mp.muscles), len(w.foot_names)
+    data = {
+        "t": np.zeros(n_rec),
+        "base_pos": np.zeros((n_rec, 3)),
+        "base_orn": np.zeros((n_rec, 4)),
+        "q": np.zeros((n_rec, nj)),
+        "qd": np.zeros((n_rec, nj)),
+        "torque": np.zeros((n_rec, nj)),
+        "tension": np.zeros((n_rec, nm)),
+        "activation": np.zeros((n_rec, nm)),
+        "V_mn": np.zeros((n_rec, nm)),
+        "foot_load": np.zeros((n_rec, nf)),
+        "foot_contact": np.zeros((n_rec, nf)),
+        "stuck": np.zeros((n_rec, nf), dtype=bool),
+    }
+    meta = {
+        "joint_names": np.array(mp.joints),
+        "muscle_names": np.array([m.name for m in mp.muscles]),
+        "foot_names": np.array(w.foot_names),
+        "units": np.array("t s; base_pos cm; q rad; qd rad/s; torque dyn*cm; tension dyn; "
+                          "activation dyn; V_mn mV; foot_load dyn; foot_contact dyn"),
+        "dt_physics": np.array(dt),
+        "dt_neural_ms": np.array(mp.dt_neural),
+    }
+    body = loop.body
+    rec = 0
+
+    def record():
+        nonlocal rec
+        if rec >= n_rec:
+            return
+        pos, orn = w.base_pose()
+        data["t"][rec] = w.t
+        data["base_pos"][rec] = pos
+        data["base_orn"][rec] = orn
+        data["q"][rec] = w.q
+        data["qd"][rec] = w.qd
+        data["torque"][rec] = body.tau
+        data["tension"][rec] = body.muscles.tension
+        data["activation"][rec] = body.muscles.activation
+        data["V_mn"][rec] = loop.V_m
+        data["foot_load"][rec] = loop.loads
+        data["foot_contact"][rec] = loop.contact
+        data["stuck"][rec] = [w.is_stuck(f) for f in w.foot_names]
+        rec += 1
+
+    interrupted = False
+    frame_every = max(1, int(round(playback_speed / (video_fps * dt)))) if writer else 0
+    t0 = time.perf_counter()
+    last = t0
+    steps = 0
+    loop.sense()
+    record()
+    try:
+        for k in range(1, n_steps + 1):
+            loop.step()
+            steps = k
+            if k % every == 0:
+                record()
+            if writer is not None and k % frame_every == 0:
+                writer.frame(w)
+            if progress and k % 500 == 0:
+                now = time.perf_counter()
+                if now - last >= 2.0:
+                    last = now
+                    rtf = w.t / (now - t0)
+                    print(f"  t = {w.t:.3f} / {n_steps * dt:.3f} s simulated, "
+                          f"real-time factor {rtf:.3f}", file=stream, flush=True)
+    except KeyboardInterrupt:
+        interrupted = True
+    wall = time.perf_counter() - t0
+    for key in data:
+        data[key] = data[key][:rec]
+    result = RunResult(data, steps, steps * dt, wall, interrupted)
+    result.info = {"n_neurons": int(len(simulator.V)), "substeps": mp.substeps}
+    if out is not None:
+        save_npz(out, {**data, **meta, "interrupted": np.array(interrupted),
+                       "real_time_factor": np.array(result.real_time_factor)})
+        result.out = Path(out)
+    if writer is not None:
+        writer.close()
+        result.video = Path(video)
+    if progress:
+        state = "interrupted after" if interrupted else "done:"
+        print(f"{state} {steps} physics steps, {result.sim_time:.3f} s simulated in "
+              f"{wall:.2f} s wall; real-time factor {result.real_time_factor:.3f}",
+              file=stream, flush=True)
+    w.close()
+    return result
+
+
+def save_npz(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
+    """Write an .npz atomically (temporary file in the same folder, then os.replace)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp.npz", dir=path.parent)
+    os.close(fd)
+    try:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def find_ffmpeg() -> str | None:
+    exe = shutil.which("ffmpeg")
+    if exe:
+        return exe
+    try:
+        import imageio_ffmpeg  # type: ignore[import-not-found]
+
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except Exception:  # noqa: BLE001 - optional dependency
+        return None
+
+
+class _VideoWriter:
+    """Headless frames (TinyRenderer) with a camera following the body, piped to ffmpeg."""
+
+    def __init__(self, path, fps, size):
+        exe = find_ffmpeg()
+        if exe is None:
+            raise SNSError.at(None, "--video needs ffmpeg, which was not found",
+                              "ffmpeg on PATH or the imageio-ffmpeg package")
+        self.size = size
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.proc = subprocess.Popen(
+            [exe, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
+             "-s", f"{size[0]}x{size[1]}", "-r", str(fps), "-i", "-", "-an",
+             "-pix_fmt", "yuv420p", "-vcodec", "mpeg4", "-q:v", "4", str(self.path)],
+            stdin=subprocess.PIPE)
+
+    def frame(self, world) -> None:
+        import pybullet as pb
+
+        pos, _ = world.base_pose()
+        target = [float(pos[0]), float(pos[1]), 0.6]
+        view = pb.computeViewMatrixFromYawPitchRoll(target, 9.0, 45.0, -25.0, 0.0, 2,
+                                                    physicsClientId=world.client)
+        proj = pb.computeProjectionMatrixFOV(45.0, self.size[0] / self.size[1], 0.1, 100.0,
+                                             physicsClientId=world.client)
+        img = pb.getCameraImage(self.size[0], self.size[1], view, proj,
+                                renderer=pb.ER_TINY_RENDERER, physicsClientId=world.client)
+        rgba = np.asarray(img[2], dtype=np.uint8).reshape(self.size[1], self.size[0], 4)
+        self.proc.stdin.write(np.ascontiguousarray(rgba[:, :, :3]).tobytes())
+
+    def close(self) -> None:
+        if self.proc.stdin:
+            self.proc.stdin.close()
+        self.proc.wait()
