@@ -1,0 +1,233 @@
+"""Kernel benchmark: our numba CSR kernel against a dense numpy step and a scipy.sparse step.
+
+All timings are taken in this one process and printed as ratios against the baselines run beside
+them (the machine is noisy; no absolute time is asserted anywhere). Usage:
+
+    python benchmarks/kernel.py [--sizes 100,1000,10000,100000] [--fan-in 100] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+import sns_compiler as sns
+from sns_compiler.compiler import compile_graph
+from sns_compiler.graph import NetworkGraph
+
+DT = 0.1
+
+
+def random_graph(n: int, k: int, seed: int = 0) -> NetworkGraph:
+    """N neurons, each with k distinct random presynaptic partners (inhibitory or excitatory)."""
+    rng = np.random.default_rng(seed)
+    k = min(k, n - 1)
+    pre = np.empty(n * k, dtype=np.int64)
+    for i in range(n):
+        c = rng.choice(n - 1, size=k, replace=False)
+        c[c >= i] += 1
+        c.sort()
+        pre[i * k : (i + 1) * k] = c
+    post = np.repeat(np.arange(n, dtype=np.int64), k)
+    E_r = np.full(n, -60.0)
+    E_syn = np.where(rng.random(n * k) < 0.5, -100.0, 0.0)
+    nb = {
+        "C": np.full(n, 5.0),
+        "G_m": np.ones(n),
+        "E_r": E_r,
+        "I_bias": rng.uniform(0, 20, n),
+        "R": np.full(n, 20.0),
+        "V0": E_r.copy(),
+    }
+    nap = {
+        f: np.full(n, np.nan) for f in ("G_Na", "E_Na", "S_m", "E_m", "K_m", "S_h", "E_h", "K_h", "tau_h_max")
+    }
+    S = n * k
+    return NetworkGraph(
+        names=[f"n{i}" for i in range(n)],
+        neurons=nb,
+        nap=nap,
+        neuron_type=["b"] * n,
+        neuron_instance=[""] * n,
+        neuron_loc=[""] * n,
+        pre=pre,
+        post=post,
+        syn={
+            "g_max": rng.uniform(0.0, 0.01, S),
+            "E_syn": E_syn,
+            "E_lo": np.full(S, -60.0),
+            "E_hi": np.full(S, -40.0),
+        },
+        syn_type=np.zeros(S, dtype=np.int32),
+        syn_stmt=np.zeros(S, dtype=np.int32),
+        syn_type_names=["s"],
+        syn_stmt_locs=[""],
+        instances={},
+        inputs={},
+        stimuli=[],
+        record=[],
+    )
+
+
+def best_of(fn, repeats: int = 3) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def bench_ours(g: NetworkGraph, steps: int) -> float:
+    net = compile_graph(g)
+    sim = sns.Simulator(net, DT)
+    sim.advance(2)  # JIT / cache load
+    return steps / best_of(lambda: sim.advance(steps))
+
+
+def dense_step_factory(g: NetworkGraph):
+    """The SNS-Toolbox numpy way: N×N matrices of g, E_syn, E_lo, E_hi, full clip every step."""
+    n = g.n_neurons
+    Gmax = np.zeros((n, n))
+    Es = np.zeros((n, n))
+    Elo = np.zeros((n, n))
+    Ehi = np.ones((n, n))
+    Gmax[g.post, g.pre] = g.syn["g_max"]
+    Es[g.post, g.pre] = g.syn["E_syn"]
+    Elo[g.post, g.pre] = g.syn["E_lo"]
+    Ehi[g.post, g.pre] = g.syn["E_hi"]
+    nb = g.neurons
+    V = nb["V0"].copy()
+
+    def step() -> None:
+        nonlocal V
+        Gs = np.clip(Gmax * (V[None, :] - Elo) / (Ehi - Elo), 0, Gmax)
+        G = nb["G_m"] + Gs.sum(axis=1)
+        I = nb["G_m"] * nb["E_r"] + (Gs * Es).sum(axis=1) + nb["I_bias"]
+        Vinf = I / G
+        V = Vinf + (V - Vinf) * np.exp(-G * DT / nb["C"])
+
+    return step
+
+
+def scipy_step_factory(g: NetworkGraph):
+    """scipy.sparse, factored: activation per presynaptic neuron, two SpMVs per step."""
+    n = g.n_neurons
+    G = sp.csr_matrix((g.syn["g_max"], (g.post, g.pre)), shape=(n, n))
+    GE = sp.csr_matrix((g.syn["g_max"] * g.syn["E_syn"], (g.post, g.pre)), shape=(n, n))
+    nb = g.neurons
+    V = nb["V0"].copy()
+
+    def step() -> None:
+        nonlocal V
+        a = np.clip((V - nb["E_r"]) / nb["R"], 0, 1)
+        Gt = nb["G_m"] + G @ a
+        It = nb["G_m"] * nb["E_r"] + GE @ a + nb["I_bias"]
+        Vinf = It / Gt
+        V = Vinf + (V - Vinf) * np.exp(-Gt * DT / nb["C"])
+
+    return step
+
+
+def bench_py(step, steps: int) -> float:
+    step()
+
+    def loop() -> None:
+        for _ in range(steps):
+            step()
+
+    return steps / best_of(loop)
+
+
+def bench_call_overhead() -> tuple[float, float]:
+    """Seconds per Simulator.advance(1) call and per raw kernel step, 10-neuron network."""
+    g = random_graph(10, 3)
+    net = compile_graph(g)
+    sim = sns.Simulator(net, DT)
+    sim.advance(1)
+    n = 50_000
+
+    def calls() -> None:
+        for _ in range(n):
+            sim.advance(1)
+
+    per_call = best_of(calls) / n
+    per_step = best_of(lambda: sim.advance(n)) / n
+    return per_call, per_step
+
+
+def bench_compile_from_file(n: int = 10_000, k: int = 100) -> tuple[float, float, int]:
+    """Wall time to load+validate+flatten+compile a YAML network whose 1e6 synapses are in a .npy."""
+    g = random_graph(n, k, seed=3)
+    with tempfile.TemporaryDirectory() as d:
+        pairs = np.column_stack([g.pre, g.post]).astype(np.int32)
+        np.save(Path(d) / "pairs.npy", pairs)
+        (Path(d) / "big.yaml").write_text(f"""version: 1
+neuron_types:
+  nrn: {{C: "5 nF", G_m: "1 uS", E_r: "-60 mV"}}
+synapse_types:
+  inh: {{dE: "-40 mV", g_max: "0.005 uS"}}
+neurons:
+  pop: {{type: nrn, count: {n}}}
+synapses:
+  - {{from: pop, to: pop, type: inh, pattern: {{file: pairs.npy}}}}
+""")
+        t0 = time.perf_counter()
+        graph = sns.load_graph(Path(d) / "big.yaml")
+        t1 = time.perf_counter()
+        net = compile_graph(graph)
+        t2 = time.perf_counter()
+        net.save(Path(d) / "big.snsc")
+        t3 = time.perf_counter()
+        sns.CompiledNetwork.load(Path(d) / "big.snsc")
+        t4 = time.perf_counter()
+        print(
+            f"    load+flatten {t1 - t0:.3f} s, compile {t2 - t1:.3f} s, save {t3 - t2:.3f} s, "
+            f"reload {t4 - t3:.3f} s"
+        )
+        return t2 - t0, t4 - t3, net.n_synapses
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--sizes", default="100,1000,10000,100000")
+    ap.add_argument("--fan-in", type=int, default=100)
+    ap.add_argument("--quick", action="store_true", help="fewer steps (for CI smoke runs)")
+    args = ap.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",")]
+    print(f"kernel benchmark: {args.fan_in} synapses per neuron, dt = {DT} ms, float64, 1 thread")
+    print(
+        f"{'N':>8} {'synapses':>10} {'ours steps/s':>13} {'Gsyn/s':>7} {'dense np':>10} {'ratio':>7} "
+        f"{'scipy':>9} {'ratio':>6}"
+    )
+    for n in sizes:
+        g = random_graph(n, args.fan_in)
+        S = g.n_synapses
+        budget = 2e8 if not args.quick else 2e7
+        steps = int(max(5, min(20000, budget / max(S, 1))))
+        ours = bench_ours(g, steps)
+        dense = None
+        if n <= 3000:
+            dense = bench_py(dense_step_factory(g), max(3, min(steps // 10, 2000)))
+        sci = bench_py(scipy_step_factory(g), max(3, steps // 5))
+        dtxt = f"{dense:10.1f} {ours / dense:6.1f}x" if dense else f"{'(N×N too big)':>17}"
+        print(f"{n:>8} {S:>10} {ours:13.1f} {ours * S / 1e9:7.3f} {dtxt} {sci:9.1f} {ours / sci:5.1f}x")
+    per_call, per_step = bench_call_overhead()
+    print(
+        f"one step() call on a 10-neuron network: {per_call * 1e6:.2f} µs per call "
+        f"({per_step * 1e6:.3f} µs of that is the step itself inside one many-step call)"
+    )
+    total, reload, S = bench_compile_from_file()
+    print(
+        f"compile a {S:.0e}-synapse network from its YAML + .npy file: {total:.2f} s "
+        f"(reload of the compiled file {reload:.2f} s; SNS-Toolbox reported 102 s for 1e4 synapses)"
+    )
+
+
+if __name__ == "__main__":
+    main()
