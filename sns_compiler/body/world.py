@@ -96,6 +96,12 @@ class BodyWorld:
                                      forces=[0.0] * self.n, physicsClientId=c)
         self.foot_link = {f: self.link_index[link] for f, link in feet.items()}
         self.foot_radius = radius
+        # a tarsus fixed to its parent link is constrained through that parent (see stick)
+        self._carrier: dict[str, int] = {}
+        for f, link in feet.items():
+            pj = m.parent_joint(link)
+            if pj is not None and pj.type == "fixed":
+                self._carrier[f] = self.link_index[pj.parent]
         self.constraints: dict[str, int | None] = {f: None for f in self.foot_names}
         self.q = np.zeros(self.n)
         self.qd = np.zeros(self.n)
@@ -169,10 +175,20 @@ class BodyWorld:
         """Glue a tarsus to the ground where it is (a ball joint to the world)."""
         if self.constraints[foot] is not None:
             return
+        c = self.client
         pos = self.foot_position(foot)
-        cid = pb.createConstraint(self.body, self.foot_link[foot], -1, -1, pb.JOINT_POINT2POINT,
-                                  [0, 0, 0], [0, 0, 0], pos.tolist(),
-                                  physicsClientId=self.client)
+        link, local = self.foot_link[foot], [0.0, 0.0, 0.0]
+        carrier = self._carrier.get(foot)
+        if carrier is not None:
+            # constrain the rigid carrier (tibia) at the tarsus centre: far cheaper for the
+            # solver than constraining the 1 mg tarsus link, and the same point
+            st = pb.getLinkState(self.body, carrier, computeForwardKinematics=1,
+                                 physicsClientId=c)
+            inv = pb.invertTransform(st[0], st[1])
+            local = list(pb.multiplyTransforms(inv[0], inv[1], pos.tolist(), [0, 0, 0, 1])[0])
+            link = carrier
+        cid = pb.createConstraint(self.body, link, -1, -1, pb.JOINT_POINT2POINT,
+                                  [0, 0, 0], local, pos.tolist(), physicsClientId=c)
         pb.changeConstraint(cid, maxForce=self.settings.foot_max_force,
                             physicsClientId=self.client)
         self.constraints[foot] = cid
