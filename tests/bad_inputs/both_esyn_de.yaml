@@ -1,0 +1,8 @@
+version: 1
+synapse_types:
+  exc: {E_syn: "0 mV", dE: "60 mV", g_max: "0.1 uS"}
+neurons:
+  a: {}
+  b: {}
+synapses:
+  - {from: a, to: b, type: exc}

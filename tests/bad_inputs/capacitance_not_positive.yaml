@@ -1,0 +1,3 @@
+version: 1
+neurons:
+  a: {C: "0 nF"}

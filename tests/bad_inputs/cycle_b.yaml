@@ -1,0 +1,3 @@
+version: 1
+imports:
+  - cycle_a.yaml

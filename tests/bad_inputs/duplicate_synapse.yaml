@@ -1,0 +1,9 @@
+version: 1
+synapse_types:
+  exc: {dE: "100 mV", g_max: "0.1 uS"}
+neurons:
+  a: {}
+  b: {}
+synapses:
+  - {from: a, to: b, type: exc}
+  - {from: a, to: b, type: exc}

@@ -1,0 +1,5 @@
+version: 1
+imports:
+  lib: _alias_lib.yaml
+neurons:
+  a: {type: lib.nrn}

@@ -1,0 +1,3 @@
+version: 1
+imports:
+  - no_such_file.yaml

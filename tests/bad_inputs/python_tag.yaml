@@ -1,0 +1,2 @@
+version: 1
+doc: !!python/object:os.system "echo hi"

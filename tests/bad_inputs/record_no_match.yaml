@@ -1,0 +1,4 @@
+version: 1
+neurons:
+  alpha: {}
+record: ["alhpa"]

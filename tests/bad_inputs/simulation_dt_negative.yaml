@@ -1,0 +1,2 @@
+version: 1
+simulation: {dt: "-1 ms"}

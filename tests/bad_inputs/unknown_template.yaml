@@ -1,0 +1,7 @@
+version: 1
+templates:
+  relay:
+    neurons:
+      n: {}
+instances:
+  r: {template: rely}

@@ -1,0 +1,3 @@
+version: 1
+neurons:
+  a: {C: "5 nFF"}

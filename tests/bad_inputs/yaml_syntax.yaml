@@ -1,0 +1,4 @@
+version: 1
+neurons:
+  a: {type: nrn
+  b: {}
