@@ -390,3 +390,21 @@ def parse_urdf(text: str, file: str = "<urdf>") -> URDFModel:
     model = URDFModel(robot.attrib.get("name", ""), file, links, joints, roots[0])
     model.link_frames()  # checks connectivity
     return model
+
+
+def dof_count(model: URDFModel, foot_suffix: str = "_tarsus") -> dict[str, int]:
+    """Degrees of freedom counted as the SimRoach2 paper does (§2.3), and as simulated.
+
+    The paper: (5 + 3) DOF per leg × 6 + 6 for the body = 54, 30 actuated. Here each tarsus is
+    fixed to its tibia in the multibody (36 DOF: 6 base + 30 hinges) and its 3-DOF ball joint
+    exists as the point-to-point constraint that sticks it to the ground in stance; in swing the
+    massless-like 1 mg tarsus has no dynamics of its own. ``paper_total`` counts the balls.
+    """
+    hinges = sum(1 for j in model.joints.values() if j.type in ("revolute", "continuous",
+                                                                "prismatic"))
+    spherical = sum(1 for j in model.joints.values() if j.type == "spherical")
+    feet = sum(1 for n in model.links if n.endswith(foot_suffix))
+    balls = 3 * feet if spherical == 0 else 3 * spherical
+    multibody = 6 + hinges + 3 * spherical
+    return {"base": 6, "actuated": hinges, "tarsus_ball": balls, "multibody": multibody,
+            "paper_total": 6 + hinges + balls}
