@@ -150,6 +150,12 @@ CASES = [
         bug="a template that instantiates itself is reported at 1:1 (the file) instead of at the "
         "instance that closes the cycle",
     ),
+    case(
+        "bad_param_default.yaml",
+        D(3, 10, "missing operator before '0mV'", "a quantity"),
+        bug="a syntax error in a parameter default escapes as a raw ExprError from names_in() in "
+        "Elaborator.param_env (Python traceback)",
+    ),
     # --- rules ------------------------------------------------------------------------------
     case(
         "rule_impossible.yaml",

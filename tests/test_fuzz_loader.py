@@ -13,6 +13,7 @@ from __future__ import annotations
 import itertools
 import re
 import shutil
+import traceback
 from pathlib import Path
 
 import pytest
@@ -23,6 +24,7 @@ from hypothesis import strategies as st
 from sns_compiler.compiler import compile_graph
 from sns_compiler.elaborate import elaborate
 from sns_compiler.errors import SNSError
+from sns_compiler.expr import ExprError
 from sns_compiler.simulator import Simulator
 
 EXAMPLES = Path(__file__).parent.parent / "networks" / "examples"
@@ -233,14 +235,20 @@ _counter = itertools.count()
 
 #: Compiler bugs the fuzzer found, tolerated here so that it keeps looking for new ones; each one
 #: has a strict-xfail reproduction below. Remove an entry when its bug is fixed.
-KNOWN_BUGS: list[tuple[type[BaseException], str]] = [
+KNOWN_BUGS: list[tuple[type[BaseException], str, str]] = [
     # control characters (e.g. U+001F) reach PyYAML's Reader outside parse_yaml's try block
-    (yaml.reader.ReaderError, r"special characters are not allowed"),
+    (yaml.reader.ReaderError, r"special characters are not allowed", ""),
+    # a syntax error in a parameter default escapes from names_in() in Elaborator.param_env
+    (ExprError, r"", "names_in"),
 ]
 
 
 def _known_bug(exc: BaseException) -> bool:
-    return any(isinstance(exc, t) and re.search(rx, str(exc)) for t, rx in KNOWN_BUGS)
+    frames = {f.name for f in traceback.extract_tb(exc.__traceback__)}
+    return any(
+        isinstance(exc, t) and re.search(rx, str(exc)) and (not fn or fn in frames)
+        for t, rx, fn in KNOWN_BUGS
+    )
 
 
 @settings(

@@ -1,0 +1,3 @@
+version: 1
+params:
+  R: "20 0mV"
