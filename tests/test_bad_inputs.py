@@ -208,6 +208,12 @@ CASES = [
         D(7, 45, "'qq'", "a slope"),
         bug="an unknown unit in a stimulus 'slope' points at the opening quote, not at the unit",
     ),
+    case(
+        "stimulus_csv_missing.yaml",
+        D(7, 37, "nope.csv", "a CSV file"),
+        bug="a csv stimulus whose file does not exist passes 'sns validate' (and 'sns run' silently "
+        "succeeds): the missing file is never reported",
+    ),
     # --- several errors at once -------------------------------------------------------------
     case(
         "multi_validation.yaml",
@@ -376,3 +382,18 @@ def test_doc_example_validates(line: int, text: str, tmp_path: Path) -> None:
         elaborate(str(f))
     except SNSError as exc:
         pytest.fail(f"docs/language.md line {line}: example does not validate:\n{exc}")
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="a --stim value of the wrong dimension gets the expected part 'keys value, start, ...' "
+    "instead of 'a number or a current'",
+)
+def test_cli_stim_wrong_dimension(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    f = tmp_path / "net.yaml"
+    f.write_text("version: 1\nneurons:\n  a: {}\ninputs:\n  drive: {targets: [a]}\n")
+    out = str(tmp_path / "o.npz")
+    assert main(["run", str(f), "--duration", "1ms", "--out", out, "--stim", "drive:step:value=2mV"]) == 2
+    _, err = capsys.readouterr()
+    assert "--stim:1:" in err and "Traceback" not in err
+    assert "expected a number" in err or "expected a current" in err, err

@@ -1,0 +1,7 @@
+version: 1
+neurons:
+  a: {}
+inputs:
+  drive: {targets: [a]}
+stimuli:
+  - {input: drive, kind: csv, file: nope.csv}
