@@ -57,7 +57,9 @@ __all__ = [
     "HarnessAssertionError",
     "Loop",
     "Result",
+    "ParamInfo",
     "crossings",
+    "template_params",
     "quantity",
 ]
 
@@ -143,6 +145,57 @@ def _stimuli(drive: Mapping[str, Any] | None, channels: list[str]) -> list[dict[
     return out
 
 
+@dataclass
+class ParamInfo:
+    """A template parameter as declared: name, default text, canonical unit, bounds, doc."""
+
+    name: str
+    default: str | None
+    unit: str
+    dim: str
+    min: str | None = None
+    max: str | None = None
+    doc: str = ""
+
+
+def template_params(library: str | Path, name: str) -> list[ParamInfo]:
+    """The declared parameters of template ``name`` in ``library`` (its own file's templates)."""
+    from .loader import Loader
+    from .models import ParamSpec
+    from .units import DIMENSIONS, canonical_unit, dim_name
+
+    src = Loader().load(library)
+    tpl = src.model.templates.get(name)
+    if tpl is None:
+        raise KeyError(f"no template '{name}' in {library}; have: {', '.join(src.model.templates)}")
+    out = []
+    for pname, spec in tpl.params.items():
+        if not isinstance(spec, ParamSpec):
+            spec = ParamSpec(default=spec)
+        default = None if spec.default is None else str(spec.default)
+        dim = DIMENSIONS["dimensionless"]
+        if spec.dim:
+            dim = DIMENSIONS[spec.dim]
+        elif default is not None:
+            try:
+                dim = parse_quantity(default).dim
+            except ValueError:
+                pass
+        unit = canonical_unit(dim) if dim != DIMENSIONS["dimensionless"] else ""
+        out.append(
+            ParamInfo(
+                pname,
+                default,
+                "" if unit == "1" else unit,
+                dim_name(dim),
+                None if spec.min is None else str(spec.min),
+                None if spec.max is None else str(spec.max),
+                spec.doc or "",
+            )
+        )
+    return out
+
+
 def crossings(t: np.ndarray, x: np.ndarray, level: float, direction: str = "up") -> np.ndarray:
     """Times (linearly interpolated) at which ``x`` crosses ``level`` upwards/downwards/both."""
     x = np.asarray(x, dtype=float)
@@ -223,7 +276,11 @@ class Harness:
         lib = Path(library).resolve()
         if not lib.is_file():
             raise FileNotFoundError(f"library file not found: {library}")
-        inst_params = {k: (v if isinstance(v, str) else repr(float(v))) for k, v in (params or {}).items()}
+        units = {p.name: p.unit for p in template_params(lib, name)}
+        inst_params = {
+            k: (v if isinstance(v, str) else f"{float(v)!r} {units.get(k, '')}".strip())
+            for k, v in (params or {}).items()
+        }
         base = {
             "version": 1,
             "imports": {"lib": str(lib)},
