@@ -58,11 +58,11 @@ JOINT_LINK_MASS_MG = 0.5
 LEGS = {
     # pos: thc_x, splay, coxa, troch, femur, tibia, coxa_mg, troch_mg, femur_mg, tibia_mg,
     #      coxa_angle, femur_angle
-    "1": dict(thc_x=0.80, splay=40.0, coxa=0.45, troch=0.0, femur=0.55, tibia=0.60,
+    "1": dict(thc_x=0.55, splay=40.0, coxa=0.45, troch=0.0, femur=0.55, tibia=0.60,
               m_coxa=10.5, m_troch=0.0, m_femur=11.5, m_tibia=8.0, a_coxa=70.0, a_femur=10.0),
-    "2": dict(thc_x=0.10, splay=95.0, coxa=0.45, troch=0.10, femur=0.60, tibia=0.85,
+    "2": dict(thc_x=-0.15, splay=95.0, coxa=0.45, troch=0.10, femur=0.60, tibia=0.85,
               m_coxa=17.5, m_troch=2.5, m_femur=16.5, m_tibia=13.5, a_coxa=70.0, a_femur=0.0),
-    "3": dict(thc_x=-0.50, splay=140.0, coxa=0.50, troch=0.10, femur=1.00, tibia=1.40,
+    "3": dict(thc_x=-0.75, splay=140.0, coxa=0.50, troch=0.10, femur=1.00, tibia=1.40,
               m_coxa=24.5, m_troch=3.5, m_femur=23.0, m_tibia=19.0, a_coxa=70.0, a_femur=-10.0),
 }
 SEGMENT_RADIUS = {"coxa": 0.12, "trochanter": 0.06, "femur": 0.06, "tibia": 0.04}

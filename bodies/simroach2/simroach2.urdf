@@ -42,7 +42,7 @@
   <joint name="L1_ThC2" type="revolute">
     <parent link="thorax"/>
     <child link="L1_thc_a"/>
-    <origin xyz="0.8 0.35 -0.05" rpy="0 0 0"/>
+    <origin xyz="0.55 0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="0.6427876096865394 -0.7660444431189781 0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -153,7 +153,7 @@
   <joint name="L2_ThC2" type="revolute">
     <parent link="thorax"/>
     <child link="L2_thc_a"/>
-    <origin xyz="0.1 0.35 -0.05" rpy="0 0 0"/>
+    <origin xyz="-0.15 0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="0.9961946980917455 0.08715574274765824 -0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -269,7 +269,7 @@
   <joint name="L3_ThC2" type="revolute">
     <parent link="thorax"/>
     <child link="L3_thc_a"/>
-    <origin xyz="-0.5 0.35 -0.05" rpy="0 0 0"/>
+    <origin xyz="-0.75 0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="0.6427876096865395 0.7660444431189779 -0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -385,7 +385,7 @@
   <joint name="R1_ThC2" type="revolute">
     <parent link="thorax"/>
     <child link="R1_thc_a"/>
-    <origin xyz="0.8 -0.35 -0.05" rpy="0 0 0"/>
+    <origin xyz="0.55 -0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="-0.6427876096865394 -0.7660444431189781 0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -496,7 +496,7 @@
   <joint name="R2_ThC2" type="revolute">
     <parent link="thorax"/>
     <child link="R2_thc_a"/>
-    <origin xyz="0.1 -0.35 -0.05" rpy="0 0 0"/>
+    <origin xyz="-0.15 -0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="-0.9961946980917455 0.08715574274765824 0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -612,7 +612,7 @@
   <joint name="R3_ThC2" type="revolute">
     <parent link="thorax"/>
     <child link="R3_thc_a"/>
-    <origin xyz="-0.5 -0.35 -0.05" rpy="0 0 0"/>
+    <origin xyz="-0.75 -0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="-0.6427876096865395 0.7660444431189779 0.0"/>
     <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
     <dynamics damping="0" friction="0"/>

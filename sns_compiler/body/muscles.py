@@ -202,7 +202,7 @@ class MuscleSet:
             setattr(self, f, np.ascontiguousarray(params[f], dtype=np.float64).reshape(n))
         self.T = np.zeros(n)
         self.tension = np.zeros(n)
-        self.length = np.zeros(n)
+        self.length = self.L_rest.copy()
         self.speed = np.zeros(n)
         self.dldq = np.zeros(n)
         self.activation = np.zeros(n)

@@ -199,6 +199,19 @@ class BodyWorld:
             pb.removeConstraint(cid, physicsClientId=self.client)
             self.constraints[foot] = None
 
+    def hold_link(self, link: str) -> int:
+        """Fix a link to the world where it is (a rig: e.g. hold a joint's child link while
+        the base is fixed, for isometric tests). Returns the constraint id."""
+        c = self.client
+        li = self.link_index[link]
+        if li == -1:
+            p, o = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        else:
+            st = pb.getLinkState(self.body, li, computeForwardKinematics=1, physicsClientId=c)
+            p, o = st[0], st[1]
+        return pb.createConstraint(self.body, li, -1, -1, pb.JOINT_FIXED, [0, 0, 0],
+                                   [0, 0, 0], p, [0, 0, 0, 1], o, physicsClientId=c)
+
     def is_stuck(self, foot: str) -> bool:
         return self.constraints[foot] is not None
 

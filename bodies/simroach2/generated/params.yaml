@@ -5,13 +5,13 @@ generated_by: bodies/simroach2/estimate_params.py
 joints:
   L1_ThC2:
     flexor:
-      parent_point: ["0.584046 cm", "0.168793 cm", "-0.152606 cm"]
+      parent_point: ["0.334046 cm", "0.168793 cm", "-0.152606 cm"]
       child_point: ["0.0157202 cm", "0.0131908 cm", "-0.0563816 cm"]
       T_max: "0.609005 N"
       l_width: "0.100961 cm"
       y_off: "-0.0109537 N"
     extensor:
-      parent_point: ["1.01595 cm", "0.531207 cm", "0.052606 cm"]
+      parent_point: ["0.765954 cm", "0.531207 cm", "0.052606 cm"]
       child_point: ["0.0157202 cm", "0.0131908 cm", "-0.0563816 cm"]
       T_max: "0.609005 N"
       l_width: "0.100961 cm"
@@ -90,13 +90,13 @@ joints:
       x_rest: "0.305941 cm"
   L2_ThC2:
     flexor:
-      parent_point: ["0.12457 cm", "0.069165 cm", "-0.152606 cm"]
+      parent_point: ["-0.12543 cm", "0.069165 cm", "-0.152606 cm"]
       child_point: ["-0.00178854 cm", "0.0204431 cm", "-0.0563816 cm"]
       T_max: "0.988208 N"
       l_width: "0.100961 cm"
       y_off: "-0.0177741 N"
     extensor:
-      parent_point: ["0.0754301 cm", "0.630835 cm", "0.052606 cm"]
+      parent_point: ["-0.17457 cm", "0.630835 cm", "0.052606 cm"]
       child_point: ["-0.00178854 cm", "0.0204431 cm", "-0.0563816 cm"]
       T_max: "0.988208 N"
       l_width: "0.100961 cm"
@@ -175,13 +175,13 @@ joints:
       x_rest: "0.305941 cm"
   L3_ThC2:
     flexor:
-      parent_point: ["-0.284046 cm", "0.168793 cm", "-0.152606 cm"]
+      parent_point: ["-0.534046 cm", "0.168793 cm", "-0.152606 cm"]
       child_point: ["-0.0157202 cm", "0.0131908 cm", "-0.0563816 cm"]
       T_max: "1.72553 N"
       l_width: "0.100961 cm"
       y_off: "-0.0310358 N"
     extensor:
-      parent_point: ["-0.715954 cm", "0.531207 cm", "0.052606 cm"]
+      parent_point: ["-0.965954 cm", "0.531207 cm", "0.052606 cm"]
       child_point: ["-0.0157202 cm", "0.0131908 cm", "-0.0563816 cm"]
       T_max: "1.72553 N"
       l_width: "0.100961 cm"
@@ -260,13 +260,13 @@ joints:
       x_rest: "0.305941 cm"
   R1_ThC2:
     flexor:
-      parent_point: ["0.584046 cm", "-0.168793 cm", "-0.152606 cm"]
+      parent_point: ["0.334046 cm", "-0.168793 cm", "-0.152606 cm"]
       child_point: ["0.0157202 cm", "-0.0131908 cm", "-0.0563816 cm"]
       T_max: "0.609005 N"
       l_width: "0.100961 cm"
       y_off: "-0.0109537 N"
     extensor:
-      parent_point: ["1.01595 cm", "-0.531207 cm", "0.052606 cm"]
+      parent_point: ["0.765954 cm", "-0.531207 cm", "0.052606 cm"]
       child_point: ["0.0157202 cm", "-0.0131908 cm", "-0.0563816 cm"]
       T_max: "0.609005 N"
       l_width: "0.100961 cm"
@@ -345,13 +345,13 @@ joints:
       x_rest: "0.305941 cm"
   R2_ThC2:
     flexor:
-      parent_point: ["0.12457 cm", "-0.069165 cm", "-0.152606 cm"]
+      parent_point: ["-0.12543 cm", "-0.069165 cm", "-0.152606 cm"]
       child_point: ["-0.00178854 cm", "-0.0204431 cm", "-0.0563816 cm"]
       T_max: "0.988208 N"
       l_width: "0.100961 cm"
       y_off: "-0.0177741 N"
     extensor:
-      parent_point: ["0.0754301 cm", "-0.630835 cm", "0.052606 cm"]
+      parent_point: ["-0.17457 cm", "-0.630835 cm", "0.052606 cm"]
       child_point: ["-0.00178854 cm", "-0.0204431 cm", "-0.0563816 cm"]
       T_max: "0.988208 N"
       l_width: "0.100961 cm"
@@ -430,13 +430,13 @@ joints:
       x_rest: "0.305941 cm"
   R3_ThC2:
     flexor:
-      parent_point: ["-0.284046 cm", "-0.168793 cm", "-0.152606 cm"]
+      parent_point: ["-0.534046 cm", "-0.168793 cm", "-0.152606 cm"]
       child_point: ["-0.0157202 cm", "-0.0131908 cm", "-0.0563816 cm"]
       T_max: "1.72553 N"
       l_width: "0.100961 cm"
       y_off: "-0.0310358 N"
     extensor:
-      parent_point: ["-0.715954 cm", "-0.531207 cm", "0.052606 cm"]
+      parent_point: ["-0.965954 cm", "-0.531207 cm", "0.052606 cm"]
       child_point: ["-0.0157202 cm", "-0.0131908 cm", "-0.0563816 cm"]
       T_max: "1.72553 N"
       l_width: "0.100961 cm"
