@@ -90,7 +90,6 @@ def test_axes_and_limits(model):
             assert np.linalg.norm(j.axis) == pytest.approx(1.0, abs=1e-15)
             assert j.lower < 0 < j.upper
     # ThC1 is vertical; positive = protraction: the left front foot moves forward (+x)
-    _, names = None, model.movable_joints
     q = {"L1_ThC1": 0.1}
     assert model.point("L1_tarsus", q=q)[0] > model.point("L1_tarsus")[0]
     q = {"R1_ThC1": 0.1}
