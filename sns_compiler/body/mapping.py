@@ -378,6 +378,19 @@ def load_mapping(path: str | Path) -> Mapping:
     passive: dict[str, dict[str, float]] = {}
     neuron_locs: dict[str, Loc] = {}
     defaults = mf.muscle_defaults
+    default_vals: dict[str, float | None] = {}
+    for f in HILL:
+        dv = getattr(defaults, f)
+        if dv is None:
+            default_vals[f] = None
+            continue
+        try:
+            default_vals[f] = _to_body(_quantity(dv, HILL_DIM[f], marks.loc(("muscle_defaults",
+                                                                             f)), f), HILL_DIM[f])
+        except SNSError as exc:
+            err.extend(exc)
+            default_vals[f] = math.nan
+    nowhere: dict[str, list[str]] = {}
     for j in actuated:
         gj = gen_joints[j]
         mj = mf.joints.get(j, MapJoint())
@@ -386,7 +399,7 @@ def load_mapping(path: str | Path) -> Mapping:
             mm: MapMuscle = getattr(mj, role)
             params: dict[str, float] = {}
             for f in HILL:
-                gv, mv, dv = getattr(gm, f), getattr(mm, f), getattr(defaults, f)
+                gv, mv = getattr(gm, f), getattr(mm, f)
                 if gv is not None and mv is not None:
                     g_loc = gmarks.loc(("joints", j, role, f))
                     err.add(marks.loc(("joints", j, role, f), key=True),
@@ -398,15 +411,13 @@ def load_mapping(path: str | Path) -> Mapping:
                     text, loc = gv, gmarks.loc(("joints", j, role, f))
                 elif mv is not None:
                     text, loc = mv, marks.loc(("joints", j, role, f))
-                elif dv is not None:
-                    text, loc = dv, marks.loc(("muscle_defaults", f))
+                elif default_vals[f] is not None:
+                    params[f] = default_vals[f]
+                    continue
                 elif f == "rest_length":
                     continue
                 else:
-                    err.add(marks.loc(("joints", j, role)) if j in mf.joints else
-                            marks.loc(("muscle_defaults",)),
-                            f"Hill parameter '{f}' of {j}.{role} is given nowhere",
-                            f"'{f}' in muscle_defaults, the joint's entry or the generated file")
+                    nowhere.setdefault(f, []).append(f"{j}.{role}")
                     continue
                 try:
                     params[f] = _to_body(_quantity(text, HILL_DIM[f], loc, f), HILL_DIM[f])
@@ -445,6 +456,11 @@ def load_mapping(path: str | Path) -> Mapping:
             except SNSError as exc:
                 err.extend(exc)
         passive[j] = pv
+    for f, names in nowhere.items():
+        err.add(marks.loc(("muscle_defaults",)) if "muscle_defaults" in data else marks.loc(()),
+                f"Hill parameter '{f}' is given nowhere for {len(names)} muscle(s) "
+                f"({', '.join(names[:3])}{' ...' if len(names) > 3 else ''})",
+                f"'{f}' in muscle_defaults, the muscle's entry or the generated file")
     err.raise_if_any()
 
     # feet

@@ -1,0 +1,137 @@
+"""The mapping file: loading, unit conversion, imports, and positioned errors."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from sns_compiler.body.mapping import load_mapping
+from sns_compiler.errors import SNSError
+
+ROOT = Path(__file__).resolve().parents[2]
+MAPPING = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
+BAD = Path(__file__).resolve().parent / "bad_mappings"
+URDF = ROOT / "bodies" / "simroach2" / "simroach2.urdf"
+PARAMS = ROOT / "bodies" / "simroach2" / "generated" / "params.yaml"
+
+
+@pytest.fixture(scope="module")
+def mapping():
+    return load_mapping(MAPPING)
+
+
+def test_simroach2_mapping(mapping):
+    assert len(mapping.joints) == 30 and len(mapping.muscles) == 60
+    assert mapping.dt_physics == pytest.approx(1e-4)  # s
+    assert mapping.dt_neural == pytest.approx(0.05)  # ms
+    assert mapping.substeps == 2
+    assert mapping.foot_max_force == pytest.approx(2000.0)  # 0.02 N in dyn
+    assert mapping.gravity == pytest.approx(981.0)
+    m = mapping.muscles[0]
+    assert m.params["k_se"] == pytest.approx(4.5e4)  # 45 N/m in dyn/cm
+    assert m.params["k_pe"] == pytest.approx(1.124e4)
+    assert m.params["b"] == pytest.approx(100.0)  # 0.1 N*s/m in dyn*s/cm
+    assert m.params["S_m"] == pytest.approx(0.4) and m.params["x_off"] == pytest.approx(-50)
+    assert {f.name for f in mapping.feet} == {"L1", "L2", "L3", "R1", "R2", "R3"}
+    kinds = [s.kind for s in mapping.sensors]
+    assert kinds.count("joint_angle") == 30 and kinds.count("load") == 6
+    assert kinds.count("contact") == 6
+
+
+def test_angle_range_maps_to_0_R(mapping):
+    s = next(s for s in mapping.sensors if s.target == "L1_ThC2")
+    # range [-0.6, 0.6] rad -> 0..20 nA: A = 20/1.2 nA/rad, B = -A·(-0.6)
+    assert s.A == pytest.approx(20 / 1.2) and s.B == pytest.approx(10.0)
+    assert s.A * s.lo + s.B == pytest.approx(0.0) and s.A * s.hi + s.B == pytest.approx(20.0)
+
+
+def test_load_gain_units(mapping):
+    s = next(s for s in mapping.sensors if s.kind == "load")
+    assert s.A == pytest.approx(0.01)  # 1 nA/mN = 0.01 nA/dyn
+
+
+def test_passive_from_generated_file(mapping):
+    p = mapping.passive["L1_ThC2"]
+    assert p["k_pass"] > 0 and p["c_pass"] > 0 and p["x_rest"] > 0
+    # x_rest is the flexor's rest length (shared attachments)
+    ms = mapping.muscle_set()
+    i = [k for k, n in enumerate(ms.names) if n == "L1_ThC2.flexor"][0]
+    assert ms.L_rest[i] == pytest.approx(p["x_rest"], rel=1e-5)
+
+
+def _write(tmp_path, text):
+    f = tmp_path / "m.yaml"
+    f.write_text(f"body: {URDF}\nimport: {PARAMS}\n" + text, encoding="utf-8")
+    return f
+
+
+def test_muscle_entry_overrides_a_default(tmp_path):
+    f = _write(tmp_path, 'timestep: {physics: "0.2 ms", neural: "0.2 ms"}\n'
+               'muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m", '
+               'S_m: "0.4 /mV", x_off: "-50 mV"}\n'
+               'joints:\n  L1_CTr:\n    flexor: {motor_neuron: x, b: "0.2 N*s/m"}\n')
+    m = load_mapping(f)
+    mu = {x.name: x for x in m.muscles}
+    assert mu["L1_CTr.flexor"].params["b"] == pytest.approx(200.0)
+    assert mu["L1_CTr.extensor"].params["b"] == pytest.approx(100.0)
+    assert mu["L1_CTr.flexor"].motor_neuron == "x"
+    assert m.substeps == 1
+
+
+def test_missing_import_and_body(tmp_path):
+    f = tmp_path / "m.yaml"
+    f.write_text('body: nowhere.urdf\ntimestep: {physics: "0.1 ms", neural: "0.1 ms"}\n')
+    with pytest.raises(SNSError) as ei:
+        load_mapping(f)
+    d = ei.value.diagnostics[0]
+    assert (d.loc.line, d.loc.col) == (1, 7) and "not found" in d.message
+
+
+CASES = [
+    # file, line, col, text in the message
+    ("unknown_key.yaml", 6, 3, "unknown key 'nueral' (did you mean 'neural'?)"),
+    ("bad_unit.yaml", 6, 9, "expected a stiffness such as '45 N/m', found force '45 N'"),
+    ("not_divisor.yaml", 6, 11, "does not divide the physics step"),
+    ("unknown_joint.yaml", 7, 3, "unknown actuated joint 'L2_CTR' (did you mean 'L2_CTr'?)"),
+    ("computed_override.yaml", 10, 7, "'T_max' of L1_ThC2.flexor is a computed parameter"),
+    ("sensor_two_kinds.yaml", 10, 5, "has 2 of joint_angle, load, contact"),
+    ("unknown_foot.yaml", 9, 23, "unknown foot 'L4'"),
+    ("missing_hill.yaml", 5, 18, "Hill parameter 'k_se' is given nowhere for 60 muscle(s)"),
+    ("load_gain_dim.yaml", 9, 33, "is not a current per force"),
+]
+
+
+@pytest.mark.parametrize("name,line,col,text", CASES)
+def test_bad_mapping(name, line, col, text):
+    path = BAD / name
+    with pytest.raises(SNSError) as ei:
+        load_mapping(path)
+    diags = [d for d in ei.value.diagnostics if text in d.message]
+    assert diags, str(ei.value)
+    d = diags[0]
+    assert Path(d.loc.file).name == name
+    assert (d.loc.line, d.loc.col) == (line, col)
+    assert d.expected or "expected" in d.message  # found vs expected
+    # the position points at the offending text in the file
+    src = path.read_text().splitlines()[line - 1]
+    assert src[col - 1:].strip()
+
+
+def test_error_in_generated_file_points_into_it(tmp_path):
+    bad = tmp_path / "params.yaml"
+    text = PARAMS.read_text().replace('k_pass: "', 'k_pass: "x', 1)
+    bad.write_text(text)
+    f = tmp_path / "m.yaml"
+    f.write_text(f'body: {URDF}\nimport: params.yaml\n'
+                 'timestep: {physics: "0.1 ms", neural: "0.1 ms"}\n'
+                 'muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m", '
+                 'S_m: "0.4 /mV", x_off: "-50 mV"}\n')
+    with pytest.raises(SNSError) as ei:
+        load_mapping(f)
+    d = ei.value.diagnostics[0]
+    assert Path(d.loc.file).name == "params.yaml"
+    line = next(i for i, s in enumerate(text.splitlines(), 1) if 'k_pass: "x' in s)
+    assert d.loc.line == line and "k_pass" in d.message
+    assert not math.isnan(d.loc.col)
