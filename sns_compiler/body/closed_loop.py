@@ -61,27 +61,29 @@ class Binding:
             except SNSError as exc:
                 loc = mapping.neuron_locs.get(name, Loc(mapping.file))
                 d = exc.diagnostics[0]
-                raise SNSError.at(loc, d.message, d.expected or "a neuron of the network",
-                                  *d.notes) from None
+                raise SNSError.at(loc, d.message, d.expected or "a neuron of the network", *d.notes) from None
 
-        self.mn = np.array([idx(m.motor_neuron) if m.motor_neuron else -1
-                            for m in mapping.muscles], dtype=np.int64)
+        self.mn = np.array(
+            [idx(m.motor_neuron) if m.motor_neuron else -1 for m in mapping.muscles], dtype=np.int64
+        )
         self.sensor = np.array([idx(s.neuron) for s in mapping.sensors], dtype=np.int64)
-        self.foot = np.array([idx(f.neuron) if f.neuron else -1 for f in mapping.feet],
-                             dtype=np.int64)
+        self.foot = np.array([idx(f.neuron) if f.neuron else -1 for f in mapping.feet], dtype=np.int64)
 
 
 class ClosedLoop:
     """A network simulator bound to a musculoskeletal body through a mapping."""
 
-    def __init__(self, mapping: Mapping, sim: Any, fixed_base: bool = False,
-                 base_height: float | None = None):
+    def __init__(
+        self, mapping: Mapping, sim: Any, fixed_base: bool = False, base_height: float | None = None
+    ):
         self.mapping = mapping
         self.sim = sim
         if abs(sim.dt - mapping.dt_neural) > 1e-12 * mapping.dt_neural:
-            raise SNSError.at(Loc(mapping.file), f"simulator dt {sim.dt} ms differs from the "
-                              f"mapping's neural step {mapping.dt_neural} ms",
-                              "the same neural step")
+            raise SNSError.at(
+                Loc(mapping.file),
+                f"simulator dt {sim.dt} ms differs from the mapping's neural step {mapping.dt_neural} ms",
+                "the same neural step",
+            )
         self.bind = Binding(mapping, sim.net)
         self.body = mapping.build_body(fixed_base=fixed_base, base_height=base_height)
         self.world = self.body.world
@@ -94,16 +96,16 @@ class ClosedLoop:
         self._mn = self.bind.mn[self._has_mn]
         s = mapping.sensors
         self._s_kind = [x.kind for x in s]
-        self._s_target = [self.joint_pos[x.target] if x.kind == "joint_angle"
-                          else w.foot_names.index(x.target) for x in s]
+        self._s_target = [
+            self.joint_pos[x.target] if x.kind == "joint_angle" else w.foot_names.index(x.target) for x in s
+        ]
         self._s_A = np.array([x.A for x in s])
         self._s_B = np.array([x.B for x in s])
         self._s_lo = np.array([x.lo for x in s])
         self._s_hi = np.array([x.hi for x in s])
         self._s_cur = np.array([x.current for x in s])
         self._sensor_neurons = np.unique(self.bind.sensor)
-        self._need_feet = any(k != "joint_angle" for k in self._s_kind) or any(
-            f.neuron for f in mapping.feet)
+        self._need_feet = any(k != "joint_angle" for k in self._s_kind) or any(f.neuron for f in mapping.feet)
         self.loads = np.zeros(len(w.foot_names))
         self.contact = np.zeros(len(w.foot_names))
         self.touching = np.zeros(len(w.foot_names), dtype=bool)
@@ -215,8 +217,10 @@ def run_closed_loop(
         "joint_names": np.array(mp.joints),
         "muscle_names": np.array([m.name for m in mp.muscles]),
         "foot_names": np.array(w.foot_names),
-        "units": np.array("t s; base_pos cm; q rad; qd rad/s; torque dyn*cm; tension dyn; "
-                          "activation dyn; V_mn mV; foot_load dyn; foot_contact dyn"),
+        "units": np.array(
+            "t s; base_pos cm; q rad; qd rad/s; torque dyn*cm; tension dyn; "
+            "activation dyn; V_mn mV; foot_load dyn; foot_contact dyn"
+        ),
         "dt_physics": np.array(dt),
         "dt_neural_ms": np.array(mp.dt_neural),
     }
@@ -262,8 +266,11 @@ def run_closed_loop(
                 if now - last >= 2.0:
                     last = now
                     rtf = w.t / (now - t0)
-                    print(f"  t = {w.t:.3f} / {n_steps * dt:.3f} s simulated, "
-                          f"real-time factor {rtf:.3f}", file=stream, flush=True)
+                    print(
+                        f"  t = {w.t:.3f} / {n_steps * dt:.3f} s simulated, real-time factor {rtf:.3f}",
+                        file=stream,
+                        flush=True,
+                    )
     except KeyboardInterrupt:
         interrupted = True
     wall = time.perf_counter() - t0
@@ -272,17 +279,27 @@ def run_closed_loop(
     result = RunResult(data, steps, steps * dt, wall, interrupted)
     result.info = {"n_neurons": int(len(simulator.V)), "substeps": mp.substeps}
     if out is not None:
-        save_npz(out, {**data, **meta, "interrupted": np.array(interrupted),
-                       "real_time_factor": np.array(result.real_time_factor)})
+        save_npz(
+            out,
+            {
+                **data,
+                **meta,
+                "interrupted": np.array(interrupted),
+                "real_time_factor": np.array(result.real_time_factor),
+            },
+        )
         result.out = Path(out)
     if writer is not None:
         writer.close()
         result.video = Path(video)
     if progress:
         state = "interrupted after" if interrupted else "done:"
-        print(f"{state} {steps} physics steps, {result.sim_time:.3f} s simulated in "
-              f"{wall:.2f} s wall; real-time factor {result.real_time_factor:.3f}",
-              file=stream, flush=True)
+        print(
+            f"{state} {steps} physics steps, {result.sim_time:.3f} s simulated in "
+            f"{wall:.2f} s wall; real-time factor {result.real_time_factor:.3f}",
+            file=stream,
+            flush=True,
+        )
     w.close()
     return result
 
@@ -321,28 +338,56 @@ class _VideoWriter:
     def __init__(self, path, fps, size):
         exe = find_ffmpeg()
         if exe is None:
-            raise SNSError.at(None, "--video needs ffmpeg, which was not found",
-                              "ffmpeg on PATH or the imageio-ffmpeg package")
+            raise SNSError.at(
+                None,
+                "--video needs ffmpeg, which was not found",
+                "ffmpeg on PATH or the imageio-ffmpeg package",
+            )
         self.size = size
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.proc = subprocess.Popen(
-            [exe, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
-             "-s", f"{size[0]}x{size[1]}", "-r", str(fps), "-i", "-", "-an",
-             "-pix_fmt", "yuv420p", "-vcodec", "mpeg4", "-q:v", "4", str(self.path)],
-            stdin=subprocess.PIPE)
+            [
+                exe,
+                "-y",
+                "-loglevel",
+                "error",
+                "-f",
+                "rawvideo",
+                "-pix_fmt",
+                "rgb24",
+                "-s",
+                f"{size[0]}x{size[1]}",
+                "-r",
+                str(fps),
+                "-i",
+                "-",
+                "-an",
+                "-pix_fmt",
+                "yuv420p",
+                "-vcodec",
+                "mpeg4",
+                "-q:v",
+                "4",
+                str(self.path),
+            ],
+            stdin=subprocess.PIPE,
+        )
 
     def frame(self, world) -> None:
         import pybullet as pb
 
         pos, _ = world.base_pose()
         target = [float(pos[0]), float(pos[1]), 0.6]
-        view = pb.computeViewMatrixFromYawPitchRoll(target, 9.0, 45.0, -25.0, 0.0, 2,
-                                                    physicsClientId=world.client)
-        proj = pb.computeProjectionMatrixFOV(45.0, self.size[0] / self.size[1], 0.1, 100.0,
-                                             physicsClientId=world.client)
-        img = pb.getCameraImage(self.size[0], self.size[1], view, proj,
-                                renderer=pb.ER_TINY_RENDERER, physicsClientId=world.client)
+        view = pb.computeViewMatrixFromYawPitchRoll(
+            target, 9.0, 45.0, -25.0, 0.0, 2, physicsClientId=world.client
+        )
+        proj = pb.computeProjectionMatrixFOV(
+            45.0, self.size[0] / self.size[1], 0.1, 100.0, physicsClientId=world.client
+        )
+        img = pb.getCameraImage(
+            self.size[0], self.size[1], view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=world.client
+        )
         rgba = np.asarray(img[2], dtype=np.uint8).reshape(self.size[1], self.size[0], 4)
         self.proc.stdin.write(np.ascontiguousarray(rgba[:, :, :3]).tobytes())
 

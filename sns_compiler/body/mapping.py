@@ -51,8 +51,14 @@ Q = str  # a quantity string with units, e.g. "45 N/m"
 HILL = ("k_se", "k_pe", "b", "l_width", "T_max", "S_m", "x_off", "y_off", "rest_length")
 #: dimension name of each Hill parameter (sns_compiler.units) and whether it is a body quantity
 HILL_DIM = {
-    "k_se": "stiffness", "k_pe": "stiffness", "b": "damping", "l_width": "length",
-    "T_max": "force", "S_m": "per_voltage", "x_off": "voltage", "y_off": "force",
+    "k_se": "stiffness",
+    "k_pe": "stiffness",
+    "b": "damping",
+    "l_width": "length",
+    "T_max": "force",
+    "S_m": "per_voltage",
+    "x_off": "voltage",
+    "y_off": "force",
     "rest_length": "length",
 }
 NEURAL = {"voltage", "per_voltage"}
@@ -131,13 +137,17 @@ class Sensor(_Model):
     def _one_kind(self):
         kinds = [k for k in ("joint_angle", "load", "contact") if getattr(self, k) is not None]
         if len(kinds) != 1:
-            raise ValueError(f"sensor of '{self.neuron}' has {len(kinds)} of joint_angle, load, "
-                             "contact; expected exactly one")
+            raise ValueError(
+                f"sensor of '{self.neuron}' has {len(kinds)} of joint_angle, load, "
+                "contact; expected exactly one"
+            )
         kind = kinds[0]
         if kind == "joint_angle":
             if (self.gain is None) == (self.range is None):
-                raise ValueError("a joint_angle sensor needs either 'gain' (with optional "
-                                 "'offset') or 'range' with 'current'")
+                raise ValueError(
+                    "a joint_angle sensor needs either 'gain' (with optional "
+                    "'offset') or 'range' with 'current'"
+                )
             if self.range is not None and self.current is None:
                 raise ValueError("a joint_angle sensor with 'range' needs 'current'")
         elif kind == "load":
@@ -232,8 +242,7 @@ class Mapping:
         par: dict[str, list[float]] = {f: [] for f in MuscleSet.FIELDS}
         for m in self.muscles:
             J = self.model.joints[m.joint]
-            pr, cr0, ax = geometry_from_points(J.xyz, J.rot, J.axis, m.parent_point,
-                                               m.child_point)
+            pr, cr0, ax = geometry_from_points(J.xyz, J.rot, J.axis, m.parent_point, m.child_point)
             prs.append(pr)
             crs.append(cr0)
             axs.append(ax)
@@ -253,8 +262,7 @@ class Mapping:
         for j in self.joints:
             m = flex[j]
             J = self.model.joints[j]
-            pr, cr0, ax = geometry_from_points(J.xyz, J.rot, J.axis, m.parent_point,
-                                               m.child_point)
+            pr, cr0, ax = geometry_from_points(J.xyz, J.rot, J.axis, m.parent_point, m.child_point)
             p = self.passive[j]
             rows.append((idx[j], pr, cr0, ax, p["k_pass"], p["c_pass"], p["x_rest"]))
         cols = list(zip(*rows))
@@ -263,10 +271,15 @@ class Mapping:
     def world_settings(self, fixed_base: bool = False, base_height: float | None = None):
         from .world import WorldSettings
 
-        return WorldSettings(dt=self.dt_physics, solver_iterations=self.solver_iterations,
-                             friction=self.friction, gravity=self.gravity,
-                             foot_max_force=self.foot_max_force, fixed_base=fixed_base,
-                             base_height=base_height)
+        return WorldSettings(
+            dt=self.dt_physics,
+            solver_iterations=self.solver_iterations,
+            friction=self.friction,
+            gravity=self.gravity,
+            foot_max_force=self.foot_max_force,
+            fixed_base=fixed_base,
+            base_height=base_height,
+        )
 
     def build_body(self, fixed_base: bool = False, base_height: float | None = None):
         """A :class:`~sns_compiler.body.world.MusculoskeletalBody` for this mapping.
@@ -279,8 +292,9 @@ class Mapping:
         feet = {f.name: f.link for f in self.feet} or None
         world = BodyWorld(self.model, self.world_settings(fixed_base, base_height), feet=feet)
         if world.joints != self.joints:
-            raise SNSError.at(Loc(self.file), "actuated joints differ from the body's",
-                              "every revolute joint of the URDF")
+            raise SNSError.at(
+                Loc(self.file), "actuated joints differ from the body's", "every revolute joint of the URDF"
+            )
         return MusculoskeletalBody(world, self.muscle_set(), self.passive_set())
 
 
@@ -290,8 +304,7 @@ def _quantity(text: Any, dim: str, loc: Loc, what: str) -> float:
     try:
         q = parse_quantity(text, dim)
     except UnitError as exc:
-        raise SNSError.at(loc, f"'{what}': {exc.message}",
-                          f"a {dim.replace('_', ' ')} quantity") from None
+        raise SNSError.at(loc, f"'{what}': {exc.message}", f"a {dim.replace('_', ' ')} quantity") from None
     return q.value
 
 
@@ -306,17 +319,23 @@ def load_mapping(path: str | Path) -> Mapping:
     path = Path(path)
     data, marks = load_yaml(path)
     if not isinstance(data, dict):
-        raise SNSError.at(marks.loc(()), "a mapping file must be a YAML mapping",
-                          "keys body, import, timestep, joints, sensors, feet")
+        raise SNSError.at(
+            marks.loc(()),
+            "a mapping file must be a YAML mapping",
+            "keys body, import, timestep, joints, sensors, feet",
+        )
     mf = validate(MappingFile, data, marks)
     file = str(path)
     base = path.parent
     err = ErrorCollector()
 
-    urdf_path = (base / mf.body)
+    urdf_path = base / mf.body
     if not urdf_path.is_file():
-        raise SNSError.at(marks.loc(("body",)), f"URDF '{mf.body}' not found (looked in "
-                          f"{urdf_path})", "a path relative to the mapping file")
+        raise SNSError.at(
+            marks.loc(("body",)),
+            f"URDF '{mf.body}' not found (looked in {urdf_path})",
+            "a path relative to the mapping file",
+        )
     model = load_urdf(urdf_path)
     actuated = [n for n in model.movable_joints if model.joints[n].type == "revolute"]
 
@@ -325,53 +344,65 @@ def load_mapping(path: str | Path) -> Mapping:
     if mf.import_ is not None:
         gpath = base / mf.import_
         if not gpath.is_file():
-            raise SNSError.at(marks.loc(("import",)), f"imported file '{mf.import_}' not found",
-                              "a parameter file relative to the mapping file")
+            raise SNSError.at(
+                marks.loc(("import",)),
+                f"imported file '{mf.import_}' not found",
+                "a parameter file relative to the mapping file",
+            )
         gdata, gmarks = load_yaml(gpath)
         gen = validate(GeneratedParams, gdata, gmarks)
 
     # time steps
-    dtp = _quantity(mf.timestep.physics, "time", marks.loc(("timestep", "physics")),
-                    "timestep.physics")
-    dtn = _quantity(mf.timestep.neural, "time", marks.loc(("timestep", "neural")),
-                    "timestep.neural")
+    dtp = _quantity(mf.timestep.physics, "time", marks.loc(("timestep", "physics")), "timestep.physics")
+    dtn = _quantity(mf.timestep.neural, "time", marks.loc(("timestep", "neural")), "timestep.neural")
     if dtp <= 0 or dtn <= 0:
-        raise SNSError.at(marks.loc(("timestep",)), "time steps must be positive",
-                          "physics and neural > 0")
+        raise SNSError.at(marks.loc(("timestep",)), "time steps must be positive", "physics and neural > 0")
     ratio = dtp / dtn
     k = int(round(ratio))
     if k < 1 or abs(ratio - k) > 1e-9 * max(1.0, ratio):
-        raise SNSError.at(marks.loc(("timestep", "neural")),
-                          f"neural step {mf.timestep.neural} does not divide the physics step "
-                          f"{mf.timestep.physics} (ratio {ratio:g})",
-                          "physics = k·neural with k an integer >= 1")
+        raise SNSError.at(
+            marks.loc(("timestep", "neural")),
+            f"neural step {mf.timestep.neural} does not divide the physics step "
+            f"{mf.timestep.physics} (ratio {ratio:g})",
+            "physics = k·neural with k an integer >= 1",
+        )
 
     w = mf.world
-    foot_cap = _to_body(_quantity(w.foot_max_force, "force", marks.loc(("world",
-                                  "foot_max_force")), "world.foot_max_force"), "force")
-    gravity = _to_body(_quantity(w.gravity, "acceleration", marks.loc(("world", "gravity")),
-                                 "world.gravity"), "acceleration")
+    foot_cap = _to_body(
+        _quantity(w.foot_max_force, "force", marks.loc(("world", "foot_max_force")), "world.foot_max_force"),
+        "force",
+    )
+    gravity = _to_body(
+        _quantity(w.gravity, "acceleration", marks.loc(("world", "gravity")), "world.gravity"), "acceleration"
+    )
     motor_rest = _quantity(mf.motor_rest, "voltage", marks.loc(("motor_rest",)), "motor_rest")
 
     # joints
     for name in mf.joints:
         if name not in model.joints or name not in actuated:
-            err.add(marks.loc(("joints", name), key=True),
-                    f"unknown actuated joint '{name}'{did_you_mean(name, actuated)}",
-                    f"a revolute joint of {mf.body}")
+            err.add(
+                marks.loc(("joints", name), key=True),
+                f"unknown actuated joint '{name}'{did_you_mean(name, actuated)}",
+                f"a revolute joint of {mf.body}",
+            )
     gen_joints = gen.joints if gen is not None else {}
     if gen is not None:
         for name in gen_joints:
             if name not in actuated:
-                err.add(gmarks.loc(("joints", name), key=True),
-                        f"unknown actuated joint '{name}'{did_you_mean(name, actuated)}",
-                        f"a revolute joint of {mf.body}")
+                err.add(
+                    gmarks.loc(("joints", name), key=True),
+                    f"unknown actuated joint '{name}'{did_you_mean(name, actuated)}",
+                    f"a revolute joint of {mf.body}",
+                )
     missing = [j for j in actuated if j not in gen_joints]
     if missing:
         where = marks.loc(("import",)) if mf.import_ else marks.loc((), key=False)
-        err.add(where, f"no attachment points and passive parameters for {len(missing)} "
-                f"joint(s): {', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}",
-                "an entry per actuated joint in the imported parameter file")
+        err.add(
+            where,
+            f"no attachment points and passive parameters for {len(missing)} "
+            f"joint(s): {', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}",
+            "an entry per actuated joint in the imported parameter file",
+        )
     err.raise_if_any()
 
     muscles: list[ResolvedMuscle] = []
@@ -385,8 +416,9 @@ def load_mapping(path: str | Path) -> Mapping:
             default_vals[f] = None
             continue
         try:
-            default_vals[f] = _to_body(_quantity(dv, HILL_DIM[f], marks.loc(("muscle_defaults",
-                                                                             f)), f), HILL_DIM[f])
+            default_vals[f] = _to_body(
+                _quantity(dv, HILL_DIM[f], marks.loc(("muscle_defaults", f)), f), HILL_DIM[f]
+            )
         except SNSError as exc:
             err.extend(exc)
             default_vals[f] = math.nan
@@ -402,10 +434,12 @@ def load_mapping(path: str | Path) -> Mapping:
                 gv, mv = getattr(gm, f), getattr(mm, f)
                 if gv is not None and mv is not None:
                     g_loc = gmarks.loc(("joints", j, role, f))
-                    err.add(marks.loc(("joints", j, role, f), key=True),
-                            f"'{f}' of {j}.{role} is a computed parameter (given in "
-                            f"{g_loc}); it must not be set by hand",
-                            "the value only in the generated file")
+                    err.add(
+                        marks.loc(("joints", j, role, f), key=True),
+                        f"'{f}' of {j}.{role} is a computed parameter (given in "
+                        f"{g_loc}); it must not be set by hand",
+                        "the value only in the generated file",
+                    )
                     continue
                 if gv is not None:
                     text, loc = gv, gmarks.loc(("joints", j, role, f))
@@ -436,15 +470,25 @@ def load_mapping(path: str | Path) -> Mapping:
                 pts.append(np.array(vals))
             for f in ("k_se", "k_pe", "b", "l_width"):
                 if f in params and params[f] <= 0:
-                    err.add(_param_loc(f, j, role, gm, mm, gmarks, marks),
-                            f"'{f}' of {j}.{role} is {params[f]:g} (body units)", "> 0")
+                    err.add(
+                        _param_loc(f, j, role, gm, mm, gmarks, marks),
+                        f"'{f}' of {j}.{role} is {params[f]:g} (body units)",
+                        "> 0",
+                    )
             if mm.motor_neuron is not None:
-                neuron_locs.setdefault(mm.motor_neuron,
-                                       marks.loc(("joints", j, role, "motor_neuron")))
-            muscles.append(ResolvedMuscle(f"{j}.{role}", j, role, pts[0], pts[1], params,
-                                          mm.motor_neuron,
-                                          marks.loc(("joints", j, role)) if j in mf.joints
-                                          else gmarks.loc(("joints", j, role))))
+                neuron_locs.setdefault(mm.motor_neuron, marks.loc(("joints", j, role, "motor_neuron")))
+            muscles.append(
+                ResolvedMuscle(
+                    f"{j}.{role}",
+                    j,
+                    role,
+                    pts[0],
+                    pts[1],
+                    params,
+                    mm.motor_neuron,
+                    marks.loc(("joints", j, role)) if j in mf.joints else gmarks.loc(("joints", j, role)),
+                )
+            )
         gp = gj.passive
         pv = {}
         for f, dim in (("k_pass", "stiffness"), ("c_pass", "damping"), ("x_rest", "length")):
@@ -457,37 +501,45 @@ def load_mapping(path: str | Path) -> Mapping:
                 err.extend(exc)
         passive[j] = pv
     for f, names in nowhere.items():
-        err.add(marks.loc(("muscle_defaults",)) if "muscle_defaults" in data else marks.loc(()),
-                f"Hill parameter '{f}' is given nowhere for {len(names)} muscle(s) "
-                f"({', '.join(names[:3])}{' ...' if len(names) > 3 else ''})",
-                f"'{f}' in muscle_defaults, the muscle's entry or the generated file")
+        err.add(
+            marks.loc(("muscle_defaults",)) if "muscle_defaults" in data else marks.loc(()),
+            f"Hill parameter '{f}' is given nowhere for {len(names)} muscle(s) "
+            f"({', '.join(names[:3])}{' ...' if len(names) > 3 else ''})",
+            f"'{f}' in muscle_defaults, the muscle's entry or the generated file",
+        )
     err.raise_if_any()
 
     # feet
     feet: list[ResolvedFoot] = []
     for name, fr in mf.feet.items():
         if fr.link not in model.links:
-            err.add(marks.loc(("feet", name, "link")),
-                    f"unknown link '{fr.link}'{did_you_mean(fr.link, model.links)}",
-                    f"a link of {mf.body}")
+            err.add(
+                marks.loc(("feet", name, "link")),
+                f"unknown link '{fr.link}'{did_you_mean(fr.link, model.links)}",
+                f"a link of {mf.body}",
+            )
             continue
         sa = rb = None
         if fr.neuron is not None:
             if fr.stick_above is None or fr.release_below is None:
-                err.add(marks.loc(("feet", name)), f"foot '{name}' has a neuron but not both "
-                        "'stick_above' and 'release_below'", "both thresholds")
+                err.add(
+                    marks.loc(("feet", name)),
+                    f"foot '{name}' has a neuron but not both 'stick_above' and 'release_below'",
+                    "both thresholds",
+                )
                 continue
-            sa = _quantity(fr.stick_above, "voltage", marks.loc(("feet", name, "stick_above")),
-                           "stick_above")
-            rb = _quantity(fr.release_below, "voltage",
-                           marks.loc(("feet", name, "release_below")), "release_below")
+            sa = _quantity(fr.stick_above, "voltage", marks.loc(("feet", name, "stick_above")), "stick_above")
+            rb = _quantity(
+                fr.release_below, "voltage", marks.loc(("feet", name, "release_below")), "release_below"
+            )
             if rb > sa:
-                err.add(marks.loc(("feet", name, "release_below")),
-                        f"release_below {fr.release_below} is above stick_above "
-                        f"{fr.stick_above}", "release_below <= stick_above")
+                err.add(
+                    marks.loc(("feet", name, "release_below")),
+                    f"release_below {fr.release_below} is above stick_above {fr.stick_above}",
+                    "release_below <= stick_above",
+                )
             neuron_locs.setdefault(fr.neuron, marks.loc(("feet", name, "neuron")))
-        feet.append(ResolvedFoot(name, fr.link, fr.neuron, sa, rb, fr.contact,
-                                 marks.loc(("feet", name))))
+        feet.append(ResolvedFoot(name, fr.link, fr.neuron, sa, rb, fr.contact, marks.loc(("feet", name))))
     foot_names = [f.name for f in feet]
 
     sensors: list[ResolvedSensor] = []
@@ -498,65 +550,89 @@ def load_mapping(path: str | Path) -> Mapping:
         try:
             if s.joint_angle is not None:
                 if s.joint_angle not in actuated:
-                    raise SNSError.at(marks.loc(base_path + ("joint_angle",)),
-                                      f"unknown joint '{s.joint_angle}'"
-                                      f"{did_you_mean(s.joint_angle, actuated)}",
-                                      f"an actuated joint of {mf.body}")
+                    raise SNSError.at(
+                        marks.loc(base_path + ("joint_angle",)),
+                        f"unknown joint '{s.joint_angle}'{did_you_mean(s.joint_angle, actuated)}",
+                        f"an actuated joint of {mf.body}",
+                    )
                 if s.gain is not None:
                     A = _quantity(s.gain, "current", marks.loc(base_path + ("gain",)), "gain")
-                    B = 0.0 if s.offset is None else _quantity(
-                        s.offset, "current", marks.loc(base_path + ("offset",)), "offset")
-                    sensors.append(ResolvedSensor("joint_angle", s.neuron, s.joint_angle, A, B,
-                                                  loc=loc))
+                    B = (
+                        0.0
+                        if s.offset is None
+                        else _quantity(s.offset, "current", marks.loc(base_path + ("offset",)), "offset")
+                    )
+                    sensors.append(ResolvedSensor("joint_angle", s.neuron, s.joint_angle, A, B, loc=loc))
                 else:
-                    lo = _quantity(s.range[0], "angle", marks.loc(base_path + ("range", 0)),
-                                   "range")
-                    hi = _quantity(s.range[1], "angle", marks.loc(base_path + ("range", 1)),
-                                   "range")
+                    lo = _quantity(s.range[0], "angle", marks.loc(base_path + ("range", 0)), "range")
+                    hi = _quantity(s.range[1], "angle", marks.loc(base_path + ("range", 1)), "range")
                     if not hi > lo:
-                        raise SNSError.at(marks.loc(base_path + ("range",)),
-                                          f"empty angle range {s.range}", "[low, high], low < high")
-                    R = _quantity(s.current, "current", marks.loc(base_path + ("current",)),
-                                  "current")
+                        raise SNSError.at(
+                            marks.loc(base_path + ("range",)),
+                            f"empty angle range {s.range}",
+                            "[low, high], low < high",
+                        )
+                    R = _quantity(s.current, "current", marks.loc(base_path + ("current",)), "current")
                     A = R / (hi - lo)
-                    sensors.append(ResolvedSensor("joint_angle", s.neuron, s.joint_angle, A,
-                                                  -A * lo, lo, hi, loc=loc))
+                    sensors.append(
+                        ResolvedSensor("joint_angle", s.neuron, s.joint_angle, A, -A * lo, lo, hi, loc=loc)
+                    )
             else:
                 foot = s.load if s.load is not None else s.contact
                 key = "load" if s.load is not None else "contact"
                 if foot not in foot_names:
-                    raise SNSError.at(marks.loc(base_path + (key,)),
-                                      f"unknown foot '{foot}'{did_you_mean(foot, foot_names)}",
-                                      "a foot named under 'feet'")
+                    raise SNSError.at(
+                        marks.loc(base_path + (key,)),
+                        f"unknown foot '{foot}'{did_you_mean(foot, foot_names)}",
+                        "a foot named under 'feet'",
+                    )
                 if key == "load":
                     gloc = marks.loc(base_path + ("gain",))
                     try:
                         q = parse_quantity(s.gain)
                     except UnitError as exc:
-                        raise SNSError.at(gloc, f"'gain': {exc.message}",
-                                          "a current per force, e.g. '1 nA/mN'") from None
+                        raise SNSError.at(
+                            gloc, f"'gain': {exc.message}", "a current per force, e.g. '1 nA/mN'"
+                        ) from None
                     want = parse_quantity("1 nA/N").dim
                     if q.dim != want:
-                        raise SNSError.at(gloc, f"'gain': '{s.gain}' is not a current per force",
-                                          "a current per force, e.g. '1 nA/mN'")
+                        raise SNSError.at(
+                            gloc,
+                            f"'gain': '{s.gain}' is not a current per force",
+                            "a current per force, e.g. '1 nA/mN'",
+                        )
                     A = q.value / canonical_to_body(1.0, "force")  # nA per dyn
-                    B = 0.0 if s.offset is None else _quantity(
-                        s.offset, "current", marks.loc(base_path + ("offset",)), "offset")
+                    B = (
+                        0.0
+                        if s.offset is None
+                        else _quantity(s.offset, "current", marks.loc(base_path + ("offset",)), "offset")
+                    )
                     sensors.append(ResolvedSensor("load", s.neuron, foot, A, B, loc=loc))
                 else:
-                    c = _quantity(s.current, "current", marks.loc(base_path + ("current",)),
-                                  "current")
-                    sensors.append(ResolvedSensor("contact", s.neuron, foot, current=c,
-                                                  loc=loc))
+                    c = _quantity(s.current, "current", marks.loc(base_path + ("current",)), "current")
+                    sensors.append(ResolvedSensor("contact", s.neuron, foot, current=c, loc=loc))
         except SNSError as exc:
             err.extend(exc)
     err.raise_if_any()
 
     return Mapping(
-        file=file, urdf=urdf_path, model=model, dt_physics=dtp * 1e-3, dt_neural=dtn,
-        substeps=k, friction=w.friction, solver_iterations=w.solver_iterations,
-        foot_max_force=foot_cap, gravity=gravity, motor_rest=motor_rest, joints=actuated,
-        muscles=muscles, passive=passive, sensors=sensors, feet=feet, neuron_locs=neuron_locs,
+        file=file,
+        urdf=urdf_path,
+        model=model,
+        dt_physics=dtp * 1e-3,
+        dt_neural=dtn,
+        substeps=k,
+        friction=w.friction,
+        solver_iterations=w.solver_iterations,
+        foot_max_force=foot_cap,
+        gravity=gravity,
+        motor_rest=motor_rest,
+        joints=actuated,
+        muscles=muscles,
+        passive=passive,
+        sensors=sensors,
+        feet=feet,
+        neuron_locs=neuron_locs,
     )
 
 

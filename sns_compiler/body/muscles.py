@@ -101,9 +101,32 @@ def muscle_lengths(q, joint, pr, cr0, axis, length, dldq):
 
 
 @njit(cache=True)
-def muscle_step(q, qd, V, dt, joint, pr, cr0, axis,
-                k_se, k_pe, b, l_width, T_max, S_m, x_off, y_off, L_rest,
-                T, tension, length, speed, dldq, activation, tau):
+def muscle_step(
+    q,
+    qd,
+    V,
+    dt,
+    joint,
+    pr,
+    cr0,
+    axis,
+    k_se,
+    k_pe,
+    b,
+    l_width,
+    T_max,
+    S_m,
+    x_off,
+    y_off,
+    L_rest,
+    T,
+    tension,
+    length,
+    speed,
+    dldq,
+    activation,
+    tau,
+):
     """Advance all muscles by ``dt`` and add their joint torques into ``tau``.
 
     Inputs: joint angles ``q`` and speeds ``qd`` (per joint), motor-neuron voltage ``V`` (per
@@ -214,21 +237,43 @@ class MuscleSet:
         """Muscle lengths at joint angles ``q``."""
         L = np.zeros(len(self))
         s = np.zeros(len(self))
-        muscle_lengths(np.asarray(q, dtype=np.float64), self.joint, self.pr, self.cr0,
-                       self.axis, L, s)
+        muscle_lengths(np.asarray(q, dtype=np.float64), self.joint, self.pr, self.cr0, self.axis, L, s)
         return L
 
     def step(self, q, qd, V, dt, tau):
-        muscle_step(q, qd, V, dt, self.joint, self.pr, self.cr0, self.axis,
-                    self.k_se, self.k_pe, self.b, self.l_width, self.T_max, self.S_m,
-                    self.x_off, self.y_off, self.L_rest, self.T, self.tension, self.length,
-                    self.speed, self.dldq, self.activation, tau)
+        muscle_step(
+            q,
+            qd,
+            V,
+            dt,
+            self.joint,
+            self.pr,
+            self.cr0,
+            self.axis,
+            self.k_se,
+            self.k_pe,
+            self.b,
+            self.l_width,
+            self.T_max,
+            self.S_m,
+            self.x_off,
+            self.y_off,
+            self.L_rest,
+            self.T,
+            self.tension,
+            self.length,
+            self.speed,
+            self.dldq,
+            self.activation,
+            tau,
+        )
 
     def elastic_energy(self) -> float:
         """Energy stored in the series and parallel springs: T²/2k_se + k_pe(Δx - T/k_se)²/2."""
         x_se = self.T / self.k_se
-        return float(np.sum(0.5 * self.k_se * x_se**2
-                            + 0.5 * self.k_pe * (self.length - self.L_rest - x_se) ** 2))
+        return float(
+            np.sum(0.5 * self.k_se * x_se**2 + 0.5 * self.k_pe * (self.length - self.L_rest - x_se) ** 2)
+        )
 
 
 class PassiveSet:
@@ -246,14 +291,25 @@ class PassiveSet:
         self.tension = np.zeros(n)
 
     def step(self, q, qd, tau, c_joint):
-        passive_step(q, qd, self.joint, self.pr, self.cr0, self.axis, self.k_pass, self.c_pass,
-                     self.x_rest, tau, c_joint, self.tension)
+        passive_step(
+            q,
+            qd,
+            self.joint,
+            self.pr,
+            self.cr0,
+            self.axis,
+            self.k_pass,
+            self.c_pass,
+            self.x_rest,
+            tau,
+            c_joint,
+            self.tension,
+        )
 
     def energy(self, q) -> float:
         L = np.zeros(len(self.joint))
         s = np.zeros(len(self.joint))
-        muscle_lengths(np.asarray(q, dtype=np.float64), self.joint, self.pr, self.cr0,
-                       self.axis, L, s)
+        muscle_lengths(np.asarray(q, dtype=np.float64), self.joint, self.pr, self.cr0, self.axis, L, s)
         return float(np.sum(0.5 * self.k_pass * (L - self.x_rest) ** 2))
 
 

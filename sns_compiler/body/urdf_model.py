@@ -45,8 +45,7 @@ def _parse_xml(text: str, file: str) -> _Elem:
     root: list[_Elem] = []
 
     def start(tag, attrib):
-        e = _Elem(tag, dict(attrib),
-                  Loc(file, parser.CurrentLineNumber, parser.CurrentColumnNumber + 1))
+        e = _Elem(tag, dict(attrib), Loc(file, parser.CurrentLineNumber, parser.CurrentColumnNumber + 1))
         if stack:
             stack[-1].children.append(e)
         else:
@@ -61,9 +60,11 @@ def _parse_xml(text: str, file: str) -> _Elem:
     try:
         parser.Parse(text, True)
     except xml.parsers.expat.ExpatError as exc:
-        raise SNSError.at(Loc(file, exc.lineno, exc.offset + 1),
-                          f"XML syntax error: {xml.parsers.expat.ErrorString(exc.code)}",
-                          "well-formed URDF XML") from None
+        raise SNSError.at(
+            Loc(file, exc.lineno, exc.offset + 1),
+            f"XML syntax error: {xml.parsers.expat.ErrorString(exc.code)}",
+            "well-formed URDF XML",
+        ) from None
     if not root:
         raise SNSError.at(Loc(file, 1, 1), "empty XML document", "a <robot> element")
     return root[0]
@@ -72,13 +73,14 @@ def _parse_xml(text: str, file: str) -> _Elem:
 def rotation_rpy(rpy) -> np.ndarray:
     """URDF fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
     r, p, y = (float(v) for v in rpy)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), \
-        math.sin(y)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
 
 
 def rotation_axis_angle(axis, angle: float) -> np.ndarray:
@@ -86,11 +88,13 @@ def rotation_axis_angle(axis, angle: float) -> np.ndarray:
     x, y, z = axis
     c, s = math.cos(angle), math.sin(angle)
     t = 1.0 - c
-    return np.array([
-        [c + x * x * t, x * y * t - z * s, x * z * t + y * s],
-        [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
-        [z * x * t - y * s, z * y * t + x * s, c + z * z * t],
-    ])
+    return np.array(
+        [
+            [c + x * x * t, x * y * t - z * s, x * z * t + y * s],
+            [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
+            [z * x * t - y * s, z * y * t + x * s, c + z * z * t],
+        ]
+    )
 
 
 @dataclass
@@ -145,15 +149,17 @@ class URDFModel:
         try:
             return self.joints[name]
         except KeyError:
-            raise SNSError.at(loc, f"unknown joint '{name}'{did_you_mean(name, self.joints)}",
-                              f"a joint of {self.file}") from None
+            raise SNSError.at(
+                loc, f"unknown joint '{name}'{did_you_mean(name, self.joints)}", f"a joint of {self.file}"
+            ) from None
 
     def link(self, name: str, loc: Loc | None = None) -> Link:
         try:
             return self.links[name]
         except KeyError:
-            raise SNSError.at(loc, f"unknown link '{name}'{did_you_mean(name, self.links)}",
-                              f"a link of {self.file}") from None
+            raise SNSError.at(
+                loc, f"unknown link '{name}'{did_you_mean(name, self.links)}", f"a link of {self.file}"
+            ) from None
 
     def parent_joint(self, link: str) -> Joint | None:
         return next((j for j in self.joints.values() if j.child == link), None)
@@ -210,8 +216,7 @@ class URDFModel:
                     pj = pj + Rj @ (j.axis * angle)
                 frames[j.child] = (Rj, pj)
             if len(rest) == len(pending):
-                raise SNSError.at(rest[0].loc, "joint's parent link is not connected to the root",
-                                  "a tree")
+                raise SNSError.at(rest[0].loc, "joint's parent link is not connected to the root", "a tree")
             pending = rest
         return frames
 
@@ -271,16 +276,14 @@ class URDFModel:
 def _floats(e: _Elem, attr: str, n: int, default: str | None = None) -> np.ndarray:
     text = e.attrib.get(attr, default)
     if text is None:
-        raise SNSError.at(e.loc, f"<{e.tag}> has no '{attr}' attribute", f"{attr}=\"...\"")
+        raise SNSError.at(e.loc, f"<{e.tag}> has no '{attr}' attribute", f'{attr}="..."')
     parts = text.split()
     try:
         vals = [float(x) for x in parts]
     except ValueError:
-        raise SNSError.at(e.loc, f"<{e.tag}> {attr}=\"{text}\" is not numeric",
-                          f"{n} numbers") from None
+        raise SNSError.at(e.loc, f'<{e.tag}> {attr}="{text}" is not numeric', f"{n} numbers") from None
     if len(vals) != n or not all(math.isfinite(v) for v in vals):
-        raise SNSError.at(e.loc, f"<{e.tag}> {attr}=\"{text}\" has {len(vals)} values",
-                          f"{n} finite numbers")
+        raise SNSError.at(e.loc, f'<{e.tag}> {attr}="{text}" has {len(vals)} values', f"{n} finite numbers")
     return np.array(vals)
 
 
@@ -298,8 +301,7 @@ def load_urdf(path: str | Path) -> URDFModel:
     except FileNotFoundError:
         raise SNSError.at(Loc(file), "file not found", "an existing URDF file") from None
     except OSError as exc:
-        raise SNSError.at(Loc(file), f"cannot read file ({exc.strerror})",
-                          "a readable URDF file") from None
+        raise SNSError.at(Loc(file), f"cannot read file ({exc.strerror})", "a readable URDF file") from None
     return parse_urdf(text, file)
 
 
@@ -311,10 +313,11 @@ def parse_urdf(text: str, file: str = "<urdf>") -> URDFModel:
     for e in robot.findall("link"):
         name = e.attrib.get("name")
         if not name:
-            raise SNSError.at(e.loc, "<link> has no name", "name=\"...\"")
+            raise SNSError.at(e.loc, "<link> has no name", 'name="..."')
         if name in links:
-            raise SNSError.at(e.loc, f"duplicate link '{name}' (first at {links[name].loc})",
-                              "unique link names")
+            raise SNSError.at(
+                e.loc, f"duplicate link '{name}' (first at {links[name].loc})", "unique link names"
+            )
         inertial = e.find("inertial")
         mass, com, inertia = 0.0, np.zeros(3), np.zeros((3, 3))
         if inertial is not None:
@@ -327,11 +330,14 @@ def parse_urdf(text: str, file: str = "<urdf>") -> URDFModel:
             com, Rc = _origin(inertial.find("origin"))
             ie = inertial.find("inertia")
             if ie is not None:
-                v = {k: float(_floats(ie, k, 1, "0")[0])
-                     for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-                inertia = np.array([[v["ixx"], v["ixy"], v["ixz"]],
-                                    [v["ixy"], v["iyy"], v["iyz"]],
-                                    [v["ixz"], v["iyz"], v["izz"]]])
+                v = {k: float(_floats(ie, k, 1, "0")[0]) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+                inertia = np.array(
+                    [
+                        [v["ixx"], v["ixy"], v["ixz"]],
+                        [v["ixy"], v["iyy"], v["iyz"]],
+                        [v["ixz"], v["iyz"], v["izz"]],
+                    ]
+                )
                 inertia = Rc @ inertia @ Rc.T
         links[name] = Link(name, mass, com, inertia, e.loc, e.find("collision") is not None)
     joints: dict[str, Joint] = {}
@@ -339,54 +345,66 @@ def parse_urdf(text: str, file: str = "<urdf>") -> URDFModel:
     for e in robot.findall("joint"):
         name = e.attrib.get("name")
         if not name:
-            raise SNSError.at(e.loc, "<joint> has no name", "name=\"...\"")
+            raise SNSError.at(e.loc, "<joint> has no name", 'name="..."')
         if name in joints:
-            raise SNSError.at(e.loc, f"duplicate joint '{name}' (first at {joints[name].loc})",
-                              "unique joint names")
+            raise SNSError.at(
+                e.loc, f"duplicate joint '{name}' (first at {joints[name].loc})", "unique joint names"
+            )
         jtype = e.attrib.get("type", "")
         if jtype not in KNOWN_TYPES:
-            raise SNSError.at(e.loc, f"joint '{name}' has type '{jtype}'"
-                              f"{did_you_mean(jtype, KNOWN_TYPES)}", ", ".join(KNOWN_TYPES))
+            raise SNSError.at(
+                e.loc,
+                f"joint '{name}' has type '{jtype}'{did_you_mean(jtype, KNOWN_TYPES)}",
+                ", ".join(KNOWN_TYPES),
+            )
         ends = {}
         for tag in ("parent", "child"):
             sub = e.find(tag)
             if sub is None or "link" not in sub.attrib:
-                raise SNSError.at(e.loc, f"joint '{name}' has no <{tag} link=...>",
-                                  f"<{tag} link=\"...\"/>")
+                raise SNSError.at(e.loc, f"joint '{name}' has no <{tag} link=...>", f'<{tag} link="..."/>')
             lname = sub.attrib["link"]
             if lname not in links:
-                raise SNSError.at(sub.loc, f"joint '{name}': unknown {tag} link '{lname}'"
-                                  f"{did_you_mean(lname, links)}", "a <link> of this file")
+                raise SNSError.at(
+                    sub.loc,
+                    f"joint '{name}': unknown {tag} link '{lname}'{did_you_mean(lname, links)}",
+                    "a <link> of this file",
+                )
             ends[tag] = lname
         if ends["child"] in children:
-            raise SNSError.at(e.loc, f"link '{ends['child']}' has two parent joints",
-                              "a tree (one parent per link)")
+            raise SNSError.at(
+                e.loc, f"link '{ends['child']}' has two parent joints", "a tree (one parent per link)"
+            )
         children.add(ends["child"])
         xyz, rot = _origin(e.find("origin"))
         ax = e.find("axis")
         axis = _floats(ax, "xyz", 3, "1 0 0") if ax is not None else np.array([1.0, 0.0, 0.0])
         norm = float(np.linalg.norm(axis))
         if jtype in ("revolute", "continuous", "prismatic") and norm < 1e-9:
-            raise SNSError.at(ax.loc if ax is not None else e.loc,
-                              f"joint '{name}' has a zero axis", "a non-zero axis")
+            raise SNSError.at(
+                ax.loc if ax is not None else e.loc, f"joint '{name}' has a zero axis", "a non-zero axis"
+            )
         axis = axis / norm if norm > 0 else axis
         lower, upper = -math.inf, math.inf
         lim = e.find("limit")
         if jtype == "revolute":
             if lim is None:
-                raise SNSError.at(e.loc, f"revolute joint '{name}' has no <limit>",
-                                  "<limit lower=... upper=.../>")
+                raise SNSError.at(
+                    e.loc, f"revolute joint '{name}' has no <limit>", "<limit lower=... upper=.../>"
+                )
             lower = float(_floats(lim, "lower", 1, "0")[0])
             upper = float(_floats(lim, "upper", 1, "0")[0])
             if lower > upper:
-                raise SNSError.at(lim.loc, f"joint '{name}': lower limit {lower} > upper {upper}",
-                                  "lower <= upper")
-        joints[name] = Joint(name, jtype, ends["parent"], ends["child"], xyz, rot, axis,
-                             lower, upper, e.loc)
+                raise SNSError.at(
+                    lim.loc, f"joint '{name}': lower limit {lower} > upper {upper}", "lower <= upper"
+                )
+        joints[name] = Joint(name, jtype, ends["parent"], ends["child"], xyz, rot, axis, lower, upper, e.loc)
     roots = [n for n in links if n not in children]
     if len(roots) != 1:
-        raise SNSError.at(robot.loc, f"{len(roots)} root links ({', '.join(roots[:5])})",
-                          "exactly one link without a parent joint")
+        raise SNSError.at(
+            robot.loc,
+            f"{len(roots)} root links ({', '.join(roots[:5])})",
+            "exactly one link without a parent joint",
+        )
     model = URDFModel(robot.attrib.get("name", ""), file, links, joints, roots[0])
     model.link_frames()  # checks connectivity
     return model
@@ -400,11 +418,15 @@ def dof_count(model: URDFModel, foot_suffix: str = "_tarsus") -> dict[str, int]:
     exists as the point-to-point constraint that sticks it to the ground in stance; in swing the
     massless-like 1 mg tarsus has no dynamics of its own. ``paper_total`` counts the balls.
     """
-    hinges = sum(1 for j in model.joints.values() if j.type in ("revolute", "continuous",
-                                                                "prismatic"))
+    hinges = sum(1 for j in model.joints.values() if j.type in ("revolute", "continuous", "prismatic"))
     spherical = sum(1 for j in model.joints.values() if j.type == "spherical")
     feet = sum(1 for n in model.links if n.endswith(foot_suffix))
     balls = 3 * feet if spherical == 0 else 3 * spherical
     multibody = 6 + hinges + 3 * spherical
-    return {"base": 6, "actuated": hinges, "tarsus_ball": balls, "multibody": multibody,
-            "paper_total": 6 + hinges + balls}
+    return {
+        "base": 6,
+        "actuated": hinges,
+        "tarsus_ball": balls,
+        "multibody": multibody,
+        "paper_total": 6 + hinges + balls,
+    }

@@ -49,16 +49,24 @@ class WorldSettings:
 class BodyWorld:
     """A PyBullet DIRECT client with a ground plane and one body loaded from a URDF."""
 
-    def __init__(self, urdf: str | Path | URDFModel, settings: WorldSettings | None = None,
-                 feet: dict[str, str] | None = None):
+    def __init__(
+        self,
+        urdf: str | Path | URDFModel,
+        settings: WorldSettings | None = None,
+        feet: dict[str, str] | None = None,
+    ):
         self.settings = s = settings or WorldSettings()
         self.model = urdf if isinstance(urdf, URDFModel) else load_urdf(urdf)
         self.client = pb.connect(pb.DIRECT)
         c = self.client
         pb.resetSimulation(physicsClientId=c)
-        pb.setPhysicsEngineParameter(fixedTimeStep=s.dt, numSubSteps=0,
-                                     numSolverIterations=s.solver_iterations,
-                                     deterministicOverlappingPairs=1, physicsClientId=c)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=s.dt,
+            numSubSteps=0,
+            numSolverIterations=s.solver_iterations,
+            deterministicOverlappingPairs=1,
+            physicsClientId=c,
+        )
         pb.setGravity(0, 0, -s.gravity, physicsClientId=c)
         plane_shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self.plane = pb.createMultiBody(0, plane_shape, physicsClientId=c)
@@ -75,9 +83,13 @@ class BodyWorld:
         else:
             z0 = s.base_height
         self.spawn_height = z0
-        self.body = pb.loadURDF(str(m.file), basePosition=[0, 0, z0],
-                                useFixedBase=s.fixed_base,
-                                flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        self.body = pb.loadURDF(
+            str(m.file),
+            basePosition=[0, 0, z0],
+            useFixedBase=s.fixed_base,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=c,
+        )
         nj = pb.getNumJoints(self.body, physicsClientId=c)
         self.joint_index: dict[str, int] = {}
         self.link_index: dict[str, int] = {}
@@ -90,10 +102,18 @@ class BodyWorld:
         self.jidx = [self.joint_index[n] for n in self.joints]
         self.n = len(self.joints)
         for j in range(-1, nj):
-            pb.changeDynamics(self.body, j, linearDamping=0.0, angularDamping=0.0,
-                              jointDamping=0.0, lateralFriction=s.friction, physicsClientId=c)
-        pb.setJointMotorControlArray(self.body, self.jidx, pb.VELOCITY_CONTROL,
-                                     forces=[0.0] * self.n, physicsClientId=c)
+            pb.changeDynamics(
+                self.body,
+                j,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                jointDamping=0.0,
+                lateralFriction=s.friction,
+                physicsClientId=c,
+            )
+        pb.setJointMotorControlArray(
+            self.body, self.jidx, pb.VELOCITY_CONTROL, forces=[0.0] * self.n, physicsClientId=c
+        )
         self.foot_link = {f: self.link_index[link] for f, link in feet.items()}
         self.foot_radius = radius
         # a tarsus fixed to its parent link is constrained through that parent (see stick)
@@ -110,10 +130,12 @@ class BodyWorld:
         # mass-matrix ordering: PyBullet orders DOFs by joint index
         self._mm_order = np.argsort(np.argsort(self.jidx))
         self._all_movable = sorted(self.jidx)
-        self._masses = np.array([pb.getDynamicsInfo(self.body, j, physicsClientId=c)[0]
-                                 for j in range(-1, nj)])
-        self._inertia = np.array([pb.getDynamicsInfo(self.body, j, physicsClientId=c)[2]
-                                  for j in range(-1, nj)])
+        self._masses = np.array(
+            [pb.getDynamicsInfo(self.body, j, physicsClientId=c)[0] for j in range(-1, nj)]
+        )
+        self._inertia = np.array(
+            [pb.getDynamicsInfo(self.body, j, physicsClientId=c)[2] for j in range(-1, nj)]
+        )
         self.total_mass = float(self._masses.sum())
 
     # ---- state -----------------------------------------------------------------------------------
@@ -130,8 +152,9 @@ class BodyWorld:
         self.read_joints()
 
     def apply_torques(self, tau) -> None:
-        pb.setJointMotorControlArray(self.body, self.jidx, pb.TORQUE_CONTROL,
-                                     forces=tau.tolist(), physicsClientId=self.client)
+        pb.setJointMotorControlArray(
+            self.body, self.jidx, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=self.client
+        )
 
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self.client)
@@ -161,14 +184,14 @@ class BodyWorld:
 
     # ---- feet -----------------------------------------------------------------------------------
     def foot_position(self, foot: str) -> np.ndarray:
-        st = pb.getLinkState(self.body, self.foot_link[foot], computeForwardKinematics=1,
-                             physicsClientId=self.client)
+        st = pb.getLinkState(
+            self.body, self.foot_link[foot], computeForwardKinematics=1, physicsClientId=self.client
+        )
         return np.array(st[0])
 
     def foot_positions(self) -> np.ndarray:
         links = [self.foot_link[f] for f in self.foot_names]
-        sts = pb.getLinkStates(self.body, links, computeForwardKinematics=1,
-                               physicsClientId=self.client)
+        sts = pb.getLinkStates(self.body, links, computeForwardKinematics=1, physicsClientId=self.client)
         return np.array([st[0] for st in sts])
 
     def stick(self, foot: str) -> None:
@@ -182,15 +205,14 @@ class BodyWorld:
         if carrier is not None:
             # constrain the rigid carrier (tibia) at the tarsus centre: far cheaper for the
             # solver than constraining the 1 mg tarsus link, and the same point
-            st = pb.getLinkState(self.body, carrier, computeForwardKinematics=1,
-                                 physicsClientId=c)
+            st = pb.getLinkState(self.body, carrier, computeForwardKinematics=1, physicsClientId=c)
             inv = pb.invertTransform(st[0], st[1])
             local = list(pb.multiplyTransforms(inv[0], inv[1], pos.tolist(), [0, 0, 0, 1])[0])
             link = carrier
-        cid = pb.createConstraint(self.body, link, -1, -1, pb.JOINT_POINT2POINT,
-                                  [0, 0, 0], local, pos.tolist(), physicsClientId=c)
-        pb.changeConstraint(cid, maxForce=self.settings.foot_max_force,
-                            physicsClientId=self.client)
+        cid = pb.createConstraint(
+            self.body, link, -1, -1, pb.JOINT_POINT2POINT, [0, 0, 0], local, pos.tolist(), physicsClientId=c
+        )
+        pb.changeConstraint(cid, maxForce=self.settings.foot_max_force, physicsClientId=self.client)
         self.constraints[foot] = cid
 
     def release(self, foot: str) -> None:
@@ -209,8 +231,9 @@ class BodyWorld:
         else:
             st = pb.getLinkState(self.body, li, computeForwardKinematics=1, physicsClientId=c)
             p, o = st[0], st[1]
-        return pb.createConstraint(self.body, li, -1, -1, pb.JOINT_FIXED, [0, 0, 0],
-                                   [0, 0, 0], p, [0, 0, 0, 1], o, physicsClientId=c)
+        return pb.createConstraint(
+            self.body, li, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], p, [0, 0, 0, 1], o, physicsClientId=c
+        )
 
     def is_stuck(self, foot: str) -> bool:
         return self.constraints[foot] is not None
@@ -236,8 +259,9 @@ class BodyWorld:
 
     def ground_force_total(self) -> float:
         """Sum of all ground normal forces on the body (feet and anything else), dyn."""
-        return float(sum(cp[9] for cp in pb.getContactPoints(self.body, self.plane,
-                                                               physicsClientId=self.client)))
+        return float(
+            sum(cp[9] for cp in pb.getContactPoints(self.body, self.plane, physicsClientId=self.client))
+        )
 
     def foot_loads(self) -> np.ndarray:
         """Vertical load carried by each foot: ground normal force plus the constraint's vertical
@@ -255,12 +279,12 @@ class BodyWorld:
         ke += _rot_ke(o, w, self._inertia[0])
         pe = self._masses[0] * g * p[2]
         n = len(self._masses) - 1
-        sts = pb.getLinkStates(self.body, list(range(n)), computeLinkVelocity=1,
-                               computeForwardKinematics=1, physicsClientId=c)
+        sts = pb.getLinkStates(
+            self.body, list(range(n)), computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=c
+        )
         for k, st in enumerate(sts):
             m = self._masses[k + 1]
-            ke += 0.5 * m * float(np.dot(st[6], st[6])) + _rot_ke(st[1], st[7],
-                                                                  self._inertia[k + 1])
+            ke += 0.5 * m * float(np.dot(st[6], st[6])) + _rot_ke(st[1], st[7], self._inertia[k + 1])
             pe += m * g * st[0][2]
         return float(ke), float(pe)
 
