@@ -7,7 +7,6 @@ collected and reported together, each at its file position, with the instantiati
 
 from __future__ import annotations
 
-import fnmatch
 import inspect
 import re
 from collections.abc import Callable
@@ -20,10 +19,11 @@ import numpy as np
 from . import rules as rules_mod
 from .errors import Diagnostic, ErrorCollector, Loc, SNSError, did_you_mean
 from .expr import ExprError, evaluate, names_in
-from .graph import NAP_FIELDS, NEURON_FIELDS, InputChannel, InstanceInfo, NetworkGraph
+from .graph import NAP_FIELDS, NEURON_FIELDS, InputChannel, InstanceInfo, NetworkGraph, name_matches
 from .loader import Def, Loader, Source
 from .models import Body, InstanceSpec, NeuronSpec, ParamSpec, PortSpec, SynapseSpec, Template
 from .rules import RuleError
+from .stimuli import load_csv
 from .units import DIMENSIONS, Quantity, UnitError, dim_name, parse_quantity, resolve_dim
 
 NEURON_DEFAULTS = {"C": "5 nF", "G_m": "1 uS", "E_r": "-60 mV", "I_bias": "0 nA", "R": "20 mV"}
@@ -159,7 +159,9 @@ def _wrap_rule(name: str, fn: Callable[..., Any], ctx: _RuleContext) -> Callable
             want = rules_mod.ARG_DIMS.get(key, "dimensionless")
             q = q if isinstance(q, Quantity) else Quantity(float(q))
             if want in DIMENSIONS and q.dim != DIMENSIONS[want]:
-                raise RuleError(name, f"{name}(): argument '{key}' must be a {want}, found {dim_name(q.dim)}")
+                raise RuleError(
+                    name, f"{name}(): argument '{key}' must be {_a(want)}, found {_a(dim_name(q.dim))}"
+                )
             values[key] = q.value
         for key, p in params.items():
             if key in values:
@@ -197,6 +199,8 @@ class Elaborator:
         self.pending: list[PendingSynapses] = []
         self.instances: dict[str, InstanceInfo] = {}
         self.file_envs: dict[Path, dict[str, Quantity]] = {}
+        self.poisoned: dict[int, set[str]] = {}
+        self._template_stack: list[int] = []
 
     # ---------------------------------------------------------------- quantities
     def quantity(
@@ -205,6 +209,8 @@ class Elaborator:
         """Evaluate one field to a canonical float, or record an error and return None."""
         value = raw.value
         label = what or str(raw.path[-1])
+        if self._depends_on_failed(value, env):
+            return None
         try:
             if isinstance(value, bool):
                 raise UnitError(f"'{label}' must be a {dim}, found a boolean", 0)
@@ -223,14 +229,16 @@ class Elaborator:
         except (ExprError, UnitError, RuleError) as exc:
             offset = getattr(exc, "offset", 0) or 0
             loc = raw.src.marks.text_loc(raw.path, offset) if isinstance(value, str) else raw.loc
-            msg = getattr(exc, "message", None) or str(exc)
+            msg = _tidy(getattr(exc, "message", None) or str(exc))
             if label not in msg:
                 msg = f"'{label}': {msg}"
             self.errors.diagnostics.append(Diagnostic(loc, msg, _example(dim), chain))
             return None
 
-    def _example(self, dim: str) -> str:
-        return _example(dim)
+    def _depends_on_failed(self, value: Any, env: dict[str, Quantity]) -> bool:
+        """True if an expression uses a parameter whose own evaluation already failed (reported)."""
+        bad = self.poisoned.get(id(env))
+        return bool(bad) and bool(_free_names(value) & bad)
 
     # ---------------------------------------------------------------- params
     def param_env(
@@ -247,6 +255,7 @@ class Elaborator:
         """Evaluate a template's (or file's) parameters: given values in the caller's scope,
         defaults in the template's own scope (in dependency order)."""
         env: dict[str, Quantity] = {}
+        bad = self.poisoned.setdefault(id(env), set())
         specs: dict[str, ParamSpec] = {}
         for name, spec in params.items():
             specs[name] = spec if isinstance(spec, ParamSpec) else ParamSpec(default=spec)
@@ -267,6 +276,8 @@ class Elaborator:
             q = self._eval_param(raw, given_env, specs[name], name, chain)
             if q is not None:
                 env[name] = q
+            else:
+                bad.add(name)
         # defaults, possibly referring to other parameters of the same template
         todo = [n for n in specs if n not in env and n not in given]
         for _ in range(len(todo) + 1):
@@ -284,19 +295,23 @@ class Elaborator:
                         )
                     )
                     todo.remove(name)
+                    bad.add(name)
                     continue
                 dpath = path + ("default",) if isinstance(params[name], ParamSpec) else path
                 raw = Raw(spec.default, src, dpath)
-                deps = names_in(str(spec.default)) if isinstance(spec.default, str) else set()
+                deps = _free_names(spec.default)
                 if any(d in todo and d != name for d in deps):
                     continue
                 q = self._eval_param(raw, env, spec, name, chain)
                 if q is not None:
                     env[name] = q
+                else:
+                    bad.add(name)
                 todo.remove(name)
                 progress = True
             if not todo or not progress:
                 break
+        bad.update(todo)
         for name in todo:
             self.errors.diagnostics.append(
                 Diagnostic(
@@ -311,6 +326,8 @@ class Elaborator:
     def _eval_param(
         self, raw: Raw, env: dict[str, Quantity], spec: ParamSpec, name: str, chain: tuple[str, ...]
     ) -> Quantity | None:
+        if self._depends_on_failed(raw.value, env):
+            return None
         try:
             value = raw.value
             if isinstance(value, bool):
@@ -336,7 +353,8 @@ class Elaborator:
                     except (ExprError, UnitError, RuleError):
                         dq = None
                 if dq is not None and dq.dim != q.dim:
-                    raise UnitError(
+                    raise _ParamError(
+                        f"a {dim_name(dq.dim)} such as {spec.default!r}",
                         f"parameter '{name}' must be a {dim_name(dq.dim)} like its default "
                         f"{spec.default!r}, found a {dim_name(q.dim)}"
                     )
@@ -347,13 +365,25 @@ class Elaborator:
                 if b.dim != q.dim:
                     raise UnitError(f"parameter '{name}': its {op} {bound!r} has another dimension")
                 if (op == "min" and q.value < b.value) or (op == "max" and q.value > b.value):
-                    raise UnitError(f"parameter '{name}' = {q} is out of range ({op} {bound})")
+                    lo = "" if spec.min is None else f"≥ {spec.min}"
+                    hi = "" if spec.max is None else f"≤ {spec.max}"
+                    self.errors.diagnostics.append(
+                        Diagnostic(
+                            raw.loc,
+                            f"parameter '{name}' = {q} is out of range",
+                            f"a value {' and '.join(x for x in (lo, hi) if x)}",
+                            chain,
+                        )
+                    )
+                    return None
             return q
         except (ExprError, UnitError, RuleError) as exc:
             offset = getattr(exc, "offset", 0) or 0
             loc = raw.src.marks.text_loc(raw.path, offset) if isinstance(raw.value, str) else raw.loc
-            msg = getattr(exc, "message", None) or str(exc)
-            self.errors.diagnostics.append(Diagnostic(loc, msg, "a quantity such as '20 mV'", chain))
+            msg = _tidy(getattr(exc, "message", None) or str(exc))
+            expected = getattr(exc, "expected", None) or (
+                f"a {spec.dim}" if spec.dim else "a number or a quantity such as '20 mV'")
+            self.errors.diagnostics.append(Diagnostic(loc, msg, expected, chain))
             return None
 
     def file_env(self, src: Source) -> dict[str, Quantity]:
@@ -581,6 +611,7 @@ class Elaborator:
                     f"'{absn}' (absolute) or '{reln}' (relative to rest)",
                 )
                 ok = False
+                out[absn] = np.nan
                 continue
             if f"nap.{absn}" in fields:
                 v = get(absn, "voltage")
@@ -641,6 +672,16 @@ class Elaborator:
         template: Template = tdef.model
         full = frame.prefix + name
         loc = frame.src.loc(path, key=True)
+        if id(tdef) in self._template_stack:
+            self.errors.diagnostics.append(
+                Diagnostic(
+                    frame.src.loc(path + ("template",)),
+                    f"template '{spec.template}' instantiates itself (through '{full}')",
+                    "a template hierarchy without cycles",
+                    frame.chain,
+                )
+            )
+            return
         note = f"in instance '{full}' of template '{spec.template}' at {loc}"
         chain = frame.chain + (note,)
         given = {k: Raw(v, frame.src, path + ("params", k)) for k, v in spec.params.items()}
@@ -651,7 +692,11 @@ class Elaborator:
             full, spec.template, str(loc), {k: str(v) for k, v in env.items()}, first=len(self.names)
         )
         sub = Frame(full + ".", tdef.src, template, tdef.path, env, chain, info=info)
-        self.body(sub)
+        self._template_stack.append(id(tdef))
+        try:
+            self.body(sub)
+        finally:
+            self._template_stack.pop()
         info.stop = len(self.names)
         # ports
         for pname, pspec in template.ports.items():
@@ -866,7 +911,7 @@ class Elaborator:
                 if r.fan_in > avail:
                     self.errors.diagnostics.append(
                         Diagnostic(
-                            loc,
+                            frame.src.loc(path + ("pattern", "random", "fan_in")),
                             f"fan_in {r.fan_in} exceeds the {avail} available presynaptic neurons",
                             f"fan_in ≤ {avail}",
                             frame.chain,
@@ -1239,7 +1284,7 @@ class Elaborator:
         stimuli = self.stimuli(inputs)
         record = list(src.model.record)
         for j, pat in enumerate(record):
-            if not any(fnmatch.fnmatchcase(n, pat) for n in self.names):
+            if not any(name_matches(n, pat) for n in self.names):
                 self.errors.add(
                     src.loc(("record", j)),
                     f"record pattern '{pat}' matches no neuron" + did_you_mean(pat, self.names[:2000]),
@@ -1348,6 +1393,13 @@ class Elaborator:
                 row["file"] = str(src.path.parent / st.file)
                 row["column"] = st.column
                 row["loc"] = str(src.loc(path + ("file",)))
+                try:
+                    load_csv(row)
+                except SNSError as exc:
+                    d = exc.diagnostics[0]
+                    where = d.loc if d.loc is not None and d.loc.line > 0 else src.loc(path + ("file",))
+                    self.errors.add(where, d.message, d.expected)
+                    continue
             needed = {
                 "constant": ("value",),
                 "step": ("value", "start"),
@@ -1412,7 +1464,11 @@ class Elaborator:
                 else evaluate(str(v), {})
             )
         except (ExprError, UnitError) as exc:
-            self.errors.add(raw.loc, str(exc), "a slope such as '0.01 nA/ms' or '0.5 /s'")
+            self.errors.add(
+                raw.src.marks.text_loc(raw.path, getattr(exc, "offset", 0)),
+                str(exc),
+                "a slope such as '0.01 nA/ms' or '0.5 /s'",
+            )
             return None
         cur_rate = (0, 1, -1, 0, 0)
         if tuple(q.dim) == cur_rate:
@@ -1425,6 +1481,36 @@ class Elaborator:
             "a slope such as '0.01 nA/ms' or '0.5 /s'",
         )
         return None
+
+
+class _ParamError(UnitError):
+    """A parameter error that knows what was expected."""
+
+    def __init__(self, expected: str, message: str) -> None:
+        super().__init__(message)
+        self.expected = expected
+
+
+def _a(dim: str) -> str:
+    """'a voltage', 'an angle', but plain 'dimensionless'."""
+    if dim == "dimensionless":
+        return "dimensionless"
+    return ("an " if dim[:1] in "aeiou" else "a ") + dim
+
+
+def _free_names(value: Any) -> set[str]:
+    """Names an expression uses (empty when it does not parse; evaluating it reports that)."""
+    if not isinstance(value, str):
+        return set()
+    try:
+        return names_in(value)
+    except (ExprError, UnitError):
+        return set()
+
+
+def _tidy(msg: str) -> str:
+    """Collapse 'rule(): rule: ...' from nested error wrapping."""
+    return re.sub(r"\b(\w+)\(\): \1: ", r"\1: ", msg)
 
 
 def _unit(field: str) -> str:

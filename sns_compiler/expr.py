@@ -218,9 +218,7 @@ def _tokenize(text: str, names: Collection[str], functions: Collection[str]) -> 
         raise ExprError(f"unexpected character {ch!r}", i)
 
 
-def _check_after_number(
-    text: str, end: int, names: Collection[str], functions: Collection[str]
-) -> None:
+def _check_after_number(text: str, end: int, names: Collection[str], functions: Collection[str]) -> None:
     """Reject an identifier right after a number that is not a unit."""
     j = _skip_ws(text, end)
     m = _UNIT_NAME.match(text, j)
@@ -397,9 +395,7 @@ class _Parser:
                         kwargs.append((t.text, t.offset, self.expr()))
                     else:
                         if kwargs:
-                            raise ExprError(
-                                "positional argument follows keyword argument", t.offset
-                            )
+                            raise ExprError("positional argument follows keyword argument", t.offset)
                         args.append(self.expr())
                     if self.is_op(","):
                         self.next()
@@ -413,9 +409,7 @@ class _Parser:
         return _Call(name.text, name.offset, args, kwargs)
 
 
-def parse(
-    text: str, names: Collection[str] = (), functions: Collection[str] = ()
-) -> Any:
+def parse(text: str, names: Collection[str] = (), functions: Collection[str] = ()) -> Any:
     """Parse ``text`` into an (opaque) syntax tree; ``names`` affect unit suffixes only."""
     if not isinstance(text, str):
         raise ExprError(f"an expression must be a string, got {type(text).__name__}")
@@ -443,9 +437,7 @@ def _finite(q: Quantity, offset: int) -> Quantity:
 
 
 class _Evaluator:
-    def __init__(
-        self, names: Mapping[str, Any], functions: Mapping[str, Callable[..., Any]]
-    ) -> None:
+    def __init__(self, names: Mapping[str, Any], functions: Mapping[str, Callable[..., Any]]) -> None:
         self.names = names
         self.functions = functions
 

@@ -8,6 +8,8 @@ edited graph back into tables that compile.
 
 from __future__ import annotations
 
+import fnmatch
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -38,6 +40,13 @@ UNITS = {
     "E_lo": "mV",
     "E_hi": "mV",
 }
+
+
+def name_matches(name: str, pattern: str) -> bool:
+    """Glob match of hierarchical names where ``[3]`` is a group index, not a character class."""
+    if name == pattern:
+        return True
+    return fnmatch.fnmatchcase(name, re.sub(r"\[(\d+)\]", r"[[]\1]", pattern))
 
 
 @dataclass

@@ -198,9 +198,7 @@ def _transmission(rule: str, k: Any, R: Any, dE: Any, G_m: Any, I_bias: Any) -> 
     return g
 
 
-def transmission(
-    *, k: float, R: float, dE: float, G_m: float = 1.0, I_bias: float = 0.0
-) -> float:
+def transmission(*, k: float, R: float, dE: float, G_m: float = 1.0, I_bias: float = 0.0) -> float:
     """Signal-transmission synapse conductance g [µS] (§2.2).
 
     Makes ``U_post = k·R`` when ``U_pre = R``:  ``g = (k R G_m − I_bias) / (dE − k R)``.
@@ -266,9 +264,7 @@ def subtraction(*, g_exc: float, dE_exc: float, dE: float, I_bias: float = 0.0) 
             f"{rule}: excitatory dE_exc must be > 0, found dE_exc = {_fmt(dE_exc)} mV",
         )
     if not dE < 0:
-        raise RuleError(
-            "dE", f"{rule}: inhibitory dE must be < 0 (below rest), found dE = {_fmt(dE)} mV"
-        )
+        raise RuleError("dE", f"{rule}: inhibitory dE must be < 0 (below rest), found dE = {_fmt(dE)} mV")
     g = -(g_exc * dE_exc + I_bias) / dE
     if not g > 0:
         raise RuleError(
@@ -304,9 +300,7 @@ def shunt(*, R: float, G_m: float = 1.0, dE: float = -1.0) -> float:
     return R * G_m / abs(dE)
 
 
-def division_numerator(
-    *, k: float, R: float, dE: float, G_m: float = 1.0, I_bias: float = 0.0
-) -> float:
+def division_numerator(*, k: float, R: float, dE: float, G_m: float = 1.0, I_bias: float = 0.0) -> float:
     """Numerator synapse g [µS] of a division network (§2.7): the transmission rule.
 
     ``U3 = g1 a1 dE1 / (G_m + g1 a1 + g2 a2) ≈ k U1 / (1 + (g2/G_m) U2/R)``.
@@ -361,9 +355,7 @@ def integrator(*, R: float, dE: float, G_m: float = 1.0) -> float:
     _positive(rule, "R", R, " mV")
     _positive(rule, "G_m", G_m, " µS")
     if not dE < 0:
-        raise RuleError(
-            "dE", f"{rule}: mutual inhibition needs dE < 0, found dE = {_fmt(dE)} mV"
-        )
+        raise RuleError("dE", f"{rule}: mutual inhibition needs dE < 0, found dE = {_fmt(dE)} mV")
     return -R * G_m / dE
 
 
@@ -500,9 +492,7 @@ def tau_h(U: Any, *, tau_h_max: float, S_h: float, E_h: float, K_h: float = 0.5)
 def _nap_common(rule: str, args: dict[str, Any]) -> dict[str, float]:
     v = {n: _num(rule, n, x) for n, x in args.items()}
     if not v["S_m"] > 0:
-        raise RuleError(
-            "S_m", f"{rule}: activation slope S_m must be > 0, found S_m = {_fmt(v['S_m'])} /mV"
-        )
+        raise RuleError("S_m", f"{rule}: activation slope S_m must be > 0, found S_m = {_fmt(v['S_m'])} /mV")
     if not v["S_h"] < 0:
         raise RuleError(
             "S_h",
@@ -512,9 +502,7 @@ def _nap_common(rule: str, args: dict[str, Any]) -> dict[str, float]:
     _positive(rule, "K_h", v["K_h"])
     _positive(rule, "G_m", v["G_m"], " µS")
     if not v["dE_Na"] > 0:
-        raise RuleError(
-            "dE_Na", f"{rule}: dE_Na must be > 0, found dE_Na = {_fmt(v['dE_Na'])} mV"
-        )
+        raise RuleError("dE_Na", f"{rule}: dE_Na must be > 0, found dE_Na = {_fmt(v['dE_Na'])} mV")
     return v
 
 
@@ -555,9 +543,7 @@ def nap_rest_at_R(
         )
     mh = _mh(v, v["R"])
     if not mh > 0:
-        raise RuleError(
-            "E_m", f"{rule}: m∞(R)·h∞(R) underflows to 0; the sigmoids are far from R"
-        )
+        raise RuleError("E_m", f"{rule}: m∞(R)·h∞(R) underflows to 0; the sigmoids are far from R")
     return v["G_m"] * v["R"] / (mh * (v["dE_Na"] - v["R"]))
 
 
@@ -631,9 +617,7 @@ def cpg_g_syn(
 # sensory mapping
 
 
-def _angle(
-    rule: str, theta_min: Any, theta_max: Any, R: Any, G_m: Any
-) -> tuple[float, float]:
+def _angle(rule: str, theta_min: Any, theta_max: Any, R: Any, G_m: Any) -> tuple[float, float]:
     t0 = _num(rule, "theta_min", theta_min)
     t1 = _num(rule, "theta_max", theta_max)
     R = _num(rule, "R", R)
@@ -643,8 +627,7 @@ def _angle(
     if not t1 > t0:
         raise RuleError(
             "theta_max",
-            f"{rule}: needs theta_max > theta_min = {_fmt(t0)} rad, found theta_max = "
-            f"{_fmt(t1)} rad",
+            f"{rule}: needs theta_max > theta_min = {_fmt(t0)} rad, found theta_max = {_fmt(t1)} rad",
         )
     A = G_m * R / (t1 - t0)
     return A, -A * t0
@@ -661,16 +644,12 @@ def angle_to_current(
     return _angle("angle_to_current", theta_min, theta_max, R, G_m)
 
 
-def angle_to_current_A(
-    *, theta_min: float, theta_max: float, R: float, G_m: float = 1.0
-) -> float:
+def angle_to_current_A(*, theta_min: float, theta_max: float, R: float, G_m: float = 1.0) -> float:
     """Slope A [nA/rad] of :func:`angle_to_current` (radians are dimensionless)."""
     return _angle("angle_to_current_A", theta_min, theta_max, R, G_m)[0]
 
 
-def angle_to_current_B(
-    *, theta_min: float, theta_max: float, R: float, G_m: float = 1.0
-) -> float:
+def angle_to_current_B(*, theta_min: float, theta_max: float, R: float, G_m: float = 1.0) -> float:
     """Offset B [nA] of :func:`angle_to_current`."""
     return _angle("angle_to_current_B", theta_min, theta_max, R, G_m)[1]
 

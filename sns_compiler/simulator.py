@@ -7,7 +7,6 @@ preallocated arrays, progress reported, partial results kept on interruption); `
 
 from __future__ import annotations
 
-import fnmatch
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,6 +17,7 @@ import numpy as np
 
 from .compiler import CompiledNetwork, atomic_savez
 from .errors import SNSError, did_you_mean
+from .graph import name_matches
 from .kernel import NAP_EH, NAP_KH, NAP_SH, run_steps, work_array
 from .stimuli import channel_currents
 
@@ -45,7 +45,7 @@ class Recording:
         return self[name] - E_r
 
     def select(self, pattern: str) -> dict[str, np.ndarray]:
-        return {n: self.V[:, i] for i, n in enumerate(self.names) if fnmatch.fnmatchcase(n, pattern)}
+        return {n: self.V[:, i] for i, n in enumerate(self.names) if name_matches(n, pattern)}
 
     def save(self, path: str | Path) -> None:
         """Atomic .npz: 't' (ms), 'names', 'V' (mV), 'complete', plus extra arrays in meta."""
@@ -179,7 +179,7 @@ class Simulator:
         idx: list[int] = []
         seen: set[int] = set()
         for pat in patterns:
-            hits = [i for i, n in enumerate(names) if fnmatch.fnmatchcase(n, pat)]
+            hits = [i for i, n in enumerate(names) if name_matches(n, pat)]
             if not hits:
                 raise SNSError.at(
                     None,

@@ -181,11 +181,18 @@ def parse_cli_stimulus(text: str, channels: list[str], scales: list[float]) -> d
                 else:
                     raise UnitError(f"unknown stimulus key '{key}'")
             except UnitError as exc:
-                raise SNSError.at(
-                    Loc("--stim", 1, col),
-                    str(exc),
-                    "keys value, start, stop, width, period, slope, amplitude, frequency, offset, phase",
-                ) from None
+                expected = {
+                    "value": "a number (times the input scale) or a current such as 2nA",
+                    "amplitude": "a number (times the input scale) or a current such as 2nA",
+                    "offset": "a number (times the input scale) or a current such as 2nA",
+                    "slope": "a current per time such as 0.01nA/ms, or a rate such as 0.5/s",
+                }.get(
+                    key,
+                    f"a {_KEY_DIMS[key]}"
+                    if key in _KEY_DIMS
+                    else "keys value, start, stop, width, period, slope, amplitude, frequency, offset, phase",
+                )
+                raise SNSError.at(Loc("--stim", 1, col), str(exc), expected) from None
             col += len(item) + 1
     needed = {
         "constant": ("value",),

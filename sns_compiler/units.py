@@ -269,9 +269,7 @@ def resolve_dim(expected: Dim | str) -> Dim:
         try:
             return DIMENSIONS[expected]
         except KeyError:
-            raise UnitError(
-                f"unknown dimension '{expected}'" + suggest(expected, DIMENSIONS)
-            ) from None
+            raise UnitError(f"unknown dimension '{expected}'" + suggest(expected, DIMENSIONS)) from None
     dim = tuple(int(x) for x in expected)
     if len(dim) != 5:
         raise UnitError(f"a dimension needs 5 exponents, got {expected!r}")
@@ -319,9 +317,7 @@ class Quantity:
         else:
             factor, dim = parse_unit(unit)
         if dim != self.dim:
-            raise UnitError(
-                f"cannot express {dim_name(self.dim)} '{self}' in '{unit}' ({dim_name(dim)})"
-            )
+            raise UnitError(f"cannot express {dim_name(self.dim)} '{self}' in '{unit}' ({dim_name(dim)})")
         return self.value / factor
 
     def require(self, expected: Dim | str) -> Quantity:
@@ -573,10 +569,7 @@ def _mismatch(exp_name: str, exp_dim: Dim, found: Dim, text: str) -> str:
     if example is None:
         unit = canonical_unit(exp_dim)
         example = f"1 {unit}" if unit else "1"
-    return (
-        f"expected {_article(exp_name)} {exp_name} such as '{example}', "
-        f"found {dim_name(found)} '{text}'"
-    )
+    return f"expected {_article(exp_name)} {exp_name} such as '{example}', found {dim_name(found)} '{text}'"
 
 
 def parse_quantity(text: Any, expected: Dim | str | None = None) -> Quantity:
@@ -614,9 +607,7 @@ def _parse_quantity_str(text: str) -> tuple[Quantity, int]:
         try:
             _parse_unit(rest)
         except UnitError:
-            raise UnitError(
-                f"expected a number with a unit, e.g. '5 nF', found '{rest}'", start
-            ) from None
+            raise UnitError(f"expected a number with a unit, e.g. '5 nF', found '{rest}'", start) from None
         raise UnitError(f"a bare unit '{rest}' needs a number, e.g. '1 {rest}'", start)
     value = _check_finite(float(m.group()), "number")
     unit_at = _skip_ws(text, m.end())

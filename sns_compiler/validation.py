@@ -95,20 +95,59 @@ def _found(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+def _data_path(data: Any, loc: tuple[Any, ...], keep_last: bool) -> tuple[str | int, ...]:
+    """The part of a pydantic location that exists in the data (drops union-member tags)."""
+    out: list[str | int] = []
+    current = data
+    for k, part in enumerate(loc):
+        last = k == len(loc) - 1
+        if isinstance(current, dict) and isinstance(part, str) and part in current:
+            out.append(part)
+            current = current[part]
+        elif isinstance(current, list) and isinstance(part, int) and 0 <= part < len(current):
+            out.append(part)
+            current = current[part]
+        elif last and keep_last and isinstance(part, str | int):
+            out.append(part)
+    return tuple(out)
+
+
+_RANGE_KINDS = {
+    "greater_than",
+    "greater_than_equal",
+    "less_than",
+    "less_than_equal",
+    "string_pattern_mismatch",
+    "too_short",
+    "too_long",
+    "literal_error",
+    "enum",
+    "finite_number",
+}
+
+
 def errors_to_diagnostics(
-    exc: pydantic.ValidationError, model: type[BaseModel], marks: Marks, prefix: tuple = ()
+    exc: pydantic.ValidationError,
+    model: type[BaseModel],
+    marks: Marks,
+    prefix: tuple = (),
+    data: Any = None,
 ) -> list[Diagnostic]:
-    """Turn a pydantic ValidationError into positioned diagnostics."""
+    """Turn a pydantic ValidationError into positioned diagnostics (one per place)."""
     diags: list[Diagnostic] = []
-    seen: set[tuple] = set()
+    plain: dict[tuple, list[dict[str, Any]]] = {}
     for err in exc.errors(include_url=False):
-        path = _clean_loc(tuple(err["loc"]))
         kind = err["type"]
+        raw_loc = tuple(err["loc"])
+        if data is not None:
+            path = _data_path(data, raw_loc, keep_last=kind in ("extra_forbidden", "missing"))
+        else:
+            path = _clean_loc(raw_loc)
         full = tuple(prefix) + path
         if kind == "extra_forbidden":
             key = path[-1] if path else "?"
-            parent = _model_at(model, path[:-1])
-            names = list(parent.model_fields) if parent else []
+            parent = _model_at(model, _clean_loc(raw_loc)[:-1])
+            names = [f.alias or n for n, f in parent.model_fields.items()] if parent else []
             hint = did_you_mean(str(key), names)
             expected = "one of: " + ", ".join(names) if names else "a known key"
             diags.append(Diagnostic(marks.loc(full, key=True), f"unknown key '{key}'{hint}", expected))
@@ -119,32 +158,36 @@ def errors_to_diagnostics(
                 Diagnostic(marks.loc(full[:-1]), f"missing required key '{key}'", f"a '{key}' entry")
             )
             continue
-        sig = (full, kind)
-        if sig in seen:
-            continue
-        seen.add(sig)
-        msg = err["msg"]
-        if msg.startswith("Value error, "):
-            msg = msg[len("Value error, ") :]
-        if msg.startswith("Assertion failed, "):
-            msg = msg[len("Assertion failed, ") :]
-        what = ".".join(str(p) for p in path) or "document"
-        expected = _EXPECTED.get(kind, "")
-        if kind in ("literal_error",):
-            expected = msg.replace("Input should be ", "")
-            msg = f"'{what}': invalid value {_found(err.get('input'))}"
-        elif expected:
-            msg = f"'{what}': found {_found(err.get('input'))}"
-            if kind not in ("missing",) and "Input should" not in err["msg"]:
-                msg = f"'{what}': {err['msg']}"
+        plain.setdefault(full, []).append(err)
+    # a union reports once per alternative: keep the most specific place, merge alternatives
+    places = list(plain)
+    for full in places:
+        if any(other != full and other[: len(full)] == full for other in places):
+            continue  # a deeper error explains this one
+        errs = plain[full]
+        what = ".".join(str(p) for p in full[len(prefix) :]) or "document"
+        found = _found(errs[0].get("input"))
+        expected_parts: list[str] = []
+        messages: list[str] = []
+        for err in errs:
+            kind = err["type"]
+            msg = err["msg"]
+            for head in ("Value error, ", "Assertion failed, "):
+                if msg.startswith(head):
+                    msg = msg[len(head) :]
+            if kind in _EXPECTED and _EXPECTED[kind]:
+                expected_parts.append(_EXPECTED[kind])
+            elif kind in _RANGE_KINDS or msg.startswith("Input should be"):
+                expected_parts.append(msg.replace("Input should be ", "").replace("String should match ", ""))
+            else:
+                messages.append(msg)
+        expected = " or ".join(dict.fromkeys(expected_parts))
+        if messages:
+            text = f"'{what}': " + "; ".join(dict.fromkeys(messages))
         else:
-            msg = f"'{what}': {msg}"
-        diags.append(Diagnostic(marks.loc(full), msg, expected))
-    # Union errors report once per alternative; keep the first per location.
-    unique: dict[Any, Diagnostic] = {}
-    for d in diags:
-        unique.setdefault((d.loc, d.message.split(":")[0]), d)
-    return list(unique.values())
+            text = f"'{what}': found {found}"
+        diags.append(Diagnostic(marks.loc(full), text, expected or "a valid value (see the schema)"))
+    return diags
 
 
 def validate(model: type[M], data: Any, marks: Marks, prefix: tuple = ()) -> M:
@@ -152,4 +195,4 @@ def validate(model: type[M], data: Any, marks: Marks, prefix: tuple = ()) -> M:
     try:
         return model.model_validate(data)
     except pydantic.ValidationError as exc:
-        raise SNSError(errors_to_diagnostics(exc, model, marks, prefix)) from None
+        raise SNSError(errors_to_diagnostics(exc, model, marks, prefix, data)) from None

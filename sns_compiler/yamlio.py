@@ -128,10 +128,24 @@ def _build(loader: yaml.SafeLoader, node: yaml.Node, path: PathKey, marks: Marks
     return _construct_scalar(loader, node, marks)
 
 
+def _reader_error(exc: yaml.reader.ReaderError, text: str, file: str) -> SNSError:
+    """A control character or other unreadable character, at its line and column."""
+    pos = max(0, min(int(exc.position), len(text)))
+    line = text.count("\n", 0, pos) + 1
+    col = pos - (text.rfind("\n", 0, pos) + 1) + 1
+    char = exc.character if isinstance(exc.character, str) else chr(exc.character)
+    return SNSError.at(
+        Loc(file, line, col), f"character U+{ord(char):04X} is not allowed in YAML", "printable text"
+    )
+
+
 def parse_yaml(text: str, file: str) -> tuple[Any, Marks]:
     """Parse one YAML document from text; returns (data, marks)."""
     marks = Marks(file)
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = yaml.SafeLoader(text)
+    except yaml.reader.ReaderError as exc:
+        raise _reader_error(exc, text, file) from None
     try:
         try:
             root = loader.get_single_node()
@@ -142,6 +156,8 @@ def parse_yaml(text: str, file: str) -> tuple[Any, Marks]:
             raise SNSError(
                 Diagnostic(Loc(file, line, col), f"YAML syntax error: {problem}", "valid YAML")
             ) from None
+        except yaml.reader.ReaderError as exc:
+            raise _reader_error(exc, text, file) from None
         except yaml.YAMLError as exc:
             raise SNSError.at(Loc(file, 1, 1), f"YAML error: {exc}", "valid YAML") from None
         if root is None:

@@ -55,7 +55,7 @@ CASES = [
     case("not_utf8.yaml", D(1, 1, "not UTF-8 text", "a UTF-8 YAML file")),
     # --- schema level -----------------------------------------------------------------------
     case("missing_version.yaml", D(1, 1, "missing required key 'version'", "a 'version' entry")),
-    case("wrong_version.yaml", D(1, 10, "'version': invalid value 2", "1")),
+    case("wrong_version.yaml", D(1, 10, "'version': found 2", "1")),
     case("unknown_top_key.yaml", D(2, 1, "unknown key 'neuron' (did you mean 'neurons'?)", "one of: ")),
     case(
         "unknown_neuron_type_key.yaml",
@@ -64,20 +64,15 @@ CASES = [
     case("list_for_mapping.yaml", D(3, 3, "'neurons': found ['a', 'b']", "a mapping")),
     case(
         "count_zero.yaml",
-        D(3, 14, "'neurons.a.count'", "1"),
-        bug="a pydantic range error (count ge=1) has an empty 'expected' part",
+        D(3, 14, "'neurons.a.count': found 0", "greater than or equal to 1"),
     ),
     case(
         "random_p_too_large.yaml",
-        D(8, 54, "'p'", "1"),
-        bug="p > 1 in a random pattern is reported twice (once per union alternative), at the pattern "
-        "instead of the value, naming the pydantic class 'Pattern', and with an empty 'expected' part",
+        D(8, 55, "'synapses.0.pattern.random.p': found 2", "less than or equal to 1"),
     ),
     case(
         "imports_not_string.yaml",
-        D(2, 11, "imports", "a string"),
-        bug="a non-string import is reported twice ('imports.0.str' and 'imports.0.ImportSpec'), "
-        "naming pydantic's union alternatives",
+        D(2, 11, "'imports.0': found 5", "a string or a mapping"),
     ),
     # --- units and quantities ---------------------------------------------------------------
     case("bare_unit.yaml", D(3, 13, "a bare unit 'mV' needs a number", "a voltage such as '-60 mV'")),
@@ -100,7 +95,6 @@ CASES = [
     case(
         "nap_absolute_and_relative.yaml",
         D(3, 49, "give either 'E_Na' or 'dE_Na', not both", "'E_Na' (absolute)"),
-        bug="NaP with both E_Na and dE_Na crashes with KeyError: 'E_Na' in Elaborator._nap",
     ),
     # --- references -------------------------------------------------------------------------
     case(
@@ -135,26 +129,18 @@ CASES = [
     case(
         "param_wrong_dimension.yaml",
         D(9, 37, "parameter 'E' must be a voltage like its default '-60 mV', found a current", "voltage"),
-        bug="a parameter that fails to evaluate is dropped from the scope, so every use of it adds a "
-        "confusing second error \"'E_r': unknown name 'E'\"",
     ),
     case(
         "param_out_of_range.yaml",
-        D(9, 36, "parameter 'k' = 1.5 is out of range (max 0.9)", "0.9"),
-        bug="an out-of-range parameter's 'expected' part is \"a quantity such as '20 mV'\" instead of "
-        "the allowed range",
+        D(9, 36, "parameter 'k' = 1.5 is out of range", "≤ 0.9"),
     ),
     case(
         "template_recursion.yaml",
-        D(7, 7, "templates instantiate each other without end", "without cycles"),
-        bug="a template that instantiates itself is reported at 1:1 (the file) instead of at the "
-        "instance that closes the cycle",
+        D(7, 25, "template 't' instantiates itself", "without cycles"),
     ),
     case(
         "bad_param_default.yaml",
         D(3, 10, "missing operator before '0mV'", "a quantity"),
-        bug="a syntax error in a parameter default escapes as a raw ExprError from names_in() in "
-        "Elaborator.param_env (Python traceback)",
     ),
     # --- rules ------------------------------------------------------------------------------
     case(
@@ -173,8 +159,7 @@ CASES = [
     ),
     case(
         "fan_in_value.yaml",
-        D(12, 23, "fan_in 5 exceeds the 3 available presynaptic neurons", "fan_in ≤ 3"),
-        bug="a too-large fan_in is reported at the pattern mapping, not at the fan_in value",
+        D(12, 24, "fan_in 5 exceeds the 3 available presynaptic neurons", "fan_in ≤ 3"),
     ),
     case(
         "connection_file_missing.yaml",
@@ -206,13 +191,10 @@ CASES = [
     case(
         "stim_slope_unit.yaml",
         D(7, 45, "'qq'", "a slope"),
-        bug="an unknown unit in a stimulus 'slope' points at the opening quote, not at the unit",
     ),
     case(
         "stimulus_csv_missing.yaml",
         D(7, 37, "nope.csv", "a CSV file"),
-        bug="a csv stimulus whose file does not exist passes 'sns validate' (and 'sns run' silently "
-        "succeeds): the missing file is never reported",
     ),
     # --- several errors at once -------------------------------------------------------------
     case(
@@ -333,7 +315,6 @@ def test_cli_reports_all_errors(capsys: pytest.CaptureFixture[str]) -> None:
     assert err.rstrip().endswith("4 errors")
 
 
-@pytest.mark.xfail(strict=True, reason="NaP with both E_Na and dE_Na: the CLI prints a KeyError traceback")
 def test_cli_no_traceback_on_nap_conflict(capsys: pytest.CaptureFixture[str]) -> None:
     path = str(BAD / "nap_absolute_and_relative.yaml")
     assert main(["validate", path]) == 2
@@ -384,11 +365,6 @@ def test_doc_example_validates(line: int, text: str, tmp_path: Path) -> None:
         pytest.fail(f"docs/language.md line {line}: example does not validate:\n{exc}")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="a --stim value of the wrong dimension gets the expected part 'keys value, start, ...' "
-    "instead of 'a number or a current'",
-)
 def test_cli_stim_wrong_dimension(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     f = tmp_path / "net.yaml"
     f.write_text("version: 1\nneurons:\n  a: {}\ninputs:\n  drive: {targets: [a]}\n")

@@ -17,14 +17,12 @@ import traceback
 from pathlib import Path
 
 import pytest
-import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sns_compiler.compiler import compile_graph
 from sns_compiler.elaborate import elaborate
 from sns_compiler.errors import SNSError
-from sns_compiler.expr import ExprError
 from sns_compiler.simulator import Simulator
 
 EXAMPLES = Path(__file__).parent.parent / "networks" / "examples"
@@ -236,10 +234,6 @@ _counter = itertools.count()
 #: Compiler bugs the fuzzer found, tolerated here so that it keeps looking for new ones; each one
 #: has a strict-xfail reproduction below. Remove an entry when its bug is fixed.
 KNOWN_BUGS: list[tuple[type[BaseException], str, str]] = [
-    # control characters (e.g. U+001F) reach PyYAML's Reader outside parse_yaml's try block
-    (yaml.reader.ReaderError, r"special characters are not allowed", ""),
-    # a syntax error in a parameter default escapes from names_in() in Elaborator.param_env
-    (ExprError, r"", "names_in"),
 ]
 
 
@@ -296,7 +290,6 @@ def test_bases_are_valid(name: str, text: str, tmp_path: Path) -> None:
 
 
 # --- reproductions of the bugs the fuzzer found ------------------------------------------------
-@pytest.mark.xfail(strict=True, reason="a control character in the file raises yaml.reader.ReaderError")
 def test_control_character_is_an_snserror(tmp_path: Path) -> None:
     f = tmp_path / "ctrl.yaml"
     f.write_text("version: 1\ndoc: a\x1fb\n")
@@ -306,11 +299,6 @@ def test_control_character_is_an_snserror(tmp_path: Path) -> None:
     assert d.loc is not None and (d.loc.line, d.loc.col) == (2, 7)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="record patterns go through fnmatch, so 'c[2]' is a character class and matches no neuron "
-    "named 'c[2]' (the error even suggests 'c[2]')",
-)
 def test_record_group_member(tmp_path: Path) -> None:
     f = tmp_path / "rec.yaml"
     f.write_text('version: 1\nneurons:\n  c: {count: 3}\nrecord: ["c[2]"]\n')
