@@ -53,6 +53,7 @@ from .stimuli import channel_currents
 from .units import parse_quantity
 
 __all__ = [
+    "FirstOrderJoint",
     "Harness",
     "HarnessAssertionError",
     "Loop",
@@ -244,6 +245,41 @@ class Loop:
     def log(self, key: str, value: float) -> None:
         """Record a plant variable for this step (read with ``Result.trace(key)``)."""
         self._logs.setdefault(key, []).append(float(value))
+
+
+@dataclass
+class FirstOrderJoint:
+    """A first-order joint for closed-loop tests of a position controller (a plant callback).
+
+    ``θ' = (u − θ)/τ`` with ``u = θ_rest + gain·(U_pos − U_neg)/R``: the two motor neurons pull the
+    joint up and down against a spring towards ``θ_rest``; the joint is fed back as the current
+    ``A·θ`` into ``pp`` (the ``B`` of I = A·θ + B is the PP neuron's tonic current in
+    ``pi_controller``; give ``B`` here if the network has none). Angles in rad, τ in ms.
+    ``theta`` is logged each step.
+    """
+
+    A: float
+    B: float = 0.0
+    theta_rest: float = 1.5
+    gain: float = 2.0
+    tau: float = 50.0
+    theta0: float | None = None
+    R: float = 20.0
+    pos: str = "mn_pos"
+    neg: str = "mn_neg"
+    pp: str = "pp"
+    theta: float = field(default=math.nan, init=False)
+
+    def __post_init__(self) -> None:
+        self.theta = self.theta_rest if self.theta0 is None else self.theta0
+
+    def __call__(self, loop: Loop) -> None:
+        if loop.t == 0.0:
+            self.theta = self.theta_rest if self.theta0 is None else self.theta0
+        loop.inject(self.pp, self.A * self.theta + self.B)
+        loop.log("theta", self.theta)
+        u = self.theta_rest + self.gain * (loop.U(self.pos) - loop.U(self.neg)) / self.R
+        self.theta += loop.dt * (u - self.theta) / self.tau
 
 
 @dataclass
