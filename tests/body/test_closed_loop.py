@@ -146,3 +146,15 @@ def test_real_network_closed_loop(mapping, tmp_path, capsys):
     res2 = run_closed_loop(net, mapping, 30.0, progress=False)
     for key in ("q", "tension", "V_mn", "base_pos"):
         assert np.array_equal(res.data[key], res2.data[key])  # deterministic
+
+
+def test_video_headless(mapping, tmp_path):
+    from sns_compiler.body.closed_loop import find_ffmpeg
+
+    if find_ffmpeg() is None:
+        pytest.skip("no ffmpeg (install imageio-ffmpeg)")
+    sim = FakeSim(FakeNet(_names(mapping)), mapping.dt_neural, V=-40.0)
+    video = tmp_path / "run.mp4"
+    res = run_closed_loop(None, mapping, 100.0, video=video, simulator=sim, progress=False,
+                          video_fps=30.0)
+    assert res.video == video and video.stat().st_size > 1000
