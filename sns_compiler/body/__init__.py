@@ -1,0 +1,14 @@
+"""Bodies in PyBullet bound to networks through a muscle and joint mapping file.
+
+Modules:
+
+* :mod:`.units` -- the scaled (cm-g-s) unit system of bodies and conversions;
+* :mod:`.urdf_model` -- a URDF as a kinematic tree in numpy (no PyBullet): forward kinematics,
+  Jacobians, masses, inertias, DOF count;
+* :mod:`.muscles` -- numba kernels of the linear Hill muscle (eqs. 1-3) and the passive
+  element (eq. 4), the implicit damper;
+* :mod:`.world` -- PyBullet setup (units, plane, solver, torque control, sticky feet) and
+  :class:`~.world.MusculoskeletalBody`;
+* :mod:`.mapping` -- the mapping file (pydantic models, loader with imports, positions);
+* :mod:`.closed_loop` -- stepping a network and a body together, recording, video.
+"""

@@ -35,7 +35,10 @@ is clip(T, 0, ∞): a muscle pulls and never pushes. The remaining stability bou
 explicit coupling of tensions with the rigid-body step: with the joint-space stiffness
 K ≈ Σ k_eff·(dL/dq)², k_eff = k_se·k_pe/(k_se + k_pe) for the muscles plus k_pass·(dL/dq)² for
 the passive spring, dt·sqrt(K/I_eff) must stay below ~1 for the lightest distal segment
-(pybullet-insect-scale.md §2.2); for SimRoach2's estimates that is ≈ 0.05 at dt = 0.1 ms.
+(pybullet-insect-scale.md §2.2). For SimRoach2's estimates the fastest coupled mode (largest
+eigenvalue of M⁻¹K with the joint-space mass matrix of the legs, thorax fixed) gives
+ω_max·dt ≈ 0.32 at dt = 0.1 ms, so springs and muscles are stable explicitly; the passive
+damper is not (an explicit damper would need dt < 24 µs), hence its implicit treatment.
 
 Passive element (eq. 4)
 -----------------------
