@@ -1,0 +1,54 @@
+"""Transmission template: structure and function.
+
+Every expected value comes from the design rules (sns_compiler.rules), never from a run.
+"""
+
+from __future__ import annotations
+
+import pytest
+from _lib_helpers import lib
+
+from sns_compiler import rules
+from sns_compiler.testing import Harness
+
+R = 20.0
+DE = 220.0
+
+
+@pytest.fixture(scope="module")
+def trans() -> Harness:
+    return Harness.template(lib("transmission"), "transmission", params={"k": 1})
+
+
+def test_transmission_structure(trans: Harness) -> None:
+    assert set(trans.ports) == {"in", "out"}
+    assert trans.ports["in"][0] == "in" and trans.ports["out"][0] == "out"
+    assert trans.count_neurons() == 2
+    assert trans.synapse_counts() == {"transmit": 1}
+    (s,) = trans.synapses_between("in", "out")
+    assert s["g_max"] == pytest.approx(rules.transmission(k=1, R=R, dE=DE))
+    assert s["dE"] == pytest.approx(DE)
+    trans.assert_connected()
+
+
+def test_transmission_k1_full_scale(trans: Harness) -> None:
+    res = trans.run("300 ms", drive={"in": ("step", "20 nA", "50 ms")})
+    res.assert_steady("in", "20 mV", tol="0.01 mV")
+    res.assert_steady("out", "20 mV", tol="0.05 mV")
+
+
+@pytest.mark.parametrize("u_in", [5.0, 10.0, 15.0])
+def test_transmission_midrange_within_5_percent(trans: Harness, u_in: float) -> None:
+    res = trans.run("200 ms", drive={"in": ("constant", u_in)})
+    g = rules.transmission(k=1, R=R, dE=DE)
+    predicted = rules.steady_state(I_app=0, G_m=1, g=g, a=u_in / R, dE=DE)
+    res.assert_steady("out", predicted, tol="0.02 mV")  # the simulator solves the rule's equation
+    # near-linear: within 5 % of the value mid-range (10, 15 mV) and of R everywhere (5.37 at 5 mV)
+    res.assert_steady("out", u_in, tol="5 %" if u_in >= 10 else 0.05 * R)
+
+
+@pytest.mark.parametrize("k", [0.5, 2.0])
+def test_transmission_other_gains(k: float) -> None:
+    h = Harness.template(lib("transmission"), "transmission", params={"k": k})
+    res = h.run("200 ms", drive={"in": ("constant", R)})
+    res.assert_steady("out", k * R, tol="0.05 mV")
