@@ -304,6 +304,37 @@ def run_closed_loop(
     return result
 
 
+def run_closed_loop_cli(args: Any, duration_ms: float, dt_ms: float | None) -> int:
+    """``sns run NETWORK --body MAPPING --duration 5s --out run.npz [--video run.mp4]``.
+
+    ``args`` is the CLI namespace (network, body, out, video, param, stim); returns the exit code
+    (0, or 130 when interrupted; the partial recording is saved either way).
+    """
+    import sns_compiler as sns
+
+    if getattr(args, "stim", None):
+        raise SNSError.at(Loc("--stim"), "--stim is not supported with --body",
+                          "sensor currents from the mapping only")
+    mp = load_mapping(args.body)
+    if dt_ms is not None and abs(dt_ms - mp.dt_neural) > 1e-9 * mp.dt_neural:
+        raise SNSError.at(Loc("--dt"), f"--dt {dt_ms:g} ms differs from the mapping's neural "
+                          f"step {mp.dt_neural:g} ms", "no --dt, or the mapping's neural step")
+    params = None
+    if getattr(args, "param", None):
+        from ..cli import _params
+
+        params = _params(args.param)
+    net = sns.compile_file(args.network, params)
+    res = run_closed_loop(net, mp, duration_ms, out=args.out, video=getattr(args, "video", None),
+                          progress=True)
+    state = " (interrupted: partial recording saved)" if res.interrupted else ""
+    print(f"wrote {args.out}: {len(res.data['t'])} samples of body state, "
+          f"{res.sim_time:.3f} s simulated in {res.wall_time:.3f} s "
+          f"(real-time factor {res.real_time_factor:.3f}){state}"
+          + (f"; video {res.video}" if res.video else ""))
+    return 130 if res.interrupted else 0
+
+
 def save_npz(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
     """Write an .npz atomically (temporary file in the same folder, then os.replace)."""
     path = Path(path)
@@ -311,6 +342,9 @@ def save_npz(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp.npz", dir=path.parent)
     os.close(fd)
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the usual permissions
         with open(tmp, "wb") as fh:
             np.savez(fh, **arrays)
         os.replace(tmp, path)
@@ -346,6 +380,10 @@ class _VideoWriter:
         self.size = size
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.path.suffix.lower() == ".gif":
+            codec = ["-f", "gif"]
+        else:
+            codec = ["-pix_fmt", "yuv420p", "-vcodec", "mpeg4", "-q:v", "4"]
         self.proc = subprocess.Popen(
             [
                 exe,
@@ -363,12 +401,7 @@ class _VideoWriter:
                 "-i",
                 "-",
                 "-an",
-                "-pix_fmt",
-                "yuv420p",
-                "-vcodec",
-                "mpeg4",
-                "-q:v",
-                "4",
+                *codec,
                 str(self.path),
             ],
             stdin=subprocess.PIPE,

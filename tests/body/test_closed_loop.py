@@ -158,3 +158,20 @@ def test_video_headless(mapping, tmp_path):
     res = run_closed_loop(None, mapping, 100.0, video=video, simulator=sim, progress=False,
                           video_fps=30.0)
     assert res.video == video and video.stat().st_size > 1000
+
+
+def test_cli_entry_point(tmp_path, capsys):
+    import argparse
+
+    from sns_compiler.body.closed_loop import run_closed_loop_cli
+
+    out = tmp_path / "run.npz"
+    args = argparse.Namespace(network=str(BENCH_NET), body=str(MAPPING), out=str(out),
+                              video=None, param=None, stim=None)
+    assert run_closed_loop_cli(args, 10.0, None) == 0
+    assert "real-time factor" in capsys.readouterr().out
+    with np.load(out) as d:
+        assert d["q"].shape == (11, 30)
+    with pytest.raises(SNSError) as ei:
+        run_closed_loop_cli(args, 10.0, 0.1)  # the mapping's neural step is 0.05 ms
+    assert "--dt" in str(ei.value)
