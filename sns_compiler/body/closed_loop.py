@@ -28,11 +28,38 @@ from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
+from numba import njit
 
 from ..errors import Loc, SNSError
 from .mapping import Mapping, load_mapping
 
 CONTACT_TOL = 1e-3  # cm: a tarsus within 10 µm of the ground touches it
+
+
+_KIND = {"joint_angle": 0, "load": 1, "contact": 2}
+
+
+@njit(cache=True)
+def sensor_currents(code, target, neuron, A, B, lo, hi, cur, q, loads, touching, I):
+    """Write the mapping's sensor currents into ``I`` (nA): every sensed neuron is first set to
+    0, then each sensor adds A·clip(θ, lo, hi) + B (joint angle), A·load + B (load) or its
+    current while the foot touches (contact)."""
+    for k in range(code.shape[0]):
+        I[neuron[k]] = 0.0
+    for k in range(code.shape[0]):
+        t = target[k]
+        c = code[k]
+        if c == 0:
+            x = q[t]
+            if x < lo[k]:
+                x = lo[k]
+            elif x > hi[k]:
+                x = hi[k]
+            I[neuron[k]] += A[k] * x + B[k]
+        elif c == 1:
+            I[neuron[k]] += A[k] * loads[t] + B[k]
+        elif touching[t]:
+            I[neuron[k]] += cur[k]
 
 
 @dataclass
@@ -104,7 +131,8 @@ class ClosedLoop:
         self._s_lo = np.array([x.lo for x in s])
         self._s_hi = np.array([x.hi for x in s])
         self._s_cur = np.array([x.current for x in s])
-        self._sensor_neurons = np.unique(self.bind.sensor)
+        self._s_code = np.array([_KIND[k] for k in self._s_kind], dtype=np.int64)
+        self._s_tgt = np.array(self._s_target, dtype=np.int64)
         self._need_feet = any(k != "joint_angle" for k in self._s_kind) or any(f.neuron for f in mapping.feet)
         self.loads = np.zeros(len(w.foot_names))
         self.contact = np.zeros(len(w.foot_names))
@@ -116,21 +144,13 @@ class ClosedLoop:
         if self._need_feet:
             self.contact[:] = w.contact_forces()
             self.loads[:] = self.contact + np.abs(w.constraint_forces()[:, 2])
-            self.touching[:] = self.contact > 0.0
+            np.greater(self.contact, 0.0, out=self.touching)
             if not self.touching.all():
                 z = w.foot_positions()[:, 2]
                 self.touching |= z <= w.foot_radius + CONTACT_TOL
-        I = self.sim.I_ext
-        I[self._sensor_neurons] = 0.0
-        for k, kind in enumerate(self._s_kind):
-            t = self._s_target[k]
-            if kind == "joint_angle":
-                x = min(max(q[t], self._s_lo[k]), self._s_hi[k])
-                I[self.bind.sensor[k]] += self._s_A[k] * x + self._s_B[k]
-            elif kind == "load":
-                I[self.bind.sensor[k]] += self._s_A[k] * self.loads[t] + self._s_B[k]
-            elif self.touching[t]:
-                I[self.bind.sensor[k]] += self._s_cur[k]
+        sensor_currents(self._s_code, self._s_tgt, self.bind.sensor, self._s_A, self._s_B,
+                        self._s_lo, self._s_hi, self._s_cur, q, self.loads, self.touching,
+                        self.sim.I_ext)
 
     def feet_rule(self) -> None:
         V = self.sim.V

@@ -125,6 +125,7 @@ class BodyWorld:
         self.constraints: dict[str, int | None] = {f: None for f in self.foot_names}
         self.q = np.zeros(self.n)
         self.qd = np.zeros(self.n)
+        self._fresh = False
         self.t = 0.0
         self.steps = 0
         # mass-matrix ordering: PyBullet orders DOFs by joint index
@@ -140,15 +141,20 @@ class BodyWorld:
 
     # ---- state -----------------------------------------------------------------------------------
     def read_joints(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles and speeds (actuated-joint order); cached until the next step."""
+        if self._fresh:
+            return self.q, self.qd
         states = pb.getJointStates(self.body, self.jidx, physicsClientId=self.client)
         for i, st in enumerate(states):
             self.q[i] = st[0]
             self.qd[i] = st[1]
+        self._fresh = True
         return self.q, self.qd
 
     def set_joint_positions(self, q) -> None:
         for i, j in enumerate(self.jidx):
             pb.resetJointState(self.body, j, float(q[i]), 0.0, physicsClientId=self.client)
+        self._fresh = False
         self.read_joints()
 
     def apply_torques(self, tau) -> None:
@@ -157,6 +163,7 @@ class BodyWorld:
         )
 
     def step(self) -> None:
+        self._fresh = False
         pb.stepSimulation(physicsClientId=self.client)
         self.t += self.settings.dt
         self.steps += 1
