@@ -233,15 +233,9 @@ class Simulator:
                     if (stims and channels)
                     else np.zeros((k, len(channels)))
                 )
-                r0 = rows
                 got = self._call(k, ch, net.ch_ptr, net.ch_idx, rec_idx, rec_every, out[rows:], phase)
                 phase = (phase + k) % rec_every
                 rows += got
-                t[r0:rows] = (
-                    self.steps
-                    + rec_every * (np.arange(got) + 1)
-                    - ((self.steps - (r0 - 1) * rec_every) if False else 0)
-                ) * self.dt
                 done += k
                 self.steps += k
                 self.t = self.steps * self.dt
