@@ -34,6 +34,7 @@ measured and expected values, and returns the measured value. Tolerances are qua
 
 from __future__ import annotations
 
+import glob
 import math
 import tempfile
 from collections.abc import Callable, Mapping
@@ -472,13 +473,13 @@ class Harness:
             sim.set_state(V=V, h=h)
         stims = _stimuli(drive, self.net.input_names)
         rec_idx = (
-            sim.record_indices([p for r in record for p in self.resolve(r)])
+            sim.record_indices([glob.escape(p) for r in record for p in self.resolve(r)])
             if record
             else np.arange(self.net.n_neurons, dtype=np.int64)
         )
         names = [self.net.names[i] for i in rec_idx]
         if plant is None:
-            rec = sim.run(T, record=names, stimuli=stims, record_every=record_every)
+            rec = sim.run(T, record=[glob.escape(n) for n in names], stimuli=stims, record_every=record_every)
             return Result(self, rec.t, names, rec.V, self.net.E_r[rec_idx].copy(), {})
         n = int(round(T / self.dt))
         t_steps = np.arange(n) * self.dt

@@ -86,3 +86,25 @@ def test_network_harness() -> None:
     h2 = Harness.network(lib("transmission").replace("lib/transmission", "examples/transmission"))
     res = h2.run("300 ms", drive={"drive": ("constant", 20)})
     res.assert_steady("post", "20 mV", tol="0.05 mV")
+
+
+def test_groups_and_bracketed_names(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    f = tmp_path / "grp.yaml"
+    f.write_text(
+        "version: 1\n"
+        "templates:\n"
+        "  fan:\n"
+        "    synapse_types: {t: {dE: '220 mV', g_max: 'transmission(k=1)'}}\n"
+        "    neurons: {src: {}, dst: {count: 3}}\n"
+        "    synapses: [{from: src, to: dst, type: t, pattern: all_to_all}]\n"
+        "    ports: {in: {dir: in, neuron: src}, out: {dir: out, neuron: dst}}\n"
+    )
+    h = Harness.template(f, "fan")
+    assert h.resolve("out") == ["dut.dst[0]", "dut.dst[1]", "dut.dst[2]"]
+    assert h.synapse_counts() == {"t": 3}
+    h.assert_connected()
+    res = h.run("200 ms", drive={"in": ("constant", 20)}, record=["dst[1]"])
+    assert res.names == ["dut.dst[1]"]
+    res.assert_steady("dst[1]", 20.0, tol="0.05 mV")
+    with pytest.raises(KeyError):
+        res.u("out")  # three neurons: name one
