@@ -18,7 +18,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -49,7 +48,7 @@ def bench_body(mp, n):
         body.compute_torques(V)
         w.apply_torques(body.tau)
         t1 = time.perf_counter()
-        pb.stepSimulation(physicsClientId=w.client)
+        w.step()  # stepSimulation (and invalidates the joint-state cache)
         t_phys += time.perf_counter() - t1
     dt = time.perf_counter() - t0
     w.close()
