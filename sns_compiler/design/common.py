@@ -1,0 +1,54 @@
+"""Shared helpers of the design tools: atomic writes, YAML output, quantities."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..errors import Loc, SNSError
+
+LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file in the same directory + os.replace."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_yaml(path: str | Path, data: Any, header: str = "") -> Path:
+    text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=110)
+    if header:
+        text = "".join(f"# {ln}\n" if ln else "#\n" for ln in header.splitlines()) + text
+    return atomic_write_text(path, text)
+
+
+def read_yaml(path: str | Path, what: str) -> Any:
+    p = Path(path)
+    if not p.is_file():
+        raise SNSError.at(Loc(str(p)), f"{what} not found", f"run the stage that writes {p.name} first")
+    with open(p, encoding="utf-8") as fh:
+        return yaml.safe_load(fh)
+
+
+def q(value: float, unit: str) -> str:
+    """A quantity string as the mapping files use them."""
+    return f"{value:.6g} {unit}"
+
+
+def leg_of(joint: str) -> str:
+    return joint.split("_", 1)[0]
