@@ -1,0 +1,129 @@
+"""Per-joint optimisation of eq. (8) over (G_syn,P, G_syn,I, T_max,ext, T_max,flx).
+
+Optimizer: scipy ``minimize(method="Nelder-Mead")`` in normalised log-parameter space
+u ∈ [0, 1]⁴ (u = 0 / 1 at the lower / upper bound of log p; scipy's bounded Nelder-Mead clips
+the simplex to the box). Why: eq. (8) is built from threshold-crossing times and is piecewise
+smooth with small jumps (a crossing moves by one step), so finite-difference gradients (the
+paper's fmincon) are unreliable; Nelder-Mead needs no gradient, is deterministic (fixed initial
+simplex, no random numbers — same inputs, same parameters), and 4 parameters are its sweet spot.
+The optimised objective is eq. (8) plus an acceptance guard 1e4·Σ max(0, overshoot − 4 %)²,
+zero whenever every step overshoots less than 4 %; without it eq. (8) trades overshoot
+(1 % ≈ 1 ms) for settling time. Reported costs are pure eq. (8). A second pass restarts from the best point with a smaller simplex (a standard guard against a
+collapsed simplex). The budget is the total number of objective evaluations.
+
+Bounds (around the start values): G_syn,P and G_syn,I in [0.005, 20] µS (start 0.1 µS, the
+library's transmission(k = 1) for k_P; G_syn,I starts at the same value), T_max in
+[0.25, 40] × the start value T_max·r = k_j·1 rad (bodies/simroach2 rule).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .metrics import StepMetrics, eq8
+from .rig import JointSpec, Rig1DOF
+
+G_BOUNDS = (0.005, 20.0)  # µS
+T_FACTOR = (0.25, 40.0)
+OS_LIMIT = 4.0  # %: acceptance guard (every joint's overshoot must stay under 5 %)
+OS_PENALTY = 1.0e4
+G_P0 = 0.1
+G_I0 = 0.1
+
+
+@dataclass
+class TuneResult:
+    joint: str
+    start: dict
+    best: dict
+    cost_start: float
+    cost_best: float
+    metrics_start: list[StepMetrics]
+    metrics_best: list[StepMetrics]
+    n_eval: int
+    seconds: float
+
+
+def _bounds(spec: JointSpec) -> np.ndarray:
+    T_f, T_e = spec.T_max0
+    lo = [G_BOUNDS[0], G_BOUNDS[0], T_e * T_FACTOR[0], T_f * T_FACTOR[0]]
+    hi = [G_BOUNDS[1], G_BOUNDS[1], T_e * T_FACTOR[1], T_f * T_FACTOR[1]]
+    return np.log(np.array([lo, hi]))
+
+
+def start_params(spec: JointSpec) -> np.ndarray:
+    return np.array([G_P0, G_I0, spec.T_max0[1], spec.T_max0[0]])
+
+
+def to_u(p: np.ndarray, lb: np.ndarray) -> np.ndarray:
+    return (np.log(p) - lb[0]) / (lb[1] - lb[0])
+
+
+def from_u(u: np.ndarray, lb: np.ndarray) -> np.ndarray:
+    return np.exp(lb[0] + np.clip(u, 0.0, 1.0) * (lb[1] - lb[0]))
+
+
+def as_dict(p: np.ndarray) -> dict:
+    return {"G_P": float(p[0]), "G_I": float(p[1]), "T_ext": float(p[2]), "T_flx": float(p[3])}
+
+
+def tune_joint(spec: JointSpec, budget: int = 240, rig: Rig1DOF | None = None) -> TuneResult:
+    t_start = time.perf_counter()
+    rig = rig or Rig1DOF(spec)
+    lb = _bounds(spec)
+    cache: dict[tuple, float] = {}
+    n_eval = [0]
+
+    def cost_of(p):
+        _, q, _, _ = rig.run(*p)
+        m = rig.metrics(q)
+        return eq8(m), m
+
+    def penalised(p):
+        c, m = cost_of(p)
+        return c + OS_PENALTY * sum(max(0.0, x.overshoot - OS_LIMIT) ** 2 for x in m)
+
+    def fun(u):
+        key = tuple(np.round(np.clip(u, 0, 1), 12))
+        if key in cache:
+            return cache[key]
+        n_eval[0] += 1
+        c = penalised(from_u(np.asarray(u), lb))
+        cache[key] = c
+        return c
+
+    p0 = start_params(spec)
+    c0, m0 = cost_of(p0)
+    u0 = to_u(p0, lb)
+    best_u, best_c = u0, c0
+    first = max(8, int(budget * 0.7))
+    for size, evals in ((0.15, first), (0.04, budget - first)):
+        if evals < 6:
+            break
+        simplex = np.vstack([best_u] + [best_u + size * np.eye(4)[i] * (1 if best_u[i] < 0.85 else -1)
+                                        for i in range(4)])
+        res = minimize(fun, best_u, method="Nelder-Mead", bounds=[(0.0, 1.0)] * 4,
+                       options={"initial_simplex": np.clip(simplex, 0, 1), "maxfev": evals,
+                                "xatol": 1e-4, "fatol": 1e-3})
+        if res.fun < best_c:
+            best_u, best_c = np.clip(res.x, 0, 1), float(res.fun)
+    pb = from_u(best_u, lb)
+    cb, mb = cost_of(pb)
+    return TuneResult(spec.name, as_dict(p0), as_dict(pb), float(c0), float(cb), m0, mb, n_eval[0] + 2,
+                      time.perf_counter() - t_start)
+
+
+def summary(m: list[StepMetrics]) -> dict:
+    return {
+        "rise_max": max(x.rise for x in m),
+        "overshoot_max": max(x.overshoot for x in m),
+        "settling_max": max(x.settling for x in m),
+    }
+
+
+__all__ = ["tune_joint", "TuneResult", "math"]

@@ -1,0 +1,68 @@
+"""PyBullet validation rig: the whole body with its thorax fixed in the air (3 cm), every leg
+hanging free; the tuned joint's PI network drives its two muscles through the mapping's Hill
+muscles; every other muscle stays at the motor-neuron rest voltage, so the other joints of the
+leg are passive (springs, dampers, resting muscles). Same reference and metrics as the 1-DOF
+rig."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .metrics import StepMetrics
+from .muscles import y_off_for
+from .rig import G_INT, JointSpec, PINetwork, angle_gain, reference, score
+
+BASE_HEIGHT = 3.0  # cm
+
+
+def run_pybullet(mapping, spec: JointSpec, rest: dict[str, float], G_P: float, G_I: float, T_ext: float,
+                 T_flx: float, g_int: float = G_INT):
+    """(t, θ, V_ext, V_flx) of the joint ``spec.name`` in the PyBullet leg rig."""
+    for m in mapping.muscles:
+        if m.joint == spec.name:
+            T = T_ext if m.role == "extensor" else T_flx
+            m.params["T_max"] = T
+            m.params["y_off"] = y_off_for(T, m.params["S_m"], m.params["x_off"], mapping.motor_rest)
+    body = mapping.build_body(fixed_base=True, base_height=BASE_HEIGHT)
+    try:
+        w = body.world
+        q0 = np.array([rest.get(n, 0.0) for n in w.joints])
+        w.set_joint_positions(q0)
+        j = w.joints.index(spec.name)
+        i_f = next(i for i, m in enumerate(mapping.muscles) if m.joint == spec.name and m.role == "flexor")
+        i_e = next(i for i, m in enumerate(mapping.muscles) if m.joint == spec.name and m.role == "extensor")
+        pi = PINetwork(spec.lower, spec.upper, mapping.dt_neural)
+        pi.net.syn_w[:] = pi.set_gains(G_P, G_I, g_int)
+        sim = pi.sim
+        sim.reset()
+        A = angle_gain(spec.lower, spec.upper)
+        cmd, _ = reference(spec)
+        sub = mapping.substeps
+        V = np.full(len(mapping.muscles), mapping.motor_rest)
+        n = len(cmd)
+        th, ve, vf = np.zeros(n), np.zeros(n), np.zeros(n)
+        for k in range(n):
+            q, _ = w.read_joints()
+            sim.I_ext[pi.i_pp] = A * q[j]
+            sim.I_ext[pi.i_cp] = A * cmd[k]
+            sim.advance(sub)
+            V[i_f] = sim.V[pi.i_neg]
+            V[i_e] = sim.V[pi.i_pos]
+            body.step(V)
+            q, _ = w.read_joints()
+            th[k] = q[j]
+            ve[k], vf[k] = V[i_e], V[i_f]
+            if not np.isfinite(q[j]) or abs(q[j]) > 20:
+                th[k:] = np.nan
+                break
+        t = np.arange(n) * spec.dt_physics
+        return t, th, ve, vf
+    finally:
+        body.world.close()
+
+
+def validate(mapping, spec: JointSpec, rest, params: dict) -> tuple[list[StepMetrics], tuple]:
+    t, th, ve, vf = run_pybullet(mapping, spec, rest, params["G_P"], params["G_I"], params["T_ext"],
+                                 params["T_flx"])
+    _, steps = reference(spec)
+    return score(t, th, steps), (t, th, ve, vf)

@@ -1,0 +1,245 @@
+"""The single-joint tuning rig: PI controller network + one joint with two Hill muscles.
+
+Fast inner loop (``simulate_1dof``): the body is held, the joint's distal chain is rigid
+(inertia I_eff about the axis, the same as for the damping), gravity acts on the distal chain's
+centre of mass, the passive spring-damper and both muscles act through the mapping's
+attachment geometry, with the body's own numba kernels (``muscle_step``, ``passive_step`` of
+sns_compiler.body.muscles) and the network's own kernel (``run_steps`` of sns_compiler.kernel)
+called from one compiled loop. Physics as PyBullet does it (semi-implicit Euler), the damper
+implicit (backward Euler, as the body's world). The PyBullet leg rig (``pybullet_rig``)
+validates the tuned parameters.
+
+Network: the library's ``pi_controller`` template (networks/lib/pi_controller.yaml) with
+theta_min/theta_max = the joint limits (I = A·θ + B over the range), g_int = 10 nS (paper
+§2.5.5); its gain synapses (error → MN: G_syn,P; integral neuron → MN: G_syn,I) are set
+directly in the compiled network's synapse arrays so that one compilation serves all
+evaluations. mn_pos drives the extensor (raises θ), mn_neg the flexor.
+
+Reference (the same for every joint; x = fraction of the joint range): hold at the rest posture
+for 0.05 s (not scored), then steps to x = 0.25, 0.75, 0.40, 0.60, each held 0.15 s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from ..body.muscles import muscle_step, passive_step
+from ..kernel import run_steps
+from .metrics import StepMetrics, step_metrics
+
+LIB = Path(__file__).resolve().parents[2] / "networks" / "lib" / "pi_controller.yaml"
+LEVELS = (0.25, 0.75, 0.40, 0.60)
+HOLD = 0.05  # s
+STEP = 0.15  # s
+G_INT = 0.01  # µS (10 nS)
+
+
+@dataclass
+class JointSpec:
+    """Everything the rig needs about one joint, in body units (cm, g, s, dyn) and mV/nA/ms."""
+
+    name: str
+    lower: float
+    upper: float
+    rest: float  # rad
+    inertia: float  # g·cm²
+    pr: np.ndarray  # (2, 3) flexor, extensor (parent frame, relative to the joint)
+    cr0: np.ndarray
+    axis: np.ndarray  # (3,)
+    L_rest: np.ndarray  # (2,)
+    l_width: np.ndarray
+    k_se: float
+    k_pe: float
+    b: float
+    S_m: float
+    x_off: float
+    k_pass: float
+    c_pass: float
+    x_rest: float
+    T_max0: np.ndarray  # (2,) start values: flexor, extensor (dyn)
+    grav_q: np.ndarray  # grid of angles
+    grav_tau: np.ndarray  # gravity torque on the distal chain (dyn·cm)
+    dt_physics: float = 1e-4  # s
+    dt_neural: float = 0.05  # ms
+    meta: dict = field(default_factory=dict)
+
+
+def reference(spec: JointSpec) -> tuple[np.ndarray, list[tuple[float, float, float]]]:
+    """θ_cmd per physics step and the scored steps (t0, r_prev, r)."""
+    dt = spec.dt_physics
+    n = int(round((HOLD + STEP * len(LEVELS)) / dt))
+    t = np.arange(n) * dt
+    span = spec.upper - spec.lower
+    cmd = np.full(n, spec.rest)
+    steps = []
+    prev = spec.rest
+    for k, x in enumerate(LEVELS):
+        t0 = HOLD + k * STEP
+        r = spec.lower + x * span
+        cmd[t >= t0 - 1e-12] = r
+        steps.append((t0, prev, r))
+        prev = r
+    return cmd, steps
+
+
+class PINetwork:
+    """The compiled pi_controller for one joint with settable G_syn,P / G_syn,I / g_int."""
+
+    def __init__(self, lower: float, upper: float, dt: float = 0.05):
+        from ..simulator import Simulator
+        from ..testing import Harness
+
+        self.h = Harness.template(
+            LIB, "pi_controller", params={"theta_min": lower, "theta_max": upper}, dt=dt
+        )
+        net = self.net = self.h.net
+        self.sim = Simulator(net, dt)
+        ix = self.h.index
+        self.i_cp, self.i_pp = ix("cp"), ix("pp")
+        self.i_pos, self.i_neg = ix("mn_pos"), ix("mn_neg")
+        self.i_int_pos, self.i_int_neg = ix("int_pos"), ix("int_neg")
+        err = {ix("err_pos"), ix("err_neg")}
+        intn = {self.i_int_pos, self.i_int_neg}
+        self.A = float(net.G_m[self.i_pp] * 20.0 / (upper - lower)) if hasattr(net, "G_m") else 20.0 / (
+            upper - lower
+        )
+        self.P, self.I, self.INT = [], [], []
+        targets = {self.i_pos, self.i_neg, ix("int.u1"), ix("int.u2")}
+        for post in targets:
+            for s in range(net.indptr[post], net.indptr[post + 1]):
+                pre = int(net.cls_pre[net.syn_cls[s]])
+                E = net.syn_w[1, s] / net.syn_w[0, s]
+                if post in (self.i_pos, self.i_neg) and pre in err:
+                    self.P.append((s, E))
+                elif post in (self.i_pos, self.i_neg) and pre in intn:
+                    self.I.append((s, E))
+                elif pre in err:
+                    self.INT.append((s, E))
+        assert len(self.P) == 2 and len(self.I) == 2 and len(self.INT) == 2, (self.P, self.I, self.INT)
+        self.syn_w0 = net.syn_w.copy()
+
+    def set_gains(self, G_P: float, G_I: float, g_int: float = G_INT) -> np.ndarray:
+        w = self.syn_w0.copy()
+        for group, g in ((self.P, G_P), (self.I, G_I), (self.INT, g_int)):
+            for s, E in group:
+                w[0, s] = g
+                w[1, s] = g * E
+        return w
+
+
+def angle_gain(lower: float, upper: float, R: float = 20.0, G_m: float = 1.0) -> float:
+    """A of I = A·θ + B (nA/rad), as pi_controller's angle_to_current: G_m·R/(θmax − θmin)."""
+    return G_m * R / (upper - lower)
+
+
+@njit(cache=True)
+def _loop(
+    cmd, sub, dt_n, dt_p, A, i_cp, i_pp, i_pos, i_neg,
+    V, h, nrn, I_ext, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_par, work,
+    pr, cr0, ax, k_se, k_pe, b, l_width, T_max, S_m, x_off, y_off, L_rest,
+    ppr, pcr0, pax, k_pass, c_pass, x_rest, inertia, grav_q, grav_tau, q0,
+    out_q, out_pos, out_neg,
+):  # fmt: skip
+    ch_vals = np.zeros((1, 0))
+    ch_ptr = np.zeros(1, dtype=np.int64)
+    ch_idx = np.zeros(0, dtype=np.int64)
+    rec_idx = np.zeros(0, dtype=np.int64)
+    rec_out = np.zeros((0, 0))
+    qa = np.array([q0])
+    qda = np.zeros(1)
+    joint = np.zeros(2, dtype=np.int64)
+    joint1 = np.zeros(1, dtype=np.int64)
+    Vm = np.zeros(2)
+    T = np.zeros(2)
+    tension = np.zeros(2)
+    length = np.zeros(2)
+    speed = np.zeros(2)
+    dldq = np.zeros(2)
+    act = np.zeros(2)
+    tau = np.zeros(1)
+    cj = np.zeros(1)
+    tp = np.zeros(1)
+    n = cmd.shape[0]
+    for k in range(n):
+        I_ext[i_pp] = A * qa[0]
+        I_ext[i_cp] = A * cmd[k]
+        run_steps(sub, dt_n, V, h, nrn, I_ext, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_par,
+                  ch_vals, ch_ptr, ch_idx, rec_idx, 1, rec_out, 0, work)
+        Vm[0] = V[i_neg]
+        Vm[1] = V[i_pos]
+        tau[0] = 0.0
+        muscle_step(qa, qda, Vm, dt_p, joint, pr, cr0, ax, k_se, k_pe, b, l_width, T_max, S_m, x_off, y_off,
+                    L_rest, T, tension, length, speed, dldq, act, tau)
+        passive_step(qa, qda, joint1, ppr, pcr0, pax, k_pass, c_pass, x_rest, tau, cj, tp)
+        tau[0] += np.interp(qa[0], grav_q, grav_tau)
+        qda[0] = (inertia * qda[0] + dt_p * tau[0]) / (inertia + dt_p * cj[0])
+        qa[0] += dt_p * qda[0]
+        if not (abs(qa[0]) < 50.0):
+            for r in range(k, n):
+                out_q[r] = math.nan
+            return
+        out_q[k] = qa[0]
+        out_pos[k] = Vm[1]
+        out_neg[k] = Vm[0]
+
+
+class Rig1DOF:
+    """Evaluate parameter sets on one joint (1-DOF model)."""
+
+    def __init__(self, spec: JointSpec):
+        from ..kernel import work_array
+
+        self.spec = spec
+        self.pi = PINetwork(spec.lower, spec.upper, spec.dt_neural)
+        self.A = angle_gain(spec.lower, spec.upper)
+        self.cmd, self.steps = reference(spec)
+        self.sub = int(round(spec.dt_physics * 1000.0 / spec.dt_neural))
+        net = self.pi.net
+        self.work = work_array(net.n_neurons, net.cls_pre.shape[0])
+        self.t = np.arange(len(self.cmd)) * spec.dt_physics
+        self.n_eval = 0
+
+    def run(self, G_P: float, G_I: float, T_ext: float, T_flx: float, g_int: float = G_INT):
+        from .muscles import y_off_for
+
+        s = self.spec
+        net = self.pi.net
+        sim = self.pi.sim
+        sim.reset()
+        V = sim._V.copy()
+        h = sim.h.copy()
+        I_ext = np.zeros(net.n_neurons)
+        w = self.pi.set_gains(G_P, G_I, g_int)
+        n = len(self.cmd)
+        out_q, out_pos, out_neg = np.zeros(n), np.zeros(n), np.zeros(n)
+        T_max = np.array([T_flx, T_ext], dtype=float)
+        y_off = np.array([y_off_for(x, s.S_m, s.x_off) for x in T_max])
+        two = np.ones(2)
+        self.work[:] = 0.0
+        _loop(
+            self.cmd, self.sub, s.dt_neural, s.dt_physics, self.A, self.pi.i_cp, self.pi.i_pp,
+            self.pi.i_pos, self.pi.i_neg,
+            V, h, net.nrn, I_ext, net.cls_pre, net.cls_par, net.indptr, net.syn_cls, w, net.nap_idx,
+            net.nap_par, self.work,
+            s.pr, s.cr0, np.vstack([s.axis, s.axis]), two * s.k_se, two * s.k_pe, two * s.b, s.l_width, T_max,
+            two * s.S_m, two * s.x_off, y_off, s.L_rest,
+            s.pr[:1], s.cr0[:1], s.axis[None], np.array([s.k_pass]), np.array([s.c_pass]),
+            np.array([s.x_rest]), s.inertia, s.grav_q, s.grav_tau, s.rest,
+            out_q, out_pos, out_neg,
+        )  # fmt: skip
+        self.n_eval += 1
+        return self.t, out_q, out_pos, out_neg
+
+    def metrics(self, q: np.ndarray) -> list[StepMetrics]:
+        return score(self.t, q, self.steps)
+
+
+def score(t, q, steps) -> list[StepMetrics]:
+    if not np.all(np.isfinite(q)):
+        return [StepMetrics(2 * STEP, 1000.0, 2 * STEP) for _ in steps]
+    return [step_metrics(t, q, t0, rp, r, STEP) for t0, rp, r in steps]

@@ -1,0 +1,163 @@
+"""Stage 4: tune all joints (in parallel), validate each in PyBullet, write tuning.yaml.
+
+Each joint is one task: 1-DOF tuning (:mod:`.optimize`) then one validation run in the PyBullet
+leg rig (:mod:`.pybullet_rig`) with the tuned parameters. Tasks run on a local process pool
+(``--workers``, default 2) or on an existing Dask cluster (``--scheduler tcp://host:port``;
+needs the optional extra ``pip install sns-compiler[dask]``). Finished joints are appended to
+``tuning.partial.yaml`` (atomically) as they arrive, so an interrupted run keeps them; a new run
+with the same budget resumes from that file (joints whose entry has the same budget are skipped).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+from ..errors import SNSError
+from .common import q, read_yaml, write_yaml
+from .metrics import eq8
+from .optimize import summary, tune_joint
+from .stages import Body, gen_dir, load_body, rest_angles, run_muscles
+
+
+def _metrics_list(m):
+    return [{"rise": round(x.rise, 6), "overshoot": round(x.overshoot, 4), "settling": round(x.settling, 6)}
+            for x in m]
+
+
+def tune_task(mapping_path: str, params_out: str, joint: str, budget: int) -> dict[str, Any]:
+    """Tune one joint and validate it in PyBullet; returns a YAML-ready dict (runs in a worker)."""
+    from .pybullet_rig import validate
+    from .specs import joint_specs
+    from .stages import check_params_load
+
+    body = load_body(mapping_path)
+    spec = joint_specs(body, Path(params_out), [joint])[joint]
+    r = tune_joint(spec, budget)
+    mp = check_params_load(body, Path(params_out))
+    t0 = time.perf_counter()
+    m_pb, _ = validate(mp, spec, rest_angles(Path(params_out)), r.best)
+    t_pb = time.perf_counter() - t0
+    b = r.best
+    return {
+        "joint": joint,
+        "G_syn_P": q(b["G_P"], "uS"),
+        "G_syn_I": q(b["G_I"], "uS"),
+        "g_int": "0.01 uS",
+        "T_max_ext": q(b["T_ext"] * 1e-5, "N"),
+        "T_max_flx": q(b["T_flx"] * 1e-5, "N"),
+        "start": {"G_syn_P": q(r.start["G_P"], "uS"), "G_syn_I": q(r.start["G_I"], "uS"),
+                  "T_max_ext": q(r.start["T_ext"] * 1e-5, "N"), "T_max_flx": q(r.start["T_flx"] * 1e-5, "N")},
+        "budget": budget,
+        "evaluations": r.n_eval,
+        "eq8_start": round(r.cost_start, 3),
+        "eq8_tuned": round(r.cost_best, 3),
+        "eq8_pybullet": round(eq8(m_pb), 3),
+        "steps_1dof": _metrics_list(r.metrics_best),
+        "steps_pybullet": _metrics_list(m_pb),
+        "summary_1dof": {k: round(v, 6) for k, v in summary(r.metrics_best).items()},
+        "summary_pybullet": {k: round(v, 6) for k, v in summary(m_pb).items()},
+        "seconds_tune": round(r.seconds, 2),
+        "seconds_pybullet": round(t_pb, 2),
+    }
+
+
+def select_joints(body: Body, pattern: str | None) -> list[str]:
+    if not pattern:
+        return list(body.joints)
+    pats = [p for p in pattern.split(",") if p]
+    sel = [n for n in body.joints if any(fnmatch.fnmatch(n, p) for p in pats)]
+    if not sel:
+        raise SNSError.at(None, f"--joints '{pattern}' matches no joint", f"a glob over {', '.join(body.joints[:5])}, ...")
+    return sel
+
+
+def _executor(workers: int, scheduler: str | None):
+    if scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise SNSError.at(None, "--scheduler needs dask.distributed, which is not installed",
+                              "pip install 'sns-compiler[dask]' (or dask[distributed])") from None
+        try:
+            client = Client(scheduler, timeout=10)
+        except Exception as exc:  # noqa: BLE001
+            raise SNSError.at(None, f"--scheduler {scheduler}: cannot connect ({exc})",
+                              "the address of a running Dask scheduler, tcp://host:port") from None
+        return client, "dask"
+    return ProcessPoolExecutor(max_workers=workers), "pool"
+
+
+def run_tune(body: Body, params_out: Path, fig_dir: Path, workers: int = 2, scheduler: str | None = None,
+             joints: str | None = None, budget: int = 240, log=print) -> dict:
+    if budget < 10:
+        raise SNSError.at(None, f"--budget {budget} is too small", "at least 10 evaluations per joint")
+    sel = select_joints(body, joints)
+    gdir = gen_dir(params_out)
+    partial_path = gdir / "tuning.partial.yaml"
+    final_path = gdir / "tuning.yaml"
+    done: dict[str, Any] = {}
+    if partial_path.is_file():
+        prev = read_yaml(partial_path, "tuning.partial.yaml") or {}
+        done = {n: v for n, v in (prev.get("joints") or {}).items() if v.get("budget") == budget}
+    old_final: dict[str, Any] = {}
+    if final_path.is_file():
+        old_final = (read_yaml(final_path, "tuning.yaml") or {}).get("joints") or {}
+    todo = [n for n in sel if n not in done]
+    if len(todo) < len(sel):
+        log(f"resuming: {len(sel) - len(todo)} joints from {partial_path}")
+    t0 = time.perf_counter()
+
+    def save_partial():
+        write_yaml(partial_path, {"generated_by": "sns design tune (partial)", "joints": done},
+                   "PARTIAL results of 'sns design tune' (resumable)")
+
+    ex, kind = _executor(workers, scheduler)
+    try:
+        args = (str(body.mapping_path), str(Path(params_out).resolve()))
+        if kind == "dask":
+            from distributed import as_completed as das_completed
+
+            futs = {ex.submit(tune_task, *args, n, budget, pure=False): n for n in todo}
+            it = das_completed(list(futs))
+        else:
+            futs = {ex.submit(tune_task, *args, n, budget): n for n in todo}
+            it = as_completed(futs)
+        k = len(sel) - len(todo)
+        for f in it:
+            res = f.result()
+            n = res.pop("joint")
+            done[n] = res
+            save_partial()
+            k += 1
+            s1, s2 = res["summary_1dof"], res["summary_pybullet"]
+            log(f"[{k:2d}/{len(sel)}] {n:9s} eq8 {res['eq8_start']:9.0f} -> {res['eq8_tuned']:8.0f} "
+                f"(pybullet {res['eq8_pybullet']:8.0f}); rise {1000 * s1['rise_max']:5.1f}/{1000 * s2['rise_max']:5.1f} ms"
+                f" os {s1['overshoot_max']:5.2f}/{s2['overshoot_max']:5.2f} % settle {1000 * s1['settling_max']:5.1f}/"
+                f"{1000 * s2['settling_max']:5.1f} ms  ({res['seconds_tune'] + res['seconds_pybullet']:.1f} s)",
+                )
+    finally:
+        if kind == "dask":
+            ex.close()
+        else:
+            ex.shutdown(wait=True, cancel_futures=True)
+    wall = time.perf_counter() - t0
+    merged = dict(old_final)
+    merged.update(done)
+    order = [n for n in body.joints if n in merged]
+    data = {
+        "generated_by": "sns design tune",
+        "budget": budget,
+        "wall_time_s": round(wall, 1),
+        "workers": workers if kind == "pool" else f"dask {scheduler}",
+        "joints": {n: merged[n] for n in order},
+    }
+    write_yaml(final_path, data, "GENERATED by 'sns design tune' -- do not edit")
+    if partial_path.is_file() and set(sel) <= set(done):
+        partial_path.unlink()
+    log(f"tuned {len(todo)} joints in {wall:.1f} s wall ({kind}); wrote {final_path}")
+    run_muscles(body, params_out, fig_dir, log=log)
+    return data
