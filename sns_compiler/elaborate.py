@@ -23,7 +23,7 @@ from .graph import NAP_FIELDS, NEURON_FIELDS, InputChannel, InstanceInfo, Networ
 from .loader import Def, Loader, Source
 from .models import Body, InstanceSpec, NeuronSpec, ParamSpec, PortSpec, SynapseSpec, Template
 from .rules import RuleError
-from .stimuli import load_csv
+from .stimuli import AMOUNT_EXPECTED, KEY_DIMS, SLOPE_EXPECTED, load_csv, to_current
 from .units import DIMENSIONS, Quantity, UnitError, dim_name, parse_quantity, resolve_dim
 
 NEURON_DEFAULTS = {"C": "5 nF", "G_m": "1 uS", "E_r": "-60 mV", "I_bias": "0 nA", "R": "20 mV"}
@@ -68,14 +68,7 @@ SYN_DIMS = {
     "lo": "voltage",
     "R": "voltage",
 }
-STIM_DIMS = {
-    "start": "time",
-    "stop": "time",
-    "width": "time",
-    "period": "time",
-    "frequency": "rate",
-    "phase": "dimensionless",
-}
+STIM_DIMS = KEY_DIMS
 BUILTIN_NEURON = "nonspiking"
 _CALL = re.compile(r"\b(?:" + "|".join(rules_mod.RULES) + r")\s*\(")
 
@@ -356,7 +349,7 @@ class Elaborator:
                     raise _ParamError(
                         f"a {dim_name(dq.dim)} such as {spec.default!r}",
                         f"parameter '{name}' must be a {dim_name(dq.dim)} like its default "
-                        f"{spec.default!r}, found a {dim_name(q.dim)}"
+                        f"{spec.default!r}, found a {dim_name(q.dim)}",
                     )
             for bound, op in ((spec.min, "min"), (spec.max, "max")):
                 if bound is None:
@@ -382,7 +375,8 @@ class Elaborator:
             loc = raw.src.marks.text_loc(raw.path, offset) if isinstance(raw.value, str) else raw.loc
             msg = _tidy(getattr(exc, "message", None) or str(exc))
             expected = getattr(exc, "expected", None) or (
-                f"a {spec.dim}" if spec.dim else "a number or a quantity such as '20 mV'")
+                f"a {spec.dim}" if spec.dim else "a number or a quantity such as '20 mV'"
+            )
             self.errors.diagnostics.append(Diagnostic(loc, msg, expected, chain))
             return None
 
@@ -1383,9 +1377,11 @@ class Elaborator:
             for key in ("value", "amplitude", "offset"):
                 v = getattr(st, key)
                 if v is not None:
-                    row[key] = self._stim_value(Raw(v, src, path + (key,)), inputs[st.input].scale, key)
+                    row[key] = self._stim_amount(Raw(v, src, path + (key,)), inputs[st.input].scale, key)
             if st.slope is not None:
-                row["slope"] = self._stim_slope(Raw(st.slope, src, path + ("slope",)), inputs[st.input].scale)
+                row["slope"] = self._stim_amount(
+                    Raw(st.slope, src, path + ("slope",)), inputs[st.input].scale, "slope"
+                )
             if st.kind == "csv":
                 if not st.file:
                     self.errors.add(src.loc(path), "a csv stimulus needs 'file'", "file: path/to/data.csv")
@@ -1428,59 +1424,24 @@ class Elaborator:
             out.append(row)
         return out
 
-    def _stim_value(self, raw: Raw, scale: float, key: str) -> float | None:
-        """Stimulus amplitude in nA: a current as given, a plain number times the channel scale."""
+    def _stim_amount(self, raw: Raw, scale: float, key: str) -> float | None:
+        """A stimulus value, amplitude, offset or slope in nA (or nA/ms); see stimuli.to_current."""
+        expected = SLOPE_EXPECTED if key == "slope" else AMOUNT_EXPECTED
+        v = raw.value
         try:
-            v = raw.value
             q = (
                 parse_quantity(v)
                 if isinstance(v, int | float) and not isinstance(v, bool)
                 else evaluate(str(v), {})
             )
         except (ExprError, UnitError) as exc:
-            self.errors.add(
-                raw.src.marks.text_loc(raw.path, getattr(exc, "offset", 0)),
-                str(exc),
-                "a number (times the input scale) or a current such as '2 nA'",
-            )
+            self.errors.add(raw.src.marks.text_loc(raw.path, getattr(exc, "offset", 0)), str(exc), expected)
             return None
-        if q.dim == DIMENSIONS["current"]:
-            return q.value
-        if q.dim == DIMENSIONS["dimensionless"]:
-            return q.value * scale
-        self.errors.add(
-            raw.loc,
-            f"'{key}' must be a number or a current, found a {dim_name(q.dim)}",
-            "a number (times the input scale) or a current such as '2 nA'",
-        )
-        return None
-
-    def _stim_slope(self, raw: Raw, scale: float) -> float | None:
         try:
-            v = raw.value
-            q = (
-                parse_quantity(v)
-                if isinstance(v, int | float) and not isinstance(v, bool)
-                else evaluate(str(v), {})
-            )
-        except (ExprError, UnitError) as exc:
-            self.errors.add(
-                raw.src.marks.text_loc(raw.path, getattr(exc, "offset", 0)),
-                str(exc),
-                "a slope such as '0.01 nA/ms' or '0.5 /s'",
-            )
+            return to_current(q, key, scale)
+        except UnitError as exc:
+            self.errors.add(raw.loc, str(exc), expected)
             return None
-        cur_rate = (0, 1, -1, 0, 0)
-        if tuple(q.dim) == cur_rate:
-            return q.value
-        if tuple(q.dim) == DIMENSIONS["rate"]:
-            return q.value * scale
-        self.errors.add(
-            raw.loc,
-            f"'slope' must be a current per time or a rate, found a {dim_name(q.dim)}",
-            "a slope such as '0.01 nA/ms' or '0.5 /s'",
-        )
-        return None
 
 
 class _ParamError(UnitError):

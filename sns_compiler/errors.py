@@ -62,6 +62,22 @@ class SNSError(Exception):
         return SNSError(Diagnostic(d.loc, d.message, d.expected, d.notes + (note,)) for d in self.diagnostics)
 
 
+class PositionedError(ValueError):
+    """A problem inside one string value; ``offset`` is the 0-based position of its cause."""
+
+    def __init__(self, message: str, offset: int = 0) -> None:
+        super().__init__(message)
+        self.message = message
+        self.offset = offset
+
+    def __str__(self) -> str:
+        return self.message
+
+    def show(self, text: str) -> str:
+        """The message followed by the text and a caret under the offending position."""
+        return f"{self.message}\n  {text}\n  {' ' * max(self.offset, 0)}^"
+
+
 class ErrorCollector:
     """Collects diagnostics so that a file reports all its errors at once."""
 

@@ -24,6 +24,7 @@ from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from .errors import PositionedError
 from .units import (
     DIMENSIONLESS,
     UNITS,
@@ -40,20 +41,8 @@ MAX_DEPTH = 100
 MAX_LENGTH = 100_000
 
 
-class ExprError(ValueError):
+class ExprError(PositionedError):
     """An error in an expression; ``offset`` is the 0-based position of the offending token."""
-
-    def __init__(self, message: str, offset: int = 0) -> None:
-        super().__init__(message)
-        self.message = message
-        self.offset = offset
-
-    def __str__(self) -> str:
-        return self.message
-
-    def show(self, text: str) -> str:
-        """The message followed by the text and a caret under the offending position."""
-        return f"{self.message}\n  {text}\n  {' ' * max(self.offset, 0)}^"
 
 
 # -- built-ins --------------------------------------------------------------------------

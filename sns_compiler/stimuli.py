@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 
 from .errors import Loc, SNSError
-from .units import DIMENSIONS, UnitError, parse_quantity
+from .units import DIMENSIONS, Quantity, UnitError, parse_quantity
 
 KINDS = ("constant", "step", "pulse", "ramp", "sine", "csv")
-_KEY_DIMS = {
+KEY_DIMS = {
     "start": "time",
     "stop": "time",
     "width": "time",
@@ -26,6 +26,29 @@ _KEY_DIMS = {
     "frequency": "rate",
     "phase": "dimensionless",
 }
+
+
+AMOUNT_EXPECTED = "a number (times the input scale) or a current such as '2 nA'"
+SLOPE_EXPECTED = "a slope such as '0.01 nA/ms' (a current per time) or '0.5 /s' (a rate, times the scale)"
+_CURRENT_RATE = (0, 1, -1, 0, 0)
+
+
+def to_current(q: Quantity, key: str, scale: float) -> float:
+    """A stimulus amount in nA: a current as given, a plain number times the channel scale.
+
+    For ``slope``: a current per time as given, a rate times the scale (nA/ms).
+    """
+    if key == "slope":
+        if tuple(q.dim) == _CURRENT_RATE:
+            return q.value
+        if tuple(q.dim) == DIMENSIONS["rate"]:
+            return q.value * scale
+        raise UnitError(f"'slope' must be a current per time or a rate, found {q}")
+    if q.dim == DIMENSIONS["current"]:
+        return q.value
+    if q.is_dimensionless:
+        return q.value * scale
+    raise UnitError(f"'{key}' must be a number or a current, found {q}")
 
 
 def _window(t: np.ndarray, st: dict[str, Any], default_start: float = 0.0) -> np.ndarray:
@@ -161,19 +184,10 @@ def parse_cli_stimulus(text: str, channels: list[str], scales: list[float]) -> d
                 raise SNSError.at(Loc("--stim", 1, col), f"'{item}' is not key=value", "key=value")
             key, val = (s.strip() for s in item.split("=", 1))
             try:
-                if key in _KEY_DIMS:
-                    st[key] = parse_quantity(val, _KEY_DIMS[key]).value
-                elif key in ("value", "amplitude", "offset"):
-                    q = parse_quantity(val)
-                    if q.dim == DIMENSIONS["current"]:
-                        st[key] = q.value
-                    elif q.is_dimensionless:
-                        st[key] = q.value * scale
-                    else:
-                        raise UnitError(f"'{key}' must be a number or a current, found '{val}'")
-                elif key == "slope":
-                    q = parse_quantity(val)
-                    st[key] = q.value * (scale if q.dim == DIMENSIONS["rate"] else 1.0)
+                if key in KEY_DIMS:
+                    st[key] = parse_quantity(val, KEY_DIMS[key]).value
+                elif key in ("value", "amplitude", "offset", "slope"):
+                    st[key] = to_current(parse_quantity(val), key, scale)
                 elif key == "file":
                     st["file"] = val
                 elif key == "column":
@@ -181,17 +195,16 @@ def parse_cli_stimulus(text: str, channels: list[str], scales: list[float]) -> d
                 else:
                     raise UnitError(f"unknown stimulus key '{key}'")
             except UnitError as exc:
-                expected = {
-                    "value": "a number (times the input scale) or a current such as 2nA",
-                    "amplitude": "a number (times the input scale) or a current such as 2nA",
-                    "offset": "a number (times the input scale) or a current such as 2nA",
-                    "slope": "a current per time such as 0.01nA/ms, or a rate such as 0.5/s",
-                }.get(
-                    key,
-                    f"a {_KEY_DIMS[key]}"
-                    if key in _KEY_DIMS
-                    else "keys value, start, stop, width, period, slope, amplitude, frequency, offset, phase",
-                )
+                if key in ("value", "amplitude", "offset"):
+                    expected = AMOUNT_EXPECTED
+                elif key == "slope":
+                    expected = SLOPE_EXPECTED
+                elif key in KEY_DIMS:
+                    expected = f"a {KEY_DIMS[key]}"
+                else:
+                    expected = (
+                        "keys value, start, stop, width, period, slope, amplitude, frequency, offset, phase"
+                    )
                 raise SNSError.at(Loc("--stim", 1, col), str(exc), expected) from None
             col += len(item) + 1
     needed = {

@@ -14,6 +14,8 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+from .errors import PositionedError
+
 __all__ = [
     "DIMENSIONLESS",
     "DIMENSIONS",
@@ -200,20 +202,8 @@ def _build_units() -> dict[str, tuple[float, Dim]]:
 UNITS: dict[str, tuple[float, Dim]] = _build_units()
 
 
-class UnitError(ValueError):
+class UnitError(PositionedError):
     """A unit or dimension problem; ``offset`` is the 0-based position in the input text."""
-
-    def __init__(self, message: str, offset: int = 0) -> None:
-        super().__init__(message)
-        self.message = message
-        self.offset = offset
-
-    def __str__(self) -> str:
-        return self.message
-
-    def show(self, text: str) -> str:
-        """The message followed by the text and a caret under the offending position."""
-        return f"{self.message}\n  {text}\n  {' ' * max(self.offset, 0)}^"
 
 
 def suggest(word: str, candidates: Any) -> str:
