@@ -1,0 +1,81 @@
+"""``sns design posture|passive|muscles|tune|report|all`` (registered by sns_compiler.cli)."""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+
+from ..errors import SNSError
+
+DEFAULT_BODY = "bodies/simroach2/simroach2.yaml"
+DEFAULT_OUT = "bodies/simroach2/generated/params.yaml"
+DEFAULT_FIG = "out/design"
+STAGES = ("posture", "passive", "muscles", "tune", "report", "all")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("design", help="the SimRoach2 design process (paper §2.5): rest posture, passive "
+                       "joints, muscles, PI tuning of every joint, report")
+    p.add_argument("stage", choices=STAGES, help="which stage ('all' runs them in order)")
+    p.add_argument("--body", default=DEFAULT_BODY, help=f"mapping file (default {DEFAULT_BODY})")
+    p.add_argument("--out", default=None, help="generated params file; intermediates go next to it "
+                   "(default: the file the mapping imports)")
+    p.add_argument("--figures", default=DEFAULT_FIG, help=f"figure directory (default {DEFAULT_FIG})")
+    p.add_argument("--workers", type=int, default=2, help="local worker processes for 'tune' (default 2)")
+    p.add_argument("--scheduler", default=None, help="tcp://host:port of a running Dask scheduler")
+    p.add_argument("--joints", default=None, help="glob(s) of joints to tune, comma-separated (default all)")
+    p.add_argument("--budget", type=int, default=240, help="max objective evaluations per joint (default 240)")
+    p.set_defaults(func=main)
+
+
+def _check(args) -> tuple[Path, Path]:
+    body = Path(args.body)
+    if not body.is_file():
+        raise SNSError.at(None, f"--body {args.body}: file not found", "a mapping YAML, e.g. " + DEFAULT_BODY)
+    if args.workers < 1:
+        raise SNSError.at(None, f"--workers {args.workers}", "an integer >= 1")
+    if args.budget < 10:
+        raise SNSError.at(None, f"--budget {args.budget}", "an integer >= 10 (evaluations per joint)")
+    if args.scheduler is not None and not re.match(r"^(tcp|tls|inproc|ucx)://[^\s:]+(:\d+)?$", args.scheduler):
+        raise SNSError.at(None, f"--scheduler {args.scheduler!r}", "an address like tcp://127.0.0.1:8786")
+    if args.out is None:
+        import yaml
+
+        data = yaml.safe_load(body.read_text(encoding="utf-8")) or {}
+        imp = data.get("import") if isinstance(data, dict) else None
+        if not imp:
+            raise SNSError.at(None, f"--body {args.body} imports no params file", "give --out PATH")
+        out = body.parent / imp
+    else:
+        out = Path(args.out)
+        if out.suffix not in (".yaml", ".yml"):
+            raise SNSError.at(None, f"--out {args.out}", "a .yaml file path")
+    return out, Path(args.figures)
+
+
+def main(args: argparse.Namespace) -> int:
+    from . import stages as st
+
+    out, fig = _check(args)
+    body = st.load_body(args.body)
+    todo = ["posture", "passive", "muscles", "tune", "report"] if args.stage == "all" else [args.stage]
+    for stage in todo:
+        print(f"== sns design {stage}", flush=True)
+        if stage == "posture":
+            st.run_posture(body, out, fig)
+        elif stage == "passive":
+            st.run_passive(body, out, fig)
+        elif stage == "muscles":
+            st.run_muscles(body, out, fig)
+        elif stage == "tune":
+            from .tune import run_tune
+
+            run_tune(body, out, fig, workers=args.workers, scheduler=args.scheduler, joints=args.joints,
+                     budget=args.budget, log=lambda s: print(s, flush=True))
+        elif stage == "report":
+            from .report import run_report
+
+            s = run_report(body, out, fig)
+            print(s)
+    return 0

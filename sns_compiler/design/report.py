@@ -1,0 +1,124 @@
+"""Stage 5: the table of all joints after tuning, Figure 9 (worst joint, before/after) and
+Figure 5 (P only against PI on a real joint), from the PyBullet leg rig."""
+
+from __future__ import annotations
+
+import statistics
+from pathlib import Path
+
+import numpy as np
+
+from .common import atomic_write_text, read_yaml
+from .rig import reference
+from .stages import Body, check_params_load, gen_dir, rest_angles
+
+
+def _p(v: str) -> float:
+    return float(str(v).split()[0])
+
+
+def _params(entry: dict, which: str = "tuned") -> dict:
+    e = entry if which == "tuned" else entry["start"]
+    return {"G_P": _p(e["G_syn_P"]), "G_I": _p(e["G_syn_I"]), "T_ext": _p(e["T_max_ext"]) * 1e5,
+            "T_flx": _p(e["T_max_flx"]) * 1e5}
+
+
+def table_rows(tuning: dict) -> list[dict]:
+    rows = []
+    for n, e in tuning["joints"].items():
+        s1, s2 = e["summary_1dof"], e["summary_pybullet"]
+        rise_med = statistics.median(x["rise"] for x in e["steps_pybullet"])
+        rows.append({"joint": n, "rise_1dof": s1["rise_max"], "os_1dof": s1["overshoot_max"],
+                     "settle_1dof": s1["settling_max"], "rise": s2["rise_max"], "rise_median": rise_med,
+                     "os": s2["overshoot_max"], "settle": s2["settling_max"], "eq8": e["eq8_pybullet"],
+                     "eq8_1dof": e["eq8_tuned"], "eq8_start": e["eq8_start"]})
+    return rows
+
+
+def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .pybullet_rig import run_pybullet
+    from .specs import joint_specs
+
+    tuning = read_yaml(gen_dir(params_out) / "tuning.yaml", "tuning.yaml (run 'sns design tune')")
+    rows = table_rows(tuning)
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    lines = ["| joint | rise (ms) max / median | overshoot max (%) | settling max (ms) | eq. 8 PyBullet "
+             "| 1-DOF: rise / overshoot / settling | eq. 8 start → 1-DOF |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['joint']} | {1000 * r['rise']:.1f} / {1000 * r['rise_median']:.1f} | {r['os']:.2f} | "
+                     f"{1000 * r['settle']:.1f} | {r['eq8']:.0f} | {1000 * r['rise_1dof']:.1f} / {r['os_1dof']:.2f} / "
+                     f"{1000 * r['settle_1dof']:.1f} | {r['eq8_start']:.0f} → {r['eq8_1dof']:.0f} |")
+    all_rise = [x["rise"] for e in tuning["joints"].values() for x in e["steps_pybullet"]]
+    med_rise = statistics.median(all_rise)
+    max_os = max(r["os"] for r in rows)
+    worst = max(rows, key=lambda r: r["eq8"])
+    summary = {
+        "joints": len(rows),
+        "median_rise_ms": round(1000 * med_rise, 2),
+        "max_overshoot_pct": round(max_os, 3),
+        "worst_joint": worst["joint"],
+        "worst_eq8": worst["eq8"],
+        "wall_time_s": tuning.get("wall_time_s"),
+    }
+    lines += ["", f"median rise time over all steps (PyBullet): {summary['median_rise_ms']} ms; "
+              f"max overshoot: {max_os:.2f} %; worst joint (eq. 8 in PyBullet): {worst['joint']}; "
+              f"tuning wall time: {summary['wall_time_s']} s"]
+    atomic_write_text(fig_dir / "tuning_table.md", "\n".join(lines) + "\n")
+    for ln in lines[-1:]:
+        log(ln)
+    # Figure 9: worst joint before/after, Figure 5: P only against PI on the same joint
+    name = worst["joint"]
+    spec = joint_specs(body, params_out, [name])[name]
+    rest = rest_angles(params_out)
+    entry = tuning["joints"][name]
+    runs = {}
+    for label, p, gi in (("before (start values)", _params(entry, "start"), None),
+                         ("after (tuned)", _params(entry), None),
+                         ("P only (integral path off)", _params(entry), 0.0)):
+        mp = check_params_load(body, params_out)
+        pp = dict(p)
+        if gi is not None:
+            runs[label] = run_pybullet(mp, spec, rest, pp["G_P"], 0.0, pp["T_ext"], pp["T_flx"], g_int=0.0)
+        else:
+            runs[label] = run_pybullet(mp, spec, rest, pp["G_P"], pp["G_I"], pp["T_ext"], pp["T_flx"])
+    cmd, _ = reference(spec)
+    t = runs["after (tuned)"][0]
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    ax.plot(t, cmd, "k--", lw=1, label="commanded")
+    for label in ("before (start values)", "after (tuned)"):
+        ax.plot(t, runs[label][1], label=label)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(f"{name} angle (rad)")
+    ax.set_title(f"Fig. 9: worst joint {name}, PyBullet leg rig, before / after tuning", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(fig_dir / "fig9_worst_joint.png", dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), sharey=True)
+    for ax, label in zip(axes, ("P only (integral path off)", "after (tuned)"), strict=True):
+        ax.plot(t, cmd, "k--", lw=1, label="commanded")
+        ax.plot(t, runs[label][1], color="C1" if "P only" in label else "C2", label="perceived")
+        ax.set_title(("(a) P only" if "P only" in label else "(b) PI") + f", {name}", fontsize=10)
+        ax.set_xlabel("t (s)")
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("angle (rad)")
+    fig.suptitle("Fig. 5: importance of the integral part (PyBullet leg rig)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(fig_dir / "fig5_p_vs_pi.png", dpi=110)
+    plt.close(fig)
+    ss = {}
+    for label in ("P only (integral path off)", "after (tuned)"):
+        th = runs[label][1]
+        ss[label] = float(np.abs(th[-1] - cmd[-1]))
+    summary["steady_error_P_only_rad"] = round(ss["P only (integral path off)"], 5)
+    summary["steady_error_PI_rad"] = round(ss["after (tuned)"], 5)
+    log(f"worst joint {name}: figures {fig_dir / 'fig9_worst_joint.png'}, {fig_dir / 'fig5_p_vs_pi.png'}; "
+        f"final error P only {ss['P only (integral path off)']:.4f} rad, PI {ss['after (tuned)']:.4f} rad")
+    log(f"wrote {fig_dir / 'tuning_table.md'}")
+    return summary
