@@ -15,17 +15,25 @@ STAGES = ("posture", "passive", "muscles", "tune", "report", "all")
 
 
 def register(sub) -> None:
-    p = sub.add_parser("design", help="the SimRoach2 design process (paper §2.5): rest posture, passive "
-                       "joints, muscles, PI tuning of every joint, report")
+    p = sub.add_parser(
+        "design",
+        help="the SimRoach2 design process (paper §2.5): rest posture, passive "
+        "joints, muscles, PI tuning of every joint, report",
+    )
     p.add_argument("stage", choices=STAGES, help="which stage ('all' runs them in order)")
     p.add_argument("--body", default=DEFAULT_BODY, help=f"mapping file (default {DEFAULT_BODY})")
-    p.add_argument("--out", default=None, help="generated params file; intermediates go next to it "
-                   "(default: the file the mapping imports)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="generated params file; intermediates go next to it (default: the file the mapping imports)",
+    )
     p.add_argument("--figures", default=DEFAULT_FIG, help=f"figure directory (default {DEFAULT_FIG})")
     p.add_argument("--workers", type=int, default=2, help="local worker processes for 'tune' (default 2)")
     p.add_argument("--scheduler", default=None, help="tcp://host:port of a running Dask scheduler")
     p.add_argument("--joints", default=None, help="glob(s) of joints to tune, comma-separated (default all)")
-    p.add_argument("--budget", type=int, default=240, help="max objective evaluations per joint (default 240)")
+    p.add_argument(
+        "--budget", type=int, default=240, help="max objective evaluations per joint (default 240)"
+    )
     p.set_defaults(func=main)
 
 
@@ -37,7 +45,9 @@ def _check(args) -> tuple[Path, Path]:
         raise SNSError.at(None, f"--workers {args.workers}", "an integer >= 1")
     if args.budget < 10:
         raise SNSError.at(None, f"--budget {args.budget}", "an integer >= 10 (evaluations per joint)")
-    if args.scheduler is not None and not re.match(r"^(tcp|tls|inproc|ucx)://[^\s:]+(:\d+)?$", args.scheduler):
+    if args.scheduler is not None and not re.match(
+        r"^(tcp|tls|inproc|ucx)://[^\s:]+(:\d+)?$", args.scheduler
+    ):
         raise SNSError.at(None, f"--scheduler {args.scheduler!r}", "an address like tcp://127.0.0.1:8786")
     if args.out is None:
         import yaml
@@ -71,8 +81,16 @@ def main(args: argparse.Namespace) -> int:
         elif stage == "tune":
             from .tune import run_tune
 
-            run_tune(body, out, fig, workers=args.workers, scheduler=args.scheduler, joints=args.joints,
-                     budget=args.budget, log=lambda s: print(s, flush=True))
+            run_tune(
+                body,
+                out,
+                fig,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                joints=args.joints,
+                budget=args.budget,
+                log=lambda s: print(s, flush=True),
+            )
         elif stage == "report":
             from .report import run_report
 

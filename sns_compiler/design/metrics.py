@@ -54,7 +54,9 @@ def _first_cross(t: np.ndarray, z: np.ndarray, level: float) -> float | None:
     return float(t[i - 1] + frac * (t[i] - t[i - 1]))
 
 
-def step_metrics(t: np.ndarray, y: np.ndarray, t0: float, r_prev: float, r: float, window: float) -> StepMetrics:
+def step_metrics(
+    t: np.ndarray, y: np.ndarray, t0: float, r_prev: float, r: float, window: float
+) -> StepMetrics:
     """Metrics of the response ``y(t)`` to a step r_prev → r at t0, over [t0, t0 + window)."""
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)

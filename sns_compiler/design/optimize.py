@@ -8,8 +8,8 @@ paper's fmincon) are unreliable; Nelder-Mead needs no gradient, is deterministic
 simplex, no random numbers — same inputs, same parameters), and 4 parameters are its sweet spot.
 The optimised objective is eq. (8) plus an acceptance guard 1e4·Σ max(0, overshoot − 4 %)²,
 zero whenever every step overshoots less than 4 %; without it eq. (8) trades overshoot
-(1 % ≈ 1 ms) for settling time. Reported costs are pure eq. (8). A second pass restarts from the best point with a smaller simplex (a standard guard against a
-collapsed simplex). The budget is the total number of objective evaluations.
+(1 % ≈ 1 ms) for settling time. Reported costs are pure eq. (8). A second pass restarts
+from the best point with a smaller simplex (a standard guard against a collapsed simplex). The budget is the total number of objective evaluations.
 
 Bounds (around the start values): G_syn,P and G_syn,I in [0.005, 20] µS (start 0.1 µS, the
 library's transmission(k = 1) for k_P; G_syn,I starts at the same value), T_max in
@@ -105,17 +105,36 @@ def tune_joint(spec: JointSpec, budget: int = 240, rig: Rig1DOF | None = None) -
     for size, evals in ((0.15, first), (0.04, budget - first)):
         if evals < 6:
             break
-        simplex = np.vstack([best_u] + [best_u + size * np.eye(4)[i] * (1 if best_u[i] < 0.85 else -1)
-                                        for i in range(4)])
-        res = minimize(fun, best_u, method="Nelder-Mead", bounds=[(0.0, 1.0)] * 4,
-                       options={"initial_simplex": np.clip(simplex, 0, 1), "maxfev": evals,
-                                "xatol": 1e-4, "fatol": 1e-3})
+        simplex = np.vstack(
+            [best_u] + [best_u + size * np.eye(4)[i] * (1 if best_u[i] < 0.85 else -1) for i in range(4)]
+        )
+        res = minimize(
+            fun,
+            best_u,
+            method="Nelder-Mead",
+            bounds=[(0.0, 1.0)] * 4,
+            options={
+                "initial_simplex": np.clip(simplex, 0, 1),
+                "maxfev": evals,
+                "xatol": 1e-4,
+                "fatol": 1e-3,
+            },
+        )
         if res.fun < best_c:
             best_u, best_c = np.clip(res.x, 0, 1), float(res.fun)
     pb = from_u(best_u, lb)
     cb, mb = cost_of(pb)
-    return TuneResult(spec.name, as_dict(p0), as_dict(pb), float(c0), float(cb), m0, mb, n_eval[0] + 2,
-                      time.perf_counter() - t_start)
+    return TuneResult(
+        spec.name,
+        as_dict(p0),
+        as_dict(pb),
+        float(c0),
+        float(cb),
+        m0,
+        mb,
+        n_eval[0] + 2,
+        time.perf_counter() - t_start,
+    )
 
 
 def summary(m: list[StepMetrics]) -> dict:

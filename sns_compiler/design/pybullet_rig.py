@@ -15,8 +15,16 @@ from .rig import G_INT, JointSpec, PINetwork, angle_gain, reference, score
 BASE_HEIGHT = 3.0  # cm
 
 
-def run_pybullet(mapping, spec: JointSpec, rest: dict[str, float], G_P: float, G_I: float, T_ext: float,
-                 T_flx: float, g_int: float = G_INT):
+def run_pybullet(
+    mapping,
+    spec: JointSpec,
+    rest: dict[str, float],
+    G_P: float,
+    G_I: float,
+    T_ext: float,
+    T_flx: float,
+    g_int: float = G_INT,
+):
     """(t, θ, V_ext, V_flx) of the joint ``spec.name`` in the PyBullet leg rig."""
     for m in mapping.muscles:
         if m.joint == spec.name:
@@ -62,7 +70,8 @@ def run_pybullet(mapping, spec: JointSpec, rest: dict[str, float], G_P: float, G
 
 
 def validate(mapping, spec: JointSpec, rest, params: dict) -> tuple[list[StepMetrics], tuple]:
-    t, th, ve, vf = run_pybullet(mapping, spec, rest, params["G_P"], params["G_I"], params["T_ext"],
-                                 params["T_flx"])
+    t, th, ve, vf = run_pybullet(
+        mapping, spec, rest, params["G_P"], params["G_I"], params["T_ext"], params["T_flx"]
+    )
     _, steps = reference(spec)
     return score(t, th, steps), (t, th, ve, vf)

@@ -19,8 +19,12 @@ def _p(v: str) -> float:
 
 def _params(entry: dict, which: str = "tuned") -> dict:
     e = entry if which == "tuned" else entry["start"]
-    return {"G_P": _p(e["G_syn_P"]), "G_I": _p(e["G_syn_I"]), "T_ext": _p(e["T_max_ext"]) * 1e5,
-            "T_flx": _p(e["T_max_flx"]) * 1e5}
+    return {
+        "G_P": _p(e["G_syn_P"]),
+        "G_I": _p(e["G_syn_I"]),
+        "T_ext": _p(e["T_max_ext"]) * 1e5,
+        "T_flx": _p(e["T_max_flx"]) * 1e5,
+    }
 
 
 def table_rows(tuning: dict) -> list[dict]:
@@ -28,10 +32,21 @@ def table_rows(tuning: dict) -> list[dict]:
     for n, e in tuning["joints"].items():
         s1, s2 = e["summary_1dof"], e["summary_pybullet"]
         rise_med = statistics.median(x["rise"] for x in e["steps_pybullet"])
-        rows.append({"joint": n, "rise_1dof": s1["rise_max"], "os_1dof": s1["overshoot_max"],
-                     "settle_1dof": s1["settling_max"], "rise": s2["rise_max"], "rise_median": rise_med,
-                     "os": s2["overshoot_max"], "settle": s2["settling_max"], "eq8": e["eq8_pybullet"],
-                     "eq8_1dof": e["eq8_tuned"], "eq8_start": e["eq8_start"]})
+        rows.append(
+            {
+                "joint": n,
+                "rise_1dof": s1["rise_max"],
+                "os_1dof": s1["overshoot_max"],
+                "settle_1dof": s1["settling_max"],
+                "rise": s2["rise_max"],
+                "rise_median": rise_med,
+                "os": s2["overshoot_max"],
+                "settle": s2["settling_max"],
+                "eq8": e["eq8_pybullet"],
+                "eq8_1dof": e["eq8_tuned"],
+                "eq8_start": e["eq8_start"],
+            }
+        )
     return rows
 
 
@@ -47,13 +62,17 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     tuning = read_yaml(gen_dir(params_out) / "tuning.yaml", "tuning.yaml (run 'sns design tune')")
     rows = table_rows(tuning)
     fig_dir.mkdir(parents=True, exist_ok=True)
-    lines = ["| joint | rise (ms) max / median | overshoot max (%) | settling max (ms) | eq. 8 PyBullet "
-             "| 1-DOF: rise / overshoot / settling | eq. 8 start → 1-DOF |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| joint | rise (ms) max / median | overshoot max (%) | settling max (ms) | eq. 8 PyBullet "
+        "| 1-DOF: rise / overshoot / settling | eq. 8 start → 1-DOF |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        lines.append(f"| {r['joint']} | {1000 * r['rise']:.1f} / {1000 * r['rise_median']:.1f} | {r['os']:.2f} | "
-                     f"{1000 * r['settle']:.1f} | {r['eq8']:.0f} | {1000 * r['rise_1dof']:.1f} / {r['os_1dof']:.2f} / "
-                     f"{1000 * r['settle_1dof']:.1f} | {r['eq8_start']:.0f} → {r['eq8_1dof']:.0f} |")
+        lines.append(
+            f"| {r['joint']} | {1000 * r['rise']:.1f} / {1000 * r['rise_median']:.1f} | {r['os']:.2f} | "
+            f"{1000 * r['settle']:.1f} | {r['eq8']:.0f} | {1000 * r['rise_1dof']:.1f} / {r['os_1dof']:.2f} / "
+            f"{1000 * r['settle_1dof']:.1f} | {r['eq8_start']:.0f} → {r['eq8_1dof']:.0f} |"
+        )
     all_rise = [x["rise"] for e in tuning["joints"].values() for x in e["steps_pybullet"]]
     med_rise = statistics.median(all_rise)
     max_os = max(r["os"] for r in rows)
@@ -66,9 +85,12 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
         "worst_eq8": worst["eq8"],
         "wall_time_s": tuning.get("wall_time_s"),
     }
-    lines += ["", f"median rise time over all steps (PyBullet): {summary['median_rise_ms']} ms; "
-              f"max overshoot: {max_os:.2f} %; worst joint (eq. 8 in PyBullet): {worst['joint']}; "
-              f"tuning wall time: {summary['wall_time_s']} s"]
+    lines += [
+        "",
+        f"median rise time over all steps (PyBullet): {summary['median_rise_ms']} ms; "
+        f"max overshoot: {max_os:.2f} %; worst joint (eq. 8 in PyBullet): {worst['joint']}; "
+        f"tuning wall time: {summary['wall_time_s']} s",
+    ]
     atomic_write_text(fig_dir / "tuning_table.md", "\n".join(lines) + "\n")
     for ln in lines[-1:]:
         log(ln)
@@ -78,9 +100,11 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     rest = rest_angles(params_out)
     entry = tuning["joints"][name]
     runs = {}
-    for label, p, gi in (("before (start values)", _params(entry, "start"), None),
-                         ("after (tuned)", _params(entry), None),
-                         ("P only (integral path off)", _params(entry), 0.0)):
+    for label, p, gi in (
+        ("before (start values)", _params(entry, "start"), None),
+        ("after (tuned)", _params(entry), None),
+        ("P only (integral path off)", _params(entry), 0.0),
+    ):
         mp = check_params_load(body, params_out)
         pp = dict(p)
         if gi is not None:
@@ -118,7 +142,9 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
         ss[label] = float(np.abs(th[-1] - cmd[-1]))
     summary["steady_error_P_only_rad"] = round(ss["P only (integral path off)"], 5)
     summary["steady_error_PI_rad"] = round(ss["after (tuned)"], 5)
-    log(f"worst joint {name}: figures {fig_dir / 'fig9_worst_joint.png'}, {fig_dir / 'fig5_p_vs_pi.png'}; "
-        f"final error P only {ss['P only (integral path off)']:.4f} rad, PI {ss['after (tuned)']:.4f} rad")
+    log(
+        f"worst joint {name}: figures {fig_dir / 'fig9_worst_joint.png'}, {fig_dir / 'fig5_p_vs_pi.png'}; "
+        f"final error P only {ss['P only (integral path off)']:.4f} rad, PI {ss['after (tuned)']:.4f} rad"
+    )
     log(f"wrote {fig_dir / 'tuning_table.md'}")
     return summary

@@ -105,8 +105,10 @@ class PINetwork:
         self.i_int_pos, self.i_int_neg = ix("int_pos"), ix("int_neg")
         err = {ix("err_pos"), ix("err_neg")}
         intn = {self.i_int_pos, self.i_int_neg}
-        self.A = float(net.G_m[self.i_pp] * 20.0 / (upper - lower)) if hasattr(net, "G_m") else 20.0 / (
-            upper - lower
+        self.A = (
+            float(net.G_m[self.i_pp] * 20.0 / (upper - lower))
+            if hasattr(net, "G_m")
+            else 20.0 / (upper - lower)
         )
         self.P, self.I, self.INT = [], [], []
         targets = {self.i_pos, self.i_neg, ix("int.u1"), ix("int.u2")}
@@ -168,13 +170,58 @@ def _loop(
     for k in range(n):
         I_ext[i_pp] = A * qa[0]
         I_ext[i_cp] = A * cmd[k]
-        run_steps(sub, dt_n, V, h, nrn, I_ext, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_par,
-                  ch_vals, ch_ptr, ch_idx, rec_idx, 1, rec_out, 0, work)
+        run_steps(
+            sub,
+            dt_n,
+            V,
+            h,
+            nrn,
+            I_ext,
+            cls_pre,
+            cls_par,
+            indptr,
+            syn_cls,
+            syn_w,
+            nap_idx,
+            nap_par,
+            ch_vals,
+            ch_ptr,
+            ch_idx,
+            rec_idx,
+            1,
+            rec_out,
+            0,
+            work,
+        )
         Vm[0] = V[i_neg]
         Vm[1] = V[i_pos]
         tau[0] = 0.0
-        muscle_step(qa, qda, Vm, dt_p, joint, pr, cr0, ax, k_se, k_pe, b, l_width, T_max, S_m, x_off, y_off,
-                    L_rest, T, tension, length, speed, dldq, act, tau)
+        muscle_step(
+            qa,
+            qda,
+            Vm,
+            dt_p,
+            joint,
+            pr,
+            cr0,
+            ax,
+            k_se,
+            k_pe,
+            b,
+            l_width,
+            T_max,
+            S_m,
+            x_off,
+            y_off,
+            L_rest,
+            T,
+            tension,
+            length,
+            speed,
+            dldq,
+            act,
+            tau,
+        )
         passive_step(qa, qda, joint1, ppr, pcr0, pax, k_pass, c_pass, x_rest, tau, cj, tp)
         tau[0] += np.interp(qa[0], grav_q, grav_tau)
         qda[0] = (inertia * qda[0] + dt_p * tau[0]) / (inertia + dt_p * cj[0])

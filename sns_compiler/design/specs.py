@@ -36,8 +36,10 @@ def joint_specs(body: Body, params_out: Path, names: list[str] | None = None) ->
     for n in names or body.joints:
         J = model.joint(n)
         ms = {m.role: m for m in mp.muscles if m.joint == n}
-        geo = [geometry_from_points(J.xyz, J.rot, J.axis, ms[r].parent_point, ms[r].child_point)
-               for r in ("flexor", "extensor")]
+        geo = [
+            geometry_from_points(J.xyz, J.rot, J.axis, ms[r].parent_point, ms[r].child_point)
+            for r in ("flexor", "extensor")
+        ]
         pf = ms["flexor"].params
         qd = dict(q0)
         grid = np.linspace(J.lower - 0.3, J.upper + 0.3, 49)

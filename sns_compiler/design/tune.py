@@ -24,8 +24,10 @@ from .stages import Body, gen_dir, load_body, rest_angles, run_muscles
 
 
 def _metrics_list(m):
-    return [{"rise": round(x.rise, 6), "overshoot": round(x.overshoot, 4), "settling": round(x.settling, 6)}
-            for x in m]
+    return [
+        {"rise": round(x.rise, 6), "overshoot": round(x.overshoot, 4), "settling": round(x.settling, 6)}
+        for x in m
+    ]
 
 
 def tune_task(mapping_path: str, params_out: str, joint: str, budget: int) -> dict[str, Any]:
@@ -49,8 +51,12 @@ def tune_task(mapping_path: str, params_out: str, joint: str, budget: int) -> di
         "g_int": "0.01 uS",
         "T_max_ext": q(b["T_ext"] * 1e-5, "N"),
         "T_max_flx": q(b["T_flx"] * 1e-5, "N"),
-        "start": {"G_syn_P": q(r.start["G_P"], "uS"), "G_syn_I": q(r.start["G_I"], "uS"),
-                  "T_max_ext": q(r.start["T_ext"] * 1e-5, "N"), "T_max_flx": q(r.start["T_flx"] * 1e-5, "N")},
+        "start": {
+            "G_syn_P": q(r.start["G_P"], "uS"),
+            "G_syn_I": q(r.start["G_I"], "uS"),
+            "T_max_ext": q(r.start["T_ext"] * 1e-5, "N"),
+            "T_max_flx": q(r.start["T_flx"] * 1e-5, "N"),
+        },
         "budget": budget,
         "evaluations": r.n_eval,
         "eq8_start": round(r.cost_start, 3),
@@ -71,7 +77,9 @@ def select_joints(body: Body, pattern: str | None) -> list[str]:
     pats = [p for p in pattern.split(",") if p]
     sel = [n for n in body.joints if any(fnmatch.fnmatch(n, p) for p in pats)]
     if not sel:
-        raise SNSError.at(None, f"--joints '{pattern}' matches no joint", f"a glob over {', '.join(body.joints[:5])}, ...")
+        raise SNSError.at(
+            None, f"--joints '{pattern}' matches no joint", f"a glob over {', '.join(body.joints[:5])}, ..."
+        )
     return sel
 
 
@@ -80,19 +88,33 @@ def _executor(workers: int, scheduler: str | None):
         try:
             from distributed import Client
         except ImportError:
-            raise SNSError.at(None, "--scheduler needs dask.distributed, which is not installed",
-                              "pip install 'sns-compiler[dask]' (or dask[distributed])") from None
+            raise SNSError.at(
+                None,
+                "--scheduler needs dask.distributed, which is not installed",
+                "pip install 'sns-compiler[dask]' (or dask[distributed])",
+            ) from None
         try:
             client = Client(scheduler, timeout=10)
         except Exception as exc:  # noqa: BLE001
-            raise SNSError.at(None, f"--scheduler {scheduler}: cannot connect ({exc})",
-                              "the address of a running Dask scheduler, tcp://host:port") from None
+            raise SNSError.at(
+                None,
+                f"--scheduler {scheduler}: cannot connect ({exc})",
+                "the address of a running Dask scheduler, tcp://host:port",
+            ) from None
         return client, "dask"
     return ProcessPoolExecutor(max_workers=workers), "pool"
 
 
-def run_tune(body: Body, params_out: Path, fig_dir: Path, workers: int = 2, scheduler: str | None = None,
-             joints: str | None = None, budget: int = 240, log=print) -> dict:
+def run_tune(
+    body: Body,
+    params_out: Path,
+    fig_dir: Path,
+    workers: int = 2,
+    scheduler: str | None = None,
+    joints: str | None = None,
+    budget: int = 240,
+    log=print,
+) -> dict:
     if budget < 10:
         raise SNSError.at(None, f"--budget {budget} is too small", "at least 10 evaluations per joint")
     sel = select_joints(body, joints)
@@ -112,8 +134,11 @@ def run_tune(body: Body, params_out: Path, fig_dir: Path, workers: int = 2, sche
     t0 = time.perf_counter()
 
     def save_partial():
-        write_yaml(partial_path, {"generated_by": "sns design tune (partial)", "joints": done},
-                   "PARTIAL results of 'sns design tune' (resumable)")
+        write_yaml(
+            partial_path,
+            {"generated_by": "sns design tune (partial)", "joints": done},
+            "PARTIAL results of 'sns design tune' (resumable)",
+        )
 
     ex, kind = _executor(workers, scheduler)
     try:
@@ -134,11 +159,15 @@ def run_tune(body: Body, params_out: Path, fig_dir: Path, workers: int = 2, sche
             save_partial()
             k += 1
             s1, s2 = res["summary_1dof"], res["summary_pybullet"]
-            log(f"[{k:2d}/{len(sel)}] {n:9s} eq8 {res['eq8_start']:9.0f} -> {res['eq8_tuned']:8.0f} "
-                f"(pybullet {res['eq8_pybullet']:8.0f}); rise {1000 * s1['rise_max']:5.1f}/{1000 * s2['rise_max']:5.1f} ms"
-                f" os {s1['overshoot_max']:5.2f}/{s2['overshoot_max']:5.2f} % settle {1000 * s1['settling_max']:5.1f}/"
-                f"{1000 * s2['settling_max']:5.1f} ms  ({res['seconds_tune'] + res['seconds_pybullet']:.1f} s)",
-                )
+            r1 = f"{1000 * s1['rise_max']:5.1f}/{1000 * s2['rise_max']:5.1f}"
+            o1 = f"{s1['overshoot_max']:5.2f}/{s2['overshoot_max']:5.2f}"
+            t1 = f"{1000 * s1['settling_max']:5.1f}/{1000 * s2['settling_max']:5.1f}"
+            sec = res["seconds_tune"] + res["seconds_pybullet"]
+            log(
+                f"[{k:2d}/{len(sel)}] {n:9s} eq8 {res['eq8_start']:9.0f} -> {res['eq8_tuned']:8.0f} "
+                f"(pybullet {res['eq8_pybullet']:8.0f}); 1-DOF/PyBullet: rise {r1} ms, os {o1} %, "
+                f"settle {t1} ms ({sec:.1f} s)"
+            )
     finally:
         if kind == "dask":
             ex.close()

@@ -1,0 +1,249 @@
+"""Tests of the design tools (sns_compiler.design). Fast ones run by default; the slow ones
+(a whole-pipeline tune of one joint with PyBullet validation, Dask LocalCluster) are marked."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sns_compiler.body.urdf_model import parse_urdf
+from sns_compiler.design import metrics as me
+from sns_compiler.design import muscles as mu
+from sns_compiler.design import passive as pa
+from sns_compiler.design import posture as po
+
+ROOT = Path(__file__).resolve().parents[2]
+BODY = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
+
+TOY = """<robot name="toy">
+  <link name="base"><inertial><mass value="1"/>
+    <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="thigh"><inertial><origin xyz="0.5 0 0"/><mass value="0.1"/>
+    <inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="shank"><inertial><origin xyz="0 0 -0.5"/><mass value="0.1"/>
+    <inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="foot"><inertial><mass value="0.001"/>
+    <inertia ixx="1e-6" iyy="1e-6" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="hip" type="revolute"><parent link="base"/><child link="thigh"/><origin xyz="0 0 0"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="knee" type="revolute"><parent link="thigh"/><child link="shank"/><origin xyz="1 0 0"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="ankle" type="fixed"><parent link="shank"/><child link="foot"/><origin xyz="0 0 -1"/></joint>
+</robot>"""
+
+
+@pytest.fixture(scope="module")
+def toy():
+    return parse_urdf(TOY)
+
+
+# ---- posture ---------------------------------------------------------------------------------
+def test_posture_unconstrained_optimum_is_centre(toy):
+    # at x = 0.5 (both angles 0) the foot is 1 below the hip: h_des = 1 allows the analytic optimum
+    r = po.solve_leg(toy, "foot", 1.0)
+    assert r.success
+    assert abs(r.g - 1.0) < 1e-6
+    assert np.allclose(r.x, 0.5, atol=1e-6)
+    assert r.f == pytest.approx(-1.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("h", [0.8, 1.3, 1.6])
+def test_posture_constraint_active(toy, h):
+    r = po.solve_leg(toy, "foot", h)
+    assert r.success
+    assert abs(r.g - h) < 1e-6
+    assert r.f >= -1.0
+    # no feasible point of a fine grid is better than the solver's answer
+    xs = np.linspace(0, 1, 401)
+    X1, X2 = np.meshgrid(xs, xs)
+    th1, th2 = -1 + 2 * X1, -1 + 2 * X2
+    # foot z for rotations about +y: link1 along x, link2 down
+    z = -np.sin(th1) - np.cos(th1 + th2)
+    g = -z
+    f = 4 / 2 * (X1 * (X1 - 1) + X2 * (X2 - 1))
+    ok = np.abs(g - h) < 1e-3
+    best = f[ok].min()
+    assert r.f <= best + 2e-3  # grid points may miss g = h by 1e-3
+
+
+def test_posture_simroach2_all_legs():
+    from sns_compiler.design.stages import load_body
+
+    b = load_body(BODY)
+    for leg, foot in b.feet.items():
+        r = po.solve_leg(b.model, foot, 1.2, b.foot_radius, leg=leg)
+        assert r.success and abs(r.g - 1.2) < 1e-6 and r.f >= -1.0 - 1e-12
+
+
+# ---- passive ---------------------------------------------------------------------------------
+def test_passive_stiffness_reproduces_torque_and_overdamped(toy):
+    q = {"hip": 0.0, "knee": 0.0}
+    res = pa.leg_passive(toy, "foot", q, load=2.0)
+    for r in res:
+        assert r.k * pa.DEFLECTION >= abs(r.tau) - 1e-12
+        if not r.floored:
+            assert r.k * 0.1 == pytest.approx(abs(r.tau), rel=1e-12)
+        assert r.zeta > 1.0
+        assert r.inertia > 0
+    # hip: foot force 2 at lever x = 1 -> |tau| = 2
+    assert abs(res[0].tau) == pytest.approx(2.0, rel=1e-9)
+
+
+def test_damping_ratio_formula():
+    k, inertia = 3.0, 0.02
+    c = pa.damping_for(k, inertia, zeta=2.0)
+    assert pa.damping_ratio(k, c, inertia) == pytest.approx(2.0)
+    # overdamped: both roots of I s^2 + c s + k real and negative
+    disc = c * c - 4 * inertia * k
+    assert disc > 0
+
+
+# ---- muscles ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("L0", [0.1, 0.305941, 2.0])
+def test_l_width_zero_at_67_and_133(L0):
+    w = mu.l_width_for(L0)
+    assert mu.active_length_factor(0.67 * L0, L0, w) == pytest.approx(0.0, abs=1e-12)
+    assert mu.active_length_factor(1.33 * L0, L0, w) == pytest.approx(0.0, abs=1e-12)
+    assert mu.active_length_factor(L0, L0, w) == 1.0
+    assert mu.active_length_factor(0.8 * L0, L0, w) > 0
+
+
+@pytest.mark.parametrize("T", [100.0, 87700.4])
+def test_y_off_zero_at_rest(T):
+    y = mu.y_off_for(T)
+    raw = T / (1 + math.exp(mu.S_M * (mu.X_OFF - (-60.0)))) + y
+    assert abs(raw) < 1e-9 * T
+    assert mu.t_ce(-60.0, T, mu.S_M, mu.X_OFF, y) == 0.0
+    assert mu.t_ce(-40.0, T, mu.S_M, mu.X_OFF, y) > 0.9 * T
+
+
+# ---- metrics ---------------------------------------------------------------------------------
+def test_metrics_first_order():
+    t = np.arange(0, 0.3, 1e-4)
+    tau = 0.01
+    y = 1.0 - np.exp(-t / tau)
+    m = me.step_metrics(t, y, 0.0, 0.0, 1.0, 0.3)
+    assert m.rise == pytest.approx(tau * math.log(9), rel=1e-3)  # 10-90 %
+    assert m.overshoot == 0.0
+    assert m.settling == pytest.approx(-tau * math.log(0.02), abs=2e-4)  # sampled at 0.1 ms
+
+
+def test_metrics_overshoot_and_down_step():
+    t = np.arange(0, 0.2, 1e-4)
+    # down step 2 -> 1 with a 10 % undershoot of the target (overshoot in the step's direction)
+    z = np.interp(t, [0, 0.01, 0.02, 0.05, 0.2], [0, 0.5, 1.1, 1.0, 1.0])
+    y = 2.0 - z
+    m = me.step_metrics(t, y, 0.0, 2.0, 1.0, 0.2)
+    assert m.overshoot == pytest.approx(10.0, rel=1e-3)
+    assert m.rise == pytest.approx(0.01 + 0.01 * 0.4 / 0.6 - 0.002, rel=1e-2)
+    # leaves the 2 % band for the last time on the way down from 1.1 at z = 1.02
+    assert m.settling == pytest.approx(0.02 + 0.03 * (0.08 / 0.1), rel=1e-2)
+
+
+def test_metrics_never_reaching_is_penalised():
+    t = np.arange(0, 0.15, 1e-4)
+    y = 0.5 * (1 - np.exp(-t / 0.01))
+    m = me.step_metrics(t, y, 0.0, 0.0, 1.0, 0.15)
+    assert m.rise > 0.15 and m.settling > 0.15
+    assert me.eq8([m]) > me.eq8([me.StepMetrics(0.02, 0.0, 0.03)]) == 0.0
+
+
+# ---- tuning ----------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory):
+    from sns_compiler.design import stages as st
+
+    out = tmp_path_factory.mktemp("gen") / "params.yaml"
+    fig = out.parent / "fig"
+    b = st.load_body(BODY)
+    st.run_posture(b, out, fig, log=lambda s: None)
+    st.run_passive(b, out, fig, log=lambda s: None)
+    st.run_muscles(b, out, fig, log=lambda s: None)
+    return b, out
+
+
+def test_generated_params_load_in_mapping(generated):
+    from sns_compiler.design.stages import check_params_load
+
+    b, out = generated
+    mp = check_params_load(b, out)
+    assert len(mp.muscles) == 60
+    m = mp.muscles[0]
+    assert m.params["y_off"] < 0 and m.params["l_width"] == pytest.approx(
+        0.33 * m.params["rest_length"], rel=1e-5
+    )
+
+
+def test_one_joint_improves_and_is_deterministic(generated):
+    from sns_compiler.design.optimize import tune_joint
+    from sns_compiler.design.specs import joint_specs
+
+    b, out = generated
+    spec = joint_specs(b, out, ["L1_FTi"])["L1_FTi"]
+    r1 = tune_joint(spec, budget=30)
+    assert r1.cost_best < r1.cost_start
+    r2 = tune_joint(spec, budget=30)
+    assert r1.best == r2.best and r1.cost_best == r2.cost_best
+
+
+def test_cli_bad_arguments(tmp_path):
+    for args, word in (
+        (["--budget", "3"], "--budget"),
+        (["--body", "nope.yaml"], "--body"),
+        (["--scheduler", "localhost"], "--scheduler"),
+        (["--workers", "0"], "--workers"),
+    ):
+        p = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "sns_compiler.cli",
+                "design",
+                "tune",
+                *args,
+                "--out",
+                str(tmp_path / "p.yaml"),
+            ],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+        )
+        assert p.returncode == 2, p.stderr
+        assert word in p.stderr and "Traceback" not in p.stderr
+
+
+@pytest.mark.slow
+def test_tune_stage_one_joint_with_pybullet(generated, tmp_path):
+    from sns_compiler.design.tune import run_tune
+
+    b, out = generated
+    data = run_tune(b, out, tmp_path, workers=1, joints="L1_FTi", budget=40, log=lambda s: None)
+    e = data["joints"]["L1_FTi"]
+    assert e["eq8_tuned"] < e["eq8_start"]
+    assert e["eq8_pybullet"] < e["eq8_start"]
+
+
+@pytest.mark.slow
+def test_dask_local_cluster(generated, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from sns_compiler.design.tune import run_tune
+
+    b, out = generated
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, host="127.0.0.1", processes=True, dashboard_address=None
+    ) as cluster:
+        data = run_tune(
+            b,
+            out,
+            tmp_path,
+            scheduler=cluster.scheduler_address,
+            joints="L1_FTi",
+            budget=20,
+            log=lambda s: None,
+        )
+    assert "L1_FTi" in data["joints"]
