@@ -9,7 +9,8 @@ simplex, no random numbers — same inputs, same parameters), and 4 parameters a
 The optimised objective is eq. (8) plus an acceptance guard 1e4·Σ max(0, overshoot − 4 %)²,
 zero whenever every step overshoots less than 4 %; without it eq. (8) trades overshoot
 (1 % ≈ 1 ms) for settling time. Reported costs are pure eq. (8). A second pass restarts
-from the best point with a smaller simplex (a standard guard against a collapsed simplex). The budget is the total number of objective evaluations.
+from the best point with a smaller simplex (a standard guard against a collapsed simplex).
+The budget is the total number of objective evaluations.
 
 Bounds (around the start values): G_syn,P and G_syn,I in [0.005, 20] µS (start 0.1 µS, the
 library's transmission(k = 1) for k_P; G_syn,I starts at the same value), T_max in
