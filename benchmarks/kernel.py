@@ -193,45 +193,14 @@ synapses:
         return t2 - t0, t4 - t3, net.n_synapses
 
 
-def bench_parallel(g: NetworkGraph, steps: int) -> tuple[float, float]:
-    """Serial kernel against an experimental 2-thread prange variant of the membrane loop.
-
-    The package ships only the serial kernel; this measures whether a parallel path would pay.
-    The OpenMP layer is pinned (numba's workqueue fallback costs ~100 µs per parallel region).
-    """
-    import os
-
-    os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
-    from numba import njit, prange
-
-    @njit(parallel=True, cache=False)
-    def par_steps(n_steps, dt, V, Vn, nrn, cls_pre, cls_par, act, indptr, syn_cls, syn_w):
-        n = V.shape[0]
-        for _ in range(n_steps):
-            for c in prange(cls_pre.shape[0]):
-                x = (V[cls_pre[c]] - cls_par[0, c]) * cls_par[1, c]
-                act[c] = min(max(x, 0.0), 1.0)
-            for i in prange(n):
-                gs = 0.0
-                Is = 0.0
-                for s in range(indptr[i], indptr[i + 1]):
-                    a = act[syn_cls[s]]
-                    gs += syn_w[0, s] * a
-                    Is += syn_w[1, s] * a
-                G = nrn[1, i] + gs
-                Vinf = (nrn[2, i] + Is + nrn[3, i]) / G
-                Vn[i] = Vinf + (V[i] - Vinf) * np.exp(-G * dt / nrn[0, i])
-            for i in prange(n):
-                V[i] = Vn[i]
-
+def bench_parallel(g: NetworkGraph, steps: int, threads: int = 2) -> tuple[float, float]:
+    """Serial kernel against the opt-in parallel kernel (``Simulator(threads=2)``, OpenMP pinned)."""
     net = compile_graph(g)
-    V = net.V0.copy()
-    Vn = np.empty_like(V)
-    act = np.empty(net.cls_pre.shape[0])
-    args = (DT, V, Vn, net.nrn, net.cls_pre, net.cls_par, act, net.indptr, net.syn_cls, net.syn_w)
-    par_steps(2, *args)
-    par = steps / best_of(lambda: par_steps(steps, *args))
-    return bench_ours(g, steps), par
+    ser = sns.Simulator(net, DT)
+    par = sns.Simulator(net, DT, threads=threads)
+    ser.advance(2)
+    par.advance(2)
+    return steps / best_of(lambda: ser.advance(steps)), steps / best_of(lambda: par.advance(steps))
 
 
 def main() -> None:
@@ -258,7 +227,7 @@ def main() -> None:
         sci = bench_py(scipy_step_factory(g), max(3, steps // 5))
         dtxt = f"{dense:10.1f} {ours / dense:6.1f}x" if dense else f"{'(N×N too big)':>17}"
         print(f"{n:>8} {S:>10} {ours:13.1f} {ours * S / 1e9:7.3f} {dtxt} {sci:9.1f} {ours / sci:5.1f}x")
-    print("parallel experiment (2 threads, OpenMP, not shipped): serial vs prange steps/s")
+    print("opt-in parallel kernel (Simulator(threads=2), OpenMP): serial vs parallel steps/s")
     for n in [x for x in sizes if x >= 1000]:
         g = random_graph(n, args.fan_in)
         steps = int(max(5, min(20000, (2e8 if not args.quick else 2e7) / g.n_synapses)))

@@ -173,7 +173,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             ) from None
         return run_closed_loop_cli(args, duration, dt)
     net = compile_file(args.network, _params(args.param))
-    sim = Simulator(net, dt)
+    sim = Simulator(net, dt, threads=args.threads)
     stimuli = list(net.meta.get("stimuli", []))
     scales = list(net.ch_scale)
     for text in args.stim or []:
@@ -260,6 +260,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="add a stimulus, e.g. drive:step:value=2nA,start=1s",
     )
     c.add_argument("--out", required=True, help="output .npz")
+    c.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="threads for the neural kernel (default 1; pays only for large networks on idle cores)",
+    )
     c.add_argument("--body", help="body mapping YAML (closed loop with PyBullet)")
     c.add_argument("--video", help="with --body: render an .mp4 (or .gif) headless")
     c.set_defaults(func=cmd_run)

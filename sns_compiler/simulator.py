@@ -18,7 +18,7 @@ import numpy as np
 from .compiler import CompiledNetwork, atomic_savez
 from .errors import SNSError, did_you_mean
 from .graph import name_matches
-from .kernel import NAP_EH, NAP_KH, NAP_SH, run_steps, work_array
+from .kernel import NAP_EH, NAP_KH, NAP_SH, parallel_run_steps, run_steps, work_array
 from .stimuli import channel_currents
 
 _EMPTY_F2 = np.zeros((0, 0))
@@ -76,8 +76,18 @@ class Recording:
 class Simulator:
     """State and stepping of one network. Units: ms, mV, nA."""
 
-    def __init__(self, net: CompiledNetwork, dt: float | None = None):
+    def __init__(self, net: CompiledNetwork, dt: float | None = None, threads: int = 1):
+        """``threads`` > 1 uses the opt-in parallel kernel (OpenMP); serial is the default."""
         self.net = net
+        self.threads = int(threads)
+        if self.threads < 1:
+            raise SNSError.at(None, f"threads = {threads} is not a positive number", "threads ≥ 1")
+        self._kernel = run_steps
+        if self.threads > 1:
+            import numba
+
+            self._kernel = parallel_run_steps()
+            numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
         self.dt = float(dt if dt is not None else (net.dt or 0.1))
         if not (self.dt > 0 and math.isfinite(self.dt)):
             raise SNSError.at(None, f"time step {dt} ms is not positive", "dt > 0")
@@ -127,7 +137,7 @@ class Simulator:
         phase: int,
     ) -> int:
         net = self.net
-        return run_steps(
+        return self._kernel(
             n_steps,
             self.dt,
             self._V,

@@ -213,3 +213,14 @@ def test_step_and_run_agree():
     c.advance(1000)
     np.testing.assert_array_equal(c.V, rec.V[-1])
     assert c.t == pytest.approx(100.0)
+
+
+def test_parallel_kernel_matches_serial(write):
+    from test_reference_crosscheck import NET
+
+    net = sns.compile_file(write(NET))
+    stim = [{"input": "drive", "kind": "constant", "value": 6.0}]
+    a = sns.Simulator(net, 0.2).run(200.0, stimuli=stim)
+    b = sns.Simulator(net, 0.2, threads=2).run(200.0, stimuli=stim)
+    # each neuron's sums run in the same order on every thread: identical results
+    assert np.array_equal(a.V, b.V)
