@@ -32,7 +32,7 @@ def register(sub) -> None:
     p.add_argument("--scheduler", default=None, help="tcp://host:port of a running Dask scheduler")
     p.add_argument("--joints", default=None, help="glob(s) of joints to tune, comma-separated (default all)")
     p.add_argument(
-        "--budget", type=int, default=240, help="max objective evaluations per joint (default 240)"
+        "--budget", type=int, default=400, help="max objective evaluations per joint (default 400)"
     )
     p.set_defaults(func=main)
 

@@ -1,16 +1,19 @@
 """Per-joint optimisation of eq. (8) over (G_syn,P, G_syn,I, T_max,ext, T_max,flx).
 
-Optimizer: scipy ``minimize(method="Nelder-Mead")`` in normalised log-parameter space
-u ∈ [0, 1]⁴ (u = 0 / 1 at the lower / upper bound of log p; scipy's bounded Nelder-Mead clips
-the simplex to the box). Why: eq. (8) is built from threshold-crossing times and is piecewise
-smooth with small jumps (a crossing moves by one step), so finite-difference gradients (the
-paper's fmincon) are unreliable; Nelder-Mead needs no gradient, is deterministic (fixed initial
-simplex, no random numbers — same inputs, same parameters), and 4 parameters are its sweet spot.
+Optimizer: a global look then local refinement, in normalised log-parameter space
+u ∈ [0, 1]⁴ (u = 0 / 1 at the lower / upper bound of log p): the start point and 2^m ≈ budget/6
+points of a scrambled Sobol sequence (scipy.stats.qmc, fixed seed 0), then scipy
+``minimize(method="Nelder-Mead")`` (bounded: the simplex is clipped to the box) from the start
+point and from the best two Sobol points, the rest of the budget split between the three.
+Why Nelder-Mead: eq. (8) is built from threshold-crossing times and is piecewise smooth with
+small jumps (a crossing moves by one step), so finite-difference gradients (the paper's
+fmincon) are unreliable; Nelder-Mead needs no gradient, is deterministic (fixed initial
+simplex; the Sobol points are seeded: same inputs, same parameters), and 4 parameters are its
+sweet spot.
 The optimised objective is eq. (8) plus an acceptance guard 1e4·Σ max(0, overshoot − 4 %)²,
 zero whenever every step overshoots less than 4 %; without it eq. (8) trades overshoot
-(1 % ≈ 1 ms) for settling time. Reported costs are pure eq. (8). A second pass restarts
-from the best point with a smaller simplex (a standard guard against a collapsed simplex).
-The budget is the total number of objective evaluations.
+(1 % ≈ 1 ms) for settling time. Reported costs are pure eq. (8). The budget is the total
+number of objective evaluations.
 
 Bounds (around the start values): G_syn,P and G_syn,I in [0.005, 20] µS (start 0.1 µS, the
 library's transmission(k = 1) for k_P; G_syn,I starts at the same value), T_max in
@@ -25,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
+from scipy.stats import qmc
 
 from .metrics import StepMetrics, eq8
 from .rig import JointSpec, Rig1DOF
@@ -34,6 +38,8 @@ T_FACTOR = (0.25, 40.0)
 OS_LIMIT = 4.0  # %: acceptance guard (every joint's overshoot must stay under 5 %)
 OS_PENALTY = 1.0e4
 G_P0 = 0.1
+SEED = 0
+N_LOCAL = 3
 G_I0 = 0.1
 
 
@@ -73,7 +79,7 @@ def as_dict(p: np.ndarray) -> dict:
     return {"G_P": float(p[0]), "G_I": float(p[1]), "T_ext": float(p[2]), "T_flx": float(p[3])}
 
 
-def tune_joint(spec: JointSpec, budget: int = 240, rig: Rig1DOF | None = None) -> TuneResult:
+def tune_joint(spec: JointSpec, budget: int = 400, rig: Rig1DOF | None = None) -> TuneResult:
     t_start = time.perf_counter()
     rig = rig or Rig1DOF(spec)
     lb = _bounds(spec)
@@ -101,26 +107,33 @@ def tune_joint(spec: JointSpec, budget: int = 240, rig: Rig1DOF | None = None) -
     p0 = start_params(spec)
     c0, m0 = cost_of(p0)
     u0 = to_u(p0, lb)
-    best_u, best_c = u0, c0
-    first = max(8, int(budget * 0.7))
-    for size, evals in ((0.15, first), (0.04, budget - first)):
+    # 1. global look: the start point and a scrambled Sobol set (fixed seed: deterministic)
+    m = max(2, int(math.log2(max(4, budget // 6))))
+    pts = np.vstack([np.clip(u0, 0, 1), qmc.Sobol(4, scramble=True, seed=SEED).random_base2(m)])
+    vals = np.array([fun(u) for u in pts])
+    # 2. local: Nelder-Mead from the start point and the best Sobol points with the rest of the budget
+    order = [0] + [int(i) + 1 for i in np.argsort(vals[1:], kind="stable")]
+    i_best = int(np.argmin(vals))
+    best_u, best_c = pts[i_best], float(vals[i_best])
+    left = budget - len(pts)
+    for rank in range(N_LOCAL):
+        evals = left // (N_LOCAL - rank)
         if evals < 6:
             break
+        u_s = pts[order[rank]]
         simplex = np.vstack(
-            [best_u] + [best_u + size * np.eye(4)[i] * (1 if best_u[i] < 0.85 else -1) for i in range(4)]
+            [u_s] + [u_s + 0.1 * np.eye(4)[i] * (1 if u_s[i] < 0.85 else -1) for i in range(4)]
         )
+        opts = {"initial_simplex": np.clip(simplex, 0, 1), "maxfev": evals, "xatol": 1e-4, "fatol": 1e-3}
+        before = n_eval[0]
         res = minimize(
             fun,
-            best_u,
+            u_s,
             method="Nelder-Mead",
             bounds=[(0.0, 1.0)] * 4,
-            options={
-                "initial_simplex": np.clip(simplex, 0, 1),
-                "maxfev": evals,
-                "xatol": 1e-4,
-                "fatol": 1e-3,
-            },
+            options=opts,
         )
+        left -= n_eval[0] - before
         if res.fun < best_c:
             best_u, best_c = np.clip(res.x, 0, 1), float(res.fun)
     pb = from_u(best_u, lb)

@@ -112,7 +112,7 @@ def run_tune(
     workers: int = 2,
     scheduler: str | None = None,
     joints: str | None = None,
-    budget: int = 240,
+    budget: int = 400,
     log=print,
 ) -> dict:
     if budget < 10:
