@@ -61,13 +61,55 @@ def _progress(label: str) -> Any:
     return report
 
 
+def _is_mapping_file(path: str) -> bool:
+    """A body mapping file has a top-level 'body' key and no 'version'."""
+    from .yamlio import load_yaml
+
+    try:
+        data, _ = load_yaml(path)
+    except SNSError:
+        return False
+    return isinstance(data, dict) and "body" in data and "version" not in data
+
+
+def _validate_mapping(path: str, network: Any | None) -> str:
+    from .body.mapping import load_mapping
+    from .errors import Diagnostic, did_you_mean
+
+    mapping = load_mapping(path)
+    text = (
+        f"{path}: ok ({len(mapping.joints)} actuated joints, {len(mapping.muscles)} muscles, "
+        f"{len(mapping.sensors)} sensors, {len(mapping.feet)} feet)"
+    )
+    if network is not None:
+        names = set(network.names)
+        missing = [
+            Diagnostic(
+                loc,
+                f"neuron '{n}' is not in the network{did_you_mean(n, network.names)}",
+                "a neuron name of the network",
+            )
+            for n, loc in mapping.neuron_locs.items()
+            if n not in names
+        ]
+        if missing:
+            raise SNSError(missing)
+        text += f"; all {len(mapping.neuron_locs)} neuron names bind to the network"
+    return text
+
+
 def cmd_validate(args: argparse.Namespace) -> int:
     from .elaborate import elaborate
 
+    if args.body is None and _is_mapping_file(args.network):
+        print(_validate_mapping(args.network, None))
+        return 0
     g = elaborate(args.network, _params(args.param))
     print(
         f"{args.network}: ok ({g.n_neurons} neurons, {g.n_synapses} synapses, {len(g.instances)} instances)"
     )
+    if args.body:
+        print(_validate_mapping(args.body, g))
     return 0
 
 
@@ -234,7 +276,8 @@ def build_parser() -> argparse.ArgumentParser:
         c.add_argument("--param", action="append", metavar="NAME=VALUE", help="override a top-level param")
         return c
 
-    c = net_cmd("validate", "check a network file and its imports")
+    c = net_cmd("validate", "check a network file and its imports (or a body mapping file)")
+    c.add_argument("--body", help="also check a body mapping file and that its neuron names bind")
     c.set_defaults(func=cmd_validate)
     c = net_cmd("inspect", "summarise neurons, synapses, instances and ports")
     c.add_argument("--neurons", action="store_true", help="list every neuron with its parameters")

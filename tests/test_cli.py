@@ -139,3 +139,15 @@ def test_schema_file_is_current_and_examples_point_at_it(capsys):
     assert json.loads(capsys.readouterr().out)["title"] == "sns-compiler network file"
     for f in (ROOT / "networks").rglob("*.yaml"):
         assert "yaml-language-server: $schema=" in f.read_text().splitlines()[0], f
+
+
+def test_validate_body_mapping_and_binding(capsys):
+    mapping = str(ROOT / "bodies/simroach2/simroach2.yaml")
+    assert main(["validate", mapping]) == 0
+    assert "30 actuated joints, 60 muscles" in capsys.readouterr().out
+    bench = str(ROOT / "bodies/simroach2/bench/simroach2_size.yaml")
+    assert main(["validate", bench, "--body", mapping]) == 0
+    assert "neuron names bind" in capsys.readouterr().out
+    assert main(["validate", HC, "--body", mapping]) == 2
+    err = capsys.readouterr().err
+    assert "simroach2.yaml:" in err and "is not in the network" in err and "Traceback" not in err
