@@ -359,6 +359,21 @@ def integrator(*, R: float, dE: float, G_m: float = 1.0) -> float:
     return -R * G_m / dE
 
 
+def integrator_mid(*, R: float, dE: float) -> float:
+    """The integrator's centre U_mid (mV): both sides equal on the line attractor, so D = 0.
+
+    On the manifold R − U1 − U2 + U1·U2/ΔE = 0 the point U1 = U2 = U solves
+    U² − 2ΔE·U + R·ΔE = 0, so U_mid = ΔE + sqrt(ΔE² − ΔE·R) (the root inside [0, R]).
+    Worked: R = 20 mV, ΔE = −40 mV gives 8.990 mV. Valid for ΔE < 0 and R > 0.
+    """
+    R = _num("integrator_mid", "R", R)
+    dE = _num("integrator_mid", "dE", dE)
+    _positive("integrator_mid", "R", R, "mV")
+    if dE >= 0:
+        raise RuleError("dE", f"integrator_mid: the mutual inhibition needs dE < 0, found dE = {_fmt(dE)} mV")
+    return dE + math.sqrt(dE * dE - dE * R)
+
+
 def integrator_capacitance(*, k_i: float, G_m: float = 1.0) -> float:
     """Membrane capacitance C [nF] of each integrator neuron (§2.8): ``C = G_m/(2 k_i)``.
 
@@ -666,6 +681,7 @@ RULES: dict[str, Callable[..., float]] = {
     "division_numerator": division_numerator,
     "division_denominator": division_denominator,
     "integrator": integrator,
+    "integrator_mid": integrator_mid,
     "integrator_capacitance": integrator_capacitance,
     "integrator_rate": integrator_rate,
     "differentiator_tau_slow": differentiator_tau_slow,
@@ -736,6 +752,7 @@ RESULT_DIMS: dict[str, str] = {
     "division_numerator": "conductance",
     "division_denominator": "conductance",
     "integrator": "conductance",
+    "integrator_mid": "voltage",
     "integrator_capacitance": "capacitance",
     "integrator_rate": "voltage_rate",
     "differentiator_tau_slow": "time",

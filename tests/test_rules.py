@@ -32,12 +32,7 @@ def nap_dudt(U: float, *, G_m: float, G_Na: float, g_syn: float, a: float, dE_sy
     """C·dU/dt of a NaP neuron with h at h∞(U) and one synapse of activation a."""
     m = r.m_inf(U, S_m=p["S_m"], E_m=p["E_m"])
     h = r.h_inf(U, S_h=p["S_h"], E_h=p["E_h"])
-    return (
-        -G_m * U
-        + g_syn * a * (dE_syn - U)
-        + G_Na * m * h * (p["dE_Na"] - U)
-        + I_app
-    )
+    return -G_m * U + g_syn * a * (dE_syn - U) + G_Na * m * h * (p["dE_Na"] - U) + I_app
 
 
 # ---------------------------------------------------------------------------------------------
@@ -376,9 +371,7 @@ def test_differentiator_peak_matches_numeric_max(tf, ts):
                           options={"xatol": 1e-9})  # fmt: skip
     t_star = r.differentiator_peak_time(tau_fast=tf, tau_slow=ts)
     assert t_star == pytest.approx(res.x, rel=1e-4)
-    assert r.differentiator_peak(k=k, dU=dU, tau_fast=tf, tau_slow=ts) == pytest.approx(
-        resp(res.x), rel=1e-6
-    )
+    assert r.differentiator_peak(k=k, dU=dU, tau_fast=tf, tau_slow=ts) == pytest.approx(resp(res.x), rel=1e-6)
 
 
 def test_differentiator_peak_errors():
@@ -448,9 +441,7 @@ def test_nap_rest_at_R_three_columns():
 @pytest.mark.parametrize("p", [SNST, NSZ, EMAE])
 def test_nap_rest_at_R_is_equilibrium(p):
     G_Na = r.nap_rest_at_R(R=20, G_m=1, **p)
-    assert nap_dudt(20.0, G_m=1, G_Na=G_Na, g_syn=0, a=0, dE_syn=0, p=p) == pytest.approx(
-        0.0, abs=1e-12
-    )
+    assert nap_dudt(20.0, G_m=1, G_Na=G_Na, g_syn=0, a=0, dE_syn=0, p=p) == pytest.approx(0.0, abs=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -603,3 +594,12 @@ def test_registry_calls_return_floats():
     assert isinstance(r.RULES["cpg_g_syn"](delta=0.1, G_m=1, G_Na=1.0485, dE_syn=-40, **SNST),
                       float)  # fmt: skip
     assert isinstance(r.RULES["m_inf"](20.0, S_m=0.05, E_m=20), float)
+
+
+def test_integrator_mid_is_the_symmetric_point_of_the_line_attractor():
+    u = r.integrator_mid(R=20.0, dE=-40.0)
+    assert u == pytest.approx(8.990, abs=1e-3)
+    # on the manifold R − U1 − U2 + U1·U2/ΔE = 0 with U1 = U2 = u
+    assert 20.0 - 2 * u + u * u / -40.0 == pytest.approx(0.0, abs=1e-12)
+    with pytest.raises(RuleError, match="dE < 0"):
+        r.integrator_mid(R=20.0, dE=5.0)

@@ -97,8 +97,8 @@ templates:
       stance: {type: nrn, doc: "Relay of the anterior leg's stance neuron."}
       zero:
         type: nrn
-        I_bias: "(dE_int + sqrt(dE_int*dE_int - dE_int*R))*1 uS"
-        V0: "-60 mV + dE_int + sqrt(dE_int*dE_int - dE_int*R)"
+        I_bias: "(integrator_mid(R=R, dE=dE_int))*1 uS"
+        V0: "-60 mV + integrator_mid(R=R, dE=dE_int)"
         doc: "Zero: the integrator's D = 0 level."
       integral: {type: nrn, doc: "[U1 − Zero]⁺: grows with time spent in stance."}
       pep: {type: nrn}

@@ -21,10 +21,10 @@ templates:
       nrn: {C: "5 nF", G_m: G_m, E_r: "-60 mV", R: R}
     synapse_types:
       mutual: {dE: dE, g_max: "integrator()"}
-      clamp: {dE: "dE + sqrt(dE*dE - dE*R)", g_max: g_reset}
+      clamp: {dE: "integrator_mid(R=R, dE=dE)", g_max: g_reset}
     neurons:
-      u1: {type: side, V0: "-60 mV + dE + sqrt(dE*dE - dE*R)", doc: "Positive side (D = U1 − U2)."}
-      u2: {type: side, V0: "-60 mV + dE + sqrt(dE*dE - dE*R)", doc: "Negative side."}
+      u1: {type: side, V0: "-60 mV + integrator_mid(R=R, dE=dE)", doc: "Positive side (D = U1 − U2)."}
+      u2: {type: side, V0: "-60 mV + integrator_mid(R=R, dE=dE)", doc: "Negative side."}
       rst: {type: nrn, doc: "Reset neuron: at U = R it holds D at 0."}
     synapses:
       - {from: u1, to: u2, type: mutual}

@@ -43,8 +43,8 @@ templates:
       err_neg: {type: nrn, doc: "[PP − CP]⁺: joint must move down."}
       zero:
         type: nrn
-        I_bias: "(dE_int_inh + sqrt(dE_int_inh*dE_int_inh - dE_int_inh*R))*G_m"
-        V0: "-60 mV + dE_int_inh + sqrt(dE_int_inh*dE_int_inh - dE_int_inh*R)"
+        I_bias: "(integrator_mid(R=R, dE=dE_int_inh))*G_m"
+        V0: "-60 mV + integrator_mid(R=R, dE=dE_int_inh)"
         doc: "Zero: tonic, at U_mid, the integrator's D = 0 level."
       int_pos: {type: nrn, doc: "Integral positive [U1 − Zero]⁺."}
       int_neg: {type: nrn, doc: "Integral negative [U2 − Zero]⁺."}
