@@ -79,9 +79,9 @@ def as_dict(p: np.ndarray) -> dict:
     return {"G_P": float(p[0]), "G_I": float(p[1]), "T_ext": float(p[2]), "T_flx": float(p[3])}
 
 
-def tune_joint(spec: JointSpec, budget: int = 400, rig: Rig1DOF | None = None) -> TuneResult:
+def tune_joint(spec: JointSpec, budget: int = 400, rig: Rig1DOF | None = None, lib=None) -> TuneResult:
     t_start = time.perf_counter()
-    rig = rig or Rig1DOF(spec)
+    rig = rig or Rig1DOF(spec, lib)
     lb = _bounds(spec)
     cache: dict[tuple, float] = {}
     n_eval = [0]

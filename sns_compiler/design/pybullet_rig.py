@@ -24,6 +24,7 @@ def run_pybullet(
     T_ext: float,
     T_flx: float,
     g_int: float = G_INT,
+    lib=None,
 ):
     """(t, θ, V_ext, V_flx) of the joint ``spec.name`` in the PyBullet leg rig."""
     for m in mapping.muscles:
@@ -39,7 +40,7 @@ def run_pybullet(
         j = w.joints.index(spec.name)
         i_f = next(i for i, m in enumerate(mapping.muscles) if m.joint == spec.name and m.role == "flexor")
         i_e = next(i for i, m in enumerate(mapping.muscles) if m.joint == spec.name and m.role == "extensor")
-        pi = PINetwork(spec.lower, spec.upper, mapping.dt_neural)
+        pi = PINetwork(spec.lower, spec.upper, mapping.dt_neural, lib)
         pi.net.syn_w[:] = pi.set_gains(G_P, G_I, g_int)
         sim = pi.sim
         sim.reset()
@@ -69,9 +70,8 @@ def run_pybullet(
         body.world.close()
 
 
-def validate(mapping, spec: JointSpec, rest, params: dict) -> tuple[list[StepMetrics], tuple]:
-    t, th, ve, vf = run_pybullet(
-        mapping, spec, rest, params["G_P"], params["G_I"], params["T_ext"], params["T_flx"]
-    )
+def validate(mapping, spec: JointSpec, rest, params: dict, lib=None) -> tuple[list[StepMetrics], tuple]:
+    p = params
+    t, th, ve, vf = run_pybullet(mapping, spec, rest, p["G_P"], p["G_I"], p["T_ext"], p["T_flx"], lib=lib)
     _, steps = reference(spec)
     return score(t, th, steps), (t, th, ve, vf)

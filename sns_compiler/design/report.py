@@ -99,6 +99,9 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     spec = joint_specs(body, params_out, [name])[name]
     rest = rest_angles(params_out)
     entry = tuning["joints"][name]
+    from .rig import library_snapshot, materialize
+
+    lib = materialize(library_snapshot())
     runs = {}
     for label, p, gi in (
         ("before (start values)", _params(entry, "start"), None),
@@ -108,9 +111,13 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
         mp = check_params_load(body, params_out)
         pp = dict(p)
         if gi is not None:
-            runs[label] = run_pybullet(mp, spec, rest, pp["G_P"], 0.0, pp["T_ext"], pp["T_flx"], g_int=0.0)
+            runs[label] = run_pybullet(
+                mp, spec, rest, pp["G_P"], 0.0, pp["T_ext"], pp["T_flx"], g_int=0.0, lib=lib
+            )
         else:
-            runs[label] = run_pybullet(mp, spec, rest, pp["G_P"], pp["G_I"], pp["T_ext"], pp["T_flx"])
+            runs[label] = run_pybullet(
+                mp, spec, rest, pp["G_P"], pp["G_I"], pp["T_ext"], pp["T_flx"], lib=lib
+            )
     cmd, _ = reference(spec)
     t = runs["after (tuned)"][0]
     fig, ax = plt.subplots(figsize=(8, 3.6))

@@ -87,15 +87,51 @@ def reference(spec: JointSpec) -> tuple[np.ndarray, list[tuple[float, float, flo
     return cmd, steps
 
 
+LIB_FILES = ("pi_controller.yaml", "integrator.yaml")
+_MATERIALIZED: dict[int, Path] = {}
+
+
+def library_snapshot() -> dict[str, str]:
+    """The texts of the PI template and what it imports, frozen once per tuning run so that an edit
+    of networks/lib during a run cannot change (or break) joints half way. The working copy is
+    used if it compiles, else the last committed version (git HEAD)."""
+    import subprocess
+
+    snap = {n: (LIB.parent / n).read_text(encoding="utf-8") for n in LIB_FILES}
+    try:
+        PINetwork(-1.0, 1.0, lib=materialize(snap))
+        return snap
+    except Exception:  # noqa: BLE001 - any compile problem of a half-edited library
+        root = LIB.parents[2]
+        head = {}
+        for n in LIB_FILES:
+            cmd = ["git", "show", f"HEAD:networks/lib/{n}"]
+            head[n] = subprocess.run(cmd, cwd=root, capture_output=True, text=True, check=True).stdout
+        return head
+
+
+def materialize(snap: dict[str, str]) -> Path:
+    """Write a snapshot to a per-process temporary directory; returns the template file."""
+    import tempfile
+
+    key = hash(tuple(sorted(snap.items())))
+    if key not in _MATERIALIZED:
+        d = Path(tempfile.mkdtemp(prefix="sns_design_lib_"))
+        for n, text in snap.items():
+            (d / n).write_text(text, encoding="utf-8")
+        _MATERIALIZED[key] = d / LIB_FILES[0]
+    return _MATERIALIZED[key]
+
+
 class PINetwork:
     """The compiled pi_controller for one joint with settable G_syn,P / G_syn,I / g_int."""
 
-    def __init__(self, lower: float, upper: float, dt: float = 0.05):
+    def __init__(self, lower: float, upper: float, dt: float = 0.05, lib: Path | None = None):
         from ..simulator import Simulator
         from ..testing import Harness
 
         self.h = Harness.template(
-            LIB, "pi_controller", params={"theta_min": lower, "theta_max": upper}, dt=dt
+            lib or LIB, "pi_controller", params={"theta_min": lower, "theta_max": upper}, dt=dt
         )
         net = self.net = self.h.net
         self.sim = Simulator(net, dt)
@@ -238,11 +274,11 @@ def _loop(
 class Rig1DOF:
     """Evaluate parameter sets on one joint (1-DOF model)."""
 
-    def __init__(self, spec: JointSpec):
+    def __init__(self, spec: JointSpec, lib: Path | None = None):
         from ..kernel import work_array
 
         self.spec = spec
-        self.pi = PINetwork(spec.lower, spec.upper, spec.dt_neural)
+        self.pi = PINetwork(spec.lower, spec.upper, spec.dt_neural, lib)
         self.A = angle_gain(spec.lower, spec.upper)
         self.cmd, self.steps = reference(spec)
         self.sub = int(round(spec.dt_physics * 1000.0 / spec.dt_neural))
