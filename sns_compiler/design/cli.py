@@ -34,6 +34,12 @@ def register(sub) -> None:
     p.add_argument(
         "--budget", type=int, default=400, help="max objective evaluations per joint (default 400)"
     )
+    p.add_argument(
+        "--refine",
+        type=int,
+        default=30,
+        help="PyBullet-rig evaluations per joint refining the 1-DOF optimum (default 30; 0: validate only)",
+    )
     p.set_defaults(func=main)
 
 
@@ -45,6 +51,8 @@ def _check(args) -> tuple[Path, Path]:
         raise SNSError.at(None, f"--workers {args.workers}", "an integer >= 1")
     if args.budget < 10:
         raise SNSError.at(None, f"--budget {args.budget}", "an integer >= 10 (evaluations per joint)")
+    if args.refine < 0:
+        raise SNSError.at(None, f"--refine {args.refine}", "an integer >= 0 (PyBullet evaluations per joint)")
     if args.scheduler is not None and not re.match(
         r"^(tcp|tls|inproc|ucx)://[^\s:]+(:\d+)?$", args.scheduler
     ):
@@ -89,6 +97,7 @@ def main(args: argparse.Namespace) -> int:
                 scheduler=args.scheduler,
                 joints=args.joints,
                 budget=args.budget,
+                refine=args.refine,
                 log=lambda s: print(s, flush=True),
             )
         elif stage == "report":

@@ -160,3 +160,10 @@ def summary(m: list[StepMetrics]) -> dict:
 
 
 __all__ = ["tune_joint", "TuneResult", "math"]
+
+
+def cost_1dof(spec: JointSpec, params: dict, lib=None) -> list[StepMetrics]:
+    """Step metrics of ``params`` in the 1-DOF rig."""
+    rig = Rig1DOF(spec, lib)
+    _, q, _, _ = rig.run(params["G_P"], params["G_I"], params["T_ext"], params["T_flx"])
+    return rig.metrics(q)

@@ -50,6 +50,7 @@ def run_pybullet(
         V = np.full(len(mapping.muscles), mapping.motor_rest)
         n = len(cmd)
         th, ve, vf = np.zeros(n), np.zeros(n), np.zeros(n)
+        peak = np.zeros(2)  # flexor, extensor (dyn)
         for k in range(n):
             q, _ = w.read_joints()
             sim.I_ext[pi.i_pp] = A * q[j]
@@ -61,10 +62,14 @@ def run_pybullet(
             q, _ = w.read_joints()
             th[k] = q[j]
             ve[k], vf[k] = V[i_e], V[i_f]
+            tens = body.muscles.tension
+            peak[0] = max(peak[0], tens[i_f])
+            peak[1] = max(peak[1], tens[i_e])
             if not np.isfinite(q[j]) or abs(q[j]) > 20:
                 th[k:] = np.nan
                 break
         t = np.arange(n) * spec.dt_physics
+        run_pybullet.last_peak = peak  # type: ignore[attr-defined]
         return t, th, ve, vf
     finally:
         body.world.close()
@@ -75,3 +80,42 @@ def validate(mapping, spec: JointSpec, rest, params: dict, lib=None) -> tuple[li
     t, th, ve, vf = run_pybullet(mapping, spec, rest, p["G_P"], p["G_I"], p["T_ext"], p["T_flx"], lib=lib)
     _, steps = reference(spec)
     return score(t, th, steps), (t, th, ve, vf)
+
+
+def refine(mapping, spec: JointSpec, rest, params: dict, evals: int, lib=None):
+    """Nelder-Mead in the PyBullet rig from ``params`` (the 1-DOF optimum), same normalised
+    log space, bounds and acceptance guard as the 1-DOF search, initial simplex 0.05 wide.
+    Returns (params, metrics, evaluations)."""
+    from scipy.optimize import minimize
+
+    from .metrics import eq8
+    from .optimize import OS_LIMIT, OS_PENALTY, _bounds, as_dict, from_u, to_u
+
+    lb = _bounds(spec)
+    p0 = np.array([params[k] for k in ("G_P", "G_I", "T_ext", "T_flx")])
+    u0 = np.clip(to_u(p0, lb), 0.0, 1.0)
+    cache: dict = {}
+
+    def f(u):
+        key = tuple(np.round(np.clip(u, 0, 1), 12))
+        if key not in cache:
+            m, _ = validate(mapping, spec, rest, as_dict(from_u(np.asarray(u), lb)), lib=lib)
+            cache[key] = (eq8(m) + OS_PENALTY * sum(max(0.0, x.overshoot - OS_LIMIT) ** 2 for x in m), m)
+        return cache[key][0]
+
+    c0 = f(u0)
+    best_u, best_c = u0, c0
+    if evals >= 6:
+        steps = [u0 + 0.05 * np.eye(4)[i] * (1 if u0[i] < 0.9 else -1) for i in range(4)]
+        simplex = np.clip(np.vstack([u0] + steps), 0, 1)
+        opts = {"initial_simplex": simplex, "maxfev": evals - 1, "xatol": 1e-4, "fatol": 1e-2}
+        res = minimize(f, u0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * 4, options=opts)
+        if res.fun < best_c:
+            best_u, best_c = np.clip(res.x, 0, 1), float(res.fun)
+    key = tuple(np.round(best_u, 12))
+    m = (
+        cache[key][1]
+        if key in cache
+        else validate(mapping, spec, rest, as_dict(from_u(best_u, lb)), lib=lib)[0]
+    )
+    return as_dict(from_u(best_u, lb)), m, len(cache)

@@ -45,6 +45,9 @@ def table_rows(tuning: dict) -> list[dict]:
                 "eq8": e["eq8_pybullet"],
                 "eq8_1dof": e["eq8_tuned"],
                 "eq8_start": e["eq8_start"],
+                "eq8_start_pb": e.get("eq8_start_pybullet", float("nan")),
+                "peak": (e.get("peak_tension_ext", "nan N"), e.get("peak_tension_flx", "nan N")),
+                "T_max": (e["T_max_ext"], e["T_max_flx"]),
             }
         )
     return rows
@@ -64,14 +67,18 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     fig_dir.mkdir(parents=True, exist_ok=True)
     lines = [
         "| joint | rise (ms) max / median | overshoot max (%) | settling max (ms) | eq. 8 PyBullet "
-        "| 1-DOF: rise / overshoot / settling | eq. 8 start → 1-DOF |",
-        "|---|---|---|---|---|---|---|",
+        "| eq. 8 start (PyBullet) | 1-DOF: rise / overshoot / settling | eq. 8 1-DOF start → final "
+        "| T_max ext / flx (N) | peak tension ext / flx (N) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['joint']} | {1000 * r['rise']:.1f} / {1000 * r['rise_median']:.1f} | {r['os']:.2f} | "
-            f"{1000 * r['settle']:.1f} | {r['eq8']:.0f} | {1000 * r['rise_1dof']:.1f} / {r['os_1dof']:.2f} / "
-            f"{1000 * r['settle_1dof']:.1f} | {r['eq8_start']:.0f} → {r['eq8_1dof']:.0f} |"
+            f"{1000 * r['settle']:.1f} | {r['eq8']:.0f} | {r['eq8_start_pb']:.0f} | "
+            f"{1000 * r['rise_1dof']:.1f} / {r['os_1dof']:.2f} / "
+            f"{1000 * r['settle_1dof']:.1f} | {r['eq8_start']:.0f} → {r['eq8_1dof']:.0f} | "
+            f"{_p(r['T_max'][0]):.3g} / {_p(r['T_max'][1]):.3g} | "
+            f"{_p(r['peak'][0]):.3g} / {_p(r['peak'][1]):.3g} |"
         )
     all_rise = [x["rise"] for e in tuning["joints"].values() for x in e["steps_pybullet"]]
     med_rise = statistics.median(all_rise)

@@ -30,48 +30,75 @@ def _metrics_list(m):
     ]
 
 
-def tune_task(mapping_path: str, params_out: str, joint: str, budget: int, snap: dict | None = None) -> dict:
-    """Tune one joint and validate it in PyBullet; returns a YAML-ready dict (runs in a worker)."""
-    from .pybullet_rig import validate
+def tune_task(
+    mapping_path: str,
+    params_out: str,
+    joint: str,
+    budget: int,
+    snap: dict | None = None,
+    refine_evals: int = 0,
+) -> dict:
+    """Tune one joint in the 1-DOF rig, optionally refine it in the PyBullet rig, and measure the
+    start and final parameters in both; returns a YAML-ready dict (runs in a worker)."""
+    from .optimize import cost_1dof
+    from .pybullet_rig import refine, run_pybullet, validate
     from .rig import materialize
-
-    lib = materialize(snap) if snap else None
     from .specs import joint_specs
     from .stages import check_params_load
 
+    lib = materialize(snap) if snap else None
     body = load_body(mapping_path)
     spec = joint_specs(body, Path(params_out), [joint])[joint]
+    rest = rest_angles(Path(params_out))
     r = tune_joint(spec, budget, lib=lib)
     mp = check_params_load(body, Path(params_out))
     t0 = time.perf_counter()
-    m_pb, _ = validate(mp, spec, rest_angles(Path(params_out)), r.best, lib=lib)
+    m_pb_start, _ = validate(mp, spec, rest, r.start, lib=lib)
+    m_pb_1dof, _ = validate(mp, spec, rest, r.best, lib=lib)
+    final, n_ref = r.best, 0
+    m_pb = m_pb_1dof
+    if refine_evals > 0:
+        final, m_pb, n_ref = refine(mp, spec, rest, r.best, refine_evals, lib=lib)
+    validate(mp, spec, rest, final, lib=lib)
+    peak = run_pybullet.last_peak  # type: ignore[attr-defined]
+    m_1 = cost_1dof(spec, final, lib)
     t_pb = time.perf_counter() - t0
-    b = r.best
-    return {
-        "joint": joint,
-        "G_syn_P": q(b["G_P"], "uS"),
-        "G_syn_I": q(b["G_I"], "uS"),
-        "g_int": "0.01 uS",
-        "T_max_ext": q(b["T_ext"] * 1e-5, "N"),
-        "T_max_flx": q(b["T_flx"] * 1e-5, "N"),
-        "start": {
-            "G_syn_P": q(r.start["G_P"], "uS"),
-            "G_syn_I": q(r.start["G_I"], "uS"),
-            "T_max_ext": q(r.start["T_ext"] * 1e-5, "N"),
-            "T_max_flx": q(r.start["T_flx"] * 1e-5, "N"),
-        },
-        "budget": budget,
-        "evaluations": r.n_eval,
-        "eq8_start": round(r.cost_start, 3),
-        "eq8_tuned": round(r.cost_best, 3),
-        "eq8_pybullet": round(eq8(m_pb), 3),
-        "steps_1dof": _metrics_list(r.metrics_best),
-        "steps_pybullet": _metrics_list(m_pb),
-        "summary_1dof": {k: round(v, 6) for k, v in summary(r.metrics_best).items()},
-        "summary_pybullet": {k: round(v, 6) for k, v in summary(m_pb).items()},
-        "seconds_tune": round(r.seconds, 2),
-        "seconds_pybullet": round(t_pb, 2),
-    }
+
+    def pq(p):
+        return {
+            "G_syn_P": q(p["G_P"], "uS"),
+            "G_syn_I": q(p["G_I"], "uS"),
+            "T_max_ext": q(p["T_ext"] * 1e-5, "N"),
+            "T_max_flx": q(p["T_flx"] * 1e-5, "N"),
+        }
+
+    out = {"joint": joint, **pq(final), "g_int": "0.01 uS"}
+    out.update(
+        {
+            "peak_tension_ext": q(float(peak[1]) * 1e-5, "N"),
+            "peak_tension_flx": q(float(peak[0]) * 1e-5, "N"),
+            "start": pq(r.start),
+            "tuned_1dof": {
+                **pq(r.best),
+                "eq8_1dof": round(r.cost_best, 3),
+                "eq8_pybullet": round(eq8(m_pb_1dof), 3),
+            },
+            "budget": budget,
+            "refine_evaluations": n_ref,
+            "evaluations": r.n_eval,
+            "eq8_start": round(r.cost_start, 3),
+            "eq8_start_pybullet": round(eq8(m_pb_start), 3),
+            "eq8_tuned": round(eq8(m_1), 3),
+            "eq8_pybullet": round(eq8(m_pb), 3),
+            "steps_1dof": _metrics_list(m_1),
+            "steps_pybullet": _metrics_list(m_pb),
+            "summary_1dof": {k: round(v, 6) for k, v in summary(m_1).items()},
+            "summary_pybullet": {k: round(v, 6) for k, v in summary(m_pb).items()},
+            "seconds_tune": round(r.seconds, 2),
+            "seconds_pybullet": round(t_pb, 2),
+        }
+    )
+    return out
 
 
 def _sha1(snap: dict[str, str]) -> str:
@@ -125,6 +152,7 @@ def run_tune(
     scheduler: str | None = None,
     joints: str | None = None,
     budget: int = 400,
+    refine: int = 30,
     log=print,
 ) -> dict:
     if budget < 10:
@@ -136,7 +164,11 @@ def run_tune(
     done: dict[str, Any] = {}
     if partial_path.is_file():
         prev = read_yaml(partial_path, "tuning.partial.yaml") or {}
-        done = {n: v for n, v in (prev.get("joints") or {}).items() if v.get("budget") == budget}
+        done = {
+            n: v
+            for n, v in (prev.get("joints") or {}).items()
+            if v.get("budget") == budget and v.get("refine") == refine
+        }
     old_final: dict[str, Any] = {}
     if final_path.is_file():
         old_final = (read_yaml(final_path, "tuning.yaml") or {}).get("joints") or {}
@@ -161,15 +193,16 @@ def run_tune(
         if kind == "dask":
             from distributed import as_completed as das_completed
 
-            futs = {ex.submit(tune_task, *args, n, budget, snap, pure=False): n for n in todo}
+            futs = {ex.submit(tune_task, *args, n, budget, snap, refine, pure=False): n for n in todo}
             it = das_completed(list(futs))
         else:
-            futs = {ex.submit(tune_task, *args, n, budget, snap): n for n in todo}
+            futs = {ex.submit(tune_task, *args, n, budget, snap, refine): n for n in todo}
             it = as_completed(futs)
         k = len(sel) - len(todo)
         for f in it:
             res = f.result()
             n = res.pop("joint")
+            res["refine"] = refine
             done[n] = res
             save_partial()
             k += 1
@@ -195,6 +228,7 @@ def run_tune(
     data = {
         "generated_by": "sns design tune",
         "budget": budget,
+        "refine": refine,
         "wall_time_s": round(wall, 1),
         "workers": workers if kind == "pool" else f"dask {scheduler}",
         "pi_library_sha1": _sha1(snap),

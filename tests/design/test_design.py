@@ -222,10 +222,11 @@ def test_tune_stage_one_joint_with_pybullet(generated, tmp_path):
     from sns_compiler.design.tune import run_tune
 
     b, out = generated
-    data = run_tune(b, out, tmp_path, workers=1, joints="L1_FTi", budget=40, log=lambda s: None)
+    data = run_tune(b, out, tmp_path, workers=1, joints="L1_FTi", budget=40, refine=8, log=lambda s: None)
     e = data["joints"]["L1_FTi"]
-    assert e["eq8_tuned"] < e["eq8_start"]
-    assert e["eq8_pybullet"] < e["eq8_start"]
+    assert e["tuned_1dof"]["eq8_1dof"] < e["eq8_start"]
+    assert e["eq8_pybullet"] < e["eq8_start_pybullet"]
+    assert e["eq8_pybullet"] <= e["tuned_1dof"]["eq8_pybullet"]  # refinement never makes it worse
 
 
 @pytest.mark.slow
@@ -247,3 +248,25 @@ def test_dask_local_cluster(generated, tmp_path):
             log=lambda s: None,
         )
     assert "L1_FTi" in data["joints"]
+
+
+@pytest.mark.slow
+def test_tune_resumes_from_partial(generated, tmp_path, monkeypatch):
+    """A joint already in tuning.partial.yaml (same budget and refine) is not tuned again."""
+    from sns_compiler.design import tune as tu
+    from sns_compiler.design.common import write_yaml
+
+    b, out = generated
+    entry = tu.tune_task(str(b.mapping_path), str(out), "L1_FTi", 20, None, 0)
+    entry.pop("joint")
+    entry["refine"] = 0
+    write_yaml(out.parent / "tuning.partial.yaml", {"joints": {"L1_FTi": entry}})
+
+    def boom(*a, **k):
+        raise AssertionError("tuned again")
+
+    monkeypatch.setattr(tu, "tune_task", boom)
+    lines = []
+    data = tu.run_tune(b, out, tmp_path, workers=1, joints="L1_FTi", budget=20, refine=0, log=lines.append)
+    assert data["joints"]["L1_FTi"]["eq8_tuned"] == entry["eq8_tuned"]
+    assert any("resuming" in s for s in lines)
