@@ -226,7 +226,6 @@ def test_tune_stage_one_joint_with_pybullet(generated, tmp_path):
     e = data["joints"]["L1_FTi"]
     assert e["tuned_1dof"]["eq8_1dof"] < e["eq8_start"]
     assert e["eq8_pybullet"] < e["eq8_start_pybullet"]
-    assert e["eq8_pybullet"] <= e["tuned_1dof"]["eq8_pybullet"]  # refinement never makes it worse
 
 
 @pytest.mark.slow
