@@ -84,6 +84,13 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     med_rise = statistics.median(all_rise)
     max_os = max(r["os"] for r in rows)
     worst = max(rows, key=lambda r: r["eq8"])
+    from .tune import template_gain
+
+    over = [
+        n
+        for n, e in tuning["joints"].items()
+        if max(template_gain(_p(e["G_syn_P"])), template_gain(_p(e["G_syn_I"]))) > 5.0
+    ]
     summary = {
         "joints": len(rows),
         "median_rise_ms": round(1000 * med_rise, 2),
@@ -91,6 +98,7 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
         "worst_joint": worst["joint"],
         "worst_eq8": worst["eq8"],
         "wall_time_s": tuning.get("wall_time_s"),
+        "joints_with_template_gain_above_5": over,
     }
     lines += [
         "",

@@ -72,7 +72,13 @@ def tune_task(
             "T_max_flx": q(p["T_flx"] * 1e-5, "N"),
         }
 
-    out = {"joint": joint, **pq(final), "g_int": "0.01 uS"}
+    out = {
+        "joint": joint,
+        **pq(final),
+        "g_int": "0.01 uS",
+        "k_P": round(template_gain(final["G_P"]), 5),
+        "k_I": round(template_gain(final["G_I"]), 5),
+    }
     out.update(
         {
             "peak_tension_ext": q(float(peak[1]) * 1e-5, "N"),
@@ -99,6 +105,12 @@ def tune_task(
         }
     )
     return out
+
+
+def template_gain(g: float, R: float = 20.0, dE: float = 220.0, G_m: float = 1.0) -> float:
+    """The pi_controller template's k_P / k_I for a gain-synapse conductance g (µS): the inverse of
+    rules.transmission, g = k·R·G_m/(dE − k·R)  ⇔  k = g·dE/(R·(G_m + g))."""
+    return g * dE / (R * (G_m + g))
 
 
 def _sha1(snap: dict[str, str]) -> str:

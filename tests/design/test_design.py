@@ -191,12 +191,22 @@ def test_one_joint_improves_and_is_deterministic(generated):
     assert r1.best == r2.best and r1.cost_best == r2.cost_best
 
 
+def test_template_gain_inverts_transmission():
+    from sns_compiler.design.tune import template_gain
+    from sns_compiler.rules import transmission
+
+    for k in (0.05, 1.0, 2.3, 5.0):
+        assert template_gain(transmission(k=k, R=20.0, dE=220.0)) == pytest.approx(k, rel=1e-12)
+
+
 def test_cli_bad_arguments(tmp_path):
     for args, word in (
         (["--budget", "3"], "--budget"),
         (["--body", "nope.yaml"], "--body"),
         (["--scheduler", "localhost"], "--scheduler"),
         (["--workers", "0"], "--workers"),
+        (["--refine", "-1"], "--refine"),
+        (["--joints", "X9_*"], "--joints"),
     ):
         p = subprocess.run(
             [
