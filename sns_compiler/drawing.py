@@ -91,7 +91,35 @@ def draw(g: NetworkGraph, out: str | Path, view: str = "authoring") -> str:
     return "matplotlib"
 
 
+def _layers(members: list[int], pre: np.ndarray, post: np.ndarray) -> dict[int, int]:
+    """Depth of each member along synapses inside its group (breadth-first from the group's
+    entry neurons: those with no synapse from another member); cycles are cut at first visit."""
+    mset = set(members)
+    inside = [(int(a), int(b)) for a, b in zip(pre, post) if int(a) in mset and int(b) in mset and a != b]
+    succ: dict[int, list[int]] = {m: [] for m in members}
+    has_in = set()
+    for a, b in inside:
+        succ[a].append(b)
+        has_in.add(b)
+    depth: dict[int, int] = {}
+    frontier = [m for m in members if m not in has_in] or members[:1]
+    for m in frontier:
+        depth[m] = 0
+    while frontier:
+        nxt = []
+        for a in frontier:
+            for b in succ[a]:
+                if b not in depth:
+                    depth[b] = depth[a] + 1
+                    nxt.append(b)
+        frontier = nxt
+    for m in members:  # unreachable inside the group (fed only by cycles)
+        depth.setdefault(m, 0)
+    return depth
+
+
 def _draw_matplotlib(g: NetworkGraph, out: Path, view: str) -> None:
+    """Layered drawing: one box per instance, neurons in columns by depth along the synapses."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -104,29 +132,46 @@ def _draw_matplotlib(g: NetworkGraph, out: Path, view: str) -> None:
     for i, inst in enumerate(g.neuron_instance):
         groups.setdefault(inst if view == "authoring" else "", []).append(i)
     keys = sorted(groups)
-    cols = int(np.ceil(np.sqrt(len(keys))))
-    for k, key in enumerate(keys):
+    boxes: dict[str, tuple[float, float, float, float]] = {}
+    x0, y0, row_h, max_w = 0.0, 0.0, 0.0, 0.0
+    limit_w = 14.0
+    for key in keys:
         members = groups[key]
-        cx, cy = (k % cols) * 3.0, -(k // cols) * 3.0
-        m = len(members)
-        radius = 0.9 if m > 1 else 0.0
-        for j, i in enumerate(members):
-            ang = 2 * np.pi * j / max(m, 1)
-            pos[i] = (cx + radius * np.cos(ang), cy + radius * np.sin(ang))
-    size = max(6.0, min(30.0, 2.0 + 1.6 * cols))
-    fig, ax = plt.subplots(figsize=(size, size * 0.8))
+        depth = _layers(members, g.pre, g.post)
+        cols: dict[int, list[int]] = {}
+        for m in members:
+            cols.setdefault(depth[m], []).append(m)
+        w = 1.4 * max(len(cols) - 1, 0) + 1.6
+        h = 1.0 * max(len(c) for c in cols.values()) + 0.8
+        if x0 > 0 and x0 + w > limit_w:
+            x0, y0 = 0.0, y0 - row_h - 1.0
+            row_h = 0.0
+        for d, col in sorted(cols.items()):
+            for j, m in enumerate(col):
+                pos[m] = (x0 + 0.8 + 1.4 * d, y0 - 0.7 - 1.0 * j - 0.5 * (d % 2) * (len(col) > 1))
+        boxes[key] = (x0, y0 - h - 0.3, w, h + 0.3)
+        x0 += w + 0.8
+        row_h = max(row_h, h)
+        max_w = max(max_w, x0)
+    total_h = -(y0 - row_h - 1.0)
+    fig, ax = plt.subplots(figsize=(min(28.0, 1.0 + 0.75 * max_w), min(28.0, 1.5 + 0.75 * total_h)))
     if view == "authoring":
-        for k, key in enumerate(keys):
+        for key, (bx, by, bw, bh) in boxes.items():
             if not key:
                 continue
-            cx, cy = (k % cols) * 3.0, -(k // cols) * 3.0
             ax.add_patch(
-                FancyBboxPatch(
-                    (cx - 1.3, cy - 1.3), 2.6, 2.6, boxstyle="round,pad=0.05", fc="none", ec="gray", lw=0.8
-                )
+                FancyBboxPatch((bx, by), bw, bh, boxstyle="round,pad=0.05", fc="none", ec="gray", lw=0.8)
             )
             tmpl = g.instances[key].template if key in g.instances else ""
-            ax.text(cx, cy + 1.4, f"{key} : {tmpl}", ha="center", fontsize=7, color="gray")
+            ax.text(
+                bx + 0.1,
+                by + bh + 0.05,
+                f"{key} : {tmpl}",
+                ha="left",
+                va="bottom",
+                fontsize=7,
+                color="dimgray",
+            )
     E_r = g.neurons["E_r"]
     for s in range(min(g.n_synapses, 20000)):
         a, b = int(g.pre[s]), int(g.post[s])
@@ -139,20 +184,27 @@ def _draw_matplotlib(g: NetworkGraph, out: Path, view: str) -> None:
                 "arrowstyle": "-|>" if exc else "-[",
                 "color": "k" if exc else "firebrick",
                 "lw": 0.6,
-                "shrinkA": 6,
-                "shrinkB": 6,
-                "connectionstyle": "arc3,rad=0.15",
+                "shrinkA": 7,
+                "shrinkB": 7,
+                "connectionstyle": "arc3,rad=0.12",
             },
         )
     ax.scatter(
-        pos[:, 0], pos[:, 1], s=160, c=np.where(g.has_nap, "gold", "lightsteelblue"), edgecolors="k", zorder=3
+        pos[:, 0], pos[:, 1], s=170, c=np.where(g.has_nap, "gold", "lightsteelblue"), edgecolors="k", zorder=3
     )
     if n <= 400:
         for i in range(n):
-            ax.text(pos[i, 0], pos[i, 1] - 0.28, g.names[i].rsplit(".", 1)[-1], ha="center", fontsize=6)
+            ax.text(
+                pos[i, 0], pos[i, 1] - 0.3, g.names[i].rsplit(".", 1)[-1], ha="center", va="top", fontsize=6.5
+            )
     ax.set_aspect("equal")
     ax.axis("off")
-    ax.set_title(f"{n} neurons, {g.n_synapses} synapses ({view} view); gold = NaP; red = inhibitory")
+    ax.margins(0.05)
+    ax.set_title(
+        f"{n} neurons, {g.n_synapses} synapses ({view} view)\n"
+        "arrow = excitatory, bar = inhibitory or shunting (red), gold = persistent sodium",
+        fontsize=8,
+    )
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)
