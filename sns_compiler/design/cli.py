@@ -40,6 +40,14 @@ def register(sub) -> None:
         default=30,
         help="PyBullet-rig evaluations per joint refining the 1-DOF optimum (default 30; 0: validate only)",
     )
+    p.add_argument(
+        "--pi-param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="extra pi_controller template parameter for the tuning rigs, e.g. 'C=2 nF' (repeatable; "
+        "recorded in tuning.yaml; the walking network must use the same values)",
+    )
     p.set_defaults(func=main)
 
 
@@ -72,10 +80,28 @@ def _check(args) -> tuple[Path, Path]:
     return out, Path(args.figures)
 
 
+def _pi_params(items: list[str]) -> dict[str, str]:
+    from ..testing import template_params
+    from .rig import LIB
+
+    known = {p.name for p in template_params(LIB, "pi_controller")} - {"theta_min", "theta_max"}
+    out = {}
+    for it in items:
+        name, sep, value = it.partition("=")
+        name, value = name.strip(), value.strip()
+        if not sep or not value or name not in known:
+            raise SNSError.at(
+                None, f"--pi-param {it!r}", f"NAME=VALUE with NAME one of {', '.join(sorted(known))}"
+            )
+        out[name] = value
+    return out
+
+
 def main(args: argparse.Namespace) -> int:
     from . import stages as st
 
     out, fig = _check(args)
+    pi_params = _pi_params(args.pi_param)
     body = st.load_body(args.body)
     todo = ["posture", "passive", "muscles", "tune", "report"] if args.stage == "all" else [args.stage]
     for stage in todo:
@@ -98,6 +124,7 @@ def main(args: argparse.Namespace) -> int:
                 joints=args.joints,
                 budget=args.budget,
                 refine=args.refine,
+                pi_params=pi_params,
                 log=lambda s: print(s, flush=True),
             )
         elif stage == "report":

@@ -40,7 +40,7 @@ def run_pybullet(
         j = w.joints.index(spec.name)
         i_f = next(i for i, m in enumerate(mapping.muscles) if m.joint == spec.name and m.role == "flexor")
         i_e = next(i for i, m in enumerate(mapping.muscles) if m.joint == spec.name and m.role == "extensor")
-        pi = PINetwork(spec.lower, spec.upper, mapping.dt_neural, lib)
+        pi = PINetwork(spec.lower, spec.upper, mapping.dt_neural, lib, spec.pi_params)
         pi.net.syn_w[:] = pi.set_gains(G_P, G_I, g_int)
         sim = pi.sim
         sim.reset()

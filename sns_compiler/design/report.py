@@ -111,7 +111,7 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
         log(ln)
     # Figure 9: worst joint before/after, Figure 5: P only against PI on the same joint
     name = worst["joint"]
-    spec = joint_specs(body, params_out, [name])[name]
+    spec = joint_specs(body, params_out, [name], tuning.get("pi_params") or {})[name]
     rest = rest_angles(params_out)
     entry = tuning["joints"][name]
     from .rig import library_snapshot, materialize

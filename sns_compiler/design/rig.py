@@ -67,6 +67,7 @@ class JointSpec:
     dt_physics: float = 1e-4  # s
     dt_neural: float = 0.05  # ms
     meta: dict = field(default_factory=dict)
+    pi_params: dict = field(default_factory=dict)  # extra pi_controller template parameters
 
 
 def reference(spec: JointSpec) -> tuple[np.ndarray, list[tuple[float, float, float]]]:
@@ -126,12 +127,17 @@ def materialize(snap: dict[str, str]) -> Path:
 class PINetwork:
     """The compiled pi_controller for one joint with settable G_syn,P / G_syn,I / g_int."""
 
-    def __init__(self, lower: float, upper: float, dt: float = 0.05, lib: Path | None = None):
+    def __init__(
+        self, lower: float, upper: float, dt: float = 0.05, lib: Path | None = None, extra: dict | None = None
+    ):
         from ..simulator import Simulator
         from ..testing import Harness
 
         self.h = Harness.template(
-            lib or LIB, "pi_controller", params={"theta_min": lower, "theta_max": upper}, dt=dt
+            lib or LIB,
+            "pi_controller",
+            params={"theta_min": lower, "theta_max": upper, **(extra or {})},
+            dt=dt,
         )
         net = self.net = self.h.net
         self.sim = Simulator(net, dt)
@@ -278,7 +284,7 @@ class Rig1DOF:
         from ..kernel import work_array
 
         self.spec = spec
-        self.pi = PINetwork(spec.lower, spec.upper, spec.dt_neural, lib)
+        self.pi = PINetwork(spec.lower, spec.upper, spec.dt_neural, lib, spec.pi_params)
         self.A = angle_gain(spec.lower, spec.upper)
         self.cmd, self.steps = reference(spec)
         self.sub = int(round(spec.dt_physics * 1000.0 / spec.dt_neural))

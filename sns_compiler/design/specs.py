@@ -27,7 +27,9 @@ def gravity_torque(model, joint: str, q: dict[str, float]) -> float:
     return tau
 
 
-def joint_specs(body: Body, params_out: Path, names: list[str] | None = None) -> dict[str, JointSpec]:
+def joint_specs(
+    body: Body, params_out: Path, names: list[str] | None = None, pi_params: dict | None = None
+) -> dict[str, JointSpec]:
     mp = check_params_load(body, params_out)
     q0 = rest_angles(params_out)
     model = body.model
@@ -72,5 +74,6 @@ def joint_specs(body: Body, params_out: Path, names: list[str] | None = None) ->
             grav_tau=np.array(gt),
             dt_physics=mp.dt_physics,
             dt_neural=mp.dt_neural,
+            pi_params=dict(pi_params or {}),
         )
     return out

@@ -5,7 +5,7 @@ leg rig (:mod:`.pybullet_rig`) with the tuned parameters. Tasks run on a local p
 (``--workers``, default 2) or on an existing Dask cluster (``--scheduler tcp://host:port``;
 needs the optional extra ``pip install sns-compiler[dask]``). Finished joints are appended to
 ``tuning.partial.yaml`` (atomically) as they arrive, so an interrupted run keeps them; a new run
-with the same budget resumes from that file (joints whose entry has the same budget are skipped).
+with the same budget, refine and pi_params resumes from that file (such joints are skipped).
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ def tune_task(
     budget: int,
     snap: dict | None = None,
     refine_evals: int = 0,
+    pi_params: dict | None = None,
 ) -> dict:
     """Tune one joint in the 1-DOF rig, optionally refine it in the PyBullet rig, and measure the
     start and final parameters in both; returns a YAML-ready dict (runs in a worker)."""
@@ -48,7 +49,7 @@ def tune_task(
 
     lib = materialize(snap) if snap else None
     body = load_body(mapping_path)
-    spec = joint_specs(body, Path(params_out), [joint])[joint]
+    spec = joint_specs(body, Path(params_out), [joint], pi_params)[joint]
     rest = rest_angles(Path(params_out))
     r = tune_joint(spec, budget, lib=lib)
     mp = check_params_load(body, Path(params_out))
@@ -165,6 +166,7 @@ def run_tune(
     joints: str | None = None,
     budget: int = 400,
     refine: int = 30,
+    pi_params: dict | None = None,
     log=print,
 ) -> dict:
     if budget < 10:
@@ -179,7 +181,9 @@ def run_tune(
         done = {
             n: v
             for n, v in (prev.get("joints") or {}).items()
-            if v.get("budget") == budget and v.get("refine") == refine
+            if v.get("budget") == budget
+            and v.get("refine") == refine
+            and (v.get("pi_params") or {}) == dict(pi_params or {})
         }
     old_final: dict[str, Any] = {}
     if final_path.is_file():
@@ -205,16 +209,19 @@ def run_tune(
         if kind == "dask":
             from distributed import as_completed as das_completed
 
-            futs = {ex.submit(tune_task, *args, n, budget, snap, refine, pure=False): n for n in todo}
+            futs = {
+                ex.submit(tune_task, *args, n, budget, snap, refine, pi_params, pure=False): n for n in todo
+            }
             it = das_completed(list(futs))
         else:
-            futs = {ex.submit(tune_task, *args, n, budget, snap, refine): n for n in todo}
+            futs = {ex.submit(tune_task, *args, n, budget, snap, refine, pi_params): n for n in todo}
             it = as_completed(futs)
         k = len(sel) - len(todo)
         for f in it:
             res = f.result()
             n = res.pop("joint")
             res["refine"] = refine
+            res["pi_params"] = dict(pi_params or {})
             done[n] = res
             save_partial()
             k += 1
@@ -241,6 +248,7 @@ def run_tune(
         "generated_by": "sns design tune",
         "budget": budget,
         "refine": refine,
+        "pi_params": dict(pi_params or {}),
         "wall_time_s": round(wall, 1),
         "workers": workers if kind == "pool" else f"dask {scheduler}",
         "pi_library_sha1": _sha1(snap),

@@ -191,6 +191,21 @@ def test_one_joint_improves_and_is_deterministic(generated):
     assert r1.best == r2.best and r1.cost_best == r2.cost_best
 
 
+def test_pi_params_reach_the_rig(generated):
+    from sns_compiler.design.rig import Rig1DOF
+    from sns_compiler.design.specs import joint_specs
+
+    b, out = generated
+    a = joint_specs(b, out, ["L2_CTr"])["L2_CTr"]
+    c = joint_specs(b, out, ["L2_CTr"], {"C": "2 nF"})["L2_CTr"]
+    ra, rc = Rig1DOF(a), Rig1DOF(c)
+    assert ra.pi.net.nrn[0, ra.pi.i_pp] == pytest.approx(5.0)
+    assert rc.pi.net.nrn[0, rc.pi.i_pp] == pytest.approx(2.0)
+    qa = ra.run(0.2, 1.0, *a.T_max0[::-1])[1]
+    qc = rc.run(0.2, 1.0, *c.T_max0[::-1])[1]
+    assert not np.allclose(qa, qc)
+
+
 def test_template_gain_inverts_transmission():
     from sns_compiler.design.tune import template_gain
     from sns_compiler.rules import transmission
@@ -207,6 +222,8 @@ def test_cli_bad_arguments(tmp_path):
         (["--workers", "0"], "--workers"),
         (["--refine", "-1"], "--refine"),
         (["--joints", "X9_*"], "--joints"),
+        (["--pi-param", "Q=2 nF"], "--pi-param"),
+        (["--pi-param", "C"], "--pi-param"),
     ):
         p = subprocess.run(
             [
