@@ -16,8 +16,8 @@ templates:
     params:
       theta_min: {default: 0.5, doc: "Joint angle (rad) mapped to U = 0 (A = G_m·R/(θmax − θmin), B = −A·θmin)."}
       theta_max: {default: 2.5, doc: "Joint angle (rad) mapped to U = R."}
-      k_P: {default: 1, doc: "Proportional gain error → MN (G_syn,P = transmission(k=k_P)).", min: 0.01, max: 5}
-      k_I: {default: 2, doc: "Integral output gain → MN (G_syn,I = transmission(k=k_I)).", min: 0.01, max: 5}
+      k_P: {default: 1, doc: "Proportional gain error → MN (G_syn,P = transmission(k=k_P)).", min: 0.01, max: 10}
+      k_I: {default: 2, doc: "Integral output gain → MN (G_syn,I = transmission(k=k_I)).", min: 0.01, max: 10}
       g_int: {default: "0.01 uS", doc: "Error → integrator synapse (speed of integration; 10 nS in the paper). 0 disables the integral path."}
       dE_int: {default: "194 mV", doc: "Reversal of the error → integrator synapse."}
       C_int: {default: "5 nF", doc: "Integrator capacitance."}

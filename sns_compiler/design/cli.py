@@ -46,9 +46,38 @@ def register(sub) -> None:
         default=[],
         metavar="NAME=VALUE",
         help="extra pi_controller template parameter for the tuning rigs, e.g. 'C=2 nF' (repeatable; "
-        "recorded in tuning.yaml; the walking network must use the same values)",
+        "default: pi_params of design.yaml beside the mapping; recorded in tuning.yaml; the walking "
+        "network must use the same values)",
     )
     p.set_defaults(func=main)
+
+
+def _design_defaults(body: Path) -> list[str]:
+    """``pi_params`` from ``design.yaml`` beside the mapping, as NAME=VALUE strings (may be empty).
+
+    The file records the body's controller choices that tuning and the walking network share,
+    so that a clean checkout tunes with them by one command.
+    """
+    from ..errors import Loc
+    from ..yamlio import load_yaml
+
+    path = body.parent / "design.yaml"
+    if not path.is_file():
+        return []
+    data, marks = load_yaml(path)
+    if not isinstance(data, dict) or set(data) - {"pi_params", "doc"}:
+        extra = sorted(set(data) - {"pi_params", "doc"}) if isinstance(data, dict) else []
+        raise SNSError.at(
+            marks.loc((extra[0],), key=True) if extra else Loc(str(path), 1, 1),
+            f"unexpected content in {path.name}" + (f": key '{extra[0]}'" if extra else ""),
+            "keys 'doc' and 'pi_params' (a mapping of pi_controller parameters)",
+        )
+    pp = data.get("pi_params") or {}
+    if not isinstance(pp, dict):
+        raise SNSError.at(
+            marks.loc(("pi_params",)), "'pi_params' must be a mapping", "NAME: VALUE pairs, e.g. C: '2 nF'"
+        )
+    return [f"{k}={v}" for k, v in pp.items()]
 
 
 def _check(args) -> tuple[Path, Path]:
@@ -101,7 +130,7 @@ def main(args: argparse.Namespace) -> int:
     from . import stages as st
 
     out, fig = _check(args)
-    pi_params = _pi_params(args.pi_param)
+    pi_params = _pi_params(args.pi_param or _design_defaults(Path(args.body)))
     body = st.load_body(args.body)
     todo = ["posture", "passive", "muscles", "tune", "report"] if args.stage == "all" else [args.stage]
     for stage in todo:
