@@ -17,7 +17,9 @@ number of objective evaluations.
 
 Bounds (around the start values): G_syn,P and G_syn,I in [0.005, 20] µS (start 0.1 µS, the
 library's transmission(k = 1) for k_P; G_syn,I starts at the same value), T_max in
-[0.25, 40] × the start value T_max·r = k_j·1 rad (bodies/simroach2 rule).
+[0.25, 40] × the start value T_max·r = k_j·1 rad (bodies/simroach2 rule), capped at T_MAX_CAP =
+2 N (about 80 × SimRoach2's weight): without a cap the optimiser trades P gain for tens of
+newtons of T_max that no insect muscle has (walking-feasibility.md §3.4 used 0.12–1.67 N).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from .rig import JointSpec, Rig1DOF
 
 G_BOUNDS = (0.005, 20.0)  # µS
 T_FACTOR = (0.25, 40.0)
+T_MAX_CAP = 2.0e5  # dyn (2 N), a physiological ceiling per muscle
 OS_LIMIT = 4.0  # %: acceptance guard (every joint's overshoot must stay under 5 %)
 OS_PENALTY = 1.0e4
 G_P0 = 0.1
@@ -59,7 +62,7 @@ class TuneResult:
 def _bounds(spec: JointSpec) -> np.ndarray:
     T_f, T_e = spec.T_max0
     lo = [G_BOUNDS[0], G_BOUNDS[0], T_e * T_FACTOR[0], T_f * T_FACTOR[0]]
-    hi = [G_BOUNDS[1], G_BOUNDS[1], T_e * T_FACTOR[1], T_f * T_FACTOR[1]]
+    hi = [G_BOUNDS[1], G_BOUNDS[1], min(T_e * T_FACTOR[1], T_MAX_CAP), min(T_f * T_FACTOR[1], T_MAX_CAP)]
     return np.log(np.array([lo, hi]))
 
 

@@ -86,10 +86,11 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     worst = max(rows, key=lambda r: r["eq8"])
     from .tune import template_gain
 
+    k_max = _template_gain_max()
     over = [
         n
         for n, e in tuning["joints"].items()
-        if max(template_gain(_p(e["G_syn_P"])), template_gain(_p(e["G_syn_I"]))) > 5.0
+        if max(template_gain(_p(e["G_syn_P"])), template_gain(_p(e["G_syn_I"]))) > k_max
     ]
     summary = {
         "joints": len(rows),
@@ -98,7 +99,7 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
         "worst_joint": worst["joint"],
         "worst_eq8": worst["eq8"],
         "wall_time_s": tuning.get("wall_time_s"),
-        "joints_with_template_gain_above_5": over,
+        f"joints_with_template_gain_above_{k_max:g}": over,
     }
     lines += [
         "",
@@ -170,3 +171,16 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     )
     log(f"wrote {fig_dir / 'tuning_table.md'}")
     return summary
+
+
+def _template_gain_max() -> float:
+    """The upper bound of k_P and k_I declared in networks/lib/pi_controller.yaml (10 if absent)."""
+    from ..yamlio import load_yaml
+
+    lib = Path(__file__).resolve().parents[2] / "networks" / "lib" / "pi_controller.yaml"
+    try:
+        data, _ = load_yaml(lib)
+        params = data["templates"]["pi_controller"]["params"]
+        return float(min(params["k_P"]["max"], params["k_I"]["max"]))
+    except Exception:  # noqa: BLE001 - a missing or edited library falls back to the default
+        return 10.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -121,7 +122,8 @@ def test_bad_mapping(name, line, col, text):
 
 def test_error_in_generated_file_points_into_it(tmp_path):
     bad = tmp_path / "params.yaml"
-    text = PARAMS.read_text().replace('k_pass: "', 'k_pass: "x', 1)
+    # spoil the first k_pass value, quoted or not (the design tools write it unquoted)
+    text = re.sub(r'k_pass: ("?)', r'k_pass: \1x', PARAMS.read_text(), count=1)
     bad.write_text(text)
     f = tmp_path / "m.yaml"
     f.write_text(f'body: {URDF}\nimport: params.yaml\n'
@@ -132,6 +134,6 @@ def test_error_in_generated_file_points_into_it(tmp_path):
         load_mapping(f)
     d = ei.value.diagnostics[0]
     assert Path(d.loc.file).name == "params.yaml"
-    line = next(i for i, s in enumerate(text.splitlines(), 1) if 'k_pass: "x' in s)
+    line = next(i for i, s in enumerate(text.splitlines(), 1) if re.search(r'k_pass: "?x', s))
     assert d.loc.line == line and "k_pass" in d.message
     assert not math.isnan(d.loc.col)
