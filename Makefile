@@ -11,7 +11,7 @@ $(BIN)/python:
 
 $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e ".[test,video]"
+	$(BIN)/pip install -q -e ".[test,video,dask]"
 	touch $(STAMP)
 
 demo: $(STAMP)
