@@ -83,8 +83,8 @@ def best_of(fn, repeats: int = 3) -> float:
     return best
 
 
-def bench_ours(g: NetworkGraph, steps: int) -> float:
-    net = compile_graph(g)
+def bench_ours(g: NetworkGraph, steps: int, compact: bool = False) -> float:
+    net = compile_graph(g, compact=compact)
     sim = sns.Simulator(net, DT)
     sim.advance(2)  # JIT / cache load
     return steps / best_of(lambda: sim.advance(steps))
@@ -227,6 +227,15 @@ def main() -> None:
         sci = bench_py(scipy_step_factory(g), max(3, steps // 5))
         dtxt = f"{dense:10.1f} {ours / dense:6.1f}x" if dense else f"{'(N×N too big)':>17}"
         print(f"{n:>8} {S:>10} {ours:13.1f} {ours * S / 1e9:7.3f} {dtxt} {sci:9.1f} {ours / sci:5.1f}x")
+    print("compact layout (compile_graph(compact=True): float32 weights, 12 B/synapse), 1 thread")
+    for n in [x for x in sizes if x >= 10000]:
+        g = random_graph(n, args.fan_in)
+        steps = int(max(5, min(20000, (2e8 if not args.quick else 2e7) / g.n_synapses)))
+        f64, f32 = bench_ours(g, steps), bench_ours(g, steps, compact=True)
+        print(
+            f"{n:>8} float64 {f64:10.1f} ({f64 * g.n_synapses / 1e9:.3f} Gsyn/s)  compact {f32:10.1f} "
+            f"({f32 * g.n_synapses / 1e9:.3f} Gsyn/s)  ratio {f32 / f64:5.2f}x"
+        )
     print("opt-in parallel kernel (Simulator(threads=2), OpenMP): serial vs parallel steps/s")
     for n in [x for x in sizes if x >= 1000]:
         g = random_graph(n, args.fan_in)

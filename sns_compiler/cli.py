@@ -184,7 +184,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     from .elaborate import elaborate
 
     t0 = time.perf_counter()
-    net = compile_graph(elaborate(args.network, _params(args.param)))
+    net = compile_graph(elaborate(args.network, _params(args.param)), compact=args.compact)
     net.save(args.output)
     print(
         f"wrote {args.output}: {net.n_neurons} neurons, {net.n_synapses} synapses, "
@@ -290,6 +290,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=cmd_graph)
     c = net_cmd("compile", "compile to a .snsc file")
     c.add_argument("-o", "--output", required=True)
+    c.add_argument(
+        "--compact",
+        action="store_true",
+        help="float32 synaptic weights (12 B/synapse): faster for networks far beyond cache size",
+    )
     c.set_defaults(func=cmd_compile)
     c = net_cmd("run", "simulate a network (optionally closed loop with a body)")
     c.add_argument("--duration", required=True, help="e.g. 5s or 200ms")

@@ -164,8 +164,13 @@ def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
         raise
 
 
-def compile_graph(g: NetworkGraph) -> CompiledNetwork:
-    """Flatten a NetworkGraph into kernel arrays."""
+def compile_graph(g: NetworkGraph, compact: bool = False) -> CompiledNetwork:
+    """Flatten a NetworkGraph into kernel arrays.
+
+    ``compact=True`` stores g and g·E_syn as float32 (12 instead of 20 bytes per synapse; sums stay
+    float64): faster for networks whose synapses do not fit in cache, at a relative weight error
+    of ~6e-8. The default keeps float64.
+    """
     n = g.n_neurons
     nb = g.neurons
     nrn = np.empty((4, n))
@@ -200,6 +205,8 @@ def compile_graph(g: NetworkGraph) -> CompiledNetwork:
     np.cumsum(counts, out=indptr[1:])
     gmax = g.syn["g_max"][by_post]
     syn_w = np.vstack([gmax, gmax * g.syn["E_syn"][by_post]])
+    if compact:
+        syn_w = syn_w.astype(np.float32)
     syn_cls = cls[by_post].astype(np.int32)
     syn_pre = pre[by_post].astype(np.int32)
     # NaP
@@ -227,6 +234,7 @@ def compile_graph(g: NetworkGraph) -> CompiledNetwork:
             for p, i in g.instances.items()
         },
         "syn_type_names": g.syn_type_names,
+        "compact": bool(compact),
     }
     return CompiledNetwork(
         names=list(g.names),

@@ -149,3 +149,15 @@ def test_cli_compile_and_run_from_snsc(tmp_path):
         run + ["inspect", "networks/examples/half_center.yaml", "--json"], capture_output=True, text=True
     )
     assert json.loads(r.stdout)["neurons"] == 2
+
+
+def test_compact_layout_agrees_with_float64(write):
+    from test_reference_crosscheck import NET
+
+    g = sns.load_graph(write(NET))
+    full, small = sns.compile_graph(g), sns.compile_graph(g, compact=True)
+    assert small.syn_w.dtype == np.float32 and small.syn_w.nbytes * 2 == full.syn_w.nbytes
+    stim = [{"input": "drive", "kind": "constant", "value": 6.0}]
+    a = sns.Simulator(full, 0.2).run(400.0, stimuli=stim)
+    b = sns.Simulator(small, 0.2).run(400.0, stimuli=stim)
+    assert 0 < np.max(np.abs(a.V - b.V)) < 1e-3  # mV: float32 weights, float64 sums
