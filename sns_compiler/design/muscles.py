@@ -1,6 +1,6 @@
 """Muscle parameters (paper §2.5.3-2.5.4) and attachment geometry.
 
-* Attachment points (the body author's first-estimate rule (formerly bodies/simroach2/estimate_params.py), reused so
+* Attachment points (the body author's first-estimate rule, formerly estimate_params.py), reused so
   that the body keeps its validated geometry): on the parent, 0.3 cm from the joint,
   perpendicular to the child segment in the plane of motion (extensor on the side it pulls
   towards, flexor opposite); on the child, 0.06 cm from the joint along the child segment.
