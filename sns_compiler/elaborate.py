@@ -23,7 +23,7 @@ from .graph import NAP_FIELDS, NEURON_FIELDS, InputChannel, InstanceInfo, Networ
 from .loader import Def, Loader, Source
 from .models import Body, InstanceSpec, NeuronSpec, ParamSpec, PortSpec, SynapseSpec, Template
 from .rules import RuleError
-from .stimuli import AMOUNT_EXPECTED, KEY_DIMS, SLOPE_EXPECTED, load_csv, to_current
+from .stimuli import AMOUNT_EXPECTED, KEY_DIMS, REQUIRED_KEYS, SLOPE_EXPECTED, load_csv, to_current
 from .units import DIMENSIONS, Quantity, UnitError, dim_name, parse_quantity, resolve_dim
 
 NEURON_DEFAULTS = {"C": "5 nF", "G_m": "1 uS", "E_r": "-60 mV", "I_bias": "0 nA", "R": "20 mV"}
@@ -1396,14 +1396,7 @@ class Elaborator:
                     where = d.loc if d.loc is not None and d.loc.line > 0 else src.loc(path + ("file",))
                     self.errors.add(where, d.message, d.expected)
                     continue
-            needed = {
-                "constant": ("value",),
-                "step": ("value", "start"),
-                "pulse": ("value", "start", "width"),
-                "ramp": ("slope",),
-                "sine": ("amplitude",),
-                "csv": (),
-            }[st.kind]
+            needed = tuple(k for k in REQUIRED_KEYS[st.kind] if k != "file")  # csv: checked above
             missing = [k for k in needed if k not in row]
             if missing:
                 self.errors.add(

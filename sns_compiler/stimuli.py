@@ -18,6 +18,15 @@ from .errors import Loc, SNSError
 from .units import DIMENSIONS, Quantity, UnitError, parse_quantity
 
 KINDS = ("constant", "step", "pulse", "ramp", "sine", "csv")
+#: keys each kind of stimulus needs (a sine also needs frequency or period)
+REQUIRED_KEYS = {
+    "constant": ("value",),
+    "step": ("value", "start"),
+    "pulse": ("value", "start", "width"),
+    "ramp": ("slope",),
+    "sine": ("amplitude",),
+    "csv": ("file",),
+}
 KEY_DIMS = {
     "start": "time",
     "stop": "time",
@@ -207,14 +216,7 @@ def parse_cli_stimulus(text: str, channels: list[str], scales: list[float]) -> d
                     )
                 raise SNSError.at(Loc("--stim", 1, col), str(exc), expected) from None
             col += len(item) + 1
-    needed = {
-        "constant": ("value",),
-        "step": ("value", "start"),
-        "pulse": ("value", "start", "width"),
-        "ramp": ("slope",),
-        "sine": ("amplitude",),
-        "csv": ("file",),
-    }[kind]
+    needed = REQUIRED_KEYS[kind]
     missing = [k for k in needed if k not in st]
     if kind == "sine" and "frequency" not in st and "period" not in st:
         missing.append("frequency")
