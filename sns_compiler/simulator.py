@@ -98,6 +98,7 @@ class Simulator:
         self._work = work_array(n, net.cls_pre.shape[0])
         self._no_ch_ptr = np.zeros(1, dtype=np.int64)
         self._no_rec = np.zeros((0, 0))
+        self._stimuli: list[dict[str, Any]] = []
         self.reset()
 
     @property
@@ -161,9 +162,28 @@ class Simulator:
             self._work,
         )
 
+    def set_stimuli(self, stimuli: list[dict[str, Any]] | None) -> None:
+        """Stimuli that :meth:`advance` applies on top of ``I_ext`` (closed loop with a body).
+
+        Each is a stimulus dict as in the network file's ``stimuli`` (canonical units), on one of
+        the network's input channels; they are evaluated at the simulator's own time.
+        """
+        stimuli = list(stimuli or [])
+        for st in stimuli:
+            self.net.input_index(st["input"])  # SNSError naming the channel if unknown
+        self._stimuli = stimuli
+        self._stim_cache: dict[str, Any] = {}
+
     def advance(self, n_steps: int = 1) -> None:
-        """``n_steps`` neural steps with the current ``I_ext`` (closed-loop entry point)."""
-        self._call(n_steps, _EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, 1, self._no_rec, 0)
+        """``n_steps`` neural steps with the current ``I_ext`` (closed-loop entry point), plus the
+        stimuli given to :meth:`set_stimuli`, if any."""
+        if self._stimuli:
+            net = self.net
+            t = (self.steps + np.arange(n_steps)) * self.dt
+            ch = channel_currents(self._stimuli, net.input_names, t, self._stim_cache)
+            self._call(n_steps, ch, net.ch_ptr, net.ch_idx, _EMPTY_I, 1, self._no_rec, 0)
+        else:
+            self._call(n_steps, _EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, 1, self._no_rec, 0)
         self.steps += n_steps
         self.t = self.steps * self.dt
 

@@ -224,3 +224,20 @@ def test_parallel_kernel_matches_serial(write):
     b = sns.Simulator(net, 0.2, threads=2).run(200.0, stimuli=stim)
     # each neuron's sums run in the same order on every thread: identical results
     assert np.array_equal(a.V, b.V)
+
+
+def test_advance_applies_stimuli_like_run():
+    # closed loop steps the network with advance(); its stimuli must act as in run()
+    net = sns.compile_file("networks/examples/transmission.yaml")
+    stim = [
+        {"input": "drive", "kind": "pulse", "value": 15.0, "start": 20.0, "width": 30.0},
+        {"input": "drive", "kind": "sine", "amplitude": 3.0, "frequency": 0.02},
+    ]
+    ref = sns.Simulator(net, 0.1).run(100.0, stimuli=stim)
+    sim = sns.Simulator(net, 0.1)
+    sim.set_stimuli(stim)
+    for _ in range(500):
+        sim.advance(2)
+    np.testing.assert_array_equal(sim.V, ref.V[-1])
+    with pytest.raises(sns.SNSError, match="no input channel 'nope'"):
+        sim.set_stimuli([{"input": "nope", "kind": "constant", "value": 1.0}])

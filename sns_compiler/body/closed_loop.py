@@ -192,6 +192,7 @@ def run_closed_loop(
     video_size: tuple[int, int] = (320, 240),
     playback_speed: float = 1.0,
     simulator: Any = None,
+    stimuli: list[dict] | None = None,
 ) -> RunResult:
     """Run ``network`` (a YAML/.snsc path or a CompiledNetwork) on the body of ``mapping`` for
     ``duration_ms`` ms; save an .npz to ``out`` (atomically) and an mp4 to ``video``.
@@ -199,7 +200,9 @@ def run_closed_loop(
     Prints progress and the real-time factor to ``stream`` (stderr by default) when
     ``progress``. ``stick_at_start`` glues every touching foot before the first step. A
     pre-built ``simulator`` (with ``.net``, ``.dt``, ``.I_ext``, ``.V``, ``.advance``) may be
-    passed instead of building one from ``network``.
+    passed instead of building one from ``network``. ``stimuli`` (dicts as in a network file's
+    ``stimuli``, canonical units) drive the network's input channels on top of the sensors; by
+    default the network file's own stimuli apply.
     """
     stream = stream if stream is not None else sys.stderr
     mp = mapping if isinstance(mapping, Mapping) else load_mapping(mapping)
@@ -208,6 +211,9 @@ def run_closed_loop(
 
         net = network if not isinstance(network, str | Path) else sns.compile_file(network)
         simulator = sns.Simulator(net, dt=mp.dt_neural)
+    if hasattr(simulator, "set_stimuli"):
+        net_stimuli = list(getattr(simulator.net, "meta", {}).get("stimuli", []))
+        simulator.set_stimuli(net_stimuli if stimuli is None else stimuli)
     writer = _VideoWriter(video, video_fps, video_size) if video is not None else None
     loop = ClosedLoop(mp, simulator, fixed_base=fixed_base)
     w = loop.world
@@ -332,9 +338,6 @@ def run_closed_loop_cli(args: Any, duration_ms: float, dt_ms: float | None) -> i
     """
     import sns_compiler as sns
 
-    if getattr(args, "stim", None):
-        raise SNSError.at(Loc("--stim"), "--stim is not supported with --body",
-                          "sensor currents from the mapping only")
     mp = load_mapping(args.body)
     if dt_ms is not None and abs(dt_ms - mp.dt_neural) > 1e-9 * mp.dt_neural:
         raise SNSError.at(Loc("--dt"), f"--dt {dt_ms:g} ms differs from the mapping's neural "
@@ -345,8 +348,13 @@ def run_closed_loop_cli(args: Any, duration_ms: float, dt_ms: float | None) -> i
 
         params = _params(args.param)
     net = sns.compile_file(args.network, params)
+    from ..stimuli import parse_cli_stimulus
+
+    stimuli = list(net.meta.get("stimuli", []))
+    for text in getattr(args, "stim", None) or []:
+        stimuli.append(parse_cli_stimulus(text, net.input_names, list(net.ch_scale)))
     res = run_closed_loop(net, mp, duration_ms, out=args.out, video=getattr(args, "video", None),
-                          progress=True)
+                          progress=True, stimuli=stimuli)
     state = " (interrupted: partial recording saved)" if res.interrupted else ""
     print(f"wrote {args.out}: {len(res.data['t'])} samples of body state, "
           f"{res.sim_time:.3f} s simulated in {res.wall_time:.3f} s "

@@ -175,3 +175,14 @@ def test_cli_entry_point(tmp_path, capsys):
     with pytest.raises(SNSError) as ei:
         run_closed_loop_cli(args, 10.0, 0.1)  # the mapping's neural step is 0.05 ms
     assert "--dt" in str(ei.value)
+
+
+def test_cli_stimulus_with_body_names_the_channel(tmp_path):
+    import argparse
+
+    from sns_compiler.body.closed_loop import run_closed_loop_cli
+
+    args = argparse.Namespace(network=str(BENCH_NET), body=str(MAPPING), out=str(tmp_path / "r.npz"),
+                              video=None, param=None, stim=["drive:step:value=2nA,start=1ms"])
+    with pytest.raises(SNSError, match="unknown input 'drive'"):
+        run_closed_loop_cli(args, 10.0, None)
