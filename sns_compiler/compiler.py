@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .errors import Loc, SNSError, did_you_mean
-from .graph import NetworkGraph, name_matches
+from .graph import NetworkGraph, name_matcher
 from .kernel import NRN_C, NRN_GM, NRN_GMER, NRN_IBIAS
 
 FORMAT_VERSION = 1
@@ -74,7 +74,8 @@ class CompiledNetwork:
 
     def indices(self, pattern: str) -> np.ndarray:
         """Indices of neurons whose names match a glob (in network order)."""
-        return np.array([i for i, n in enumerate(self.names) if name_matches(n, pattern)], dtype=np.int64)
+        match = name_matcher(pattern)
+        return np.array([i for i, n in enumerate(self.names) if match(n)], dtype=np.int64)
 
     def input_index(self, name: str) -> int:
         try:

@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from . import rules as rules_mod
-from .errors import Diagnostic, ErrorCollector, Loc, SNSError, did_you_mean
+from .errors import ErrorCollector, Loc, SNSError, did_you_mean
 from .expr import ExprError, evaluate, names_in
-from .graph import NAP_FIELDS, NEURON_FIELDS, InputChannel, InstanceInfo, NetworkGraph, name_matches
+from .graph import NAP_FIELDS, NEURON_FIELDS, InputChannel, InstanceInfo, NetworkGraph, name_matcher
 from .loader import Def, Loader, Source
 from .models import Body, InstanceSpec, NeuronSpec, ParamSpec, PortSpec, SynapseSpec, Template
 from .rules import RuleError
@@ -225,7 +225,7 @@ class Elaborator:
             msg = _tidy(getattr(exc, "message", None) or str(exc))
             if label not in msg:
                 msg = f"'{label}': {msg}"
-            self.errors.diagnostics.append(Diagnostic(loc, msg, _example(dim), chain))
+            self.errors.add(loc, msg, _example(dim), chain)
             return None
 
     def _depends_on_failed(self, value: Any, env: dict[str, Quantity]) -> bool:
@@ -255,13 +255,11 @@ class Elaborator:
         for name in given:
             if name not in specs:
                 raw = given[name]
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        raw.src.marks.loc(raw.path, key=True),
-                        f"template '{template_name}' has no parameter '{name}'{did_you_mean(name, specs)}",
-                        "one of: " + (", ".join(specs) or "(no parameters)"),
-                        chain,
-                    )
+                self.errors.add(
+                    raw.src.marks.loc(raw.path, key=True),
+                    f"template '{template_name}' has no parameter '{name}'{did_you_mean(name, specs)}",
+                    "one of: " + (", ".join(specs) or "(no parameters)"),
+                    chain,
                 )
         for name, raw in given.items():
             if name not in specs:
@@ -279,13 +277,11 @@ class Elaborator:
                 spec = specs[name]
                 path = base_path + (name,)
                 if spec.default is None:
-                    self.errors.diagnostics.append(
-                        Diagnostic(
-                            where,
-                            f"template '{template_name}' needs a value for parameter '{name}'",
-                            f"params: {{{name}: ...}}",
-                            chain,
-                        )
+                    self.errors.add(
+                        where,
+                        f"template '{template_name}' needs a value for parameter '{name}'",
+                        f"params: {{{name}: ...}}",
+                        chain,
                     )
                     todo.remove(name)
                     bad.add(name)
@@ -306,13 +302,11 @@ class Elaborator:
                 break
         bad.update(todo)
         for name in todo:
-            self.errors.diagnostics.append(
-                Diagnostic(
-                    src.marks.loc(base_path + (name,)),
-                    f"parameter '{name}' depends on itself through other parameters",
-                    "no cycles",
-                    chain,
-                )
+            self.errors.add(
+                src.marks.loc(base_path + (name,)),
+                f"parameter '{name}' depends on itself through other parameters",
+                "no cycles",
+                chain,
             )
         return env
 
@@ -360,13 +354,11 @@ class Elaborator:
                 if (op == "min" and q.value < b.value) or (op == "max" and q.value > b.value):
                     lo = "" if spec.min is None else f"≥ {spec.min}"
                     hi = "" if spec.max is None else f"≤ {spec.max}"
-                    self.errors.diagnostics.append(
-                        Diagnostic(
-                            raw.loc,
-                            f"parameter '{name}' = {q} is out of range",
-                            f"a value {' and '.join(x for x in (lo, hi) if x)}",
-                            chain,
-                        )
+                    self.errors.add(
+                        raw.loc,
+                        f"parameter '{name}' = {q} is out of range",
+                        f"a value {' and '.join(x for x in (lo, hi) if x)}",
+                        chain,
                     )
                     return None
             return q
@@ -377,7 +369,7 @@ class Elaborator:
             expected = getattr(exc, "expected", None) or (
                 f"a {spec.dim}" if spec.dim else "a number or a quantity such as '20 mV'"
             )
-            self.errors.diagnostics.append(Diagnostic(loc, msg, expected, chain))
+            self.errors.add(loc, msg, expected, chain)
             return None
 
     def file_env(self, src: Source) -> dict[str, Quantity]:
@@ -404,14 +396,12 @@ class Elaborator:
             label = {"neuron_types": "neuron type", "synapse_types": "synapse type", "templates": "template"}[
                 kind
             ]
-            self.errors.diagnostics.append(
-                Diagnostic(
-                    raw.loc,
-                    f"unknown {label} '{name}'{did_you_mean(name, known)}",
-                    f"a {label} defined in this file or an imported one"
-                    + (f" (known: {', '.join(sorted(known))})" if 0 < len(known) <= 12 else ""),
-                    frame.chain,
-                )
+            self.errors.add(
+                raw.loc,
+                f"unknown {label} '{name}'{did_you_mean(name, known)}",
+                f"a {label} defined in this file or an imported one"
+                + (f" (known: {', '.join(sorted(known))})" if 0 < len(known) <= 12 else ""),
+                frame.chain,
             )
         return d
 
@@ -433,13 +423,11 @@ class Elaborator:
             if d is None:
                 return fields, None
             if id(d) in seen:
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        d.loc,
-                        f"type '{current_name}' extends itself",
-                        "an 'extends' chain without cycles",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    d.loc,
+                    f"type '{current_name}' extends itself",
+                    "an 'extends' chain without cycles",
+                    frame.chain,
                 )
                 return fields, None
             seen.add(id(d))
@@ -667,13 +655,11 @@ class Elaborator:
         full = frame.prefix + name
         loc = frame.src.loc(path, key=True)
         if id(tdef) in self._template_stack:
-            self.errors.diagnostics.append(
-                Diagnostic(
-                    frame.src.loc(path + ("template",)),
-                    f"template '{spec.template}' instantiates itself (through '{full}')",
-                    "a template hierarchy without cycles",
-                    frame.chain,
-                )
+            self.errors.add(
+                frame.src.loc(path + ("template",)),
+                f"template '{spec.template}' instantiates itself (through '{full}')",
+                "a template hierarchy without cycles",
+                frame.chain,
             )
             return
         note = f"in instance '{full}' of template '{spec.template}' at {loc}"
@@ -707,13 +693,11 @@ class Elaborator:
         """Neuron indices for 'name', 'group', 'group[3]', 'inst.port' or 'inst.sub.port'."""
         m = re.fullmatch(r"\s*([A-Za-z_][\w.]*)\s*(?:\[\s*(\d+)\s*(?::\s*(\d+)\s*)?\])?\s*", ref)
         if not m:
-            self.errors.diagnostics.append(
-                Diagnostic(
-                    raw.loc,
-                    f"'{ref}' is not a neuron reference",
-                    "'neuron', 'group[i]' or 'instance.port'",
-                    frame.chain,
-                )
+            self.errors.add(
+                raw.loc,
+                f"'{ref}' is not a neuron reference",
+                "'neuron', 'group[i]' or 'instance.port'",
+                frame.chain,
             )
             return None
         dotted, i0, i1 = m.group(1), m.group(2), m.group(3)
@@ -733,22 +717,18 @@ class Elaborator:
                     msg = f"'{ref}' is an instance, not a neuron; connect to one of its ports ({ports})"
                 else:
                     msg = f"unknown neuron '{ref}'{hint}"
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        raw.loc, msg, "a neuron, group or instance.port defined in this body", frame.chain
-                    )
+                self.errors.add(
+                    raw.loc, msg, "a neuron, group or instance.port defined in this body", frame.chain
                 )
                 return None
         else:
             info = frame.subs.get(parts[0])
             if info is None:
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        raw.loc,
-                        f"unknown instance '{parts[0]}' in '{ref}'{did_you_mean(parts[0], frame.subs)}",
-                        "an instance defined in this body",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    raw.loc,
+                    f"unknown instance '{parts[0]}' in '{ref}'{did_you_mean(parts[0], frame.subs)}",
+                    "an instance defined in this body",
+                    frame.chain,
                 )
                 return None
             for depth, part in enumerate(parts[1:], start=1):
@@ -756,38 +736,32 @@ class Elaborator:
                 if last:
                     if part not in info.ports:
                         ports = ", ".join(info.ports) or "none"
-                        self.errors.diagnostics.append(
-                            Diagnostic(
-                                raw.loc,
-                                f"instance '{info.path}' (template '{info.template}') has no port "
-                                f"'{part}'{did_you_mean(part, info.ports)}",
-                                f"one of its ports: {ports}",
-                                frame.chain,
-                            )
+                        self.errors.add(
+                            raw.loc,
+                            f"instance '{info.path}' (template '{info.template}') has no port "
+                            f"'{part}'{did_you_mean(part, info.ports)}",
+                            f"one of its ports: {ports}",
+                            frame.chain,
                         )
                         return None
                     pdir, lst = info.ports[part]
                     if want and pdir not in (want, "inout"):
-                        self.errors.diagnostics.append(
-                            Diagnostic(
-                                raw.loc,
-                                f"port '{ref}' is an {pdir}put port, used as an {want}put",
-                                f"an '{want}' or 'inout' port",
-                                frame.chain,
-                            )
+                        self.errors.add(
+                            raw.loc,
+                            f"port '{ref}' is an {pdir}put port, used as an {want}put",
+                            f"an '{want}' or 'inout' port",
+                            frame.chain,
                         )
                         return None
                     idx = np.asarray(lst, dtype=np.int64)
                 else:
                     child = self.instances.get(f"{info.path}.{part}")
                     if child is None:
-                        self.errors.diagnostics.append(
-                            Diagnostic(
-                                raw.loc,
-                                f"instance '{info.path}' has no sub-instance '{part}'",
-                                "instance.sub.port",
-                                frame.chain,
-                            )
+                        self.errors.add(
+                            raw.loc,
+                            f"instance '{info.path}' has no sub-instance '{part}'",
+                            "instance.sub.port",
+                            frame.chain,
                         )
                         return None
                     info = child
@@ -796,14 +770,12 @@ class Elaborator:
             a = int(i0)
             b = int(i1) if i1 is not None else a + 1
             if not (0 <= a < b <= len(idx)):
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        raw.loc,
-                        f"index [{i0}{':' + i1 if i1 else ''}] is out of range for '{dotted}' "
-                        f"({len(idx)} neurons)",
-                        f"indices 0..{len(idx) - 1}",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    raw.loc,
+                    f"index [{i0}{':' + i1 if i1 else ''}] is out of range for '{dotted}' "
+                    f"({len(idx)} neurons)",
+                    f"indices 0..{len(idx) - 1}",
+                    frame.chain,
                 )
                 return None
             idx = idx[a:b]
@@ -840,14 +812,12 @@ class Elaborator:
                 if getattr(p, k) is not None
             ]
             if len(set_keys) != 1:
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        loc,
-                        f"a pattern needs exactly one kind, found "
-                        f"{len(set_keys)} ({', '.join(set_keys) or 'none'})",
-                        "one of one_to_one, all_to_all, pairs, random, file",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    loc,
+                    f"a pattern needs exactly one kind, found "
+                    f"{len(set_keys)} ({', '.join(set_keys) or 'none'})",
+                    "one of one_to_one, all_to_all, pairs, random, file",
+                    frame.chain,
                 )
                 return None
             kind = set_keys[0]
@@ -856,25 +826,21 @@ class Elaborator:
             if npre == 1 or npost == 1 or npre == npost == 1:
                 kind = "all_to_all"
             else:
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        frame.src.loc(path),
-                        f"'{spec.from_}' ({npre} neurons) to '{spec.to}' ({npost} neurons) "
-                        "needs a connection pattern",
-                        "pattern: one_to_one, all_to_all, pairs, random or file",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    frame.src.loc(path),
+                    f"'{spec.from_}' ({npre} neurons) to '{spec.to}' ({npost} neurons) "
+                    "needs a connection pattern",
+                    "pattern: one_to_one, all_to_all, pairs, random or file",
+                    frame.chain,
                 )
                 return None
         if kind == "one_to_one":
             if npre != npost:
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        loc,
-                        f"one_to_one needs groups of equal size, found {npre} and {npost}",
-                        "equal sizes",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    loc,
+                    f"one_to_one needs groups of equal size, found {npre} and {npost}",
+                    "equal sizes",
+                    frame.chain,
                 )
                 return None
             return pre, post, None
@@ -890,26 +856,22 @@ class Elaborator:
             rng = np.random.Generator(np.random.PCG64(r.seed))
             same = np.array_equal(pre, post)
             if (r.fan_in is None) == (r.p is None):
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        loc,
-                        "random needs exactly one of 'fan_in' or 'p'",
-                        "random: {fan_in: 10, seed: 1}",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    loc,
+                    "random needs exactly one of 'fan_in' or 'p'",
+                    "random: {fan_in: 10, seed: 1}",
+                    frame.chain,
                 )
                 return None
             a_list, b_list = [], []
             if r.fan_in is not None:
                 avail = npre - (1 if same and not r.allow_self else 0)
                 if r.fan_in > avail:
-                    self.errors.diagnostics.append(
-                        Diagnostic(
-                            frame.src.loc(path + ("pattern", "random", "fan_in")),
-                            f"fan_in {r.fan_in} exceeds the {avail} available presynaptic neurons",
-                            f"fan_in ≤ {avail}",
-                            frame.chain,
-                        )
+                    self.errors.add(
+                        frame.src.loc(path + ("pattern", "random", "fan_in")),
+                        f"fan_in {r.fan_in} exceeds the {avail} available presynaptic neurons",
+                        f"fan_in ≤ {avail}",
+                        frame.chain,
                     )
                     return None
                 for j in range(npost):
@@ -940,45 +902,37 @@ class Elaborator:
                 else:
                     arr = np.loadtxt(fpath, delimiter=",", ndmin=2, comments="#")
             except FileNotFoundError:
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        floc,
-                        f"connection file '{p.file}' not found",
-                        "a .npy or .csv file relative to this file",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    floc,
+                    f"connection file '{p.file}' not found",
+                    "a .npy or .csv file relative to this file",
+                    frame.chain,
                 )
                 return None
             except (ValueError, OSError) as exc:
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        floc,
-                        f"cannot read connection file '{p.file}': {exc}",
-                        "rows of pre, post[, g_max in µS]",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    floc,
+                    f"cannot read connection file '{p.file}': {exc}",
+                    "rows of pre, post[, g_max in µS]",
+                    frame.chain,
                 )
                 return None
             if arr.ndim != 2 or arr.shape[1] not in (2, 3):
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        floc,
-                        f"connection file '{p.file}' has shape {arr.shape}",
-                        "an (n, 2) or (n, 3) array",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    floc,
+                    f"connection file '{p.file}' has shape {arr.shape}",
+                    "an (n, 2) or (n, 3) array",
+                    frame.chain,
                 )
                 return None
             g = arr[:, 2].astype(np.float64) if arr.shape[1] == 3 else None
             ij = arr[:, :2]
             if not np.all(np.equal(np.mod(ij, 1), 0)):
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        floc,
-                        "connection indices must be integers",
-                        "integer pre and post indices",
-                        frame.chain,
-                    )
+                self.errors.add(
+                    floc,
+                    "connection indices must be integers",
+                    "integer pre and post indices",
+                    frame.chain,
                 )
                 return None
             return self._pairs(frame, floc, ij.astype(np.int64), pre, post, g)
@@ -993,13 +947,11 @@ class Elaborator:
             or arr[:, 1].min() < 0
             or arr[:, 1].max() >= len(post)
         ):
-            self.errors.diagnostics.append(
-                Diagnostic(
-                    loc,
-                    f"connection index out of range (groups have {len(pre)} and {len(post)} neurons)",
-                    f"pre in 0..{len(pre) - 1}, post in 0..{len(post) - 1}",
-                    frame.chain,
-                )
+            self.errors.add(
+                loc,
+                f"connection index out of range (groups have {len(pre)} and {len(post)} neurons)",
+                f"pre in 0..{len(pre) - 1}, post in 0..{len(post) - 1}",
+                frame.chain,
             )
             return None
         return pre[arr[:, 0]], post[arr[:, 1]], g
@@ -1059,13 +1011,11 @@ class Elaborator:
                     )
                     ok = False
             if "E_syn" not in f and "dE" not in f:
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        stmt_loc,
-                        "synapse has no reversal potential",
-                        "'E_syn' or 'dE' in the synapse type",
-                        chain,
-                    )
+                self.errors.add(
+                    stmt_loc,
+                    "synapse has no reversal potential",
+                    "'E_syn' or 'dE' in the synapse type",
+                    chain,
                 )
                 ok = False
             if not ok:
@@ -1100,13 +1050,11 @@ class Elaborator:
                     continue
                 E_lo, E_hi = np.full(n, lo_v), np.full(n, hi_v)
                 if hi_v <= lo_v:
-                    self.errors.diagnostics.append(
-                        Diagnostic(
-                            f["E_hi"].loc,
-                            f"E_hi ({hi_v:g} mV) must be above E_lo ({lo_v:g} mV)",
-                            "E_hi > E_lo",
-                            chain,
-                        )
+                    self.errors.add(
+                        f["E_hi"].loc,
+                        f"E_hi ({hi_v:g} mV) must be above E_lo ({lo_v:g} mV)",
+                        "E_hi > E_lo",
+                        chain,
                     )
                     continue
             else:
@@ -1117,23 +1065,19 @@ class Elaborator:
                 E_lo = E_r[a] + lo_v
                 E_hi = E_lo + (r_v if r_v is not None else R[a])
                 if r_v is not None and r_v <= 0:
-                    self.errors.diagnostics.append(
-                        Diagnostic(
-                            f["R"].loc,
-                            f"'R' must be > 0, found {r_v:g} mV",
-                            "a positive range such as '20 mV'",
-                            chain,
-                        )
+                    self.errors.add(
+                        f["R"].loc,
+                        f"'R' must be > 0, found {r_v:g} mV",
+                        "a positive range such as '20 mV'",
+                        chain,
                     )
                     continue
             if "g_max" not in f and ps.g_file is None:
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        stmt_loc,
-                        "synapse has no 'g_max'",
-                        "g_max in the synapse type or the statement",
-                        chain,
-                    )
+                self.errors.add(
+                    stmt_loc,
+                    "synapse has no 'g_max'",
+                    "g_max in the synapse type or the statement",
+                    chain,
                 )
                 continue
             if ps.g_file is not None and "g_max" not in ps.spec.model_fields_set:
@@ -1143,13 +1087,11 @@ class Elaborator:
                 if g is None:
                     continue
             if np.any(g < 0):
-                self.errors.diagnostics.append(
-                    Diagnostic(
-                        f["g_max"].loc if "g_max" in f else stmt_loc,
-                        f"g_max must be ≥ 0, found {g.min():g} µS",
-                        "a non-negative conductance",
-                        chain,
-                    )
+                self.errors.add(
+                    f["g_max"].loc if "g_max" in f else stmt_loc,
+                    f"g_max must be ≥ 0, found {g.min():g} µS",
+                    "a non-negative conductance",
+                    chain,
                 )
                 continue
             out_cols["pre"].append(a)
@@ -1278,7 +1220,7 @@ class Elaborator:
         stimuli = self.stimuli(inputs)
         record = list(src.model.record)
         for j, pat in enumerate(record):
-            if not any(name_matches(n, pat) for n in self.names):
+            if not any(map(name_matcher(pat), self.names)):
                 self.errors.add(
                     src.loc(("record", j)),
                     f"record pattern '{pat}' matches no neuron" + did_you_mean(pat, self.names[:2000]),
@@ -1342,18 +1284,16 @@ class Elaborator:
             reported.add(pair)
             first, second = sorted(pair)
             loc = _parse_loc(locs[second])
-            self.errors.diagnostics.append(
-                Diagnostic(
-                    loc,
-                    f"duplicate synapse of type '{type_names[t[d]]}' from '{self.names[p[d]]}' to "
-                    f"'{self.names[q[d]]}'"
-                    + (
-                        f" (also defined at {locs[first]})"
-                        if first != second
-                        else " (the statement connects the pair twice)"
-                    ),
-                    "one synapse per pair and type (use another type or a larger g_max)",
-                )
+            self.errors.add(
+                loc,
+                f"duplicate synapse of type '{type_names[t[d]]}' from '{self.names[p[d]]}' to "
+                f"'{self.names[q[d]]}'"
+                + (
+                    f" (also defined at {locs[first]})"
+                    if first != second
+                    else " (the statement connects the pair twice)"
+                ),
+                "one synapse per pair and type (use another type or a larger g_max)",
             )
 
     def stimuli(self, inputs: dict[str, InputChannel]) -> list[dict[str, Any]]:

@@ -84,8 +84,9 @@ class ErrorCollector:
     def __init__(self) -> None:
         self.diagnostics: list[Diagnostic] = []
 
-    def add(self, loc: Loc | None, message: str, expected: str = "") -> None:
-        self.diagnostics.append(Diagnostic(loc, message, expected))
+    def add(self, loc: Loc | None, message: str, expected: str = "", notes: tuple[str, ...] = ()) -> None:
+        """Record one problem; ``notes`` are extra lines such as the instantiation chain."""
+        self.diagnostics.append(Diagnostic(loc, message, expected, tuple(notes)))
 
     def extend(self, err: SNSError) -> None:
         self.diagnostics.extend(err.diagnostics)

@@ -42,11 +42,11 @@ UNITS = {
 }
 
 
-def name_matches(name: str, pattern: str) -> bool:
-    """Glob match of hierarchical names where ``[3]`` is a group index, not a character class."""
-    if name == pattern:
-        return True
-    return fnmatch.fnmatchcase(name, re.sub(r"\[(\d+)\]", r"[[]\1]", pattern))
+def name_matcher(pattern: str):
+    """A predicate for a glob over hierarchical names, where ``[3]`` is a group index, not a
+    character class. The pattern is translated once; apply the predicate to many names."""
+    rx = re.compile(fnmatch.translate(re.sub(r"\[(\d+)\]", r"[[]\1]", pattern)))
+    return lambda name: name == pattern or rx.match(name) is not None
 
 
 @dataclass

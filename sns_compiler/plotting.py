@@ -5,8 +5,6 @@ from __future__ import annotations
 import fnmatch
 from pathlib import Path
 
-import numpy as np
-
 from .simulator import Recording
 
 
@@ -44,11 +42,3 @@ def plot_recording(
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return len(idx)
-
-
-def periods(t: np.ndarray, v: np.ndarray, level: float | None = None) -> np.ndarray:
-    """Intervals (same unit as t) between upward crossings of ``level`` (default: mid-range)."""
-    if level is None:
-        level = 0.5 * (float(np.max(v)) + float(np.min(v)))
-    up = np.nonzero((v[:-1] < level) & (v[1:] >= level))[0]
-    return np.diff(t[up])

@@ -17,7 +17,7 @@ import numpy as np
 
 from .compiler import CompiledNetwork, atomic_savez
 from .errors import SNSError, did_you_mean
-from .graph import name_matches
+from .graph import name_matcher
 from .kernel import NAP_EH, NAP_KH, NAP_SH, parallel_run_steps, run_steps, work_array
 from .stimuli import channel_currents
 
@@ -45,7 +45,8 @@ class Recording:
         return self[name] - E_r
 
     def select(self, pattern: str) -> dict[str, np.ndarray]:
-        return {n: self.V[:, i] for i, n in enumerate(self.names) if name_matches(n, pattern)}
+        match = name_matcher(pattern)
+        return {n: self.V[:, i] for i, n in enumerate(self.names) if match(n)}
 
     def save(self, path: str | Path) -> None:
         """Atomic .npz: 't' (ms), 'names', 'V' (mV), 'complete', plus extra arrays in meta."""
@@ -209,7 +210,8 @@ class Simulator:
         idx: list[int] = []
         seen: set[int] = set()
         for pat in patterns:
-            hits = [i for i, n in enumerate(names) if name_matches(n, pat)]
+            match = name_matcher(pat)
+            hits = [i for i, n in enumerate(names) if match(n)]
             if not hits:
                 raise SNSError.at(
                     None,

@@ -49,7 +49,7 @@ from .elaborate import elaborate
 from .graph import NetworkGraph
 from .kernel import NAP_EH, NAP_KH, NAP_SH
 from .simulator import Simulator
-from .stimuli import channel_currents
+from .stimuli import KEY_DIMS, channel_currents
 from .units import parse_quantity
 
 __all__ = [
@@ -100,17 +100,13 @@ _STIM_ARGS = {
     "ramp": ("slope", "start", "stop"),
     "sine": ("amplitude", "period", "offset"),
 }
+#: the harness gives stimulus amounts as currents; times and rates as in network files
 _STIM_DIMS = {
+    **KEY_DIMS,
     "value": "current",
     "amplitude": "current",
     "offset": "current",
     "slope": "current_rate",
-    "start": "time",
-    "stop": "time",
-    "width": "time",
-    "period": "time",
-    "frequency": "rate",
-    "phase": "dimensionless",
 }
 
 

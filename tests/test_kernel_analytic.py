@@ -181,10 +181,11 @@ def test_half_center_oscillates_with_tabulated_period():
     g = sns.load_graph("networks/examples/half_center.yaml")
     net = sns.compile_graph(g)
     rec = sns.Simulator(net, 0.1).run(8000.0)
-    from sns_compiler.plotting import periods
+    from sns_compiler.testing import crossings
 
     v = rec["hc.left"]
-    p = periods(rec.t[rec.t > 2000], v[rec.t > 2000])
+    late = rec.t > 2000
+    p = np.diff(crossings(rec.t[late], v[late], 0.5 * (v.max() + v.min())))
     assert len(p) >= 4
     # sns-equations.md §1.5(b): delta = 0.1 mV -> 1.11 s
     assert np.mean(p) == pytest.approx(1110.0, rel=0.05)
