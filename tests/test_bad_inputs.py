@@ -34,6 +34,7 @@ class D:
     message: str
     expected: str = ""
     file: str = ""  # basename of the file the diagnostic points into; default: the case file
+    exact: bool = False  # the expected part must equal `expected`, not merely contain it
 
 
 def case(name: str, *diags: D, bug: str = "") -> object:
@@ -55,8 +56,17 @@ CASES = [
     case("not_utf8.yaml", D(1, 1, "not UTF-8 text", "a UTF-8 YAML file")),
     # --- schema level -----------------------------------------------------------------------
     case("missing_version.yaml", D(1, 1, "missing required key 'version'", "a 'version' entry")),
-    case("wrong_version.yaml", D(1, 10, "'version': found 2", "1")),
-    case("unknown_top_key.yaml", D(2, 1, "unknown key 'neuron' (did you mean 'neurons'?)", "one of: ")),
+    # the only version is 1: the expected part must be exactly "1", not merely contain a "1"
+    case("wrong_version.yaml", D(1, 10, "'version': found 2", "1", exact=True)),
+    case(
+        "unknown_top_key.yaml",
+        D(
+            2,
+            1,
+            "unknown key 'neuron' (did you mean 'neurons'?)",
+            "one of: neuron_types, synapse_types, neurons",
+        ),
+    ),
     case(
         "unknown_neuron_type_key.yaml",
         D(3, 20, "unknown key 'G_mm' (did you mean 'G_m'?)", "one of: extends, C, G_m"),
@@ -92,6 +102,16 @@ CASES = [
     case("both_esyn_de.yaml", D(3, 28, "give either 'E_syn' or 'dE', not both", "'E_syn' (absolute)")),
     case("missing_reversal.yaml", D(8, 5, "synapse has no reversal potential", "'E_syn' or 'dE'")),
     case("simulation_dt_negative.yaml", D(2, 18, "'dt' must be > 0", "a positive time")),
+    case(
+        "nap_tau_h_max_negative.yaml", D(3, 38, "'tau_h_max' must be > 0", "a positive time such as '300 ms'")
+    ),
+    case("nap_k_m_zero.yaml", D(3, 32, "'K_m' must be > 0", "a positive number")),
+    case("nap_k_h_negative.yaml", D(3, 32, "'K_h' must be > 0", "a positive number")),
+    case(
+        "synapse_r_negative.yaml",
+        D(3, 38, "'R' must be > 0, found -20 mV", "a positive range such as '20 mV'"),
+    ),
+    case("g_max_negative.yaml", D(8, 40, "g_max must be ≥ 0, found -0.2 µS", "a non-negative conductance")),
     case(
         "nap_absolute_and_relative.yaml",
         D(3, 49, "give either 'E_Na' or 'dE_Na', not both", "'E_Na' (absolute)"),
@@ -155,7 +175,8 @@ CASES = [
     ),
     case("group_without_pattern.yaml", D(8, 5, "needs a connection pattern", "pattern: one_to_one")),
     case(
-        "one_to_one_mismatch.yaml", D(8, 42, "one_to_one needs groups of equal size, found 3 and 4", "equal")
+        "one_to_one_mismatch.yaml",
+        D(8, 42, "one_to_one needs groups of equal size, found 3 and 4", "equal sizes"),
     ),
     case(
         "fan_in_value.yaml",
@@ -190,11 +211,11 @@ CASES = [
     case("stimulus_missing_key.yaml", D(7, 5, "a pulse stimulus needs width", "keys value, start, width")),
     case(
         "stim_slope_unit.yaml",
-        D(7, 45, "'qq'", "a slope"),
+        D(7, 45, "unknown name 'qq'", "a slope such as '0.01 nA/ms'"),
     ),
     case(
         "stimulus_csv_missing.yaml",
-        D(7, 37, "nope.csv", "a CSV file"),
+        D(7, 37, "cannot read stimulus file", "a CSV file with a header row"),
     ),
     # --- several errors at once -------------------------------------------------------------
     case(
@@ -239,7 +260,12 @@ def test_bad_input(name: str, want: tuple[D, ...]) -> None:
             and w.message in d.message
         ]
         assert match, f"no diagnostic {file}:{w.line}:{w.col} containing {w.message!r}; got:\n{_show(got)}"
-        assert w.expected in match[0].expected, f"expected-part {match[0].expected!r} lacks {w.expected!r}"
+        if w.exact:
+            assert match[0].expected == w.expected, f"expected-part {match[0].expected!r} != {w.expected!r}"
+        else:
+            assert w.expected in match[0].expected, (
+                f"expected-part {match[0].expected!r} lacks {w.expected!r}"
+            )
     for d in got:
         assert d.loc is not None and d.loc.line >= 1 and d.loc.col >= 1, d
         assert d.expected, f"diagnostic without an 'expected' part: {d}"
@@ -247,7 +273,9 @@ def test_bad_input(name: str, want: tuple[D, ...]) -> None:
 
 def test_corpus_is_large_enough() -> None:
     files = [p for p in BAD.glob("*.yaml") if not p.name.startswith("_") and p.name != "cycle_b.yaml"]
-    assert len(files) >= 35
+    # the exact size of the corpus: adding a file without a case (or the reverse) fails below, and
+    # losing files fails here; update the number when a case is added
+    assert len(files) == len(CASES) == 66
     listed = {c.values[0] for c in CASES}  # type: ignore[attr-defined]
     assert {p.name for p in files} == listed, "every corpus file has a case and every case a file"
 
@@ -350,6 +378,18 @@ def test_doc_example_validates(line: int, text: str, tmp_path: Path) -> None:
             (tmp_path / head.removeprefix("# check: file ").strip()).write_text(other)
     head = text.splitlines()[0]
     if head.startswith("# check: file "):
+        # a library file for later examples: it must itself validate, and some example must import it
+        name = head.removeprefix("# check: file ").strip()
+        try:
+            elaborate(str(tmp_path / name))
+        except SNSError as exc:
+            pytest.fail(f"docs/language.md line {line}: library file {name} does not validate:\n{exc}")
+        importers = [
+            t
+            for _, t in DOC_EXAMPLES
+            if t is not text and re.search(rf"^\s*-\s*(\{{path:\s*)?{re.escape(name)}", t, re.M)
+        ]
+        assert importers, f"docs/language.md line {line}: no example imports {name}"
         return
     f = tmp_path / "example.yaml"
     f.write_text(text)
