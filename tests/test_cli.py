@@ -11,6 +11,7 @@ import pytest
 from sns_compiler import Simulator, compile_file
 from sns_compiler.cli import main
 from sns_compiler.models import json_schema
+from sns_compiler.stimuli import evaluate_stimulus
 
 ROOT = Path(__file__).resolve().parents[1]
 HC = str(ROOT / "networks/examples/half_center.yaml")
@@ -136,7 +137,12 @@ def test_schema_file_is_current_and_examples_point_at_it(capsys):
     committed = json.loads((ROOT / "sns.schema.json").read_text())
     assert committed == json.loads(json.dumps(json_schema()))
     assert main(["schema"]) == 0
-    assert json.loads(capsys.readouterr().out)["title"] == "sns-compiler network file"
+    printed = json.loads(capsys.readouterr().out)
+    # the whole printed schema is the committed file, and it declares its JSON Schema dialect
+    # (editors pick the validator from '$schema'; the models use the 2020-12 keywords '$defs')
+    assert printed == committed
+    assert printed["$schema"] == "https://json-schema.org/draft/2020-12/schema"
+    assert printed["title"] == "sns-compiler network file"
     for f in (ROOT / "networks").rglob("*.yaml"):
         assert "yaml-language-server: $schema=" in f.read_text().splitlines()[0], f
 
@@ -151,3 +157,90 @@ def test_validate_body_mapping_and_binding(capsys):
     assert main(["validate", HC, "--body", mapping]) == 2
     err = capsys.readouterr().err
     assert "simroach2.yaml:" in err and "is not in the network" in err and "Traceback" not in err
+
+
+def test_schema_out_file(tmp_path, capsys):
+    out = tmp_path / "s.json"
+    assert main(["schema", "--out", str(out)]) == 0
+    written = json.loads(out.read_text())
+    assert written == json.loads((ROOT / "sns.schema.json").read_text())
+    assert written["$schema"] == "https://json-schema.org/draft/2020-12/schema"
+
+
+# --- `--stim` is applied, and a pulse repeats with its period ---------------------------------
+# One passive neuron, C = 5 nF, G_m = 1 µS, E_r = -60 mV, no stimulus in the file. Under a current
+# step I from t0 it relaxes as V(t) = E_r + (I/G_m)(1 - exp(-(t - t0)/τ)), τ = C/G_m = 5 ms
+# (nA/µS = mV); after the step ends at t1 it decays as V(t) = E_r + (V(t1) - E_r) exp(-(t - t1)/τ).
+PASSIVE = """\
+version: 1
+neurons:
+  a: {C: "5 nF", G_m: "1 uS", E_r: "-60 mV"}
+inputs:
+  drive: {targets: [a], scale: "1 nA"}
+record: [a]
+simulation: {dt: "0.1 ms"}
+"""
+TAU = 5.0
+
+
+def _passive_pulse(t, value, start, width, period):
+    """V of the passive neuron under a repeating pulse, summed pulse by pulse (linear system)."""
+    v = np.full_like(t, -60.0)
+    on = start
+    while on < t[-1]:
+        off = on + width
+        rise = np.where(t >= on, 1 - np.exp(-(np.minimum(t, off) - on) / TAU), 0.0)
+        decay = np.where(t > off, np.exp(-(t - off) / TAU), 1.0)
+        v += value * rise * decay
+        on += period
+    return v
+
+
+def _run_passive(tmp_path, *stim):
+    f = tmp_path / "passive.yaml"
+    f.write_text(PASSIVE)
+    out = tmp_path / "p.npz"
+    argv = ["run", str(f), "--duration", "300ms", "--out", str(out)]
+    for s in stim:
+        argv += ["--stim", s]
+    assert main(argv) == 0
+    with np.load(out) as z:
+        return z["t"].copy(), z["V"][:, 0].copy()
+
+
+def test_cli_stimulus_is_applied_with_its_period(tmp_path, capsys):
+    t, v0 = _run_passive(tmp_path)
+    np.testing.assert_allclose(v0, -60.0, atol=1e-9)  # no stimulus: the neuron stays at rest
+    # 10 nA for 30 ms every 100 ms from 10 ms: on during [10, 40), [110, 140) and [210, 240) ms
+    t, v = _run_passive(tmp_path, "drive:pulse:value=10nA,start=10ms,width=30ms,period=100ms")
+    want = _passive_pulse(t, 10.0, 10.0, 30.0, 100.0)
+    # dt = 0.1 ms against τ = 5 ms: the integrator and the sampling differ from the exact curve by
+    # at most a step's worth of slope, 10 mV/5 ms · 0.1 ms = 0.2 mV
+    np.testing.assert_allclose(v, want, atol=0.2)
+    at = {ms: v[np.argmin(abs(t - ms))] for ms in (5, 39.5, 100, 139.5, 200, 239.5)}
+    for ms in (39.5, 139.5, 239.5):  # ends of the three pulses: 29.5 ms ≈ 6 τ into each, ≈ -50 mV
+        assert at[ms] == pytest.approx(-60 + 10 * (1 - np.exp(-29.5 / TAU)), abs=0.2), ms
+    for ms in (5, 100, 200):  # before the first and between pulses (60 ms = 12 τ after): at rest
+        assert at[ms] == pytest.approx(-60.0, abs=0.05), ms
+
+
+def test_cli_stimuli_add_to_each_other(tmp_path, capsys):
+    # two --stim steps on one channel add: 2 nA from 0 ms plus 3 nA from 100 ms -> 2 then 5 mV
+    t, v = _run_passive(tmp_path, "drive:step:value=2nA,start=0ms", "drive:step:value=3,start=100ms")
+    assert v[np.argmin(abs(t - 95))] == pytest.approx(-58.0, abs=0.01)  # 19 τ: settled
+    assert v[-1] == pytest.approx(-55.0, abs=0.01)
+
+
+def test_pulse_times_with_and_without_period():
+    # evaluate_stimulus on a 1 ms grid: a pulse of width 2 ms starting at 3 ms, repeating every 5 ms
+    # is on at 3, 4, 8, 9, 13, 14 ms, ..., and without a period only at 3 and 4 ms
+    t = np.arange(0.0, 20.0, 1.0)
+    rep = evaluate_stimulus({"kind": "pulse", "value": 1.5, "start": 3.0, "width": 2.0, "period": 5.0}, t)
+    assert list(t[rep != 0]) == [3, 4, 8, 9, 13, 14, 18, 19]
+    assert set(rep[rep != 0]) == {1.5}
+    one = evaluate_stimulus({"kind": "pulse", "value": 1.5, "start": 3.0, "width": 2.0}, t)
+    assert list(t[one != 0]) == [3, 4]
+    stop = evaluate_stimulus(
+        {"kind": "pulse", "value": 1.0, "start": 3.0, "width": 2.0, "period": 5.0, "stop": 10.0}, t
+    )
+    assert list(t[stop != 0]) == [3, 4, 8, 9]

@@ -9,6 +9,7 @@ import pytest
 from sns_compiler.units import (
     DIMENSIONLESS,
     DIMENSIONS,
+    UNITS,
     Quantity,
     UnitError,
     canonical_unit,
@@ -63,7 +64,9 @@ D = DIMENSIONS
         ("µN", 1e-12, "force"),
         ("rad", 1.0, "dimensionless"),
         ("deg", math.pi / 180, "dimensionless"),
+        # rates are per canonical time unit, the ms: 1 Hz = 1/s = 1e-3 /ms, 1 kHz = 1e3/s = 1 /ms
         ("Hz", 1e-3, "rate"),
+        ("kHz", 1.0, "rate"),
         ("%", 0.01, "dimensionless"),
     ],
 )
@@ -71,6 +74,17 @@ def test_unit_table_exact(unit: str, factor: float, dim: str) -> None:
     f, d = parse_unit(unit)
     assert f == factor
     assert d == D[dim]
+
+
+def test_unit_table_fully_covered() -> None:
+    """Every entry of the unit table has a hand-written row above (spellings of µ aside: each of
+    'u', 'µ' and 'μ' is the same entry), so that a wrong factor cannot hide in an untested unit."""
+    rows = test_unit_table_exact.pytestmark[0].args[1]  # the parametrize list above
+    listed = {u.replace("µ", "u").replace("μ", "u") for u, _, _ in rows}
+    table = {u.replace("µ", "u").replace("μ", "u") for u in UNITS}
+    assert table <= listed, f"units without a row in test_unit_table_exact: {sorted(table - listed)}"
+    for u, factor, dim in rows:  # and each row checks a table entry, not a parsed compound
+        assert UNITS[u] == (factor, D[dim]), u
 
 
 @pytest.mark.parametrize(
