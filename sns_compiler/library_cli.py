@@ -140,6 +140,19 @@ def _plt() -> Any:
 
 def figures(directory: Path, out: Path) -> int:
     """Diagrams of every template and the documentation plots; prints measured vs predicted."""
+    measure_figures(directory, out)
+    return 0
+
+
+def measure_figures(directory: Path, out: Path) -> dict[str, Any]:
+    """Write the figures of :func:`figures` and return the numbers measured on the way.
+
+    Keys: ``half_center_period_s`` {delta (mV): period (s), NaN when locked}, ``latch_mV``
+    {"right": U after the pulse into right, "left": ...}, ``course_period_s`` {speed current (nA):
+    period (s), NaN when locked}, ``pi_error_pct`` {case label: [error per step (% of range)]},
+    ``integrator_rate`` (mV/ms), ``differentiator_peak`` (time after the step in ms, value in mV).
+    The printed lines show the same numbers next to the references (table, AnimatLab, rule).
+    """
     from .drawing import draw
     from .elaborate import elaborate
     from .testing import wrapper_yaml
@@ -152,13 +165,14 @@ def figures(directory: Path, out: Path) -> int:
             wrap.write_text(wrapper_yaml(path, name))
             how = draw(elaborate(wrap), out / f"diagram_{name}.svg")
             print(f"wrote {out / f'diagram_{name}.svg'} ({how})")
-    _fig_cpg(directory, out)
-    _fig_pi(directory, out)
-    _fig_integrator_differentiator(directory, out)
-    return 0
+    measured: dict[str, Any] = {}
+    measured.update(_fig_cpg(directory, out))
+    measured.update(_fig_pi(directory, out))
+    measured.update(_fig_integrator_differentiator(directory, out))
+    return measured
 
 
-def _fig_cpg(directory: Path, out: Path) -> None:
+def _fig_cpg(directory: Path, out: Path) -> dict[str, Any]:
     from .rules import cpg_g_syn, nap_rest_at_R
     from .testing import Harness
 
@@ -167,10 +181,12 @@ def _fig_cpg(directory: Path, out: Path) -> None:
     table = [(-1.0, None), (0.01, 1.62), (0.1, 1.11), (1.0, 0.62)]
     g_na = nap_rest_at_R(R=20, G_m=1, S_m=0.05, E_m=20, S_h=-0.05, E_h=0, dE_Na=110)
     print("half-centre CPG (sns-equations.md §1.5b): delta, g_syn rule, period measured vs table")
+    hc_periods: dict[float, float] = {}
     for delta, period in table:
         h = Harness.template(directory / "cpg.yaml", "half_center", params={"delta": f"{delta} mV"})
         res = h.run("20 s", record=["left", "right"], record_every=10)
         per = res.period("left", between=(4000, None))
+        hc_periods[delta] = per / 1000
         g = cpg_g_syn(
             delta=delta, G_m=1, G_Na=g_na, S_m=0.05, E_m=20, S_h=-0.05, E_h=0, dE_Na=110, dE_syn=-40
         )
@@ -180,7 +196,7 @@ def _fig_cpg(directory: Path, out: Path) -> None:
         if delta == 0.1:
             axes[0].plot(res.t / 1000, res.u("left"), label="left")
             axes[0].plot(res.t / 1000, res.u("right"), label="right")
-            axes[0].set_title(f"half-centre, delta = 0.1 mV: period {got} (table 1.11 s)")
+            axes[0].set_title(f"half-centre, delta = 0.1 mV: period {got} (table {want})")
             axes[0].set_xlim(0, 8)
             axes[0].legend(loc="upper right")
     # latch flipped both ways
@@ -194,16 +210,19 @@ def _fig_cpg(directory: Path, out: Path) -> None:
     axes[1].plot(res.t / 1000, res.u("right"), label="right")
     axes[1].set_title("latch, delta = -1 mV: 5 ms, 10 nA pulses at 1.0 s (right) and 2.5 s (left)")
     axes[1].legend(loc="upper right")
+    latch = {"right": res.value_at("right", 2400), "left": res.value_at("left", 3900)}
     print(
         "  latch delta = -1 mV: after pulse into right at 1 s, right = "
-        f"{res.value_at('right', 2400):.2f} mV; after pulse into left at 2.5 s, left = "
-        f"{res.value_at('left', 3900):.2f} mV (R = 20)"
+        f"{latch['right']:.2f} mV; after pulse into left at 2.5 s, left = "
+        f"{latch['left']:.2f} mV (R = 20)"
     )
     print("course CPG (AnimatLab, sns-equations.md §1.5d): speed current, period measured vs AnimatLab")
     h = Harness.template(directory / "course_cpg.yaml", "course_cpg")
+    course: dict[float, float] = {}
     for current, period in [(0, None), (2, None), (4, 1.73), (8, 1.35), (12, 1.17), (20, 0.96)]:
         res = h.run("25 s", drive={"speed": ("constant", current)}, record=["hc1", "hc2"], record_every=10)
         per = res.period("hc1", between=(8000, None))
+        course[float(current)] = per / 1000
         got = "locked" if math.isnan(per) else f"{per / 1000:.3f} s"
         want = "locked" if period is None else f"{period:.2f} s"
         err = "" if period is None or math.isnan(per) else f"  ({100 * (per / 1000 / period - 1):+.1f} %)"
@@ -221,9 +240,10 @@ def _fig_cpg(directory: Path, out: Path) -> None:
     fig.savefig(out / "cpg_traces.png", dpi=100)
     plt.close(fig)
     print(f"wrote {out / 'cpg_traces.png'}")
+    return {"half_center_period_s": hc_periods, "latch_mV": latch, "course_period_s": course}
 
 
-def _fig_pi(directory: Path, out: Path) -> None:
+def _fig_pi(directory: Path, out: Path) -> dict[str, Any]:
     import numpy as np
 
     from .rules import angle_to_current
@@ -240,6 +260,7 @@ def _fig_pi(directory: Path, out: Path) -> None:
     ]
     fig, axes = plt.subplots(len(cases), 2, figsize=(12, 9), sharex=True)
     print("PI joint controller on a first-order joint (range 0.5-2.5 rad): steady-state error per step")
+    pi_errors: dict[str, list[float]] = {}
     for row, (label, g_int) in enumerate(cases):
         h = Harness.template(directory / "pi_controller.yaml", "pi_controller", params={"g_int": g_int})
         res = h.run("6 s", drive={"cp": cmd}, plant=FirstOrderJoint(A=A), record_every=10)
@@ -251,6 +272,7 @@ def _fig_pi(directory: Path, out: Path) -> None:
         errs = []
         for v, _t0, t1 in steps:
             errs.append(abs(v - res.steady("theta", between=(t1 - 300, t1))) / 2.0 * 100)
+        pi_errors[label] = errs
         print(f"  {label:<22} errors: " + ", ".join(f"{e:.2f} %" for e in errs) + " of range")
         axes[row, 0].plot(t, ref, "k--", lw=1, label="commanded")
         axes[row, 0].plot(t, th, label="joint angle")
@@ -270,9 +292,10 @@ def _fig_pi(directory: Path, out: Path) -> None:
     fig.savefig(out / "pi_step_responses.png", dpi=100)
     plt.close(fig)
     print(f"wrote {out / 'pi_step_responses.png'}")
+    return {"pi_error_pct": pi_errors}
 
 
-def _fig_integrator_differentiator(directory: Path, out: Path) -> None:
+def _fig_integrator_differentiator(directory: Path, out: Path) -> dict[str, Any]:
     import numpy as np
 
     from .rules import differentiator_peak_time, integrator_rate
@@ -310,3 +333,4 @@ def _fig_integrator_differentiator(directory: Path, out: Path) -> None:
     fig.savefig(out / "integrator_differentiator.png", dpi=100)
     plt.close(fig)
     print(f"wrote {out / 'integrator_differentiator.png'}")
+    return {"integrator_rate": float(slope), "differentiator_peak": (float(tp - 100), float(v))}
