@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import time
@@ -12,6 +13,8 @@ from typing import Any
 from .errors import Loc, SNSError
 
 EXIT_INPUT = 2
+EXIT_NONFINITE = 3  # sns run: the state became NaN or infinite; the recording up to there is saved
+EXIT_INTERRUPTED = 130  # SIGINT or SIGTERM; a partial recording is saved
 
 
 class _Parser(argparse.ArgumentParser):
@@ -172,9 +175,11 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 def cmd_graph(args: argparse.Namespace) -> int:
     from .drawing import draw
     from .elaborate import elaborate
+    from .fileio import check_output
 
+    check_output(args.out, "--out")
     g = elaborate(args.network, _params(args.param))
-    how = draw(g, args.out, args.view)
+    how = draw(g, args.out, args.view, "--out")
     print(f"wrote {args.out} ({args.view} view, {how})")
     return 0
 
@@ -182,10 +187,12 @@ def cmd_graph(args: argparse.Namespace) -> int:
 def cmd_compile(args: argparse.Namespace) -> int:
     from .compiler import compile_graph
     from .elaborate import elaborate
+    from .fileio import check_output
 
+    check_output(args.output, "--output")
     t0 = time.perf_counter()
     net = compile_graph(elaborate(args.network, _params(args.param)), compact=args.compact)
-    net.save(args.output)
+    net.save(args.output, "--output")
     print(
         f"wrote {args.output}: {net.n_neurons} neurons, {net.n_synapses} synapses, "
         f"{net.cls_pre.shape[0]} activation classes ({time.perf_counter() - t0:.2f} s)"
@@ -206,6 +213,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     dt = _quantity(args.dt, "time", "--dt") if args.dt else None
     if dt is not None and dt <= 0:
         raise SNSError.at(Loc("--dt"), f"--dt {args.dt!r} is not positive", "a time step > 0")
+    from .fileio import check_output
+
+    check_output(args.out, "--out")
     if args.body:
         try:
             from .body.closed_loop import run_closed_loop_cli
@@ -230,27 +240,32 @@ def cmd_run(args: argparse.Namespace) -> int:
         progress=_progress("run") if duration >= 2000 and sys.stderr.isatty() else None,
     )
     wall = time.perf_counter() - t0
-    rec.save(args.out)
+    rec.save(args.out, "--out")
     simulated = (rec.t[-1] - rec.t[0]) / 1000.0 if len(rec.t) else 0.0
-    state = "" if rec.complete else " (interrupted: partial recording saved)"
+    state = ""
+    if not rec.complete:
+        state = " (stopped: non-finite state)" if rec.nonfinite else " (interrupted: partial recording saved)"
     print(
         f"wrote {args.out}: {len(rec.names)} traces × {len(rec.t)} samples, {simulated:.3f} s simulated "
         f"in {wall:.3f} s (real-time factor {simulated / wall if wall else float('inf'):.1f}){state}"
     )
-    return 0 if rec.complete else 130
+    if rec.nonfinite:
+        from .errors import Diagnostic
+
+        sys.stderr.write(f"{Diagnostic(Loc(args.network), rec.nonfinite, 'a finite state')}\n")
+        return EXIT_NONFINITE
+    return 0 if rec.complete else EXIT_INTERRUPTED
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
+    from .fileio import check_output, figure_format
     from .plotting import plot_recording
     from .simulator import Recording
 
-    try:
-        rec = Recording.load(args.run)
-    except FileNotFoundError:
-        raise SNSError.at(Loc(args.run), "file not found", "a .npz written by 'sns run'") from None
-    except (ValueError, OSError, KeyError) as exc:
-        raise SNSError.at(Loc(args.run), f"not a recording ({exc})", "a .npz written by 'sns run'") from None
-    n = plot_recording(rec, args.out, args.names, title=args.title or Path(args.run).name)
+    figure_format(args.out, "--out")
+    check_output(args.out, "--out")
+    rec = Recording.load(args.run)
+    n = plot_recording(rec, args.out, args.names, title=args.title or Path(args.run).name, flag="--out")
     print(f"wrote {args.out} ({n} traces)")
     return 0
 
@@ -260,20 +275,34 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
     text = json.dumps(json_schema(), indent=2)
     if args.out:
-        Path(args.out).write_text(text + "\n")
+        from .fileio import atomic_write_text
+
+        atomic_write_text(args.out, text + "\n", "--out")
     else:
         print(text)
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="sns", description="Compile and run synthetic nervous systems from YAML.")
+    p = _Parser(
+        prog="sns",
+        description="Compile and run synthetic nervous systems from YAML.",
+        epilog="exit codes: 0 ok; 2 bad input (file:line:col messages); 3 'sns run' stopped on a "
+        "non-finite (NaN or infinite) state, the recording up to there saved; 130 interrupted "
+        "(SIGINT or SIGTERM), the partial recording saved. Limits on input sizes: environment "
+        "variables SNS_MAX_* (docs/language.md, 'Limits').",
+    )
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def net_cmd(name: str, help_: str) -> argparse.ArgumentParser:
         c = sub.add_parser(name, help=help_)
         c.add_argument("network", help="network YAML file")
         c.add_argument("--param", action="append", metavar="NAME=VALUE", help="override a top-level param")
+        c.add_argument(
+            "--allow-outside",
+            action="store_true",
+            help="allow imports and data files outside the network's directory tree and networks/lib",
+        )
         return c
 
     c = net_cmd("validate", "check a network file and its imports (or a body mapping file)")
@@ -341,9 +370,18 @@ def _extra_commands(sub: Any) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import signal
+
+    from .fileio import confined, sigterm_as_interrupt
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = signal.getsignal(signal.SIGTERM)
+    sigterm_as_interrupt()
     try:
+        if hasattr(args, "allow_outside"):
+            with confined(args.allow_outside):
+                return int(args.func(args) or 0)
         return int(args.func(args) or 0)
     except SNSError as exc:
         for d in exc.diagnostics:
@@ -354,9 +392,12 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INPUT
     except KeyboardInterrupt:
         sys.stderr.write("interrupted\n")
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         return 0
+    finally:
+        with contextlib.suppress(ValueError, OSError, TypeError):
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

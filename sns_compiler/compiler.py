@@ -7,20 +7,22 @@ with ``allow_pickle=False``) carrying the SHA-256 of every source file.
 
 from __future__ import annotations
 
+import hashlib
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from . import fileio
 from .errors import Loc, SNSError, did_you_mean
 from .graph import NetworkGraph, name_matcher
 from .kernel import NRN_C, NRN_GM, NRN_GMER, NRN_IBIAS
+from .stimuli import REQUIRED_KEYS
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: checksum in the metadata, every array validated on load
 
 
 @dataclass
@@ -88,45 +90,207 @@ class CompiledNetwork:
             ) from None
 
     # ------------------------------------------------------------------ persistence
-    def save(self, path: str | Path) -> None:
-        """Write atomically to ``path`` (.snsc): arrays plus JSON metadata, no pickle."""
-        arrays = {k: getattr(self, k) for k in _ARRAYS}
+    def save(self, path: str | Path, flag: str = "output") -> None:
+        """Write atomically to ``path`` (.snsc): arrays plus JSON metadata (with the format version
+        and a SHA-256 checksum of everything else), no pickle."""
+        arrays = {k: np.ascontiguousarray(getattr(self, k)) for k in _ARRAYS}
         arrays["names"] = np.array(self.names, dtype=np.str_)
         arrays["input_names"] = np.array(self.input_names, dtype=np.str_)
-        meta = dict(self.meta, format_version=FORMAT_VERSION)
+        meta = {k: v for k, v in self.meta.items() if k not in ("format_version", "checksum")}
+        meta["format_version"] = FORMAT_VERSION
+        meta["checksum"] = _checksum(arrays, meta)
         arrays["meta"] = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8)
-        atomic_savez(path, arrays)
+        atomic_savez(path, arrays, flag)
 
     @classmethod
     def load(cls, path: str | Path) -> CompiledNetwork:
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                data = {k: z[k] for k in z.files}
-        except FileNotFoundError:
-            raise SNSError.at(Loc(str(path)), "file not found", "a compiled .snsc file") from None
-        except (ValueError, OSError) as exc:
-            raise SNSError.at(Loc(str(path)), f"not a compiled network ({exc})", "a .snsc file") from None
-        missing = [k for k in (*_ARRAYS, "names", "meta") if k not in data]
+        """Read a .snsc, checking everything the kernel will trust (see :func:`validate_arrays`):
+        a truncated, corrupted, forged or foreign file is one SNSError naming the file."""
+        where = Loc(str(path))
+        expected = "a .snsc file written by 'sns compile'"
+        data = fileio.load_npz(path, "compiled network", expected)
+        missing = [k for k in (*_ARRAYS, "names", "input_names", "meta") if k not in data]
         if missing:
+            raise SNSError.at(where, f"not a compiled network (missing {', '.join(missing)})", expected)
+        extra = sorted(set(data) - {*_ARRAYS, "names", "input_names", "meta"})
+        if extra:
+            raise SNSError.at(where, f"not a compiled network (unknown array {extra[0]!r})", expected)
+        raw = data.pop("meta")
+        if raw.dtype != np.uint8 or raw.ndim != 1:
+            raise SNSError.at(where, "not a compiled network (metadata is not JSON bytes)", expected)
+        try:
+            meta = json.loads(raw.tobytes().decode("utf-8"), parse_constant=_no_constant)
+        except (ValueError, UnicodeDecodeError, RecursionError) as exc:
             raise SNSError.at(
-                Loc(str(path)),
-                f"not a compiled network (missing {', '.join(missing)})",
-                "a .snsc file written by 'sns compile'",
-            )
-        meta = json.loads(bytes(data["meta"]).decode())
-        if meta.get("format_version") != FORMAT_VERSION:
+                where, f"corrupted compiled network (metadata: {str(exc)[:80]})", expected
+            ) from None
+        if not isinstance(meta, dict):
+            raise SNSError.at(where, "corrupted compiled network (metadata is not a mapping)", expected)
+        version = meta.get("format_version")
+        if type(version) is not int or version != FORMAT_VERSION:
             raise SNSError.at(
-                Loc(str(path)),
-                f"compiled with format {meta.get('format_version')}",
-                f"format {FORMAT_VERSION}; recompile it",
+                where,
+                f"compiled with format {str(version)[:20]}",
+                f"format {FORMAT_VERSION}; recompile it with 'sns compile'",
             )
+        checksum = meta.pop("checksum", None)
+        if checksum != _checksum(data, meta):
+            raise SNSError.at(
+                where,
+                "corrupted compiled network (checksum mismatch: the file was changed after 'sns compile')",
+                "an unmodified .snsc; recompile it",
+            )
+        meta = validate_meta(meta, where)
+        validate_arrays(data, meta, where)
         kw = {k: data[k] for k in _ARRAYS}
         return cls(
             names=[str(s) for s in data["names"]],
-            input_names=[str(s) for s in data.get("input_names", np.array([], dtype=np.str_))],
+            input_names=[str(s) for s in data["input_names"]],
             meta=meta,
             **kw,
         )
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"non-finite number {name}")
+
+
+def _checksum(arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> str:
+    """SHA-256 over every array (name, dtype, shape, bytes) and the metadata without the checksum."""
+    h = hashlib.sha256()
+    for k in sorted(arrays):
+        if k == "meta":
+            continue
+        a = np.ascontiguousarray(arrays[k])
+        h.update(f"{k}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    body = {k: v for k, v in meta.items() if k != "checksum"}
+    h.update(json.dumps(body, sort_keys=True).encode())
+    return h.hexdigest()
+
+
+class _Instance(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    template: str
+    first: int = Field(ge=0)
+    stop: int = Field(ge=0)
+    loc: str
+
+
+class _Meta(BaseModel):
+    """The metadata of a .snsc (every field checked for type: it steers the simulator)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+    format_version: int
+    sources: dict[str, str]
+    params: dict[str, str]
+    record: list[str]
+    stimuli: list[dict[str, str | float | int | None]]
+    dt: float | None = Field(gt=0, allow_inf_nan=False)
+    duration: float | None = Field(ge=0, allow_inf_nan=False)
+    instances: dict[str, _Instance]
+    syn_type_names: list[str]
+    compact: bool
+
+
+def validate_meta(meta: dict[str, Any], where: Loc) -> dict[str, Any]:
+    try:
+        _Meta.model_validate(meta)
+    except ValidationError as exc:
+        e = exc.errors(include_url=False)[0]
+        field_ = ".".join(str(p) for p in e["loc"])
+        raise SNSError.at(
+            where,
+            f"corrupted compiled network (metadata '{field_}': {e['msg']})",
+            "a .snsc file; recompile it",
+        ) from None
+    return meta
+
+
+def validate_arrays(d: dict[str, np.ndarray], meta: dict[str, Any], where: Loc) -> None:
+    """Every array the kernel indexes or divides by: dtype, shape, index ranges, monotone pointers,
+    finite parameters, C > 0 and G_m > 0 (so V∞ = I/G and exp(−G·dt/C) are defined)."""
+
+    def bad(msg: str) -> SNSError:
+        return SNSError.at(where, f"corrupted compiled network ({msg})", "a .snsc file; recompile it")
+
+    def need(name: str, dtypes: tuple[str, ...], shape: tuple[int | None, ...]) -> np.ndarray:
+        a = d[name]
+        if a.dtype.name not in dtypes:
+            raise bad(f"'{name}' has dtype {a.dtype}, expected {' or '.join(dtypes)}")
+        if a.ndim != len(shape) or any(w is not None and w != n for w, n in zip(shape, a.shape, strict=True)):
+            want = "(" + ", ".join("?" if w is None else str(w) for w in shape) + ")"
+            raise bad(f"'{name}' has shape {a.shape}, expected {want}")
+        return a
+
+    def finite(name: str, a: np.ndarray) -> None:
+        if a.size and not np.isfinite(a).all():
+            raise bad(f"'{name}' holds a non-finite value")
+
+    def in_range(name: str, a: np.ndarray, n: int) -> None:
+        if a.size and (a.min() < 0 or a.max() >= n):
+            raise bad(f"'{name}' holds an index outside 0..{n - 1}")
+
+    def pointers(name: str, a: np.ndarray, end: int) -> None:
+        if a[0] != 0 or a[-1] != end or (len(a) > 1 and np.any(np.diff(a) < 0)):
+            raise bad(f"'{name}' is not a monotone pointer array from 0 to {end}")
+
+    names = d["names"]
+    if names.ndim != 1 or names.dtype.kind != "U":
+        raise bad(f"'names' has dtype {names.dtype} and shape {names.shape}, expected a list of names")
+    n = len(names)
+    if n == 0:
+        raise bad("no neurons")
+    if len(set(names.tolist())) != n:
+        raise bad("duplicate neuron names")
+    nrn = need("nrn", ("float64",), (4, n))
+    finite("nrn", nrn)
+    if not (nrn[NRN_C] > 0).all():
+        raise bad("a capacitance C is not positive")
+    if not (nrn[NRN_GM] > 0).all():
+        raise bad("a leak conductance G_m is not positive")
+    for k in ("E_r", "V0", "R"):
+        finite(k, need(k, ("float64",), (n,)))
+    cls_pre = need("cls_pre", ("int32",), (None,))
+    n_cls = len(cls_pre)
+    in_range("cls_pre", cls_pre, n)
+    finite("cls_par", need("cls_par", ("float64",), (2, n_cls)))
+    syn_cls = need("syn_cls", ("int32",), (None,))
+    n_syn = len(syn_cls)
+    in_range("syn_cls", syn_cls, n_cls)
+    pointers("indptr", need("indptr", ("int64",), (n + 1,)), n_syn)
+    syn_w = need("syn_w", ("float32", "float64") if meta["compact"] else ("float64",), (2, n_syn))
+    finite("syn_w", syn_w)
+    syn_pre = need("syn_pre", ("int32",), (n_syn,))
+    in_range("syn_pre", syn_pre, n)
+    if n_syn and not np.array_equal(cls_pre[syn_cls], syn_pre):
+        raise bad("'syn_pre' does not match the presynaptic neurons of 'syn_cls'")
+    nap_idx = need("nap_idx", ("int64",), (None,))
+    in_range("nap_idx", nap_idx, n)
+    if len(np.unique(nap_idx)) != len(nap_idx):
+        raise bad("'nap_idx' names a neuron twice")
+    nap_par = need("nap_par", ("float64",), (9, len(nap_idx)))
+    finite("nap_par", nap_par)
+    if len(nap_idx) and not ((nap_par[8] > 0).all() and (nap_par[4] > 0).all() and (nap_par[7] > 0).all()):
+        raise bad("a NaP tau_h_max, K_m or K_h is not positive")
+    inputs = d["input_names"]
+    if inputs.ndim != 1 or (inputs.size and inputs.dtype.kind != "U"):
+        raise bad("'input_names' is not a list of names")
+    n_ch = len(inputs)
+    ch_idx = need("ch_idx", ("int64",), (None,))
+    in_range("ch_idx", ch_idx, n)
+    pointers("ch_ptr", need("ch_ptr", ("int64",), (n_ch + 1,)), len(ch_idx))
+    finite("ch_scale", need("ch_scale", ("float64",), (n_ch,)))
+    for inst in meta["instances"].values():
+        if not inst["first"] <= inst["stop"] <= n:
+            raise bad("an instance's neuron range is outside the network")
+    known = set(inputs.tolist())
+    for st in meta["stimuli"]:
+        if st.get("input") not in known or st.get("kind") not in REQUIRED_KEYS:
+            raise bad("a stimulus names an unknown input or kind")
+        for k, v in st.items():
+            if isinstance(v, float) and not np.isfinite(v):
+                raise bad(f"stimulus value '{k}' is not finite")
 
 
 _ARRAYS = (
@@ -148,21 +312,9 @@ _ARRAYS = (
 )
 
 
-def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
-    """np.savez to a temporary file in the same folder, then rename over ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray], flag: str = "output") -> None:
+    """np.savez through :func:`sns_compiler.fileio.atomic_savez` (checked target, temp + rename)."""
+    fileio.atomic_savez(path, arrays, flag)
 
 
 def compile_graph(g: NetworkGraph, compact: bool = False) -> CompiledNetwork:

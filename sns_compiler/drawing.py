@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import fileio
 from .errors import Loc, SNSError
 from .graph import NetworkGraph
 
@@ -72,22 +73,24 @@ def to_dot(g: NetworkGraph, view: str = "authoring", max_edges: int = 20000) -> 
     return "\n".join(lines) + "\n"
 
 
-def draw(g: NetworkGraph, out: str | Path, view: str = "authoring") -> str:
+def draw(g: NetworkGraph, out: str | Path, view: str = "authoring", flag: str = "--out") -> str:
     """Write the drawing to ``out`` (.dot, .svg or .png); returns the method used."""
     out = Path(out)
     fmt = out.suffix.lower().lstrip(".")
     if fmt not in ("dot", "svg", "png", "pdf"):
         raise SNSError.at(Loc("--out"), f"unknown drawing format '.{fmt}'", ".dot, .svg, .png or .pdf")
+    fileio.check_output(out, flag)
     dot = to_dot(g, view)
-    out.parent.mkdir(parents=True, exist_ok=True)
     if fmt == "dot":
-        out.write_text(dot)
+        fileio.atomic_write_text(out, dot, flag)
         return "dot"
     exe = shutil.which("dot")
     if exe and g.n_neurons <= 5000:
-        subprocess.run([exe, f"-T{fmt}", "-o", str(out)], input=dot.encode(), check=True)
-        return "graphviz"
-    _draw_matplotlib(g, out, view)
+        res = subprocess.run([exe, f"-T{fmt}"], input=dot.encode(), capture_output=True)
+        if res.returncode == 0 and res.stdout:
+            fileio.atomic_write_bytes(out, res.stdout, flag)
+            return "graphviz"
+    _draw_matplotlib(g, out, view, flag)
     return "matplotlib"
 
 
@@ -118,7 +121,7 @@ def _layers(members: list[int], pre: np.ndarray, post: np.ndarray) -> dict[int, 
     return depth
 
 
-def _draw_matplotlib(g: NetworkGraph, out: Path, view: str) -> None:
+def _draw_matplotlib(g: NetworkGraph, out: Path, view: str, flag: str = "--out") -> None:
     """Layered drawing: one box per instance, neurons in columns by depth along the synapses."""
     import matplotlib
 
@@ -206,5 +209,7 @@ def _draw_matplotlib(g: NetworkGraph, out: Path, view: str) -> None:
         fontsize=8,
     )
     fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    try:
+        fileio.save_figure(fig, out, flag)
+    finally:
+        plt.close(fig)

@@ -8,7 +8,9 @@ collected and reported together, each at its file position, with the instantiati
 from __future__ import annotations
 
 import inspect
+import io
 import re
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from . import fileio
 from . import rules as rules_mod
 from .errors import ErrorCollector, Loc, SNSError, did_you_mean
 from .expr import ExprError, evaluate, names_in
@@ -25,6 +28,7 @@ from .models import Body, InstanceSpec, NeuronSpec, ParamSpec, PortSpec, Synapse
 from .rules import RuleError
 from .stimuli import AMOUNT_EXPECTED, KEY_DIMS, REQUIRED_KEYS, SLOPE_EXPECTED, load_csv, to_current
 from .units import DIMENSIONS, Quantity, UnitError, dim_name, parse_quantity, resolve_dim
+from .yamlio import Marks
 
 NEURON_DEFAULTS = {"C": "5 nF", "G_m": "1 uS", "E_r": "-60 mV", "I_bias": "0 nA", "R": "20 mV"}
 NEURON_DIMS = {
@@ -194,6 +198,8 @@ class Elaborator:
         self.file_envs: dict[Path, dict[str, Quantity]] = {}
         self.poisoned: dict[int, set[str]] = {}
         self._template_stack: list[int] = []
+        self.n_synapses = 0
+        self.n_instances = 0
 
     # ---------------------------------------------------------------- quantities
     def quantity(
@@ -376,9 +382,14 @@ class Elaborator:
         if src.path in self.file_envs:
             return self.file_envs[src.path]
         given: dict[str, Raw] = {}
-        if src is self.root:
+        if src is self.root and self.overrides:
+            # --param values are reported at the command line, column = offset in NAME=VALUE
+            marks = Marks("--param")
+            cli = Source(Path("--param"), "--param", src.model, marks, "")
             for k, v in self.overrides.items():
-                given[k] = Raw(v, src, ("params", k))
+                marks.values[("params", k)] = (1, len(k) + 2)
+                marks.keys[("params", k)] = (1, 1)
+                given[k] = Raw(v, cli, ("params", k))
         env = self.param_env(src.model.params, src, ("params",), given, {}, (), src.loc(()), src.display)
         self.file_envs[src.path] = env
         return env
@@ -549,6 +560,9 @@ class Elaborator:
         full = frame.prefix + name
         start = len(self.names)
         n = 1 if count is None else count
+        if start + n > fileio.limit("neurons"):
+            err = fileio.limit_error(loc, "neurons", f"{start + n:,} neurons")
+            raise err.with_note(chain[-1]) if chain else err
         names = [full] if count is None else [f"{full}[{i}]" for i in range(n)]
         self.names.extend(names)
         for f in NEURON_FIELDS:
@@ -664,6 +678,13 @@ class Elaborator:
             return
         note = f"in instance '{full}' of template '{spec.template}' at {loc}"
         chain = frame.chain + (note,)
+        self.n_instances += 1
+        if self.n_instances > fileio.limit("instances"):
+            raise fileio.limit_error(loc, "instances", f"{self.n_instances:,} instances").with_note(note)
+        if len(self._template_stack) >= fileio.limit("template_depth"):
+            raise fileio.limit_error(
+                loc, "template_depth", f"template nesting {len(self._template_stack) + 1} levels deep"
+            ).with_note(note)
         given = {k: Raw(v, frame.src, path + ("params", k)) for k, v in spec.params.items()}
         env = self.param_env(
             template.params, tdef.src, tdef.path + ("params",), given, frame.env, chain, loc, spec.template
@@ -835,6 +856,7 @@ class Elaborator:
                 )
                 return None
         if kind == "one_to_one":
+            self._count_synapses(frame, loc, npre)
             if npre != npost:
                 self.errors.add(
                     loc,
@@ -845,9 +867,22 @@ class Elaborator:
                 return None
             return pre, post, None
         if kind == "all_to_all":
+            self._count_synapses(frame, loc, npre * npost, f"all_to_all between {npre} and {npost} neurons")
             return np.repeat(pre, npost), np.tile(post, npre), None
         assert p is not None and not isinstance(p, str)
         if kind == "pairs":
+            big = [
+                k for k, (i, j) in enumerate(p.pairs) if not (-(2**62) < i < 2**62 and -(2**62) < j < 2**62)
+            ]
+            if big:
+                self.errors.add(
+                    frame.src.loc(path + ("pattern", "pairs", big[0])),
+                    f"connection index out of range (groups have {len(pre)} and {len(post)} neurons)",
+                    f"pre in 0..{len(pre) - 1}, post in 0..{len(post) - 1}",
+                    frame.chain,
+                )
+                return None
+            self._count_synapses(frame, loc, len(p.pairs))
             arr = np.asarray(p.pairs, dtype=np.int64).reshape(-1, 2)
             return self._pairs(frame, loc, arr, pre, post, None)
         if kind == "random":
@@ -864,6 +899,23 @@ class Elaborator:
                 )
                 return None
             a_list, b_list = [], []
+            if r.fan_in is not None:
+                self._count_synapses(
+                    frame, loc, npost * r.fan_in, f"random fan_in {r.fan_in} into {npost} neurons"
+                )
+            else:
+                self._count_synapses(
+                    frame,
+                    loc,
+                    int(npre * npost * r.p),
+                    f"random p = {r.p} between {npre} and {npost} neurons",
+                )
+                if npre * npost > 4 * fileio.limit("synapses"):
+                    raise fileio.limit_error(
+                        loc,
+                        "synapses",
+                        f"drawing random p between {npre} and {npost} neurons ({npre * npost:,} pairs)",
+                    )
             if r.fan_in is not None:
                 avail = npre - (1 if same and not r.allow_self else 0)
                 if r.fan_in > avail:
@@ -894,26 +946,40 @@ class Elaborator:
                 return np.zeros(0, np.int64), np.zeros(0, np.int64), None
             return np.concatenate(a_list), np.concatenate(b_list).astype(np.int64), None
         if kind == "file":
-            fpath = frame.src.path.parent / str(p.file)
             floc = frame.src.loc(path + ("pattern", "file"))
             try:
+                fpath = fileio.resolve_input(
+                    frame.src.path.parent,
+                    str(p.file),
+                    floc,
+                    self.loader.roots,
+                    "connection file",
+                    "a .npy or .csv file relative to this file",
+                )
+                data = fileio.read_input_bytes(fpath, floc, f"connection file '{p.file}'")
+            except SNSError as exc:
+                self.errors.extend(exc.with_note(frame.chain[-1]) if frame.chain else exc)
+                return None
+            try:
                 if fpath.suffix == ".npy":
-                    arr = np.load(fpath, allow_pickle=False)
+                    arr = np.load(io.BytesIO(data), allow_pickle=False)
                 else:
-                    arr = np.loadtxt(fpath, delimiter=",", ndmin=2, comments="#")
-            except FileNotFoundError:
+                    arr = np.loadtxt(io.StringIO(data.decode("utf-8")), delimiter=",", ndmin=2, comments="#")
+            except (ValueError, OSError, EOFError, UnicodeDecodeError) as exc:
+                reason = type(exc).__name__ if fpath.suffix != ".npy" else str(exc)[:120]
                 self.errors.add(
                     floc,
-                    f"connection file '{p.file}' not found",
-                    "a .npy or .csv file relative to this file",
+                    f"cannot read connection file '{p.file}' ({reason})",
+                    "rows of pre, post[, g_max in µS]",
                     frame.chain,
                 )
                 return None
-            except (ValueError, OSError) as exc:
+            if not isinstance(arr, np.ndarray) or arr.dtype.kind not in "iuf":
                 self.errors.add(
                     floc,
-                    f"cannot read connection file '{p.file}': {exc}",
-                    "rows of pre, post[, g_max in µS]",
+                    f"connection file '{p.file}' does not hold numbers"
+                    + (f" (dtype {arr.dtype})" if isinstance(arr, np.ndarray) else " (an archive)"),
+                    "an integer or float array of pre, post[, g_max in µS]",
                     frame.chain,
                 )
                 return None
@@ -927,7 +993,9 @@ class Elaborator:
                 return None
             g = arr[:, 2].astype(np.float64) if arr.shape[1] == 3 else None
             ij = arr[:, :2]
-            if not np.all(np.equal(np.mod(ij, 1), 0)):
+            if ij.dtype.kind == "f" and not (
+                np.all(np.equal(np.mod(ij, 1), 0)) and np.all(np.abs(ij) < 2**62)
+            ):
                 self.errors.add(
                     floc,
                     "connection indices must be integers",
@@ -935,8 +1003,17 @@ class Elaborator:
                     frame.chain,
                 )
                 return None
+            self._count_synapses(frame, floc, len(ij))
             return self._pairs(frame, floc, ij.astype(np.int64), pre, post, g)
         return None
+
+    def _count_synapses(self, frame: Frame, loc: Loc, n: int, what: str = "") -> None:
+        """Count a statement's synapses before they are built; past the limit, stop at once."""
+        self.n_synapses += n
+        if self.n_synapses > fileio.limit("synapses"):
+            found = f"{what} ({n:,} synapses)" if what else f"{self.n_synapses:,} synapses"
+            err = fileio.limit_error(loc, "synapses", found)
+            raise err.with_note(frame.chain[-1]) if frame.chain else err
 
     def _pairs(
         self, frame: Frame, loc: Loc, arr: np.ndarray, pre: np.ndarray, post: np.ndarray, g: np.ndarray | None
@@ -1326,10 +1403,19 @@ class Elaborator:
                 if not st.file:
                     self.errors.add(src.loc(path), "a csv stimulus needs 'file'", "file: path/to/data.csv")
                     continue
-                row["file"] = str(src.path.parent / st.file)
                 row["column"] = st.column
                 row["loc"] = str(src.loc(path + ("file",)))
                 try:
+                    row["file"] = str(
+                        fileio.resolve_input(
+                            src.path.parent,
+                            st.file,
+                            src.loc(path + ("file",)),
+                            self.loader.roots,
+                            "cannot read stimulus file",
+                            "a CSV file with a header row, relative to this file",
+                        )
+                    )
                     load_csv(row)
                 except SNSError as exc:
                     d = exc.diagnostics[0]
@@ -1436,11 +1522,16 @@ def elaborate(root_path: str | Path, params: dict[str, str] | None = None) -> Ne
     """Load a network file with its imports and flatten it. Raises SNSError on any problem."""
     loader = Loader()
     root = loader.load(root_path)
+    old = sys.getrecursionlimit()
+    # each template level costs a few Python frames: make room for the configured depth
+    sys.setrecursionlimit(max(old, 12 * fileio.limit("template_depth") + 2000))
     try:
         return Elaborator(loader, root, params).run()
     except RecursionError:
         raise SNSError.at(
             root.loc(()),
-            "templates instantiate each other without end",
-            "a template hierarchy without cycles",
+            "templates are nested too deeply for the interpreter's stack",
+            f"a shallower template hierarchy (or a lower {fileio.LIMITS['template_depth'][0]})",
         ) from None
+    finally:
+        sys.setrecursionlimit(old)

@@ -10,6 +10,26 @@ import difflib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
+_BIDI = set(range(0x202A, 0x202F)) | set(range(0x2066, 0x206A))
+
+
+def escape_controls(text: str) -> str:
+    """``text`` with control characters (ESC, CR, NUL, DEL, C1, bidi overrides) shown as escapes,
+    so that no message can move the cursor, recolour or rewrite the terminal; newlines and tabs
+    are kept (messages use them for layout)."""
+    if text.isprintable():
+        return text
+    out = []
+    for ch in text:
+        o = ord(ch)
+        if ch in "\n\t" or not (o < 0x20 or 0x7F <= o < 0xA0 or o in _BIDI):
+            out.append(ch)
+        elif o <= 0xFF:
+            out.append(f"\\x{o:02x}")
+        else:
+            out.append(f"\\u{o:04x}")
+    return "".join(out)
+
 
 @dataclass(frozen=True)
 class Loc:
@@ -41,7 +61,7 @@ class Diagnostic:
             text += f"; expected {self.expected}"
         for note in self.notes:
             text += f"\n    {note}"
-        return text
+        return escape_controls(text)
 
 
 class SNSError(Exception):

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from . import fileio
 from .errors import Diagnostic, ErrorCollector, Loc, SNSError, did_you_mean
 from .models import NetworkFile
 from .validation import validate
@@ -73,22 +74,41 @@ class Loader:
     def __init__(self) -> None:
         self.sources: dict[Path, Source] = {}
         self._stack: list[Path] = []
+        self.roots: list[Path] = []  # where imports may come from (see sns_compiler.fileio)
 
-    def load(self, path: str | Path, display: str | None = None) -> Source:
+    def load(self, path: str | Path, display: str | None = None, loc: Loc | None = None) -> Source:
         """Load a file (and its imports) and return its Source with a built scope."""
         p = Path(path)
-        resolved = p.resolve()
+        name = display or str(path)
+        problem = fileio._path_problem(str(path))
+        if problem:
+            raise SNSError.at(loc or Loc(name), f"cannot read network file: {problem}", "a YAML file path")
+        try:
+            resolved = p.resolve()
+        except (RuntimeError, OSError):
+            raise SNSError.at(loc or Loc(name), "the path is a symlink loop", "a YAML file") from None
+        if not self.roots:
+            self.roots = [resolved.parent, fileio.LIBRARY_DIR]
         if resolved in self.sources:
             return self.sources[resolved]
-        data, marks = load_yaml(p, display or str(path))
+        if len(self._stack) >= fileio.limit("import_depth"):
+            raise fileio.limit_error(loc, "import_depth", f"a chain of {len(self._stack) + 1} imports")
+        data, marks = load_yaml(p, name, loc)
         if not isinstance(data, dict):
             raise SNSError.at(
                 Loc(marks.file, 1, 1),
                 f"a network file must be a mapping, found {type(data).__name__}",
                 "keys such as 'version', 'neurons', 'synapses'",
             )
+        if "version" not in data:
+            # not a network file: report that alone, quoting none of its content
+            raise SNSError.at(
+                Loc(marks.file, 1, 1),
+                "missing required key 'version'",
+                "a 'version' entry (a network file starts with 'version: 1')",
+            )
         model = validate(NetworkFile, data, marks)
-        digest = hashlib.sha256(p.read_bytes()).hexdigest()
+        digest = hashlib.sha256(marks.text.encode("utf-8")).hexdigest()
         src = Source(resolved, marks.file, model, marks, digest)
         self._stack.append(resolved)
         try:
@@ -107,32 +127,32 @@ class Loader:
                 scope.defs[kind][name] = Def(kind, name, model, src, (kind, name))
         for i, spec in enumerate(src.model.imports):
             rel, alias = (spec, None) if isinstance(spec, str) else (spec.path, spec.as_)
-            ipath = src.path.parent / rel
             loc = src.loc(("imports", i))
-            resolved = ipath.resolve()
+            try:
+                resolved = fileio.resolve_input(
+                    src.path.parent,
+                    rel,
+                    loc,
+                    self.roots,
+                    "imported file",
+                    "a path relative to this file",
+                )
+            except SNSError as exc:
+                errors.extend(exc)
+                continue
             if resolved in self._stack:
                 cycle = self._stack[self._stack.index(resolved) :] + [resolved]
                 names = " -> ".join(_short(c) for c in cycle)
                 errors.add(loc, f"import cycle: {names}", "imports that form no cycle")
                 continue
-            if not ipath.exists():
-                errors.add(
-                    loc,
-                    f"imported file '{rel}' not found (looked for {ipath})",
-                    "a path relative to this file",
-                )
-                continue
             try:
-                child = self.load(ipath, _display(ipath))
+                child = self.load(resolved, _display(resolved), loc)
             except SNSError as exc:
                 errors.extend(exc.with_note(f"imported from {loc}"))
                 continue
             assert child.scope is not None
             for kind in KINDS:
                 for name, d in child.scope.defs[kind].items():
-                    if d.src is not child and alias is not None:
-                        # re-exported definitions keep their own qualified names
-                        pass
                     qname = f"{alias}.{name}" if alias else name
                     prev = scope.defs[kind].get(qname)
                     if prev is None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt, field_validator
 
 Q = Annotated[
     str | float | int,
@@ -92,7 +92,7 @@ class NeuronSpec(Strict):
     """A neuron (or, with ``count``, a group named ``name[0]``..``name[n-1]``) of a type, with overrides."""
 
     type: str | None = Field(default=None, description="Neuron type; default: the built-in 'nonspiking'.")
-    count: int | None = Field(default=None, ge=1, le=10_000_000)
+    count: StrictInt | None = Field(default=None, ge=1, le=10_000_000)
     C: Q | None = None
     G_m: Q | None = None
     E_r: Q | None = None
@@ -104,18 +104,20 @@ class NeuronSpec(Strict):
 
 
 class RandomPattern(Strict):
-    fan_in: int | None = Field(default=None, ge=1)
-    p: float | None = Field(default=None, ge=0.0, le=1.0)
-    seed: int = 0
-    allow_self: bool = False
+    fan_in: StrictInt | None = Field(default=None, ge=1, le=10_000_000)
+    p: StrictFloat | None = Field(default=None, ge=0.0, le=1.0)
+    seed: StrictInt = Field(default=0, ge=0, lt=2**64)
+    allow_self: StrictBool = False
 
 
 class Pattern(Strict):
     """How a synapse statement connects groups. Exactly one key."""
 
-    one_to_one: bool | None = None
-    all_to_all: bool | None = None
-    pairs: list[tuple[int, int]] | None = Field(default=None, description="Explicit (pre, post) indices.")
+    one_to_one: StrictBool | None = None
+    all_to_all: StrictBool | None = None
+    pairs: list[tuple[StrictInt, StrictInt]] | None = Field(
+        default=None, description="Explicit (pre, post) indices."
+    )
     random: RandomPattern | None = None
     file: str | None = Field(
         default=None,
@@ -228,6 +230,13 @@ class NetworkFile(Body):
     record: list[str] = Field(default_factory=list, description="Neuron name patterns to record (glob).")
     stimuli: list[StimulusSpec] = Field(default_factory=list)
     simulation: SimulationSpec | None = None
+
+    @field_validator("version", mode="before")
+    @classmethod
+    def _version_int(cls, v: Any) -> Any:
+        if type(v) is not int:  # not true, 1.0 or '1'
+            raise ValueError(f"found {v!r}, not the integer 1")
+        return v
 
     @field_validator("imports", mode="before")
     @classmethod

@@ -5,6 +5,7 @@ from __future__ import annotations
 import fnmatch
 from pathlib import Path
 
+from .fileio import figure_format, save_figure
 from .simulator import Recording
 
 
@@ -14,8 +15,10 @@ def plot_recording(
     patterns: list[str] | None = None,
     max_traces: int = 24,
     title: str | None = None,
+    flag: str = "output",
 ) -> int:
     """Membrane potential traces (mV) against time (s); returns the number of traces drawn."""
+    figure_format(out, flag)  # an unknown format fails before any drawing
     import matplotlib
 
     matplotlib.use("Agg")
@@ -38,7 +41,8 @@ def plot_recording(
     if not rec.complete:
         ax.text(0.01, 0.98, "incomplete run", transform=ax.transAxes, va="top", color="firebrick")
     fig.tight_layout()
-    Path(out).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure(fig, out, flag, dpi=110)
+    finally:
+        plt.close(fig)
     return len(idx)

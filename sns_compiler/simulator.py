@@ -15,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from . import fileio
 from .compiler import CompiledNetwork, atomic_savez
-from .errors import SNSError, did_you_mean
+from .errors import Loc, SNSError, did_you_mean
 from .graph import name_matcher
 from .kernel import NAP_EH, NAP_KH, NAP_SH, parallel_run_steps, run_steps, work_array
 from .stimuli import channel_currents
@@ -34,6 +35,7 @@ class Recording:
     V: np.ndarray  # (len(t), len(names))
     meta: dict[str, Any] = field(default_factory=dict)
     complete: bool = True
+    nonfinite: str = ""  # why the run stopped early on a NaN or infinite state, if it did
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
@@ -48,30 +50,49 @@ class Recording:
         match = name_matcher(pattern)
         return {n: self.V[:, i] for i, n in enumerate(self.names) if match(n)}
 
-    def save(self, path: str | Path) -> None:
-        """Atomic .npz: 't' (ms), 'names', 'V' (mV), 'complete', plus extra arrays in meta."""
+    def save(self, path: str | Path, flag: str = "output") -> None:
+        """Atomic .npz (:mod:`sns_compiler.fileio`): 't' (ms), 'names', 'V' (mV), 'complete',
+        'nonfinite' (a message when the run stopped on a non-finite state, else absent), plus the
+        extra arrays in meta."""
         arrays = {
             "t": self.t,
             "names": np.array(self.names, dtype=np.str_),
             "V": self.V,
             "complete": np.array(self.complete),
         }
+        if self.nonfinite:
+            arrays["nonfinite"] = np.array(self.nonfinite, dtype=np.str_)
         for k, v in self.meta.items():
             if isinstance(v, np.ndarray):
                 arrays[k] = v
-        atomic_savez(path, arrays)
+        atomic_savez(path, arrays, flag)
 
     @classmethod
     def load(cls, path: str | Path) -> Recording:
-        with np.load(path, allow_pickle=False) as z:
-            extra = {k: z[k] for k in z.files if k not in ("t", "names", "V", "complete")}
-            return cls(
-                z["t"],
-                [str(s) for s in z["names"]],
-                z["V"],
-                extra,
-                bool(z["complete"]) if "complete" in z.files else True,
+        """Read a recording; anything else (truncated, forged, another archive) is an SNSError."""
+        expected = "a .npz written by 'sns run'"
+        z = fileio.load_npz(path, "recording", expected, "record_bytes")
+        where = Loc(str(path))
+        for key in ("t", "names", "V"):
+            if key not in z:
+                raise SNSError.at(where, f"not a recording (no array '{key}')", expected)
+        t, names, V = z["t"], z["names"], z["V"]
+        if t.ndim != 1 or t.dtype.kind not in "fiu":
+            raise SNSError.at(where, f"not a recording ('t' has shape {t.shape}, dtype {t.dtype})", expected)
+        if names.ndim != 1 or names.dtype.kind != "U":
+            raise SNSError.at(where, f"not a recording ('names' has shape {names.shape})", expected)
+        if V.ndim != 2 or V.shape != (len(t), len(names)) or V.dtype.kind not in "fiu":
+            raise SNSError.at(
+                where,
+                f"not a recording ('V' has shape {V.shape}, expected ({len(t)}, {len(names)}))",
+                expected,
             )
+        complete = z.get("complete", np.array(True))
+        nonfinite = z.get("nonfinite", np.array(""))
+        if complete.shape != () or complete.dtype.kind != "b" or nonfinite.shape != ():
+            raise SNSError.at(where, "not a recording ('complete' is not a boolean)", expected)
+        extra = {k: v for k, v in z.items() if k not in ("t", "names", "V", "complete", "nonfinite")}
+        return cls(t.astype(np.float64), [str(s) for s in names], V, extra, bool(complete), str(nonfinite))
 
 
 class Simulator:
@@ -239,12 +260,27 @@ class Simulator:
         far is returned with ``complete=False``.
         """
         net = self.net
-        n_steps = int(round(duration / self.dt))
-        if n_steps < 0 or not math.isfinite(duration):
+        if not math.isfinite(duration) or duration < 0:
             raise SNSError.at(None, f"duration {duration} ms is not valid", "a positive duration")
+        steps_f = duration / self.dt
+        if not steps_f <= fileio.limit("steps"):
+            raise fileio.limit_error(
+                None, "steps", f"a run of {duration:g} ms at dt = {self.dt:g} ms ({steps_f:.3g} steps)"
+            )
+        n_steps = int(round(steps_f))
         rec_idx = self.record_indices(record if record is not None else net.meta.get("record") or None)
         rec_every = max(1, int(record_every))
         n_rows = n_steps // rec_every
+        need = (n_rows + 1) * (len(rec_idx) + 1) * 8
+        if need > fileio.limit("record_bytes"):
+            raise SNSError.at(
+                None,
+                f"recording {len(rec_idx)} neurons for {n_rows + 1:,} samples needs "
+                f"{fileio.human_bytes(need)} of memory, more than the limit of "
+                f"{fileio.human_bytes(fileio.limit('record_bytes'))}",
+                "a shorter duration, fewer --record patterns, a larger --record-every, or a higher "
+                "limit (environment variable SNS_MAX_RECORD_BYTES)",
+            )
         out = np.empty((n_rows + 1, len(rec_idx)))
         out[0] = self._V[rec_idx]
         t = np.empty(n_rows + 1)
@@ -256,6 +292,7 @@ class Simulator:
         done = 0
         phase = 0
         complete = True
+        nonfinite = ""
         try:
             while done < n_steps:
                 k = min(chunk_steps, n_steps - done)
@@ -265,12 +302,39 @@ class Simulator:
                     if (stims and channels)
                     else np.zeros((k, len(channels)))
                 )
+                V0, h0, steps0, phase0, rows0 = self._V.copy(), self.h.copy(), self.steps, phase, rows
                 got = self._call(k, ch, net.ch_ptr, net.ch_idx, rec_idx, rec_every, out[rows:], phase)
                 phase = (phase + k) % rec_every
                 rows += got
                 done += k
                 self.steps += k
                 self.t = self.steps * self.dt
+                if not (np.isfinite(self._V).all() and np.isfinite(self.h).all()):
+                    # replay the chunk one step at a time to find the first non-finite step
+                    self._V[:], self.h[:], self.steps, phase, rows = V0, h0, steps0, phase0, rows0
+                    done -= k
+                    for j in range(k):
+                        got = self._call(
+                            1, ch[j : j + 1], net.ch_ptr, net.ch_idx, rec_idx, rec_every, out[rows:], phase
+                        )
+                        phase = (phase + 1) % rec_every
+                        self.steps += 1
+                        self.t = self.steps * self.dt
+                        done += 1
+                        bad = np.flatnonzero(~np.isfinite(self._V))
+                        bad_h = np.flatnonzero(~np.isfinite(self.h))
+                        if len(bad) or len(bad_h):
+                            i = int(bad[0]) if len(bad) else int(net.nap_idx[bad_h[0]])
+                            what = "membrane potential" if len(bad) else "sodium inactivation h"
+                            value = self._V[i] if len(bad) else self.h[bad_h[0]]
+                            nonfinite = (
+                                f"the {what} of neuron '{net.names[i]}' became {value} at "
+                                f"t = {self.t:g} ms (step {self.steps}); the recording stops before it"
+                            )
+                            break
+                        rows += got
+                    complete = False
+                    break
                 if progress is not None:
                     progress(done * self.dt, n_steps * self.dt)
         except KeyboardInterrupt:
@@ -284,4 +348,14 @@ class Simulator:
             out[:rows].copy(),
             {"E_r": net.E_r[rec_idx].copy(), "R": net.R[rec_idx].copy()},
             complete,
+            nonfinite,
         )
+
+    def check_finite(self) -> str:
+        """'' if the state is finite, else a message naming the first non-finite neuron and the
+        time (for closed-loop callers of :meth:`advance`, which do not check by themselves)."""
+        if np.isfinite(self._V).all() and np.isfinite(self.h).all():
+            return ""
+        bad = np.flatnonzero(~np.isfinite(self._V))
+        i = int(bad[0]) if len(bad) else int(self.net.nap_idx[np.flatnonzero(~np.isfinite(self.h))[0]])
+        return f"the state of neuron '{self.net.names[i]}' is not finite at t = {self.t:g} ms"

@@ -8,6 +8,7 @@ that starts at time t is the stimulus evaluated at t.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 from typing import Any
@@ -106,20 +107,22 @@ def load_csv(st: dict[str, Any], cache: dict[str, Any] | None = None) -> tuple[n
         return cache[key]
     where = Loc(str(st.get("loc", st["file"])))
     path = Path(st["file"])
+    from . import fileio
+
+    text = fileio.read_input_text(path, where, "stimulus file", str(path))
     try:
-        with path.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise SNSError.at(
-            where, f"cannot read stimulus file '{path}' ({exc.strerror})", "a CSV file with a header row"
-        ) from None
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
+        raise SNSError.at(Loc(str(path), 1, 1), f"stimulus file is not CSV ({exc})", "a CSV file") from None
     if len(rows) < 2:
         raise SNSError.at(Loc(str(path), 1, 1), "stimulus CSV has no data rows", "a header and ≥ 1 rows")
     header = [h.strip() for h in rows[0]]
     tcol = next((i for i, h in enumerate(header) if h in ("t_ms", "time_ms", "t", "t_s", "time_s")), None)
     if tcol is None:
         raise SNSError.at(
-            Loc(str(path), 1, 1), f"no time column in header {header}", "a column named t_ms or t_s"
+            Loc(str(path), 1, 1),
+            "no time column in the header row",
+            "a column named t_ms, time_ms, t, t_s or time_s",
         )
     tscale = 1000.0 if header[tcol] in ("t_s", "time_s") else 1.0
     col = st.get("column")
@@ -129,7 +132,7 @@ def load_csv(st: dict[str, Any], cache: dict[str, Any] | None = None) -> tuple[n
         vcol = header.index(col) if col in header else None
     if vcol is None:
         raise SNSError.at(
-            Loc(str(path), 1, 1), f"no value column '{col}' in header {header}", "the name of a column"
+            Loc(str(path), 1, 1), f"no value column '{col}' in the header row", "the name of a column"
         )
     tt, vv = [], []
     for r, row in enumerate(rows[1:], start=2):
@@ -140,7 +143,7 @@ def load_csv(st: dict[str, Any], cache: dict[str, Any] | None = None) -> tuple[n
             vv.append(float(row[vcol]))
         except (ValueError, IndexError):
             raise SNSError.at(
-                Loc(str(path), r, 1), f"row {r} is not numeric: {row}", "numbers in every column"
+                Loc(str(path), r, 1), f"row {r} is not numeric", "numbers in every column"
             ) from None
     t_arr, v_arr = np.asarray(tt), np.asarray(vv)
     if np.any(np.diff(t_arr) < 0):

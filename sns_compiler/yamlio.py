@@ -7,13 +7,15 @@ PyYAML silently lets the last one win, are errors. The result is plain data plus
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from .errors import Diagnostic, Loc, SNSError
+from . import fileio
+from .errors import Diagnostic, Loc, SNSError, escape_controls
 
 PathKey = tuple[str | int, ...]
 
@@ -26,6 +28,7 @@ class Marks:
     values: dict[PathKey, tuple[int, int]] = field(default_factory=dict)
     keys: dict[PathKey, tuple[int, int]] = field(default_factory=dict)
     quoted: set[PathKey] = field(default_factory=set)
+    text: str = ""
 
     def text_loc(self, path: PathKey, offset: int) -> Loc:
         """Position of character ``offset`` inside the scalar at ``path`` (single-line scalars)."""
@@ -54,41 +57,150 @@ class Marks:
         return out
 
 
-_SCALAR = yaml.SafeLoader
+class CoreLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2 core-schema resolution of plain scalars.
+
+    Only ``true``/``false`` (three spellings) are booleans, ``null``/``~``/empty are null, integers
+    are decimal, ``0o`` octal or ``0x`` hex, floats are decimal with an optional exponent, ``.inf``
+    or ``.nan``. YAML 1.1's ``yes``/``no``/``on``/``off``, sexagesimal ``1:00`` (60), ``1_000``,
+    ``0b1`` and timestamps are plain strings, as in YAML 1.2 and JSON.
+    """
+
+
+CoreLoader.yaml_implicit_resolvers = {}
+_BOOL_TRUE = ("true", "True", "TRUE")
+_BOOL_FALSE = ("false", "False", "FALSE")
+_NULL = ("", "~", "null", "Null", "NULL")
+_INT_RE = re.compile(r"[-+]?[0-9]+\Z|0o[0-7]+\Z|0x[0-9a-fA-F]+\Z")
+_FLOAT_RE = re.compile(
+    r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?\Z|[-+]?\.(inf|Inf|INF)\Z|\.(nan|NaN|NAN)\Z"
+)
+CoreLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"(true|True|TRUE|false|False|FALSE)\Z"), list("tTfF")
+)
+CoreLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:null", re.compile(r"(~|null|Null|NULL|)\Z"), ["~", "n", "N", ""]
+)
+CoreLoader.add_implicit_resolver("tag:yaml.org,2002:int", _INT_RE, list("-+0123456789"))
+CoreLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_RE, list("-+0123456789."))
+CoreLoader.add_implicit_resolver("tag:yaml.org,2002:merge", re.compile(r"<<\Z"), ["<"])
+MAX_INT_DIGITS = 4000
+
+
+def _scalar_value(tag: str, text: str) -> Any:
+    """The value of a scalar under the core schema, or ValueError with what is wrong."""
+    kind = tag.rsplit(":", 1)[1]
+    if kind == "str":
+        return text
+    if kind == "null":
+        if text in _NULL:
+            return None
+        raise ValueError(f"'{_short(text)}' is not null")
+    if kind == "bool":
+        if text in _BOOL_TRUE:
+            return True
+        if text in _BOOL_FALSE:
+            return False
+        raise ValueError(f"'{_short(text)}' is not a boolean (true or false)")
+    if kind == "int":
+        if not _INT_RE.match(text):
+            raise ValueError(f"'{_short(text)}' is not an integer")
+        if len(text) > MAX_INT_DIGITS:
+            raise ValueError(f"an integer of {len(text)} digits is too long (at most {MAX_INT_DIGITS})")
+        if text.startswith("0o"):
+            return int(text[2:], 8)
+        if text.startswith("0x"):
+            return int(text[2:], 16)
+        return int(text)
+    if kind == "float":
+        if _INT_RE.match(text) and not text.startswith(("0o", "0x")) and len(text) <= MAX_INT_DIGITS:
+            return float(int(text))
+        if not _FLOAT_RE.match(text) or len(text) > MAX_INT_DIGITS:
+            raise ValueError(f"'{_short(text)}' is not a number")
+        low = text.lower()
+        if low.endswith(".inf"):
+            return float("-inf") if low.startswith("-") else float("inf")
+        if low == ".nan":
+            return float("nan")
+        return float(text)
+    raise ValueError(f"YAML tag '{tag}' is not allowed")  # pragma: no cover
+
+
+def _short(text: str, n: int = 40) -> str:
+    return text if len(text) <= n else text[: n - 3] + "..."
 
 
 def _pos(node: yaml.Node) -> tuple[int, int]:
     return node.start_mark.line + 1, node.start_mark.column + 1
 
 
+_ALLOWED_SCALARS = {f"tag:yaml.org,2002:{k}" for k in ("str", "int", "float", "bool", "null")}
+
+
 def _construct_scalar(loader: yaml.SafeLoader, node: yaml.ScalarNode, marks: Marks) -> Any:
     tag = node.tag
-    if tag.startswith("tag:yaml.org,2002:") and tag.rsplit(":", 1)[1] in {
-        "str",
-        "int",
-        "float",
-        "bool",
-        "null",
-    }:
-        value = loader.construct_object(node, deep=True)
-        if isinstance(value, float) and value != value:  # keep NaN out of quantities
-            return value
-        return value
+    if tag in _ALLOWED_SCALARS:
+        try:
+            return _scalar_value(tag, node.value)
+        except ValueError as exc:
+            raise SNSError.at(
+                Loc(marks.file, *_pos(node)), f"YAML value error: {exc}", "a value that matches its tag"
+            ) from None
     raise SNSError.at(
         Loc(marks.file, *_pos(node)),
-        f"YAML tag '{tag}' is not allowed",
+        f"YAML tag '{escape_controls(tag)}' is not allowed",
         "plain YAML values (strings, numbers, booleans, lists, mappings)",
     )
 
 
-def _build(loader: yaml.SafeLoader, node: yaml.Node, path: PathKey, marks: Marks, depth: int) -> Any:
+def _expanded_size(root: yaml.Node) -> int:
+    """Number of values the document has with every alias expanded (memoised: linear time)."""
+    memo: dict[int, int] = {}
+
+    def size(node: yaml.Node) -> int:
+        key = id(node)
+        if key in memo:
+            return memo[key]
+        if isinstance(node, yaml.MappingNode):
+            n = 1 + sum(size(k) + size(v) for k, v in node.value)
+        elif isinstance(node, yaml.SequenceNode):
+            n = 1 + sum(size(v) for v in node.value)
+        else:
+            n = 1
+        memo[key] = n
+        return n
+
+    return size(root)
+
+
+class _Budget:
+    """Counts the values built from one document, aliases expanded (an alias bomb is refused)."""
+
+    def __init__(self, file: str) -> None:
+        self.file = file
+        self.left = fileio.limit("yaml_nodes")
+
+    def take(self, node: yaml.Node) -> None:
+        self.left -= 1
+        if self.left < 0:
+            raise fileio.limit_error(
+                Loc(self.file, *_pos(node)), "yaml_nodes", "the number of YAML values (aliases expanded)"
+            )
+
+
+def _build(
+    loader: yaml.SafeLoader, node: yaml.Node, path: PathKey, marks: Marks, depth: int, budget: _Budget
+) -> Any:
     if depth > 200:
         raise SNSError.at(Loc(marks.file, *_pos(node)), "YAML nesting is too deep", "≤ 200 levels")
+    budget.take(node)
     marks.values[path] = _pos(node)
     if isinstance(node, yaml.MappingNode):
         if node.tag not in ("tag:yaml.org,2002:map",):
             raise SNSError.at(
-                Loc(marks.file, *_pos(node)), f"YAML tag '{node.tag}' is not allowed", "a plain mapping"
+                Loc(marks.file, *_pos(node)),
+                f"YAML tag '{escape_controls(node.tag)}' is not allowed",
+                "a plain mapping",
             )
         out: dict[str, Any] = {}
         first_seen: dict[str, tuple[int, int]] = {}
@@ -99,11 +211,17 @@ def _build(loader: yaml.SafeLoader, node: yaml.Node, path: PathKey, marks: Marks
                     "YAML merge keys ('<<') are not supported",
                     "explicit keys",
                 )
-            key = _build(loader, key_node, path + ("__key__",), marks, depth + 1)
-            marks.values.pop(path + ("__key__",), None)
-            if isinstance(key, bool) or not isinstance(key, str | int | float):
+            if not isinstance(key_node, yaml.ScalarNode):
                 raise SNSError.at(
-                    Loc(marks.file, *_pos(key_node)), f"mapping key {key!r} is not a name", "a string key"
+                    Loc(marks.file, *_pos(key_node)), "a mapping key is a list or a mapping", "a string key"
+                )
+            key = _build(loader, key_node, path + ("__key__",), marks, depth + 1, budget)
+            marks.values.pop(path + ("__key__",), None)
+            if isinstance(key, bool) or not isinstance(key, str | int):
+                raise SNSError.at(
+                    Loc(marks.file, *_pos(key_node)),
+                    f"mapping key {key!r} is not a name",
+                    "a string key (quote it to use it as a name)",
                 )
             key = str(key)
             if key in first_seen:
@@ -115,17 +233,51 @@ def _build(loader: yaml.SafeLoader, node: yaml.Node, path: PathKey, marks: Marks
                 )
             first_seen[key] = _pos(key_node)
             marks.keys[path + (key,)] = _pos(key_node)
-            out[key] = _build(loader, value_node, path + (key,), marks, depth + 1)
+            out[key] = _build(loader, value_node, path + (key,), marks, depth + 1, budget)
         return out
     if isinstance(node, yaml.SequenceNode):
         if node.tag != "tag:yaml.org,2002:seq":
             raise SNSError.at(
-                Loc(marks.file, *_pos(node)), f"YAML tag '{node.tag}' is not allowed", "a plain list"
+                Loc(marks.file, *_pos(node)),
+                f"YAML tag '{escape_controls(node.tag)}' is not allowed",
+                "a plain list",
             )
-        return [_build(loader, n, path + (i,), marks, depth + 1) for i, n in enumerate(node.value)]
+        return [_build(loader, n, path + (i,), marks, depth + 1, budget) for i, n in enumerate(node.value)]
     if isinstance(node, yaml.ScalarNode) and node.style in ("'", '"'):
         marks.quoted.add(path)
     return _construct_scalar(loader, node, marks)
+
+
+def _too_deep(text: str, file: str) -> SNSError:
+    """Where nesting first exceeds 200 levels (found by scanning tokens, which is not recursive)."""
+    depth = 0
+    loader = CoreLoader(text)
+    opening = (
+        yaml.FlowSequenceStartToken,
+        yaml.FlowMappingStartToken,
+        yaml.BlockSequenceStartToken,
+        yaml.BlockMappingStartToken,
+    )
+    closing = (yaml.FlowSequenceEndToken, yaml.FlowMappingEndToken, yaml.BlockEndToken)
+    try:
+        while True:
+            tok = loader.get_token()
+            if tok is None:
+                break
+            if isinstance(tok, opening):
+                depth += 1
+                if depth > 200:
+                    m = tok.start_mark
+                    return SNSError.at(
+                        Loc(file, m.line + 1, m.column + 1), "YAML nesting is too deep", "≤ 200 levels"
+                    )
+            elif isinstance(tok, closing):
+                depth -= 1
+    except (yaml.YAMLError, RecursionError):
+        pass
+    finally:
+        loader.dispose()
+    return SNSError.at(Loc(file, 1, 1), "YAML nesting is too deep", "≤ 200 levels")
 
 
 def _reader_error(exc: yaml.reader.ReaderError, text: str, file: str) -> SNSError:
@@ -141,9 +293,9 @@ def _reader_error(exc: yaml.reader.ReaderError, text: str, file: str) -> SNSErro
 
 def parse_yaml(text: str, file: str) -> tuple[Any, Marks]:
     """Parse one YAML document from text; returns (data, marks)."""
-    marks = Marks(file)
+    marks = Marks(file, text=text)
     try:
-        loader = yaml.SafeLoader(text)
+        loader = CoreLoader(text)
     except yaml.reader.ReaderError as exc:
         raise _reader_error(exc, text, file) from None
     try:
@@ -152,18 +304,25 @@ def parse_yaml(text: str, file: str) -> tuple[Any, Marks]:
         except yaml.MarkedYAMLError as exc:
             mark = exc.problem_mark or exc.context_mark
             line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-            problem = exc.problem or exc.context or "invalid YAML"
+            problem = _short(str(exc.problem or exc.context or "invalid YAML"), 100)
             raise SNSError(
                 Diagnostic(Loc(file, line, col), f"YAML syntax error: {problem}", "valid YAML")
             ) from None
         except yaml.reader.ReaderError as exc:
             raise _reader_error(exc, text, file) from None
-        except yaml.YAMLError as exc:
-            raise SNSError.at(Loc(file, 1, 1), f"YAML error: {exc}", "valid YAML") from None
+        except yaml.YAMLError:
+            raise SNSError.at(Loc(file, 1, 1), "YAML error", "valid YAML") from None
+        except RecursionError:
+            raise _too_deep(text, file) from None
         if root is None:
             return {}, marks
         try:
-            data = _build(loader, root, (), marks, 0)
+            total = _expanded_size(root)
+            if total > fileio.limit("yaml_nodes"):
+                raise fileio.limit_error(
+                    Loc(file, 1, 1), "yaml_nodes", f"the document's {total:,} values (aliases expanded)"
+                )
+            data = _build(loader, root, (), marks, 0, _Budget(file))
         except yaml.constructor.ConstructorError as exc:
             mark = exc.problem_mark
             line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
@@ -171,24 +330,15 @@ def parse_yaml(text: str, file: str) -> tuple[Any, Marks]:
                 Loc(file, line, col), f"YAML value error: {exc.problem}", "a plain YAML value"
             ) from None
         except RecursionError:
-            raise SNSError.at(Loc(file, 1, 1), "YAML nesting is too deep", "≤ 200 levels") from None
+            raise _too_deep(text, file) from None
     finally:
         loader.dispose()
     return data, marks
 
 
-def load_yaml(path: str | Path, display: str | None = None) -> tuple[Any, Marks]:
-    """Read and parse a YAML file; a missing or unreadable file is an :class:`SNSError`."""
-    p = Path(path)
+def load_yaml(path: str | Path, display: str | None = None, loc: Loc | None = None) -> tuple[Any, Marks]:
+    """Read and parse a YAML file; a missing, unreadable, special (FIFO, device) or oversized file
+    is an :class:`SNSError` (at ``loc``, e.g. the import that names it, if given)."""
     name = display or str(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SNSError.at(Loc(name), "file not found", "an existing YAML file") from None
-    except IsADirectoryError:
-        raise SNSError.at(Loc(name), "is a directory", "a YAML file") from None
-    except UnicodeDecodeError as exc:
-        raise SNSError.at(Loc(name, 1, 1), f"not UTF-8 text ({exc.reason})", "a UTF-8 YAML file") from None
-    except OSError as exc:
-        raise SNSError.at(Loc(name), f"cannot read file ({exc.strerror})", "a readable file") from None
+    text = fileio.read_input_text(path, loc or Loc(name), "YAML file", name)
     return parse_yaml(text, name)

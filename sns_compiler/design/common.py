@@ -2,32 +2,21 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from .. import fileio
 from ..errors import Loc, SNSError
 
 LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in the same directory + os.replace."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    """Write ``text`` atomically (:func:`sns_compiler.fileio.atomic_write_text`); the design tools
+    create missing directories of their outputs (documented in ``sns design --help``)."""
+    return fileio.atomic_write_text(path, text, make_parents=True)
 
 
 def write_yaml(path: str | Path, data: Any, header: str = "") -> Path:
