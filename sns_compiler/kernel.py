@@ -47,8 +47,9 @@ def _steps(
 ) -> int:
     """Advance ``n_steps``; returns the number of rows written to ``rec_out``.
 
-    ``work`` is a (4, max(N, n_cls)) scratch array: next V, injected current, g_Na, g_Na·E_Na and
-    activations share it so that nothing is allocated here. ``ch_vals[k, c]`` is the current (nA)
+    ``work`` is a (5, max(N, n_cls)) scratch array (row 0 unused, channel currents, g_Na,
+    g_Na·E_Na, activations) so that nothing is allocated here; it must start zeroed (g_Na of
+    non-NaP neurons and channel currents of non-targets stay 0). ``ch_vals[k, c]`` is the current (nA)
     of input channel c during step k; ``rec_phase`` counts steps since the last recorded row.
     """
     n = V.shape[0]
@@ -56,14 +57,17 @@ def _steps(
     n_ch = ch_ptr.shape[0] - 1
     n_nap = nap_idx.shape[0]
     n_rec = rec_idx.shape[0]
-    Vn = work[0]
-    I_in = work[1]
+    I_ch = work[1]
     gna = work[2]
     gnaE = work[3]
     act = work[4]
     rows = 0
     syn_g = syn_w[0]
     syn_gE = syn_w[1]
+    C = nrn[NRN_C]
+    G_m = nrn[NRN_GM]
+    GmEr = nrn[NRN_GMER]
+    I_bias = nrn[NRN_IBIAS]
     for k in range(n_steps):
         # activations of the synapse classes, from the previous state
         for c in prange(n_cls):
@@ -73,22 +77,27 @@ def _steps(
             elif x > 1.0:
                 x = 1.0
             act[c] = x
-        # injected current
-        for i in prange(n):
-            I_in[i] = I_ext[i] + nrn[NRN_IBIAS, i]
+        # input-channel currents (only their targets are touched; work[1] is zero elsewhere)
         if n_ch > 0:
+            for j in range(ch_ptr[n_ch]):
+                I_ch[ch_idx[j]] = 0.0
             for c in range(n_ch):
                 v = ch_vals[k, c]
                 for j in range(ch_ptr[c], ch_ptr[c + 1]):
-                    I_in[ch_idx[j]] += v
-        # persistent sodium conductance with m = m_inf(V)
+                    I_ch[ch_idx[j]] += v
+        # persistent sodium, all from the previous state: g_Na = G·m∞(V)·h, then h's update
         for q in prange(n_nap):
             i = nap_idx[q]
-            m = 1.0 / (1.0 + nap_par[NAP_KM, q] * np.exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - V[i])))
+            Vi = V[i]
+            m = 1.0 / (1.0 + nap_par[NAP_KM, q] * np.exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi)))
             g = nap_par[NAP_G, q] * m * h[q]
             gna[i] = g
             gnaE[i] = g * nap_par[NAP_E, q]
-        # membrane
+            z = nap_par[NAP_KH, q] * np.exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
+            hinf = 1.0 / (1.0 + z)
+            tau = nap_par[NAP_TAU, q] * hinf * np.sqrt(z)
+            h[q] = hinf + (h[q] - hinf) * np.exp(-dt / tau)
+        # membrane, in place: neuron i reads only its own V and the values computed above
         for i in prange(n):
             # four independent partial sums break the floating-point add dependency chain
             # (a fixed order: results are bit-identical from run to run)
@@ -117,19 +126,10 @@ def _steps(
                 s += 1
             gs = (g0 + g1) + (g2 + g3)
             Is = (e0 + e1) + (e2 + e3)
-            G = nrn[NRN_GM, i] + gs + gna[i]
-            Itot = nrn[NRN_GMER, i] + Is + gnaE[i] + I_in[i]
+            G = G_m[i] + gs + gna[i]
+            Itot = GmEr[i] + Is + gnaE[i] + ((I_ext[i] + I_bias[i]) + I_ch[i])
             Vinf = Itot / G
-            Vn[i] = Vinf + (V[i] - Vinf) * np.exp(-G * dt / nrn[NRN_C, i])
-        # sodium inactivation, from the previous V
-        for q in prange(n_nap):
-            i = nap_idx[q]
-            z = nap_par[NAP_KH, q] * np.exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - V[i]))
-            hinf = 1.0 / (1.0 + z)
-            tau = nap_par[NAP_TAU, q] * hinf * np.sqrt(z)
-            h[q] = hinf + (h[q] - hinf) * np.exp(-dt / tau)
-        for i in prange(n):
-            V[i] = Vn[i]
+            V[i] = Vinf + (V[i] - Vinf) * np.exp(-G * dt / C[i])
         rec_phase += 1
         if n_rec > 0 and rec_phase >= rec_every:
             rec_phase = 0

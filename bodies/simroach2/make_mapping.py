@@ -27,14 +27,23 @@ def main():
         "# come from the imported file; the paper's shared muscle constants are below.",
         "body: simroach2.urdf",
         "import: generated/params.yaml",
-        "timestep:",
-        '  physics: "0.1 ms"',
-        '  neural: "0.05 ms"',
+        "time:",
+        "  # 0.5 ms is stable once the front-leg ThC linking bodies carry an armature (README,",
+        "  # 'Time step'); tests/body/test_modes.py keeps 2/omega_max >= 2 dt.",
+        '  physics: "0.5 ms"',
+        "  # the PI neurons' fastest time constant is C/G_m = 2 ms: 0.1 ms is 1/20 of it",
+        "  # (docs/design.md, 'Neural step')",
+        '  neural: "0.1 ms"',
+        "  # 10 iterations give the same stand and test gait as 50 within the tolerances of",
+        "  # tests/body/test_fidelity.py, at 0.55x the engine's cost",
+        "  solver_iterations: 10",
         "world:",
         "  friction: 1.0",
-        "  solver_iterations: 50",
         '  foot_max_force: "0.02 N"',
         '  gravity: "9.81 m/s^2"',
+        "stop:                     # a closed-loop run stops as failed beyond these",
+        '  max_tilt: "60 deg"',
+        '  height: ["0.3 cm", "4 cm"]',
         'motor_rest: "-60 mV"',
         "muscle_defaults:          # SimRoach2 paper §2.5.3-2.5.4; S_m, x_off estimates",
         '  k_se: "45 N/m"',
@@ -54,8 +63,11 @@ def main():
     for leg in LEGS:
         for j in FRONT if leg.endswith("1") else REST:
             lim = LIMIT[j]
+            # I = A·θ with A = G_m·R/(θ_max − θ_min) (1 µS·20 mV over the joint's range): the
+            # PI controller's perceived-position neuron adds B = −A·θ_min as its own bias
+            gain = 20.0 / (2 * lim)
             out.append(f"  - {{neuron: leg_{leg}.{j.lower()}.pp, joint_angle: {leg}_{j}, "
-                       f'range: ["{-lim} rad", "{lim} rad"], current: "20 nA"}}')
+                       f'gain: "{gain:.10g} nA/rad"}}')
         out.append(f'  - {{neuron: leg_{leg}.load, load: {leg}, gain: "1 nA/mN"}}')
         out.append(f'  - {{neuron: leg_{leg}.contact, contact: {leg}, current: "10 nA"}}')
     out.append("feet:")

@@ -69,8 +69,17 @@ SEGMENT_RADIUS = {"coxa": 0.12, "trochanter": 0.06, "femur": 0.06, "tibia": 0.04
 # Joint limits relative to the rest posture (rad), estimates.
 LIMITS = {"ThC1": 1.0, "ThC2": 0.6, "ThC3": 0.8, "CTr": 0.8, "TrF": 0.5, "FTi": 1.0}
 EFFORT = 1.0e4  # dyn*cm; PyBullet's effort field, unused under torque control
-VELOCITY = 100.0  # rad/s
+# PyBullet caps every joint's speed at the URDF's velocity limit: 100 rad/s was reached by the
+# front FTi joints in a 10 Hz gait, so the cap is set well above any physiological speed.
+VELOCITY = 1000.0  # rad/s
 INERTIA_FLOOR = 2.0e-5  # g*cm^2, smallest principal inertia of any link
+# The massless-in-reality linking bodies between the ThC hinges (thc_a, and thc_b in front legs)
+# get an isotropic inertia of 1e-3 g*cm^2 (an armature: 3-10 % of a front leg's inertia about
+# ThC1). With the 2e-5 floor the front leg's fastest joint-space mode (ThC1 and ThC3 axes only
+# 20 deg apart) is ~3600 rad/s and the explicit muscle/spring coupling needs dt < 0.55 ms; with
+# the armature the fastest mode drops below 2000 rad/s, so dt = 0.5 ms keeps a factor-2 margin
+# (2/omega >= 2 dt, asserted by tests/body/test_modes.py). See README.md, "Time step".
+JOINT_LINK_ARMATURE = 1.0e-3  # g*cm^2
 
 
 def _unit(v):
@@ -214,7 +223,7 @@ def _leg(leg, s, pos, g):
     a_tib = math.degrees(math.asin(need / g["tibia"]))
     d_tib = _leg_dir(u, a_tib)
     jl = JOINT_LINK_MASS_MG * 1e-3
-    eye = INERTIA_FLOOR * np.eye(3)
+    eye = JOINT_LINK_ARMATURE * np.eye(3)
     mm = 1e-3
     text = []
     info = {"tibia_angle_deg": a_tib, "mass_g": 0.0}

@@ -44,14 +44,14 @@
     <child link="L1_thc_a"/>
     <origin xyz="0.55 0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="0.6427876096865394 -0.7660444431189781 0.0"/>
-    <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
+    <limit lower="-0.6" upper="0.6" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L1_thc_a">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.0005"/>
-      <inertia ixx="2e-05" ixy="0" ixz="0" iyy="2e-05" iyz="0" izz="2e-05"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
   </link>
   <joint name="L1_ThC1" type="revolute">
@@ -59,14 +59,14 @@
     <child link="L1_thc_b"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 -1.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L1_thc_b">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.0005"/>
-      <inertia ixx="2e-05" ixy="0" ixz="0" iyy="2e-05" iyz="0" izz="2e-05"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
   </link>
   <joint name="L1_ThC3" type="revolute">
@@ -74,7 +74,7 @@
     <child link="L1_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0.2620026302293851 0.21984631039295424 -0.9396926207859084"/>
-    <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
+    <limit lower="-0.8" upper="0.8" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L1_coxa">
@@ -94,7 +94,7 @@
     <child link="L1_femur"/>
     <origin xyz="0.1179011836 0.09893083968 -0.4228616794" rpy="0 0 0"/>
     <axis xyz="0.6427876096865394 -0.7660444431189781 0.0"/>
-    <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
+    <limit lower="-0.8" upper="0.8" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L1_femur">
@@ -114,7 +114,7 @@
     <child link="L1_tibia"/>
     <origin xyz="0.4149235787 0.3481622219 -0.09550649772" rpy="0 0 0"/>
     <axis xyz="0.6427876096865394 -0.7660444431189781 0.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L1_tibia">
@@ -155,14 +155,14 @@
     <child link="L2_thc_a"/>
     <origin xyz="-0.15 0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="0.9961946980917455 0.08715574274765824 -0.0"/>
-    <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
+    <limit lower="-0.6" upper="0.6" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L2_thc_a">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.0005"/>
-      <inertia ixx="2e-05" ixy="0" ixz="0" iyy="2e-05" iyz="0" izz="2e-05"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
   </link>
   <joint name="L2_ThC1" type="revolute">
@@ -170,7 +170,7 @@
     <child link="L2_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 -1.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L2_coxa">
@@ -190,7 +190,7 @@
     <child link="L2_trochanter"/>
     <origin xyz="-0.01341405883 0.153323394 -0.4228616794" rpy="0 0 0"/>
     <axis xyz="0.9961946980917455 0.08715574274765824 -0.0"/>
-    <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
+    <limit lower="-0.8" upper="0.8" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L2_trochanter">
@@ -210,7 +210,7 @@
     <child link="L2_femur"/>
     <origin xyz="-0.008715574275 0.09961946981 0" rpy="0 0 0"/>
     <axis xyz="-0.08715574274765824 0.9961946980917455 0.0"/>
-    <limit lower="-0.5" upper="0.5" effort="10000" velocity="100"/>
+    <limit lower="-0.5" upper="0.5" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L2_femur">
@@ -230,7 +230,7 @@
     <child link="L2_tibia"/>
     <origin xyz="-0.05229344565 0.5977168189 0" rpy="0 0 0"/>
     <axis xyz="0.9961946980917455 0.08715574274765824 -0.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L2_tibia">
@@ -271,14 +271,14 @@
     <child link="L3_thc_a"/>
     <origin xyz="-0.75 0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="0.6427876096865395 0.7660444431189779 -0.0"/>
-    <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
+    <limit lower="-0.6" upper="0.6" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L3_thc_a">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.0005"/>
-      <inertia ixx="2e-05" ixy="0" ixz="0" iyy="2e-05" iyz="0" izz="2e-05"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
   </link>
   <joint name="L3_ThC1" type="revolute">
@@ -286,7 +286,7 @@
     <child link="L3_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 -1.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L3_coxa">
@@ -306,7 +306,7 @@
     <child link="L3_trochanter"/>
     <origin xyz="-0.1310013151 0.1099231552 -0.4698463104" rpy="0 0 0"/>
     <axis xyz="0.6427876096865395 0.7660444431189779 -0.0"/>
-    <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
+    <limit lower="-0.8" upper="0.8" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L3_trochanter">
@@ -326,7 +326,7 @@
     <child link="L3_femur"/>
     <origin xyz="-0.07544065067 0.06330222216 0.01736481777" rpy="0 0 0"/>
     <axis xyz="-0.7544065067354889 0.6330222215594893 0.17364817766693036"/>
-    <limit lower="-0.5" upper="0.5" effort="10000" velocity="100"/>
+    <limit lower="-0.5" upper="0.5" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L3_femur">
@@ -346,7 +346,7 @@
     <child link="L3_tibia"/>
     <origin xyz="-0.7544065067 0.6330222216 0.1736481777" rpy="0 0 0"/>
     <axis xyz="0.6427876096865395 0.7660444431189779 -0.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="L3_tibia">
@@ -387,14 +387,14 @@
     <child link="R1_thc_a"/>
     <origin xyz="0.55 -0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="-0.6427876096865394 -0.7660444431189781 0.0"/>
-    <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
+    <limit lower="-0.6" upper="0.6" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R1_thc_a">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.0005"/>
-      <inertia ixx="2e-05" ixy="0" ixz="0" iyy="2e-05" iyz="0" izz="2e-05"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
   </link>
   <joint name="R1_ThC1" type="revolute">
@@ -402,14 +402,14 @@
     <child link="R1_thc_b"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 1.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R1_thc_b">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.0005"/>
-      <inertia ixx="2e-05" ixy="0" ixz="0" iyy="2e-05" iyz="0" izz="2e-05"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
   </link>
   <joint name="R1_ThC3" type="revolute">
@@ -417,7 +417,7 @@
     <child link="R1_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="-0.2620026302293851 0.21984631039295424 0.9396926207859084"/>
-    <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
+    <limit lower="-0.8" upper="0.8" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R1_coxa">
@@ -437,7 +437,7 @@
     <child link="R1_femur"/>
     <origin xyz="0.1179011836 -0.09893083968 -0.4228616794" rpy="0 0 0"/>
     <axis xyz="-0.6427876096865394 -0.7660444431189781 0.0"/>
-    <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
+    <limit lower="-0.8" upper="0.8" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R1_femur">
@@ -457,7 +457,7 @@
     <child link="R1_tibia"/>
     <origin xyz="0.4149235787 -0.3481622219 -0.09550649772" rpy="0 0 0"/>
     <axis xyz="-0.6427876096865394 -0.7660444431189781 0.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R1_tibia">
@@ -498,14 +498,14 @@
     <child link="R2_thc_a"/>
     <origin xyz="-0.15 -0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="-0.9961946980917455 0.08715574274765824 0.0"/>
-    <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
+    <limit lower="-0.6" upper="0.6" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R2_thc_a">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.0005"/>
-      <inertia ixx="2e-05" ixy="0" ixz="0" iyy="2e-05" iyz="0" izz="2e-05"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
   </link>
   <joint name="R2_ThC1" type="revolute">
@@ -513,7 +513,7 @@
     <child link="R2_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 1.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R2_coxa">
@@ -533,7 +533,7 @@
     <child link="R2_trochanter"/>
     <origin xyz="-0.01341405883 -0.153323394 -0.4228616794" rpy="0 0 0"/>
     <axis xyz="-0.9961946980917455 0.08715574274765824 0.0"/>
-    <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
+    <limit lower="-0.8" upper="0.8" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R2_trochanter">
@@ -553,7 +553,7 @@
     <child link="R2_femur"/>
     <origin xyz="-0.008715574275 -0.09961946981 0" rpy="0 0 0"/>
     <axis xyz="0.08715574274765824 0.9961946980917455 -0.0"/>
-    <limit lower="-0.5" upper="0.5" effort="10000" velocity="100"/>
+    <limit lower="-0.5" upper="0.5" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R2_femur">
@@ -573,7 +573,7 @@
     <child link="R2_tibia"/>
     <origin xyz="-0.05229344565 -0.5977168189 0" rpy="0 0 0"/>
     <axis xyz="-0.9961946980917455 0.08715574274765824 0.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R2_tibia">
@@ -614,14 +614,14 @@
     <child link="R3_thc_a"/>
     <origin xyz="-0.75 -0.35 -0.05" rpy="0 0 0"/>
     <axis xyz="-0.6427876096865395 0.7660444431189779 0.0"/>
-    <limit lower="-0.6" upper="0.6" effort="10000" velocity="100"/>
+    <limit lower="-0.6" upper="0.6" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R3_thc_a">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.0005"/>
-      <inertia ixx="2e-05" ixy="0" ixz="0" iyy="2e-05" iyz="0" izz="2e-05"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
     </inertial>
   </link>
   <joint name="R3_ThC1" type="revolute">
@@ -629,7 +629,7 @@
     <child link="R3_coxa"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0.0 0.0 1.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R3_coxa">
@@ -649,7 +649,7 @@
     <child link="R3_trochanter"/>
     <origin xyz="-0.1310013151 -0.1099231552 -0.4698463104" rpy="0 0 0"/>
     <axis xyz="-0.6427876096865395 0.7660444431189779 0.0"/>
-    <limit lower="-0.8" upper="0.8" effort="10000" velocity="100"/>
+    <limit lower="-0.8" upper="0.8" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R3_trochanter">
@@ -669,7 +669,7 @@
     <child link="R3_femur"/>
     <origin xyz="-0.07544065067 -0.06330222216 0.01736481777" rpy="0 0 0"/>
     <axis xyz="0.7544065067354889 0.6330222215594893 -0.17364817766693036"/>
-    <limit lower="-0.5" upper="0.5" effort="10000" velocity="100"/>
+    <limit lower="-0.5" upper="0.5" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R3_femur">
@@ -689,7 +689,7 @@
     <child link="R3_tibia"/>
     <origin xyz="-0.7544065067 -0.6330222216 0.1736481777" rpy="0 0 0"/>
     <axis xyz="-0.6427876096865395 0.7660444431189779 0.0"/>
-    <limit lower="-1" upper="1" effort="10000" velocity="100"/>
+    <limit lower="-1" upper="1" effort="10000" velocity="1000"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="R3_tibia">

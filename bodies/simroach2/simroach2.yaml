@@ -4,14 +4,23 @@
 # come from the imported file; the paper's shared muscle constants are below.
 body: simroach2.urdf
 import: generated/params.yaml
-timestep:
-  physics: "0.1 ms"
-  neural: "0.05 ms"
+time:
+  # 0.5 ms is stable once the front-leg ThC linking bodies carry an armature (README,
+  # 'Time step'); tests/body/test_modes.py keeps 2/omega_max >= 2 dt.
+  physics: "0.5 ms"
+  # the PI neurons' fastest time constant is C/G_m = 2 ms: 0.1 ms is 1/20 of it
+  # (docs/design.md, 'Neural step')
+  neural: "0.1 ms"
+  # 10 iterations give the same stand and test gait as 50 within the tolerances of
+  # tests/body/test_fidelity.py, at 0.55x the engine's cost
+  solver_iterations: 10
 world:
   friction: 1.0
-  solver_iterations: 50
   foot_max_force: "0.02 N"
   gravity: "9.81 m/s^2"
+stop:                     # a closed-loop run stops as failed beyond these
+  max_tilt: "60 deg"
+  height: ["0.3 cm", "4 cm"]
 motor_rest: "-60 mV"
 muscle_defaults:          # SimRoach2 paper §2.5.3-2.5.4; S_m, x_off estimates
   k_se: "45 N/m"
@@ -111,46 +120,46 @@ joints:
     flexor: {motor_neuron: leg_R3.fti.mn_flx}
     extensor: {motor_neuron: leg_R3.fti.mn_ext}
 sensors:
-  - {neuron: leg_L1.thc2.pp, joint_angle: L1_ThC2, range: ["-0.6 rad", "0.6 rad"], current: "20 nA"}
-  - {neuron: leg_L1.thc1.pp, joint_angle: L1_ThC1, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
-  - {neuron: leg_L1.thc3.pp, joint_angle: L1_ThC3, range: ["-0.8 rad", "0.8 rad"], current: "20 nA"}
-  - {neuron: leg_L1.ctr.pp, joint_angle: L1_CTr, range: ["-0.8 rad", "0.8 rad"], current: "20 nA"}
-  - {neuron: leg_L1.fti.pp, joint_angle: L1_FTi, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
+  - {neuron: leg_L1.thc2.pp, joint_angle: L1_ThC2, gain: "16.66666667 nA/rad"}
+  - {neuron: leg_L1.thc1.pp, joint_angle: L1_ThC1, gain: "10 nA/rad"}
+  - {neuron: leg_L1.thc3.pp, joint_angle: L1_ThC3, gain: "12.5 nA/rad"}
+  - {neuron: leg_L1.ctr.pp, joint_angle: L1_CTr, gain: "12.5 nA/rad"}
+  - {neuron: leg_L1.fti.pp, joint_angle: L1_FTi, gain: "10 nA/rad"}
   - {neuron: leg_L1.load, load: L1, gain: "1 nA/mN"}
   - {neuron: leg_L1.contact, contact: L1, current: "10 nA"}
-  - {neuron: leg_L2.thc2.pp, joint_angle: L2_ThC2, range: ["-0.6 rad", "0.6 rad"], current: "20 nA"}
-  - {neuron: leg_L2.thc1.pp, joint_angle: L2_ThC1, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
-  - {neuron: leg_L2.ctr.pp, joint_angle: L2_CTr, range: ["-0.8 rad", "0.8 rad"], current: "20 nA"}
-  - {neuron: leg_L2.trf.pp, joint_angle: L2_TrF, range: ["-0.5 rad", "0.5 rad"], current: "20 nA"}
-  - {neuron: leg_L2.fti.pp, joint_angle: L2_FTi, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
+  - {neuron: leg_L2.thc2.pp, joint_angle: L2_ThC2, gain: "16.66666667 nA/rad"}
+  - {neuron: leg_L2.thc1.pp, joint_angle: L2_ThC1, gain: "10 nA/rad"}
+  - {neuron: leg_L2.ctr.pp, joint_angle: L2_CTr, gain: "12.5 nA/rad"}
+  - {neuron: leg_L2.trf.pp, joint_angle: L2_TrF, gain: "20 nA/rad"}
+  - {neuron: leg_L2.fti.pp, joint_angle: L2_FTi, gain: "10 nA/rad"}
   - {neuron: leg_L2.load, load: L2, gain: "1 nA/mN"}
   - {neuron: leg_L2.contact, contact: L2, current: "10 nA"}
-  - {neuron: leg_L3.thc2.pp, joint_angle: L3_ThC2, range: ["-0.6 rad", "0.6 rad"], current: "20 nA"}
-  - {neuron: leg_L3.thc1.pp, joint_angle: L3_ThC1, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
-  - {neuron: leg_L3.ctr.pp, joint_angle: L3_CTr, range: ["-0.8 rad", "0.8 rad"], current: "20 nA"}
-  - {neuron: leg_L3.trf.pp, joint_angle: L3_TrF, range: ["-0.5 rad", "0.5 rad"], current: "20 nA"}
-  - {neuron: leg_L3.fti.pp, joint_angle: L3_FTi, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
+  - {neuron: leg_L3.thc2.pp, joint_angle: L3_ThC2, gain: "16.66666667 nA/rad"}
+  - {neuron: leg_L3.thc1.pp, joint_angle: L3_ThC1, gain: "10 nA/rad"}
+  - {neuron: leg_L3.ctr.pp, joint_angle: L3_CTr, gain: "12.5 nA/rad"}
+  - {neuron: leg_L3.trf.pp, joint_angle: L3_TrF, gain: "20 nA/rad"}
+  - {neuron: leg_L3.fti.pp, joint_angle: L3_FTi, gain: "10 nA/rad"}
   - {neuron: leg_L3.load, load: L3, gain: "1 nA/mN"}
   - {neuron: leg_L3.contact, contact: L3, current: "10 nA"}
-  - {neuron: leg_R1.thc2.pp, joint_angle: R1_ThC2, range: ["-0.6 rad", "0.6 rad"], current: "20 nA"}
-  - {neuron: leg_R1.thc1.pp, joint_angle: R1_ThC1, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
-  - {neuron: leg_R1.thc3.pp, joint_angle: R1_ThC3, range: ["-0.8 rad", "0.8 rad"], current: "20 nA"}
-  - {neuron: leg_R1.ctr.pp, joint_angle: R1_CTr, range: ["-0.8 rad", "0.8 rad"], current: "20 nA"}
-  - {neuron: leg_R1.fti.pp, joint_angle: R1_FTi, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
+  - {neuron: leg_R1.thc2.pp, joint_angle: R1_ThC2, gain: "16.66666667 nA/rad"}
+  - {neuron: leg_R1.thc1.pp, joint_angle: R1_ThC1, gain: "10 nA/rad"}
+  - {neuron: leg_R1.thc3.pp, joint_angle: R1_ThC3, gain: "12.5 nA/rad"}
+  - {neuron: leg_R1.ctr.pp, joint_angle: R1_CTr, gain: "12.5 nA/rad"}
+  - {neuron: leg_R1.fti.pp, joint_angle: R1_FTi, gain: "10 nA/rad"}
   - {neuron: leg_R1.load, load: R1, gain: "1 nA/mN"}
   - {neuron: leg_R1.contact, contact: R1, current: "10 nA"}
-  - {neuron: leg_R2.thc2.pp, joint_angle: R2_ThC2, range: ["-0.6 rad", "0.6 rad"], current: "20 nA"}
-  - {neuron: leg_R2.thc1.pp, joint_angle: R2_ThC1, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
-  - {neuron: leg_R2.ctr.pp, joint_angle: R2_CTr, range: ["-0.8 rad", "0.8 rad"], current: "20 nA"}
-  - {neuron: leg_R2.trf.pp, joint_angle: R2_TrF, range: ["-0.5 rad", "0.5 rad"], current: "20 nA"}
-  - {neuron: leg_R2.fti.pp, joint_angle: R2_FTi, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
+  - {neuron: leg_R2.thc2.pp, joint_angle: R2_ThC2, gain: "16.66666667 nA/rad"}
+  - {neuron: leg_R2.thc1.pp, joint_angle: R2_ThC1, gain: "10 nA/rad"}
+  - {neuron: leg_R2.ctr.pp, joint_angle: R2_CTr, gain: "12.5 nA/rad"}
+  - {neuron: leg_R2.trf.pp, joint_angle: R2_TrF, gain: "20 nA/rad"}
+  - {neuron: leg_R2.fti.pp, joint_angle: R2_FTi, gain: "10 nA/rad"}
   - {neuron: leg_R2.load, load: R2, gain: "1 nA/mN"}
   - {neuron: leg_R2.contact, contact: R2, current: "10 nA"}
-  - {neuron: leg_R3.thc2.pp, joint_angle: R3_ThC2, range: ["-0.6 rad", "0.6 rad"], current: "20 nA"}
-  - {neuron: leg_R3.thc1.pp, joint_angle: R3_ThC1, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
-  - {neuron: leg_R3.ctr.pp, joint_angle: R3_CTr, range: ["-0.8 rad", "0.8 rad"], current: "20 nA"}
-  - {neuron: leg_R3.trf.pp, joint_angle: R3_TrF, range: ["-0.5 rad", "0.5 rad"], current: "20 nA"}
-  - {neuron: leg_R3.fti.pp, joint_angle: R3_FTi, range: ["-1.0 rad", "1.0 rad"], current: "20 nA"}
+  - {neuron: leg_R3.thc2.pp, joint_angle: R3_ThC2, gain: "16.66666667 nA/rad"}
+  - {neuron: leg_R3.thc1.pp, joint_angle: R3_ThC1, gain: "10 nA/rad"}
+  - {neuron: leg_R3.ctr.pp, joint_angle: R3_CTr, gain: "12.5 nA/rad"}
+  - {neuron: leg_R3.trf.pp, joint_angle: R3_TrF, gain: "20 nA/rad"}
+  - {neuron: leg_R3.fti.pp, joint_angle: R3_FTi, gain: "10 nA/rad"}
   - {neuron: leg_R3.load, load: R3, gain: "1 nA/mN"}
   - {neuron: leg_R3.contact, contact: R3, current: "10 nA"}
 feet:

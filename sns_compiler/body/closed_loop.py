@@ -17,11 +17,9 @@ KeyboardInterrupt the run stops and what was recorded is saved (``interrupted = 
 from __future__ import annotations
 
 import math
-import os
 import shutil
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +28,7 @@ from typing import Any, TextIO
 import numpy as np
 from numba import njit
 
+from .. import fileio
 from ..errors import Loc, SNSError
 from .mapping import Mapping, load_mapping
 
@@ -62,6 +61,12 @@ def sensor_currents(code, target, neuron, A, B, lo, hi, cur, q, loads, touching,
             I[neuron[k]] += cur[k]
 
 
+#: how often (simulated seconds) a closed-loop run checks for a flip or a non-finite state
+CHECK_EVERY_S = 1e-3
+#: exit code of a closed-loop run stopped as failed (flip, height band, non-finite state)
+EXIT_FAILED = 3
+
+
 @dataclass
 class RunResult:
     data: dict[str, np.ndarray]
@@ -72,10 +77,19 @@ class RunResult:
     out: Path | None = None
     video: Path | None = None
     info: dict[str, Any] = field(default_factory=dict)
+    failure: str | None = None  # why the run was stopped as failed, or None
+    cpu_time: float = math.nan  # s, thread CPU time of the loop
+    saturations: int = 0  # foot-steps with a stick constraint at its force cap
 
     @property
     def real_time_factor(self) -> float:
+        """Simulated over wall-clock time."""
         return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    @property
+    def cpu_real_time_factor(self) -> float:
+        """Simulated over thread CPU time (independent of other load on the machine)."""
+        return self.sim_time / self.cpu_time if self.cpu_time > 0 else math.inf
 
 
 class Binding:
@@ -121,6 +135,15 @@ class ClosedLoop:
         self.V_m = np.full(n_m, mapping.motor_rest)
         self._has_mn = self.bind.mn >= 0
         self._mn = self.bind.mn[self._has_mn]
+        self._all_mn = bool(self._has_mn.all())
+        rules = [(k, f) for k, f in enumerate(mapping.feet) if self.bind.foot[k] >= 0]
+        self._n_rule = len(rules)
+        self._rule_nrn = np.array([self.bind.foot[k] for k, _ in rules], dtype=np.int64)
+        self._rule_foot = np.array([w.foot_names.index(f.name) for _, f in rules], dtype=np.int64)
+        self._rule_name = [f.name for _, f in rules]
+        self._rule_above = np.array([f.stick_above for _, f in rules], dtype=float)
+        self._rule_below = np.array([f.release_below for _, f in rules], dtype=float)
+        self._rule_any = np.array([f.contact == "any" for _, f in rules], dtype=bool)
         s = mapping.sensors
         self._s_kind = [x.kind for x in s]
         self._s_target = [
@@ -137,43 +160,90 @@ class ClosedLoop:
         self.loads = np.zeros(len(w.foot_names))
         self.contact = np.zeros(len(w.foot_names))
         self.touching = np.zeros(len(w.foot_names), dtype=bool)
+        self._stuck_now = np.zeros(len(w.foot_names), dtype=bool)
+        self._cforce = np.zeros((len(w.foot_names), 3))
+        # a stick constraint at its force cap (per axis) is saturated: the foot slips
+        self._cap_sat = w.settings.foot_max_force * (1.0 - 1e-6)
+        self.saturations = 0  # foot-steps with a stick constraint at its cap
 
     def sense(self) -> None:
+        """Joint angles, and where the mapping needs them, foot loads and touching.
+
+        A stuck foot touches, and its load is the vertical force of its stick constraint (its
+        ground contact is off); a free foot's load is the ground's normal force, and it touches
+        when that is positive or its centre is within CONTACT_TOL of resting on the ground.
+        PyBullet is asked for contact points and foot heights only while some foot is free."""
         w = self.world
         q, _ = w.read_joints()
         if self._need_feet:
-            self.contact[:] = w.contact_forces()
-            self.loads[:] = self.contact + np.abs(w.constraint_forces()[:, 2])
+            w.contact_forces(self.contact)
+            w.constraint_forces(self._cforce)
+            np.abs(self._cforce[:, 2], out=self.loads)
+            self.loads += self.contact
+            self._stuck_now[:] = w.stuck_mask
             np.greater(self.contact, 0.0, out=self.touching)
+            self.touching |= self._stuck_now
             if not self.touching.all():
                 z = w.foot_positions()[:, 2]
                 self.touching |= z <= w.foot_radius + CONTACT_TOL
+            if self._stuck_now.any():
+                sat = np.abs(self._cforce) >= self._cap_sat
+                self.saturations += int(np.count_nonzero(sat.any(axis=1)))
         sensor_currents(self._s_code, self._s_tgt, self.bind.sensor, self._s_A, self._s_B,
                         self._s_lo, self._s_hi, self._s_cur, q, self.loads, self.touching,
                         self.sim.I_ext)
 
     def feet_rule(self) -> None:
-        V = self.sim.V
+        """Stick a free foot whose stance neuron is above ``stick_above`` (and that touches the
+        ground, with ``contact: touching``); release a stuck one below ``release_below``."""
+        if self._n_rule == 0:
+            return
         w = self.world
-        for k, f in enumerate(self.mapping.feet):
-            ni = self.bind.foot[k]
-            if ni < 0:
-                continue
-            v = V[ni]
-            i = self.foot_order[k]
-            stuck = w.is_stuck(f.name)
-            if not stuck and v > f.stick_above and (f.contact == "any" or self.touching[i]):
-                w.stick(f.name)
-            elif stuck and v < f.release_below:
-                w.release(f.name)
+        v = self.sim.V[self._rule_nrn]
+        stuck = w.stuck_mask[self._rule_foot]
+        stick = ~stuck & (v > self._rule_above) & (self._rule_any | self.touching[self._rule_foot])
+        release = stuck & (v < self._rule_below)
+        if stick.any() or release.any():
+            for r in np.flatnonzero(stick):
+                w.stick(self._rule_name[r])
+            for r in np.flatnonzero(release):
+                w.release(self._rule_name[r])
 
     def step(self) -> None:
+        """One physics step: sense, k neural steps, motor-neuron voltages to muscles, foot
+        rule, torques (one fused compiled call), stepSimulation."""
         self.sense()
         self.sim.advance(self.mapping.substeps)
         V = self.sim.V
-        self.V_m[self._has_mn] = V[self._mn]
+        if self._all_mn:
+            np.take(V, self._mn, out=self.V_m)
+        else:
+            self.V_m[self._has_mn] = V[self._mn]
         self.feet_rule()
         self.body.step(self.V_m)
+
+    def check(self) -> str | None:
+        """Why the run must stop (body flipped, thorax out of its height band, a non-finite
+        state), or None."""
+        w = self.world
+        mp = self.mapping
+        roll, pitch, z = w.tilt()
+        if not (math.isfinite(roll) and math.isfinite(pitch) and math.isfinite(z)):
+            return "the body's state is not finite"
+        if abs(roll) > mp.max_tilt or abs(pitch) > mp.max_tilt:
+            return (f"the body flipped: roll {math.degrees(roll):.1f} deg, pitch "
+                    f"{math.degrees(pitch):.1f} deg (limit {math.degrees(mp.max_tilt):.0f} deg)")
+        lo, hi = mp.height_band
+        if not lo <= z <= hi:
+            return f"the thorax left its height band: {z:.3f} cm (band {lo:g} to {hi:g} cm)"
+        if not (np.isfinite(w.q).all() and np.isfinite(w.qd).all()):
+            return f"joint '{w.joints[int(np.flatnonzero(~np.isfinite(w.q + w.qd))[0])]}' is not finite"
+        V = self.sim.V
+        if not np.isfinite(V).all():
+            i = int(np.flatnonzero(~np.isfinite(V))[0])
+            names = getattr(self.sim.net, "names", None)
+            return f"neuron '{names[i] if names is not None else i}' is not finite"
+        return None
 
 
 def run_closed_loop(
@@ -273,8 +343,12 @@ def run_closed_loop(
         rec += 1
 
     interrupted = False
+    failure: str | None = None
+    failed_at = math.nan
     frame_every = max(1, int(round(playback_speed / (video_fps * dt)))) if writer else 0
+    check_every = max(1, min(every, int(round(CHECK_EVERY_S / dt))))
     t0 = time.perf_counter()
+    c0 = time.thread_time()
     last = t0
     steps = 0
     loop.sense()
@@ -283,46 +357,69 @@ def run_closed_loop(
         for k in range(1, n_steps + 1):
             loop.step()
             steps = k
+            if k % check_every == 0:
+                failure = loop.check()
+                if failure is not None:
+                    failed_at = w.t
+                    record()
+                    break
             if k % every == 0:
                 record()
             if writer is not None and k % frame_every == 0:
                 writer.frame(w)
-            if progress and k % 500 == 0:
+            if progress and k % 100 == 0:
                 now = time.perf_counter()
                 if now - last >= 2.0:
                     last = now
                     rtf = w.t / (now - t0)
+                    eta = (n_steps - k) * dt / rtf if rtf > 0 else math.inf
                     print(
-                        f"  t = {w.t:.3f} / {n_steps * dt:.3f} s simulated, real-time factor {rtf:.3f}",
+                        f"  t = {w.t:.3f} / {n_steps * dt:.3f} s simulated, real-time factor {rtf:.2f}, "
+                        f"ETA {eta:.0f} s",
                         file=stream,
                         flush=True,
                     )
     except KeyboardInterrupt:
         interrupted = True
     wall = time.perf_counter() - t0
+    cpu = time.thread_time() - c0
     for key in data:
         data[key] = data[key][:rec]
     result = RunResult(data, steps, steps * dt, wall, interrupted)
+    result.failure = failure
+    result.cpu_time = cpu
+    result.saturations = loop.saturations
     result.info = {"n_neurons": int(len(simulator.V)), "substeps": mp.substeps}
     if out is not None:
-        save_npz(
+        fileio.atomic_savez(
             out,
             {
                 **data,
                 **meta,
                 "interrupted": np.array(interrupted),
+                "failure": np.array(failure or ""),
+                "failed_at_s": np.array(failed_at),
+                "foot_cap_saturations": np.array(loop.saturations),
                 "real_time_factor": np.array(result.real_time_factor),
+                "cpu_real_time_factor": np.array(result.cpu_real_time_factor),
             },
+            flag="--out",
         )
         result.out = Path(out)
     if writer is not None:
         writer.close()
         result.video = Path(video)
     if progress:
-        state = "interrupted after" if interrupted else "done:"
+        if failure is not None:
+            state = f"FAILED at t = {failed_at:.4f} s ({failure}) after"
+        elif interrupted:
+            state = "interrupted after"
+        else:
+            state = "done:"
         print(
             f"{state} {steps} physics steps, {result.sim_time:.3f} s simulated in "
-            f"{wall:.2f} s wall; real-time factor {result.real_time_factor:.3f}",
+            f"{wall:.2f} s wall ({cpu:.2f} s CPU); real-time factor {result.real_time_factor:.2f} wall, "
+            f"{result.cpu_real_time_factor:.2f} CPU; foot-force-cap saturations: {loop.saturations}",
             file=stream,
             flush=True,
         )
@@ -333,8 +430,10 @@ def run_closed_loop(
 def run_closed_loop_cli(args: Any, duration_ms: float, dt_ms: float | None) -> int:
     """``sns run NETWORK --body MAPPING --duration 5s --out run.npz [--video run.mp4]``.
 
-    ``args`` is the CLI namespace (network, body, out, video, param, stim); returns the exit code
-    (0, or 130 when interrupted; the partial recording is saved either way).
+    ``args`` is the CLI namespace (network, body, out, video, param, stim); returns the exit code:
+    0, 130 when interrupted, :data:`EXIT_FAILED` (3) when the run was stopped as failed (the body
+    flipped, the thorax left the mapping's ``stop.height`` band, or a state became non-finite);
+    the recording up to the stop is saved in every case.
     """
     import sns_compiler as sns
 
@@ -356,30 +455,20 @@ def run_closed_loop_cli(args: Any, duration_ms: float, dt_ms: float | None) -> i
     res = run_closed_loop(net, mp, duration_ms, out=args.out, video=getattr(args, "video", None),
                           progress=True, stimuli=stimuli)
     state = " (interrupted: partial recording saved)" if res.interrupted else ""
+    if res.failure is not None:
+        state = f" (FAILED: {res.failure}; recording up to there saved)"
     print(f"wrote {args.out}: {len(res.data['t'])} samples of body state, "
           f"{res.sim_time:.3f} s simulated in {res.wall_time:.3f} s "
           f"(real-time factor {res.real_time_factor:.3f}){state}"
           + (f"; video {res.video}" if res.video else ""))
+    if res.failure is not None:
+        return EXIT_FAILED
     return 130 if res.interrupted else 0
 
 
 def save_npz(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
-    """Write an .npz atomically (temporary file in the same folder, then os.replace)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp.npz", dir=path.parent)
-    os.close(fd)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the usual permissions
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write an .npz atomically (through :mod:`sns_compiler.fileio`)."""
+    fileio.atomic_savez(path, arrays)
 
 
 def find_ffmpeg() -> str | None:

@@ -3,10 +3,13 @@
 A mapping (YAML, e.g. ``bodies/simroach2/simroach2.yaml``) names the URDF, imports the file of
 computed parameters (``import: generated/params.yaml``, written by the design tools) and adds:
 
-* ``timestep``: ``physics`` and ``neural`` steps; the neural step must divide the physics step
-  (``physics = k·neural``, k an integer): k neural steps run per physics step, with sensor
-  currents and motor-neuron voltages held over the physics step (as AnimatLab does);
-* ``world``: friction, solver iterations, the sticky-foot force cap;
+* ``time``: ``physics`` and ``neural`` steps and the solver's ``solver_iterations``; the neural
+  step must divide the physics step (``physics = k·neural``, k an integer): k neural steps run
+  per physics step, with sensor currents and motor-neuron voltages held over the physics step
+  (as AnimatLab does);
+* ``world``: friction, the sticky-foot force cap, gravity;
+* ``stop``: when a closed-loop run is stopped as failed: ``max_tilt`` (roll or pitch) and the
+  thorax ``height`` band;
 * ``motor_rest``: the motor-neuron voltage used for muscles bound to no neuron;
 * ``muscle_defaults``: Hill parameters shared by all muscles (k_se, k_pe, b, S_m, x_off, ...);
 * ``joints``: per actuated joint, ``flexor`` and ``extensor`` with their ``motor_neuron`` (and
@@ -62,6 +65,10 @@ HILL_DIM = {
     "rest_length": "length",
 }
 NEURAL = {"voltage", "per_voltage"}
+#: bounds on the time section: a larger physics step is not stable for any insect-scale body,
+#: and more neural steps per physics step than this is a typing error, not a model
+MAX_PHYSICS_STEP_MS = 10.0
+MAX_SUBSTEPS = 10_000
 
 
 class _Model(BaseModel):
@@ -111,16 +118,23 @@ class MapJoint(_Model):
     extensor: MapMuscle = Field(default_factory=MapMuscle)
 
 
-class TimeStep(_Model):
+class TimeCfg(_Model):
     physics: Q
     neural: Q
+    solver_iterations: int = Field(default=10, ge=1, le=1000)
 
 
 class WorldCfg(_Model):
     friction: float = Field(default=1.0, ge=0.0)
-    solver_iterations: int = Field(default=50, ge=1)
     foot_max_force: Q = "0.02 N"
     gravity: Q = "9.81 m/s^2"
+
+
+class StopCfg(_Model):
+    """When a closed-loop run is stopped as failed (the body flipped or fell through)."""
+
+    max_tilt: Q = "60 deg"
+    height: list[Q] = Field(default=["0.3 cm", "4 cm"], min_length=2, max_length=2)
 
 
 class Sensor(_Model):
@@ -169,8 +183,9 @@ class FootRule(_Model):
 class MappingFile(_Model):
     body: str
     import_: str | None = Field(default=None, alias="import")
-    timestep: TimeStep
+    time: TimeCfg
     world: WorldCfg = Field(default_factory=WorldCfg)
+    stop: StopCfg = Field(default_factory=StopCfg)
     motor_rest: Q = "-60 mV"
     muscle_defaults: HillParams = Field(default_factory=HillParams)
     joints: dict[str, MapJoint] = Field(default_factory=dict)
@@ -225,6 +240,8 @@ class Mapping:
     substeps: int  # neural steps per physics step
     friction: float
     solver_iterations: int
+    max_tilt: float  # rad: |roll| or |pitch| beyond it stops a run as failed
+    height_band: tuple[float, float]  # cm: thorax COM height outside it stops a run as failed
     foot_max_force: float  # dyn
     gravity: float  # cm/s²
     motor_rest: float  # mV
@@ -322,7 +339,7 @@ def load_mapping(path: str | Path) -> Mapping:
         raise SNSError.at(
             marks.loc(()),
             "a mapping file must be a YAML mapping",
-            "keys body, import, timestep, joints, sensors, feet",
+            "keys body, import, time, joints, sensors, feet",
         )
     mf = validate(MappingFile, data, marks)
     file = str(path)
@@ -353,19 +370,43 @@ def load_mapping(path: str | Path) -> Mapping:
         gen = validate(GeneratedParams, gdata, gmarks)
 
     # time steps
-    dtp = _quantity(mf.timestep.physics, "time", marks.loc(("timestep", "physics")), "timestep.physics")
-    dtn = _quantity(mf.timestep.neural, "time", marks.loc(("timestep", "neural")), "timestep.neural")
-    if dtp <= 0 or dtn <= 0:
-        raise SNSError.at(marks.loc(("timestep",)), "time steps must be positive", "physics and neural > 0")
+    tm = mf.time
+    dtp = _quantity(tm.physics, "time", marks.loc(("time", "physics")), "time.physics")
+    dtn = _quantity(tm.neural, "time", marks.loc(("time", "neural")), "time.neural")
+    if not (0 < dtp <= MAX_PHYSICS_STEP_MS):
+        raise SNSError.at(marks.loc(("time", "physics")), f"physics step {tm.physics} is out of range",
+                          f"0 < physics <= {MAX_PHYSICS_STEP_MS:g} ms")
+    if not dtn > 0:
+        raise SNSError.at(marks.loc(("time", "neural")), f"neural step {tm.neural} is not positive",
+                          "neural > 0")
     ratio = dtp / dtn
-    k = int(round(ratio))
+    k = int(round(ratio)) if ratio < 1e12 else 0
     if k < 1 or abs(ratio - k) > 1e-9 * max(1.0, ratio):
         raise SNSError.at(
-            marks.loc(("timestep", "neural")),
-            f"neural step {mf.timestep.neural} does not divide the physics step "
-            f"{mf.timestep.physics} (ratio {ratio:g})",
+            marks.loc(("time", "neural")),
+            f"neural step {tm.neural} does not divide the physics step "
+            f"{tm.physics} (ratio {ratio:g})",
             "physics = k·neural with k an integer >= 1",
         )
+    if k > MAX_SUBSTEPS:
+        raise SNSError.at(
+            marks.loc(("time", "neural")),
+            f"neural step {tm.neural} gives {k} neural steps per physics step",
+            f"at most {MAX_SUBSTEPS}",
+        )
+
+    stop = mf.stop
+    max_tilt = _quantity(stop.max_tilt, "angle", marks.loc(("stop", "max_tilt")), "stop.max_tilt")
+    h_lo, h_hi = (
+        _quantity(v, "length", marks.loc(("stop", "height", i)), "stop.height")
+        for i, v in enumerate(stop.height)
+    )
+    if not (0 < max_tilt <= math.pi):
+        err.add(marks.loc(("stop", "max_tilt")), f"max_tilt {stop.max_tilt} is out of range",
+                "0 < max_tilt <= 180 deg")
+    if not (h_lo < h_hi):
+        err.add(marks.loc(("stop", "height")), f"height band {stop.height} is empty",
+                "[lower, upper] with lower < upper")
 
     w = mf.world
     foot_cap = _to_body(
@@ -623,7 +664,9 @@ def load_mapping(path: str | Path) -> Mapping:
         dt_neural=dtn,
         substeps=k,
         friction=w.friction,
-        solver_iterations=w.solver_iterations,
+        solver_iterations=tm.solver_iterations,
+        max_tilt=max_tilt,
+        height_band=(_to_body(h_lo, "length"), _to_body(h_hi, "length")),
         foot_max_force=foot_cap,
         gravity=gravity,
         motor_rest=motor_rest,

@@ -176,6 +176,42 @@ def passive_step(q, qd, joint, pr, cr0, axis, k_pass, c_pass, x_rest, tau, c_joi
 
 
 @njit(cache=True)
+def body_torques(
+    q, qd, V, dt,
+    m_joint, m_pr, m_cr0, m_axis, m_par, m_state,
+    p_joint, p_pr, p_cr0, p_axis, p_par, p_tension,
+    D, c_joint, tau_muscle, tau_passive, tau_damp, tau,
+):  # fmt: skip
+    """One physics step of every muscle, passive element and the implicit damper, fused.
+
+    ``m_par`` rows are :attr:`MuscleSet.FIELDS`; ``m_state`` rows are T, tension, length,
+    speed, dL/dq, activation (:attr:`MuscleSet.STATE`); ``p_par`` rows are k_pass, c_pass,
+    x_rest. Same arithmetic as :func:`muscle_step`, :func:`passive_step` and
+    :func:`apply_damper` called in that order: ``tau`` = muscle + spring + damper torques.
+    Returns the energy the damper removes over the step (erg).
+    """
+    n = q.shape[0]
+    for j in range(n):
+        tau_muscle[j] = 0.0
+        tau_passive[j] = 0.0
+        tau_damp[j] = 0.0
+    muscle_step(
+        q, qd, V, dt, m_joint, m_pr, m_cr0, m_axis,
+        m_par[0], m_par[1], m_par[2], m_par[3], m_par[4], m_par[5], m_par[6], m_par[7], m_par[8],
+        m_state[0], m_state[1], m_state[2], m_state[3], m_state[4], m_state[5], tau_muscle,
+    )  # fmt: skip
+    passive_step(q, qd, p_joint, p_pr, p_cr0, p_axis, p_par[0], p_par[1], p_par[2], tau_passive,
+                 c_joint, p_tension)
+    apply_damper(D, qd, tau_damp)
+    power = 0.0
+    for j in range(n):
+        power += tau_damp[j] * qd[j]
+        tau_passive[j] += tau_damp[j]
+        tau[j] = tau_muscle[j] + tau_passive[j]
+    return -power * dt
+
+
+@njit(cache=True)
 def apply_damper(D, qd, tau):
     """tau -= D @ qd (D dense n x n)."""
     n = qd.shape[0]
@@ -216,6 +252,7 @@ class MuscleSet:
     """
 
     FIELDS = ("k_se", "k_pe", "b", "l_width", "T_max", "S_m", "x_off", "y_off", "L_rest")
+    STATE = ("T", "tension", "length", "speed", "dldq", "activation")
 
     def __init__(self, names, joint, pr, cr0, axis, **params):
         self.names = list(names)
@@ -224,14 +261,17 @@ class MuscleSet:
         self.pr = np.ascontiguousarray(pr, dtype=np.float64).reshape(n, 3)
         self.cr0 = np.ascontiguousarray(cr0, dtype=np.float64).reshape(n, 3)
         self.axis = np.ascontiguousarray(axis, dtype=np.float64).reshape(n, 3)
-        for f in self.FIELDS:
-            setattr(self, f, np.ascontiguousarray(params[f], dtype=np.float64).reshape(n))
-        self.T = np.zeros(n)
-        self.tension = np.zeros(n)
-        self.length = self.L_rest.copy()
-        self.speed = np.zeros(n)
-        self.dldq = np.zeros(n)
-        self.activation = np.zeros(n)
+        # parameters and state live in two packed arrays (one row each) for the fused step;
+        # the named attributes are views of their rows: change values in place
+        # (``ms.T_max[:] = ...``), never rebind them
+        self.par = np.zeros((len(self.FIELDS), n))
+        for i, f in enumerate(self.FIELDS):
+            self.par[i] = np.asarray(params[f], dtype=np.float64).reshape(n)
+            setattr(self, f, self.par[i])
+        self.state = np.zeros((len(self.STATE), n))
+        for i, f in enumerate(self.STATE):
+            setattr(self, f, self.state[i])
+        self.length[:] = self.L_rest
 
     def __len__(self) -> int:
         return len(self.names)
@@ -288,9 +328,11 @@ class PassiveSet:
         self.pr = np.ascontiguousarray(pr, dtype=np.float64).reshape(n, 3)
         self.cr0 = np.ascontiguousarray(cr0, dtype=np.float64).reshape(n, 3)
         self.axis = np.ascontiguousarray(axis, dtype=np.float64).reshape(n, 3)
-        self.k_pass = np.ascontiguousarray(k_pass, dtype=np.float64).reshape(n)
-        self.c_pass = np.ascontiguousarray(c_pass, dtype=np.float64).reshape(n)
-        self.x_rest = np.ascontiguousarray(x_rest, dtype=np.float64).reshape(n)
+        self.par = np.zeros((3, n))  # k_pass, c_pass, x_rest (views below)
+        self.par[0] = np.asarray(k_pass, dtype=np.float64).reshape(n)
+        self.par[1] = np.asarray(c_pass, dtype=np.float64).reshape(n)
+        self.par[2] = np.asarray(x_rest, dtype=np.float64).reshape(n)
+        self.k_pass, self.c_pass, self.x_rest = self.par[0], self.par[1], self.par[2]
         self.tension = np.zeros(n)
 
     def step(self, q, qd, tau, c_joint):

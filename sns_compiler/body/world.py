@@ -1,11 +1,12 @@
 """PyBullet world for an insect-scale body: units, ground, solver, torque control, sticky feet.
 
-Settings follow shared/reference/pybullet-insect-scale.md and walking-feasibility.md:
+Settings (docs/closed-loop.md explains each choice):
 
 * CGS units (cm, g, s; gravity -981 cm/s²; :mod:`sns_compiler.body.units`).
 * A flat ground plane built with ``GEOM_PLANE`` (no data files needed), friction 1.
-* ``fixedTimeStep`` = dt with one substep (substeps divide reported contact forces), 50 solver
-  iterations, default ERP/CFM (large global CFM lets the body sink).
+* ``fixedTimeStep`` = dt (0.5 ms by default) with one substep (substeps divide reported contact
+  forces), 10 solver iterations by default (the mapping's ``time`` section sets both), default
+  ERP/CFM (large global CFM lets the body sink).
 * Inertias from the URDF (``URDF_USE_INERTIA_FROM_FILE``); link and joint damping forced to 0.
 * The default velocity motors are disabled (VELOCITY_CONTROL with force 0), then every step
   applies torques with TORQUE_CONTROL; commanded torques are logged by the caller (PyBullet
@@ -14,7 +15,9 @@ Settings follow shared/reference/pybullet-insect-scale.md and walking-feasibilit
   ``foot_max_force`` per axis (2000 dyn ≈ 0.8 body weight; larger caps launch the body). A point
   to point constraint is a ball joint to the ground: it is SimRoach2's passive ball-and-socket
   tarsus in stance (paper §2.3, Fig. 2c). The tarsus sphere's centre is its COM, so the
-  constraint's parent frame position is 0.
+  constraint's parent frame position is 0. While a foot is stuck its collision with the ground
+  is off: the constraint alone carries it (its load is the constraint force); contact returns
+  at release.
 
 :class:`MusculoskeletalBody` adds the muscles and passive elements and the implicit
 (backward-Euler) passive damper τ = -C·(M + dt·C)⁻¹·M·q̇, with M the joint block of
@@ -29,15 +32,15 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
-from .muscles import MuscleSet, PassiveSet, apply_damper, implicit_damper_matrix
+from .muscles import MuscleSet, PassiveSet, body_torques, implicit_damper_matrix, passive_step
 from .units import GRAVITY
 from .urdf_model import URDFModel, load_urdf
 
 
 @dataclass
 class WorldSettings:
-    dt: float = 1e-4  # s (physics step)
-    solver_iterations: int = 50
+    dt: float = 5e-4  # s (physics step)
+    solver_iterations: int = 10
     friction: float = 1.0
     gravity: float = GRAVITY  # cm/s²
     foot_max_force: float = 2000.0  # dyn per axis
@@ -115,6 +118,7 @@ class BodyWorld:
             self.body, self.jidx, pb.VELOCITY_CONTROL, forces=[0.0] * self.n, physicsClientId=c
         )
         self.foot_link = {f: self.link_index[link] for f, link in feet.items()}
+        self._link_to_foot = {self.foot_link[f]: i for i, f in enumerate(self.foot_names)}
         self.foot_radius = radius
         # a tarsus fixed to its parent link is constrained through that parent (see stick)
         self._carrier: dict[str, int] = {}
@@ -123,6 +127,8 @@ class BodyWorld:
             if pj is not None and pj.type == "fixed":
                 self._carrier[f] = self.link_index[pj.parent]
         self.constraints: dict[str, int | None] = {f: None for f in self.foot_names}
+        self._stuck_count = 0
+        self.stuck_mask = np.zeros(len(self.foot_names), dtype=bool)  # per foot, in foot order
         self.q = np.zeros(self.n)
         self.qd = np.zeros(self.n)
         self._fresh = False
@@ -145,9 +151,8 @@ class BodyWorld:
         if self._fresh:
             return self.q, self.qd
         states = pb.getJointStates(self.body, self.jidx, physicsClientId=self.client)
-        for i, st in enumerate(states):
-            self.q[i] = st[0]
-            self.qd[i] = st[1]
+        self.q[:] = [st[0] for st in states]
+        self.qd[:] = [st[1] for st in states]
         self._fresh = True
         return self.q, self.qd
 
@@ -167,6 +172,12 @@ class BodyWorld:
         pb.stepSimulation(physicsClientId=self.client)
         self.t += self.settings.dt
         self.steps += 1
+
+    def tilt(self) -> tuple[float, float, float]:
+        """(roll, pitch, thorax COM height): rad, rad, cm."""
+        p, o = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        roll, pitch, _ = pb.getEulerFromQuaternion(o)
+        return roll, pitch, p[2]
 
     def base_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """(position of the base COM (cm), quaternion xyzw)."""
@@ -221,12 +232,25 @@ class BodyWorld:
         )
         pb.changeConstraint(cid, maxForce=self.settings.foot_max_force, physicsClientId=self.client)
         self.constraints[foot] = cid
+        self.stuck_mask[self.foot_names.index(foot)] = True
+        # the constraint carries the stuck tarsus: its ground contact is switched off (the
+        # solver then has one point-to-point row instead of a contact and a constraint
+        # fighting over the same point; stepSimulation costs 0.41x). Touching and load of a
+        # stuck foot come from the stick state and the constraint force.
+        pb.setCollisionFilterPair(self.body, self.plane, self.foot_link[foot], -1, 0, physicsClientId=c)
+        self._stuck_count += 1
 
     def release(self, foot: str) -> None:
         cid = self.constraints[foot]
         if cid is not None:
             pb.removeConstraint(cid, physicsClientId=self.client)
             self.constraints[foot] = None
+            self.stuck_mask[self.foot_names.index(foot)] = False
+            # contact returns the moment the foot is released
+            pb.setCollisionFilterPair(
+                self.body, self.plane, self.foot_link[foot], -1, 1, physicsClientId=self.client
+            )
+            self._stuck_count -= 1
 
     def hold_link(self, link: str) -> int:
         """Fix a link to the world where it is (a rig: e.g. hold a joint's child link while
@@ -245,24 +269,37 @@ class BodyWorld:
     def is_stuck(self, foot: str) -> bool:
         return self.constraints[foot] is not None
 
-    def constraint_forces(self) -> np.ndarray:
+    def constraint_forces(self, out: np.ndarray | None = None) -> np.ndarray:
         """Per foot, the 3 constraint force components (0 for free feet), dyn."""
-        out = np.zeros((len(self.foot_names), 3))
+        if out is None:
+            out = np.zeros((len(self.foot_names), 3))
+        else:
+            out[:] = 0.0
         for i, f in enumerate(self.foot_names):
             cid = self.constraints[f]
             if cid is not None:
                 out[i] = pb.getConstraintState(cid, physicsClientId=self.client)[:3]
         return out
 
-    def contact_forces(self) -> np.ndarray:
-        """Per foot, the ground's normal force on the tarsus (dyn)."""
-        out = np.zeros(len(self.foot_names))
-        link_to_foot = {self.foot_link[f]: i for i, f in enumerate(self.foot_names)}
+    def contact_forces(self, out: np.ndarray | None = None) -> np.ndarray:
+        """Per foot, the ground's normal force on the tarsus (dyn); 0 for stuck feet, whose
+        ground contact is off. Queries PyBullet only while some foot is free."""
+        if out is None:
+            out = np.zeros(len(self.foot_names))
+        else:
+            out[:] = 0.0
+        if self._stuck_count == len(self.foot_names):
+            return out
+        link_to_foot = self._link_to_foot
         for cp in pb.getContactPoints(self.body, self.plane, physicsClientId=self.client):
             i = link_to_foot.get(cp[3])
             if i is not None and cp[8] <= 0.0:
                 out[i] += cp[9]
         return out
+
+    @property
+    def n_stuck(self) -> int:
+        return self._stuck_count
 
     def ground_force_total(self) -> float:
         """Sum of all ground normal forces on the body (feet and anything else), dyn."""
@@ -361,21 +398,24 @@ class MusculoskeletalBody:
         self._since_refresh = 0
 
     def compute_torques(self, V) -> np.ndarray:
+        """Torques of one physics step (dyn·cm) for motor-neuron voltages ``V`` (mV, per
+        muscle): one fused compiled call (:func:`~sns_compiler.body.muscles.body_torques`);
+        the damper's mass matrix is refreshed first when due."""
         w = self.world
         q, qd = w.read_joints()
-        self.tau_muscle[:] = 0.0
-        self.muscles.step(q, qd, V, w.settings.dt, self.tau_muscle)
-        self.tau_passive[:] = 0.0
-        self.passive.step(q, qd, self.tau_passive, self.c_joint)
+        m, p = self.muscles, self.passive
         if self._since_refresh >= w.settings.damper_refresh:
+            # the damping coefficients at this q, then M: as the unfused order computed them
+            passive_step(q, qd, p.joint, p.pr, p.cr0, p.axis, p.k_pass, p.c_pass, p.x_rest,
+                         self.tau_passive, self.c_joint, p.tension)
             self.refresh_damper()
         self._since_refresh += 1
-        self.tau_damp[:] = 0.0
-        apply_damper(self.D, qd, self.tau_damp)
-        # power removed by the damper: qd·D·qd
-        self.dissipated -= float(np.dot(self.tau_damp, qd)) * w.settings.dt
-        self.tau_passive += self.tau_damp
-        np.add(self.tau_muscle, self.tau_passive, out=self.tau)
+        self.dissipated += body_torques(
+            q, qd, V, w.settings.dt,
+            m.joint, m.pr, m.cr0, m.axis, m.par, m.state,
+            p.joint, p.pr, p.cr0, p.axis, p.par, p.tension,
+            self.D, self.c_joint, self.tau_muscle, self.tau_passive, self.tau_damp, self.tau,
+        )  # fmt: skip
         return self.tau
 
     def step(self, V) -> None:

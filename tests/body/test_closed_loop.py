@@ -113,7 +113,7 @@ def test_run_records_and_saves_atomically(mapping, tmp_path):
     out = tmp_path / "run.npz"
     res = run_closed_loop(None, mapping, 20.0, out=out, simulator=sim, progress=False,
                           record_every_ms=1.0)
-    assert not res.interrupted and res.steps == 200
+    assert not res.interrupted and res.steps == 40  # 20 ms at 0.5 ms
     with np.load(out) as d:
         assert d["t"].shape == (21,) and d["q"].shape == (21, 30)
         assert d["tension"].shape == (21, 60) and d["stuck"].shape == (21, 6)
@@ -125,10 +125,10 @@ def test_run_records_and_saves_atomically(mapping, tmp_path):
 
 
 def test_interrupted_run_keeps_what_it_recorded(mapping, tmp_path):
-    sim = FakeSim(FakeNet(_names(mapping)), mapping.dt_neural, interrupt_at=56)
+    sim = FakeSim(FakeNet(_names(mapping)), mapping.dt_neural, interrupt_at=12)
     out = tmp_path / "run.npz"
     res = run_closed_loop(None, mapping, 100.0, out=out, simulator=sim, progress=False)
-    assert res.interrupted and res.steps == 55
+    assert res.interrupted and res.steps == 11  # 5.5 ms at 0.5 ms
     with np.load(out) as d:
         assert bool(d["interrupted"]) and d["t"].shape == (6,)  # t = 0, 1, ..., 5 ms
 
@@ -173,7 +173,7 @@ def test_cli_entry_point(tmp_path, capsys):
     with np.load(out) as d:
         assert d["q"].shape == (11, 30)
     with pytest.raises(SNSError) as ei:
-        run_closed_loop_cli(args, 10.0, 0.1)  # the mapping's neural step is 0.05 ms
+        run_closed_loop_cli(args, 10.0, 0.05)  # the mapping's neural step is 0.1 ms
     assert "--dt" in str(ei.value)
 
 

@@ -25,9 +25,12 @@ def mapping():
 
 def test_simroach2_mapping(mapping):
     assert len(mapping.joints) == 30 and len(mapping.muscles) == 60
-    assert mapping.dt_physics == pytest.approx(1e-4)  # s
-    assert mapping.dt_neural == pytest.approx(0.05)  # ms
-    assert mapping.substeps == 2
+    assert mapping.dt_physics == pytest.approx(5e-4)  # s
+    assert mapping.dt_neural == pytest.approx(0.1)  # ms
+    assert mapping.substeps == 5
+    assert mapping.solver_iterations == 10
+    assert mapping.max_tilt == pytest.approx(math.pi / 3)  # 60 deg
+    assert mapping.height_band == pytest.approx((0.3, 4.0))  # cm
     assert mapping.foot_max_force == pytest.approx(2000.0)  # 0.02 N in dyn
     assert mapping.gravity == pytest.approx(981.0)
     m = mapping.muscles[0]
@@ -41,8 +44,20 @@ def test_simroach2_mapping(mapping):
     assert kinds.count("contact") == 6
 
 
-def test_angle_range_maps_to_0_R(mapping):
+def test_angle_gain_is_the_pi_controllers_A(mapping):
     s = next(s for s in mapping.sensors if s.target == "L1_ThC2")
+    # joint range [-0.6, 0.6] rad: A = G_m·R/(θmax − θmin) = 1 µS·20 mV/1.2 rad; no offset (the
+    # PI controller's perceived-position neuron carries B = −A·θmin as its bias)
+    assert s.A == pytest.approx(20 / 1.2, rel=1e-9) and s.B == 0.0
+
+
+def test_angle_range_maps_to_0_R(tmp_path):
+    f = _write(tmp_path, 'time: {physics: "0.5 ms", neural: "0.1 ms"}\n'
+               'muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m", '
+               'S_m: "0.4 /mV", x_off: "-50 mV"}\n'
+               'sensors:\n  - {neuron: x, joint_angle: L1_ThC2, range: ["-0.6 rad", "0.6 rad"], '
+               'current: "20 nA"}\n')
+    s = load_mapping(f).sensors[0]
     # range [-0.6, 0.6] rad -> 0..20 nA: A = 20/1.2 nA/rad, B = -A·(-0.6)
     assert s.A == pytest.approx(20 / 1.2) and s.B == pytest.approx(10.0)
     assert s.A * s.lo + s.B == pytest.approx(0.0) and s.A * s.hi + s.B == pytest.approx(20.0)
@@ -69,7 +84,7 @@ def _write(tmp_path, text):
 
 
 def test_muscle_entry_overrides_a_default(tmp_path):
-    f = _write(tmp_path, 'timestep: {physics: "0.2 ms", neural: "0.2 ms"}\n'
+    f = _write(tmp_path, 'time: {physics: "0.2 ms", neural: "0.2 ms"}\n'
                'muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m", '
                'S_m: "0.4 /mV", x_off: "-50 mV"}\n'
                'joints:\n  L1_CTr:\n    flexor: {motor_neuron: x, b: "0.2 N*s/m"}\n')
@@ -83,7 +98,7 @@ def test_muscle_entry_overrides_a_default(tmp_path):
 
 def test_missing_import_and_body(tmp_path):
     f = tmp_path / "m.yaml"
-    f.write_text('body: nowhere.urdf\ntimestep: {physics: "0.1 ms", neural: "0.1 ms"}\n')
+    f.write_text('body: nowhere.urdf\ntime: {physics: "0.1 ms", neural: "0.1 ms"}\n')
     with pytest.raises(SNSError) as ei:
         load_mapping(f)
     d = ei.value.diagnostics[0]
@@ -127,7 +142,7 @@ def test_error_in_generated_file_points_into_it(tmp_path):
     bad.write_text(text)
     f = tmp_path / "m.yaml"
     f.write_text(f'body: {URDF}\nimport: params.yaml\n'
-                 'timestep: {physics: "0.1 ms", neural: "0.1 ms"}\n'
+                 'time: {physics: "0.1 ms", neural: "0.1 ms"}\n'
                  'muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m", '
                  'S_m: "0.4 /mV", x_off: "-50 mV"}\n')
     with pytest.raises(SNSError) as ei:

@@ -14,11 +14,11 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.410771 N
+      T_max: 0.414312 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00738821 N
+      y_off: -0.0074519 N
     extensor:
       parent_point:
       - 0.765954 cm
@@ -29,14 +29,14 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.841158 N
+      T_max: 0.908923 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0151292 N
+      y_off: -0.0163481 N
     passive:
       k_pass: 1035.11 N/m
-      c_pass: 8.88931 N*s/m
+      c_pass: 9.402 N*s/m
       x_rest: 0.305941 cm
   L1_ThC1:
     flexor:
@@ -49,11 +49,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.226387 N
+      T_max: 0.234778 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00407184 N
+      y_off: -0.00422277 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -64,14 +64,14 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.878425 N
+      T_max: 0.773848 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0157995 N
+      y_off: -0.0139186 N
     passive:
       k_pass: 207.022 N/m
-      c_pass: 2.66636 N*s/m
+      c_pass: 2.83677 N*s/m
       x_rest: 0.305941 cm
   L1_ThC3:
     flexor:
@@ -84,11 +84,11 @@ joints:
       - 0.0362414 cm
       - 0.0205212 cm
       rest_length: 0.305941 cm
-      T_max: 0.0820337 N
+      T_max: 0.237966 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00147548 N
+      y_off: -0.00428011 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -99,11 +99,11 @@ joints:
       - 0.0362414 cm
       - 0.0205212 cm
       rest_length: 0.305941 cm
-      T_max: 0.0633379 N
+      T_max: 0.908355 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00113921 N
+      y_off: -0.0163379 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 1.56476 N*s/m
@@ -119,11 +119,11 @@ joints:
       - 0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.328609 N
+      T_max: 0.330351 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00591043 N
+      y_off: -0.00594176 N
     extensor:
       parent_point:
       - 0.157808 cm
@@ -134,11 +134,11 @@ joints:
       - 0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.258956 N
+      T_max: 0.269886 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00465764 N
+      y_off: -0.00485423 N
     passive:
       k_pass: 846.098 N/m
       c_pass: 4.85651 N*s/m
@@ -154,11 +154,11 @@ joints:
       - 0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.107549 N
+      T_max: 0.102746 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0019344 N
+      y_off: -0.00184801 N
     extensor:
       parent_point:
       - 0.637701 cm
@@ -169,11 +169,11 @@ joints:
       - 0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.0765674 N
+      T_max: 0.0750351 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00137716 N
+      y_off: -0.0013496 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 1.08171 N*s/m
@@ -189,11 +189,11 @@ joints:
       - 0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.504239 N
+      T_max: 0.509106 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00906935 N
+      y_off: -0.00915689 N
     extensor:
       parent_point:
       - -0.17457 cm
@@ -204,14 +204,14 @@ joints:
       - 0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 1.04732 N
+      T_max: 0.989109 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0188373 N
+      y_off: -0.0177903 N
     passive:
       k_pass: 1679.63 N/m
-      c_pass: 16.9145 N*s/m
+      c_pass: 17.1379 N*s/m
       x_rest: 0.305941 cm
   L2_ThC1:
     flexor:
@@ -224,11 +224,11 @@ joints:
       - 0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.338543 N
+      T_max: 0.325567 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00608911 N
+      y_off: -0.00585572 N
     extensor:
       parent_point:
       - 0.298858 cm
@@ -239,11 +239,11 @@ joints:
       - 0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.858285 N
+      T_max: 0.977262 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0154373 N
+      y_off: -0.0175772 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 6.04696 N*s/m
@@ -259,11 +259,11 @@ joints:
       - 0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.564347 N
+      T_max: 0.551398 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0101505 N
+      y_off: -0.00991756 N
     extensor:
       parent_point:
       - -0.0134141 cm
@@ -274,11 +274,11 @@ joints:
       - 0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.444756 N
+      T_max: 0.439799 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00799947 N
+      y_off: -0.00791032 N
     passive:
       k_pass: 1490.62 N/m
       c_pass: 11.3703 N*s/m
@@ -294,11 +294,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.115868 N
+      T_max: 0.0873835 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00208403 N
+      y_off: -0.0015717 N
     extensor:
       parent_point:
       - 0.290143 cm
@@ -309,11 +309,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.273045 N
+      T_max: 0.319288 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00491104 N
+      y_off: -0.00574278 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 1.94212 N*s/m
@@ -329,11 +329,11 @@ joints:
       - 0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.310124 N
+      T_max: 0.330391 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00557796 N
+      y_off: -0.00594248 N
     extensor:
       parent_point:
       - -0.0731228 cm
@@ -344,11 +344,11 @@ joints:
       - 0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.232182 N
+      T_max: 0.247251 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00417607 N
+      y_off: -0.00444711 N
     passive:
       k_pass: 630.974 N/m
       c_pass: 3.31058 N*s/m
@@ -364,11 +364,11 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.932449 N
+      T_max: 0.748036 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0167712 N
+      y_off: -0.0134543 N
     extensor:
       parent_point:
       - -0.965954 cm
@@ -379,14 +379,14 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.721384 N
+      T_max: 0.637733 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.012975 N
+      y_off: -0.0114704 N
     passive:
       k_pass: 2932.83 N/m
-      c_pass: 36.7348 N*s/m
+      c_pass: 36.9154 N*s/m
       x_rest: 0.305941 cm
   L3_ThC1:
     flexor:
@@ -399,11 +399,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.448111 N
+      T_max: 0.489464 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00805982 N
+      y_off: -0.0088036 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -414,11 +414,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.629116 N
+      T_max: 0.803397 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0113154 N
+      y_off: -0.0144501 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 15.0179 N*s/m
@@ -434,11 +434,11 @@ joints:
       - 0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 1.07515 N
+      T_max: 1.03067 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0193379 N
+      y_off: -0.0185378 N
     extensor:
       parent_point:
       - -0.0910946 cm
@@ -449,11 +449,11 @@ joints:
       - 0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.806471 N
+      T_max: 0.781285 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0145054 N
+      y_off: -0.0140524 N
     passive:
       k_pass: 2722.83 N/m
       c_pass: 29.343 N*s/m
@@ -469,11 +469,11 @@ joints:
       - -0.00669713 cm
       - 0.0590885 cm
       rest_length: 0.305941 cm
-      T_max: 0.204723 N
+      T_max: 0.293308 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00368219 N
+      y_off: -0.0052755 N
     extensor:
       parent_point:
       - 0.117396 cm
@@ -484,11 +484,11 @@ joints:
       - -0.00669713 cm
       - 0.0590885 cm
       rest_length: 0.305941 cm
-      T_max: 0.673037 N
+      T_max: 0.886387 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0121054 N
+      y_off: -0.0159427 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 4.40388 N*s/m
@@ -504,11 +504,11 @@ joints:
       - 0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.663136 N
+      T_max: 0.742521 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0119273 N
+      y_off: -0.0133551 N
     extensor:
       parent_point:
       - -0.889203 cm
@@ -519,11 +519,11 @@ joints:
       - 0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.454679 N
+      T_max: 0.543128 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00817795 N
+      y_off: -0.00976881 N
     passive:
       k_pass: 1392.48 N/m
       c_pass: 9.40648 N*s/m
@@ -539,11 +539,11 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.410771 N
+      T_max: 0.414312 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00738821 N
+      y_off: -0.0074519 N
     extensor:
       parent_point:
       - 0.765954 cm
@@ -554,14 +554,14 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.841158 N
+      T_max: 0.908923 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0151292 N
+      y_off: -0.0163481 N
     passive:
       k_pass: 1035.11 N/m
-      c_pass: 8.88931 N*s/m
+      c_pass: 9.402 N*s/m
       x_rest: 0.305941 cm
   R1_ThC1:
     flexor:
@@ -574,11 +574,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.226387 N
+      T_max: 0.234778 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00407184 N
+      y_off: -0.00422277 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -589,14 +589,14 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.878425 N
+      T_max: 0.773848 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0157995 N
+      y_off: -0.0139186 N
     passive:
       k_pass: 207.022 N/m
-      c_pass: 2.66636 N*s/m
+      c_pass: 2.83677 N*s/m
       x_rest: 0.305941 cm
   R1_ThC3:
     flexor:
@@ -609,11 +609,11 @@ joints:
       - -0.0362414 cm
       - 0.0205212 cm
       rest_length: 0.305941 cm
-      T_max: 0.0820337 N
+      T_max: 0.237966 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00147548 N
+      y_off: -0.00428011 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -624,11 +624,11 @@ joints:
       - -0.0362414 cm
       - 0.0205212 cm
       rest_length: 0.305941 cm
-      T_max: 0.0633379 N
+      T_max: 0.908355 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00113921 N
+      y_off: -0.0163379 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 1.56476 N*s/m
@@ -644,11 +644,11 @@ joints:
       - -0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.328609 N
+      T_max: 0.330351 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00591043 N
+      y_off: -0.00594176 N
     extensor:
       parent_point:
       - 0.157808 cm
@@ -659,11 +659,11 @@ joints:
       - -0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.258956 N
+      T_max: 0.269886 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00465764 N
+      y_off: -0.00485423 N
     passive:
       k_pass: 846.098 N/m
       c_pass: 4.85651 N*s/m
@@ -679,11 +679,11 @@ joints:
       - -0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.107549 N
+      T_max: 0.102746 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0019344 N
+      y_off: -0.00184801 N
     extensor:
       parent_point:
       - 0.637701 cm
@@ -694,11 +694,11 @@ joints:
       - -0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.0765674 N
+      T_max: 0.0750351 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00137716 N
+      y_off: -0.0013496 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 1.08171 N*s/m
@@ -714,11 +714,11 @@ joints:
       - -0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.504239 N
+      T_max: 0.509106 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00906935 N
+      y_off: -0.00915689 N
     extensor:
       parent_point:
       - -0.17457 cm
@@ -729,14 +729,14 @@ joints:
       - -0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 1.04732 N
+      T_max: 0.989109 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0188373 N
+      y_off: -0.0177903 N
     passive:
       k_pass: 1679.63 N/m
-      c_pass: 16.9145 N*s/m
+      c_pass: 17.1379 N*s/m
       x_rest: 0.305941 cm
   R2_ThC1:
     flexor:
@@ -749,11 +749,11 @@ joints:
       - -0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.338543 N
+      T_max: 0.325567 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00608911 N
+      y_off: -0.00585572 N
     extensor:
       parent_point:
       - 0.298858 cm
@@ -764,11 +764,11 @@ joints:
       - -0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.858285 N
+      T_max: 0.977262 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0154373 N
+      y_off: -0.0175772 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 6.04696 N*s/m
@@ -784,11 +784,11 @@ joints:
       - -0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.564347 N
+      T_max: 0.551398 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0101505 N
+      y_off: -0.00991756 N
     extensor:
       parent_point:
       - -0.0134141 cm
@@ -799,11 +799,11 @@ joints:
       - -0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.444756 N
+      T_max: 0.439799 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00799947 N
+      y_off: -0.00791032 N
     passive:
       k_pass: 1490.62 N/m
       c_pass: 11.3703 N*s/m
@@ -819,11 +819,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.115868 N
+      T_max: 0.0873835 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00208403 N
+      y_off: -0.0015717 N
     extensor:
       parent_point:
       - 0.290143 cm
@@ -834,11 +834,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.273045 N
+      T_max: 0.319288 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00491104 N
+      y_off: -0.00574278 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 1.94212 N*s/m
@@ -854,11 +854,11 @@ joints:
       - -0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.310124 N
+      T_max: 0.330391 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00557796 N
+      y_off: -0.00594248 N
     extensor:
       parent_point:
       - -0.0731228 cm
@@ -869,11 +869,11 @@ joints:
       - -0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.232182 N
+      T_max: 0.247251 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00417607 N
+      y_off: -0.00444711 N
     passive:
       k_pass: 630.974 N/m
       c_pass: 3.31058 N*s/m
@@ -889,11 +889,11 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.932449 N
+      T_max: 0.748036 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0167712 N
+      y_off: -0.0134543 N
     extensor:
       parent_point:
       - -0.965954 cm
@@ -904,14 +904,14 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.721384 N
+      T_max: 0.637733 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.012975 N
+      y_off: -0.0114704 N
     passive:
       k_pass: 2932.83 N/m
-      c_pass: 36.7348 N*s/m
+      c_pass: 36.9154 N*s/m
       x_rest: 0.305941 cm
   R3_ThC1:
     flexor:
@@ -924,11 +924,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.448111 N
+      T_max: 0.489464 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00805982 N
+      y_off: -0.0088036 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -939,11 +939,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.629116 N
+      T_max: 0.803397 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0113154 N
+      y_off: -0.0144501 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 15.0179 N*s/m
@@ -959,11 +959,11 @@ joints:
       - -0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 1.07515 N
+      T_max: 1.03067 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0193379 N
+      y_off: -0.0185378 N
     extensor:
       parent_point:
       - -0.0910946 cm
@@ -974,11 +974,11 @@ joints:
       - -0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.806471 N
+      T_max: 0.781285 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0145054 N
+      y_off: -0.0140524 N
     passive:
       k_pass: 2722.83 N/m
       c_pass: 29.343 N*s/m
@@ -994,11 +994,11 @@ joints:
       - 0.00669713 cm
       - 0.0590885 cm
       rest_length: 0.305941 cm
-      T_max: 0.204723 N
+      T_max: 0.293308 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00368219 N
+      y_off: -0.0052755 N
     extensor:
       parent_point:
       - 0.117396 cm
@@ -1009,11 +1009,11 @@ joints:
       - 0.00669713 cm
       - 0.0590885 cm
       rest_length: 0.305941 cm
-      T_max: 0.673037 N
+      T_max: 0.886387 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0121054 N
+      y_off: -0.0159427 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 4.40388 N*s/m
@@ -1029,11 +1029,11 @@ joints:
       - -0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.663136 N
+      T_max: 0.742521 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0119273 N
+      y_off: -0.0133551 N
     extensor:
       parent_point:
       - -0.889203 cm
@@ -1044,11 +1044,11 @@ joints:
       - -0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.454679 N
+      T_max: 0.543128 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00817795 N
+      y_off: -0.00976881 N
     passive:
       k_pass: 1392.48 N/m
       c_pass: 9.40648 N*s/m

@@ -5,15 +5,15 @@ joints:
   L1_ThC2:
     tau_weight: 3.58307e-05 N*m
     k_joint: 0.000358307 N*m/rad
-    c_joint: 3.07707e-06 N*m*s/rad
-    I_eff: 1.65158e-09 kg*m^2
+    c_joint: 3.25454e-06 N*m*s/rad
+    I_eff: 1.84758e-09 kg*m^2
     zeta: 2.0
     floored: false
   L1_ThC1:
     tau_weight: 3.17384e-26 N*m
     k_joint: 7.16614e-05 N*m/rad
-    c_joint: 9.22972e-07 N*m*s/rad
-    I_eff: 7.4297e-10 kg*m^2
+    c_joint: 9.81958e-07 N*m*s/rad
+    I_eff: 8.4097e-10 kg*m^2
     zeta: 2.0
     floored: true
   L1_ThC3:
@@ -40,8 +40,8 @@ joints:
   L2_ThC2:
     tau_weight: 5.8141e-05 N*m
     k_joint: 0.00058141 N*m/rad
-    c_joint: 5.85502e-06 N*m*s/rad
-    I_eff: 3.68514e-09 kg*m^2
+    c_joint: 5.93236e-06 N*m*s/rad
+    I_eff: 3.78314e-09 kg*m^2
     zeta: 2.0
     floored: false
   L2_ThC1:
@@ -75,8 +75,8 @@ joints:
   L3_ThC2:
     tau_weight: 0.000101521 N*m
     k_joint: 0.00101521 N*m/rad
-    c_joint: 1.27159e-05 N*m*s/rad
-    I_eff: 9.95446e-09 kg*m^2
+    c_joint: 1.27784e-05 N*m*s/rad
+    I_eff: 1.00525e-08 kg*m^2
     zeta: 2.0
     floored: false
   L3_ThC1:
@@ -110,15 +110,15 @@ joints:
   R1_ThC2:
     tau_weight: 3.58307e-05 N*m
     k_joint: 0.000358307 N*m/rad
-    c_joint: 3.07707e-06 N*m*s/rad
-    I_eff: 1.65158e-09 kg*m^2
+    c_joint: 3.25454e-06 N*m*s/rad
+    I_eff: 1.84758e-09 kg*m^2
     zeta: 2.0
     floored: false
   R1_ThC1:
     tau_weight: 3.17384e-26 N*m
     k_joint: 7.16614e-05 N*m/rad
-    c_joint: 9.22972e-07 N*m*s/rad
-    I_eff: 7.4297e-10 kg*m^2
+    c_joint: 9.81958e-07 N*m*s/rad
+    I_eff: 8.4097e-10 kg*m^2
     zeta: 2.0
     floored: true
   R1_ThC3:
@@ -145,8 +145,8 @@ joints:
   R2_ThC2:
     tau_weight: 5.8141e-05 N*m
     k_joint: 0.00058141 N*m/rad
-    c_joint: 5.85502e-06 N*m*s/rad
-    I_eff: 3.68514e-09 kg*m^2
+    c_joint: 5.93236e-06 N*m*s/rad
+    I_eff: 3.78314e-09 kg*m^2
     zeta: 2.0
     floored: false
   R2_ThC1:
@@ -180,8 +180,8 @@ joints:
   R3_ThC2:
     tau_weight: 0.000101521 N*m
     k_joint: 0.00101521 N*m/rad
-    c_joint: 1.27159e-05 N*m*s/rad
-    I_eff: 9.95446e-09 kg*m^2
+    c_joint: 1.27784e-05 N*m*s/rad
+    I_eff: 1.00525e-08 kg*m^2
     zeta: 2.0
     floored: false
   R3_ThC1:

@@ -4,2047 +4,2047 @@ budget: 400
 refine: 30
 pi_params:
   C: 2 nF
-wall_time_s: 368.8
+wall_time_s: 110.9
 workers: 2
 pi_library_sha1: a2c650f928c22e223e0434990521638d7f4b3333
 joints:
   L1_ThC2:
-    G_syn_P: 0.0941108 uS
-    G_syn_I: 1.52506 uS
-    T_max_ext: 0.841158 N
-    T_max_flx: 0.410771 N
+    G_syn_P: 0.092222 uS
+    G_syn_I: 1.6599 uS
+    T_max_ext: 0.908923 N
+    T_max_flx: 0.414312 N
     g_int: 0.01 uS
-    k_P: 0.94617
-    k_I: 6.64367
-    peak_tension_ext: 0.180587 N
-    peak_tension_flx: 0.194489 N
+    k_P: 0.92879
+    k_I: 6.8645
+    peak_tension_ext: 0.171567 N
+    peak_tension_flx: 0.186541 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.609005 N
       T_max_flx: 0.609005 N
     tuned_1dof:
-      G_syn_P: 0.106502 uS
-      G_syn_I: 1.53485 uS
-      T_max_ext: 0.938859 N
-      T_max_flx: 0.336198 N
-      eq8_1dof: 1886.402
-      eq8_pybullet: 6653.75
+      G_syn_P: 0.104512 uS
+      G_syn_I: 1.48202 uS
+      T_max_ext: 1.02364 N
+      T_max_flx: 0.365075 N
+      eq8_1dof: 1877.616
+      eq8_pybullet: 7877.251
     budget: 400
-    refine_evaluations: 29
-    evaluations: 398
-    eq8_start: 253446.603
-    eq8_start_pybullet: 253032.694
-    eq8_tuned: 15156.604
-    eq8_pybullet: 3817.3
+    refine_evaluations: 28
+    evaluations: 401
+    eq8_start: 253683.756
+    eq8_start_pybullet: 252991.662
+    eq8_tuned: 28519.142
+    eq8_pybullet: 2941.092
     steps_1dof:
-    - rise: 0.016053
-      overshoot: 7.5245
-      settling: 0.0831
-    - rise: 0.013966
-      overshoot: 13.9036
-      settling: 0.1333
-    - rise: 0.019795
-      overshoot: 3.3528
-      settling: 0.0521
-    - rise: 0.035768
-      overshoot: 0.9101
-      settling: 0.0548
+    - rise: 0.014852
+      overshoot: 13.3584
+      settling: 0.088
+    - rise: 0.012388
+      overshoot: 30.515
+      settling: 0.155712
+    - rise: 0.024285
+      overshoot: 6.3784
+      settling: 0.0885
+    - rise: 0.030076
+      overshoot: 4.2948
+      settling: 0.0975
     steps_pybullet:
-    - rise: 0.015733
+    - rise: 0.014174
       overshoot: 0.0
-      settling: 0.0569
-    - rise: 0.016594
-      overshoot: 1.8935
-      settling: 0.0499
-    - rise: 0.017801
+      settling: 0.051
+    - rise: 0.016259
+      overshoot: 1.6301
+      settling: 0.044
+    - rise: 0.015148
       overshoot: 0.0
-      settling: 0.0584
-    - rise: 0.040955
+      settling: 0.0545
+    - rise: 0.038268
       overshoot: 0.0
-      settling: 0.0676
+      settling: 0.066
     summary_1dof:
-      rise_max: 0.035768
-      overshoot_max: 13.903649
-      settling_max: 0.1333
+      rise_max: 0.030076
+      overshoot_max: 30.515005
+      settling_max: 0.155712
     summary_pybullet:
-      rise_max: 0.040955
-      overshoot_max: 1.893525
-      settling_max: 0.0676
-    seconds_tune: 4.03
-    seconds_pybullet: 22.26
+      rise_max: 0.038268
+      overshoot_max: 1.630137
+      settling_max: 0.066
+    seconds_tune: 4.96
+    seconds_pybullet: 6.38
     refine: 30
     pi_params:
       C: 2 nF
   L1_ThC1:
-    G_syn_P: 0.0694385 uS
-    G_syn_I: 1.0912 uS
-    T_max_ext: 0.878425 N
-    T_max_flx: 0.226387 N
+    G_syn_P: 0.0736374 uS
+    G_syn_I: 1.23131 uS
+    T_max_ext: 0.773848 N
+    T_max_flx: 0.234778 N
     g_int: 0.01 uS
-    k_P: 0.71423
-    k_I: 5.73986
-    peak_tension_ext: 0.0892502 N
-    peak_tension_flx: 0.0701579 N
+    k_P: 0.75446
+    k_I: 6.07015
+    peak_tension_ext: 0.0871187 N
+    peak_tension_flx: 0.0723958 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.121801 N
       T_max_flx: 0.121801 N
     tuned_1dof:
-      G_syn_P: 0.0743274 uS
-      G_syn_I: 0.946223 uS
-      T_max_ext: 0.747173 N
-      T_max_flx: 0.192561 N
-      eq8_1dof: 4042.277
-      eq8_pybullet: 10936.376
+      G_syn_P: 0.0825964 uS
+      G_syn_I: 0.968037 uS
+      T_max_ext: 0.716546 N
+      T_max_flx: 0.214568 N
+      eq8_1dof: 3863.119
+      eq8_pybullet: 12798.568
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 26
     evaluations: 400
-    eq8_start: 276908.581
-    eq8_start_pybullet: 276215.162
-    eq8_tuned: 37828.226
-    eq8_pybullet: 1678.952
+    eq8_start: 277161.745
+    eq8_start_pybullet: 276197.11
+    eq8_tuned: 60295.149
+    eq8_pybullet: 2366.834
     steps_1dof:
-    - rise: 0.018294
-      overshoot: 13.2543
-      settling: 0.0986
-    - rise: 0.015475
-      overshoot: 20.7058
-      settling: 0.158373
-    - rise: 0.016951
-      overshoot: 13.7374
-      settling: 0.1124
-    - rise: 0.037208
-      overshoot: 6.6805
-      settling: 0.1232
+    - rise: 0.015861
+      overshoot: 21.4721
+      settling: 0.153273
+    - rise: 0.013299
+      overshoot: 55.1715
+      settling: 0.173655
+    - rise: 0.011639
+      overshoot: 28.4473
+      settling: 0.113
+    - rise: 0.030237
+      overshoot: 11.8312
+      settling: 0.1435
     steps_pybullet:
-    - rise: 0.019751
-      overshoot: 0.1118
-      settling: 0.0366
-    - rise: 0.023672
-      overshoot: 0.43
-      settling: 0.0403
-    - rise: 0.018555
-      overshoot: 1.4278
-      settling: 0.0342
-    - rise: 0.04334
-      overshoot: 0.6098
-      settling: 0.0608
+    - rise: 0.015885
+      overshoot: 2.4597
+      settling: 0.059
+    - rise: 0.016665
+      overshoot: 1.9457
+      settling: 0.051
+    - rise: 0.014612
+      overshoot: 3.2029
+      settling: 0.0395
+    - rise: 0.037808
+      overshoot: 0.1752
+      settling: 0.0545
     summary_1dof:
-      rise_max: 0.037208
-      overshoot_max: 20.705781
-      settling_max: 0.158373
+      rise_max: 0.030237
+      overshoot_max: 55.171535
+      settling_max: 0.173655
     summary_pybullet:
-      rise_max: 0.04334
-      overshoot_max: 1.4278
-      settling_max: 0.0608
-    seconds_tune: 3.29
-    seconds_pybullet: 22.32
+      rise_max: 0.037808
+      overshoot_max: 3.202883
+      settling_max: 0.059
+    seconds_tune: 5.1
+    seconds_pybullet: 6.1
     refine: 30
     pi_params:
       C: 2 nF
   L1_ThC3:
-    G_syn_P: 0.171242 uS
-    G_syn_I: 3.40748 uS
-    T_max_ext: 0.0633379 N
-    T_max_flx: 0.0820337 N
+    G_syn_P: 0.0611687 uS
+    G_syn_I: 1.43237 uS
+    T_max_ext: 0.908355 N
+    T_max_flx: 0.237966 N
     g_int: 0.01 uS
-    k_P: 1.60826
-    k_I: 8.50424
-    peak_tension_ext: 0.0444641 N
-    peak_tension_flx: 0.053833 N
+    k_P: 0.63407
+    k_I: 6.47765
+    peak_tension_ext: 0.0547179 N
+    peak_tension_flx: 0.0553091 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.121801 N
       T_max_flx: 0.121801 N
     tuned_1dof:
-      G_syn_P: 0.215856 uS
-      G_syn_I: 2.79007 uS
-      T_max_ext: 0.0622778 N
-      T_max_flx: 0.0746944 N
-      eq8_1dof: 2534.263
-      eq8_pybullet: 8886.131
+      G_syn_P: 0.0586044 uS
+      G_syn_I: 1.04591 uS
+      T_max_ext: 0.858906 N
+      T_max_flx: 0.178984 N
+      eq8_1dof: 1796.091
+      eq8_pybullet: 6509.417
     budget: 400
     refine_evaluations: 29
-    evaluations: 396
-    eq8_start: 267374.599
-    eq8_start_pybullet: 266725.197
-    eq8_tuned: 33826.045
-    eq8_pybullet: 692.722
+    evaluations: 401
+    eq8_start: 267528.637
+    eq8_start_pybullet: 266776.442
+    eq8_tuned: 59816.551
+    eq8_pybullet: 614.246
     steps_1dof:
-    - rise: 0.012557
-      overshoot: 9.144
-      settling: 0.0781
-    - rise: 0.017737
-      overshoot: 4.5813
-      settling: 0.154337
-    - rise: 0.012703
-      overshoot: 21.4163
-      settling: 0.1276
-    - rise: 0.015571
-      overshoot: 15.3355
-      settling: 0.1048
+    - rise: 0.011036
+      overshoot: 35.2786
+      settling: 0.141
+    - rise: 0.009667
+      overshoot: 91.3542
+      settling: 0.177042
+    - rise: 0.021389
+      overshoot: 38.7035
+      settling: 0.0865
+    - rise: 0.021647
+      overshoot: 12.8898
+      settling: 0.136
     steps_pybullet:
-    - rise: 0.009832
-      overshoot: 0.0207
-      settling: 0.0217
-    - rise: 0.014003
-      overshoot: 1.3398
-      settling: 0.0287
-    - rise: 0.013594
-      overshoot: 0.109
-      settling: 0.0434
-    - rise: 0.021087
-      overshoot: 0.0002
-      settling: 0.0461
+    - rise: 0.0117
+      overshoot: 2.4161
+      settling: 0.0425
+    - rise: 0.013784
+      overshoot: 0.6838
+      settling: 0.037
+    - rise: 0.010729
+      overshoot: 2.4851
+      settling: 0.0265
+    - rise: 0.028354
+      overshoot: 0.0037
+      settling: 0.041
     summary_1dof:
-      rise_max: 0.017737
-      overshoot_max: 21.416319
-      settling_max: 0.154337
+      rise_max: 0.021647
+      overshoot_max: 91.354249
+      settling_max: 0.177042
     summary_pybullet:
-      rise_max: 0.021087
-      overshoot_max: 1.339833
-      settling_max: 0.0461
-    seconds_tune: 4.05
-    seconds_pybullet: 21.01
+      rise_max: 0.028354
+      overshoot_max: 2.485079
+      settling_max: 0.0425
+    seconds_tune: 0.94
+    seconds_pybullet: 5.57
     refine: 30
     pi_params:
       C: 2 nF
   L1_CTr:
-    G_syn_P: 0.088204 uS
-    G_syn_I: 2.63595 uS
-    T_max_ext: 0.258956 N
-    T_max_flx: 0.328609 N
+    G_syn_P: 0.0828706 uS
+    G_syn_I: 2.91792 uS
+    T_max_ext: 0.269886 N
+    T_max_flx: 0.330351 N
     g_int: 0.01 uS
-    k_P: 0.8916
-    k_I: 7.97465
-    peak_tension_ext: 0.178351 N
-    peak_tension_flx: 0.21147 N
+    k_P: 0.84182
+    k_I: 8.19239
+    peak_tension_ext: 0.17931 N
+    peak_tension_flx: 0.20988 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.4978 N
       T_max_flx: 0.4978 N
     tuned_1dof:
-      G_syn_P: 0.130038 uS
-      G_syn_I: 2.56227 uS
-      T_max_ext: 0.237512 N
-      T_max_flx: 0.301397 N
-      eq8_1dof: 462.554
-      eq8_pybullet: 4695.942
+      G_syn_P: 0.129951 uS
+      G_syn_I: 2.65011 uS
+      T_max_ext: 0.231002 N
+      T_max_flx: 0.292978 N
+      eq8_1dof: 453.72
+      eq8_pybullet: 7871.425
     budget: 400
-    refine_evaluations: 29
+    refine_evaluations: 28
     evaluations: 401
-    eq8_start: 265063.898
-    eq8_start_pybullet: 264628.596
-    eq8_tuned: 16571.615
-    eq8_pybullet: 950.795
+    eq8_start: 265219.077
+    eq8_start_pybullet: 264609.128
+    eq8_tuned: 30292.996
+    eq8_pybullet: 524.007
     steps_1dof:
-    - rise: 0.012538
-      overshoot: 9.101
-      settling: 0.0685
-    - rise: 0.014598
-      overshoot: 7.1673
-      settling: 0.098
-    - rise: 0.01486
-      overshoot: 17.0803
-      settling: 0.1057
-    - rise: 0.023381
-      overshoot: 8.036
-      settling: 0.0942
+    - rise: 0.011593
+      overshoot: 11.563
+      settling: 0.0945
+    - rise: 0.013193
+      overshoot: 10.4375
+      settling: 0.115
+    - rise: 0.012766
+      overshoot: 25.9902
+      settling: 0.133
+    - rise: 0.019291
+      overshoot: 15.4438
+      settling: 0.1135
     steps_pybullet:
-    - rise: 0.01082
-      overshoot: 2.1905
-      settling: 0.0319
-    - rise: 0.013311
-      overshoot: 2.9035
-      settling: 0.0493
-    - rise: 0.014382
-      overshoot: 3.6286
-      settling: 0.0389
-    - rise: 0.028248
-      overshoot: 0.4691
-      settling: 0.0455
+    - rise: 0.010138
+      overshoot: 2.4588
+      settling: 0.03
+    - rise: 0.010841
+      overshoot: 3.8908
+      settling: 0.04
+    - rise: 0.012977
+      overshoot: 2.3142
+      settling: 0.0315
+    - rise: 0.0257
+      overshoot: 0.0212
+      settling: 0.0415
     summary_1dof:
-      rise_max: 0.023381
-      overshoot_max: 17.080334
-      settling_max: 0.1057
+      rise_max: 0.019291
+      overshoot_max: 25.990211
+      settling_max: 0.133
     summary_pybullet:
-      rise_max: 0.028248
-      overshoot_max: 3.628645
-      settling_max: 0.0493
-    seconds_tune: 3.51
-    seconds_pybullet: 22.02
+      rise_max: 0.0257
+      overshoot_max: 3.890788
+      settling_max: 0.0415
+    seconds_tune: 0.89
+    seconds_pybullet: 5.65
     refine: 30
     pi_params:
       C: 2 nF
   L1_FTi:
-    G_syn_P: 0.127365 uS
-    G_syn_I: 2.84498 uS
-    T_max_ext: 0.0765674 N
-    T_max_flx: 0.107549 N
+    G_syn_P: 0.161404 uS
+    G_syn_I: 3.7605 uS
+    T_max_ext: 0.0750351 N
+    T_max_flx: 0.102746 N
     g_int: 0.01 uS
-    k_P: 1.24273
-    k_I: 8.13913
-    peak_tension_ext: 0.0521613 N
-    peak_tension_flx: 0.0674066 N
+    k_P: 1.52871
+    k_I: 8.68932
+    peak_tension_ext: 0.0511673 N
+    peak_tension_flx: 0.0651366 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.121801 N
       T_max_flx: 0.121801 N
     tuned_1dof:
-      G_syn_P: 0.152412 uS
-      G_syn_I: 2.85211 uS
-      T_max_ext: 0.0756585 N
-      T_max_flx: 0.103699 N
-      eq8_1dof: 1038.948
-      eq8_pybullet: 1829.468
+      G_syn_P: 0.149567 uS
+      G_syn_I: 2.74613 uS
+      T_max_ext: 0.0793655 N
+      T_max_flx: 0.101748 N
+      eq8_1dof: 1365.848
+      eq8_pybullet: 4324.575
     budget: 400
-    refine_evaluations: 29
-    evaluations: 396
-    eq8_start: 276016.003
-    eq8_start_pybullet: 275746.921
-    eq8_tuned: 4635.494
-    eq8_pybullet: 1107.885
+    refine_evaluations: 27
+    evaluations: 401
+    eq8_start: 276156.239
+    eq8_start_pybullet: 275613.413
+    eq8_tuned: 17689.327
+    eq8_pybullet: 864.862
     steps_1dof:
-    - rise: 0.011343
-      overshoot: 5.6991
-      settling: 0.0542
-    - rise: 0.015132
-      overshoot: 2.4316
-      settling: 0.0712
-    - rise: 0.015677
-      overshoot: 8.9027
-      settling: 0.0727
-    - rise: 0.02201
-      overshoot: 2.1204
-      settling: 0.0469
+    - rise: 0.010241
+      overshoot: 6.1919
+      settling: 0.064
+    - rise: 0.014608
+      overshoot: 2.3579
+      settling: 0.1165
+    - rise: 0.013334
+      overshoot: 19.1515
+      settling: 0.111
+    - rise: 0.014827
+      overshoot: 12.714
+      settling: 0.0715
     steps_pybullet:
-    - rise: 0.010433
-      overshoot: 3.113
-      settling: 0.0319
-    - rise: 0.013006
-      overshoot: 0.8335
-      settling: 0.0267
-    - rise: 0.016302
-      overshoot: 0.9196
-      settling: 0.0534
-    - rise: 0.024414
-      overshoot: 0.0002
-      settling: 0.049
+    - rise: 0.008058
+      overshoot: 1.3436
+      settling: 0.038
+    - rise: 0.011112
+      overshoot: 0.6308
+      settling: 0.0215
+    - rise: 0.012742
+      overshoot: 1.4607
+      settling: 0.0435
+    - rise: 0.016575
+      overshoot: 0.0004
+      settling: 0.046
     summary_1dof:
-      rise_max: 0.02201
-      overshoot_max: 8.902702
-      settling_max: 0.0727
+      rise_max: 0.014827
+      overshoot_max: 19.151488
+      settling_max: 0.1165
     summary_pybullet:
-      rise_max: 0.024414
-      overshoot_max: 3.113041
-      settling_max: 0.0534
-    seconds_tune: 3.27
-    seconds_pybullet: 19.23
+      rise_max: 0.016575
+      overshoot_max: 1.460687
+      settling_max: 0.046
+    seconds_tune: 0.86
+    seconds_pybullet: 5.36
     refine: 30
     pi_params:
       C: 2 nF
   L2_ThC2:
-    G_syn_P: 0.0921376 uS
-    G_syn_I: 1.6105 uS
-    T_max_ext: 1.04732 N
-    T_max_flx: 0.504239 N
+    G_syn_P: 0.12046 uS
+    G_syn_I: 2.08547 uS
+    T_max_ext: 0.989109 N
+    T_max_flx: 0.509106 N
     g_int: 0.01 uS
-    k_P: 0.92801
-    k_I: 6.78624
-    peak_tension_ext: 0.32003 N
-    peak_tension_flx: 0.299155 N
+    k_P: 1.1826
+    k_I: 7.43491
+    peak_tension_ext: 0.327143 N
+    peak_tension_flx: 0.29916 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.988207 N
       T_max_flx: 0.988207 N
     tuned_1dof:
-      G_syn_P: 0.130737 uS
-      G_syn_I: 1.69618 uS
-      T_max_ext: 0.977866 N
-      T_max_flx: 0.470798 N
-      eq8_1dof: 2429.819
-      eq8_pybullet: 8296.836
+      G_syn_P: 0.132838 uS
+      G_syn_I: 1.72012 uS
+      T_max_ext: 0.968014 N
+      T_max_flx: 0.475431 N
+      eq8_1dof: 2286.545
+      eq8_pybullet: 10030.089
     budget: 400
-    refine_evaluations: 29
+    refine_evaluations: 28
     evaluations: 400
-    eq8_start: 253433.655
-    eq8_start_pybullet: 252932.185
-    eq8_tuned: 32017.385
-    eq8_pybullet: 3421.143
+    eq8_start: 253623.102
+    eq8_start_pybullet: 252817.607
+    eq8_tuned: 31732.14
+    eq8_pybullet: 2497.42
     steps_1dof:
-    - rise: 0.021508
-      overshoot: 4.5075
-      settling: 0.0811
-    - rise: 0.016495
-      overshoot: 21.8949
-      settling: 0.155669
-    - rise: 0.018034
-      overshoot: 8.5418
-      settling: 0.1044
-    - rise: 0.036024
-      overshoot: 4.7153
-      settling: 0.1149
+    - rise: 0.016767
+      overshoot: 9.3782
+      settling: 0.1055
+    - rise: 0.012204
+      overshoot: 34.8509
+      settling: 0.155277
+    - rise: 0.016791
+      overshoot: 14.0698
+      settling: 0.094
+    - rise: 0.025368
+      overshoot: 8.6291
+      settling: 0.0975
     steps_pybullet:
-    - rise: 0.021052
+    - rise: 0.014934
       overshoot: 0.0
-      settling: 0.0566
-    - rise: 0.018525
-      overshoot: 1.9979
-      settling: 0.0596
-    - rise: 0.020283
+      settling: 0.0545
+    - rise: 0.014823
+      overshoot: 1.8501
+      settling: 0.044
+    - rise: 0.013556
       overshoot: 0.0
-      settling: 0.0471
-    - rise: 0.041337
-      overshoot: 0.0129
-      settling: 0.0629
+      settling: 0.052
+    - rise: 0.033766
+      overshoot: 0.0
+      settling: 0.0605
     summary_1dof:
-      rise_max: 0.036024
-      overshoot_max: 21.894866
-      settling_max: 0.155669
+      rise_max: 0.025368
+      overshoot_max: 34.850852
+      settling_max: 0.155277
     summary_pybullet:
-      rise_max: 0.041337
-      overshoot_max: 1.997858
-      settling_max: 0.0629
-    seconds_tune: 3.03
-    seconds_pybullet: 19.99
+      rise_max: 0.033766
+      overshoot_max: 1.850126
+      settling_max: 0.0605
+    seconds_tune: 0.86
+    seconds_pybullet: 5.5
     refine: 30
     pi_params:
       C: 2 nF
   L2_ThC1:
-    G_syn_P: 0.0917809 uS
-    G_syn_I: 0.967553 uS
-    T_max_ext: 0.858285 N
-    T_max_flx: 0.338543 N
+    G_syn_P: 0.0854018 uS
+    G_syn_I: 1.12194 uS
+    T_max_ext: 0.977262 N
+    T_max_flx: 0.325567 N
     g_int: 0.01 uS
-    k_P: 0.92472
-    k_I: 5.4093
-    peak_tension_ext: 0.188276 N
-    peak_tension_flx: 0.125719 N
+    k_P: 0.8655
+    k_I: 5.81607
+    peak_tension_ext: 0.171509 N
+    peak_tension_flx: 0.121952 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.197641 N
       T_max_flx: 0.197641 N
     tuned_1dof:
-      G_syn_P: 0.107268 uS
-      G_syn_I: 0.981934 uS
-      T_max_ext: 0.821589 N
-      T_max_flx: 0.305516 N
-      eq8_1dof: 5852.187
-      eq8_pybullet: 12252.675
+      G_syn_P: 0.10645 uS
+      G_syn_I: 0.985571 uS
+      T_max_ext: 0.906493 N
+      T_max_flx: 0.301991 N
+      eq8_1dof: 5769.254
+      eq8_pybullet: 16421.041
     budget: 400
     refine_evaluations: 28
     evaluations: 400
-    eq8_start: 276524.035
-    eq8_start_pybullet: 276140.205
-    eq8_tuned: 17966.858
-    eq8_pybullet: 6596.782
+    eq8_start: 276663.031
+    eq8_start_pybullet: 275701.352
+    eq8_tuned: 48711.188
+    eq8_pybullet: 4626.168
     steps_1dof:
-    - rise: 0.022884
-      overshoot: 5.1159
-      settling: 0.1028
-    - rise: 0.021604
-      overshoot: 1.5588
-      settling: 0.0735
-    - rise: 0.02504
-      overshoot: 5.6922
-      settling: 0.0906
-    - rise: 0.049441
-      overshoot: 2.7301
-      settling: 0.1083
+    - rise: 0.020024
+      overshoot: 15.1194
+      settling: 0.114
+    - rise: 0.016308
+      overshoot: 26.1066
+      settling: 0.158071
+    - rise: 0.020979
+      overshoot: 14.9613
+      settling: 0.135
+    - rise: 0.038175
+      overshoot: 9.6324
+      settling: 0.1425
     steps_pybullet:
-    - rise: 0.022541
-      overshoot: 1.155
-      settling: 0.0747
-    - rise: 0.025745
-      overshoot: 0.2949
-      settling: 0.0644
-    - rise: 0.024707
-      overshoot: 1.9851
-      settling: 0.0441
-    - rise: 0.051854
-      overshoot: 0.6239
-      settling: 0.0762
+    - rise: 0.018813
+      overshoot: 2.6441
+      settling: 0.071
+    - rise: 0.019638
+      overshoot: 1.6131
+      settling: 0.0575
+    - rise: 0.018916
+      overshoot: 2.9282
+      settling: 0.0505
+    - rise: 0.044316
+      overshoot: 0.7304
+      settling: 0.064
     summary_1dof:
-      rise_max: 0.049441
-      overshoot_max: 5.692239
-      settling_max: 0.1083
+      rise_max: 0.038175
+      overshoot_max: 26.106582
+      settling_max: 0.158071
     summary_pybullet:
-      rise_max: 0.051854
-      overshoot_max: 1.985116
-      settling_max: 0.0762
-    seconds_tune: 3.04
-    seconds_pybullet: 19.56
+      rise_max: 0.044316
+      overshoot_max: 2.928249
+      settling_max: 0.071
+    seconds_tune: 0.86
+    seconds_pybullet: 5.43
     refine: 30
     pi_params:
       C: 2 nF
   L2_CTr:
-    G_syn_P: 0.137668 uS
-    G_syn_I: 2.78224 uS
-    T_max_ext: 0.444756 N
-    T_max_flx: 0.564347 N
+    G_syn_P: 0.103261 uS
+    G_syn_I: 2.87587 uS
+    T_max_ext: 0.439799 N
+    T_max_flx: 0.551398 N
     g_int: 0.01 uS
-    k_P: 1.3311
-    k_I: 8.09167
-    peak_tension_ext: 0.320508 N
-    peak_tension_flx: 0.374511 N
+    k_P: 1.02956
+    k_I: 8.16193
+    peak_tension_ext: 0.301347 N
+    peak_tension_flx: 0.356967 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.877004 N
       T_max_flx: 0.877004 N
     tuned_1dof:
-      G_syn_P: 0.148023 uS
-      G_syn_I: 2.39002 uS
-      T_max_ext: 0.427215 N
-      T_max_flx: 0.533515 N
-      eq8_1dof: 675.991
-      eq8_pybullet: 5755.684
+      G_syn_P: 0.152329 uS
+      G_syn_I: 2.59265 uS
+      T_max_ext: 0.413287 N
+      T_max_flx: 0.518158 N
+      eq8_1dof: 378.361
+      eq8_pybullet: 7728.539
     budget: 400
-    refine_evaluations: 27
-    evaluations: 399
-    eq8_start: 265057.914
-    eq8_start_pybullet: 264515.007
-    eq8_tuned: 18375.92
-    eq8_pybullet: 1068.943
+    refine_evaluations: 28
+    evaluations: 401
+    eq8_start: 265213.121
+    eq8_start_pybullet: 264425.173
+    eq8_tuned: 38330.027
+    eq8_pybullet: 477.272
     steps_1dof:
-    - rise: 0.013555
-      overshoot: 8.1078
-      settling: 0.0723
-    - rise: 0.017318
-      overshoot: 6.4241
-      settling: 0.1172
-    - rise: 0.014903
-      overshoot: 15.2357
-      settling: 0.0987
-    - rise: 0.020781
-      overshoot: 8.148
-      settling: 0.0915
+    - rise: 0.014031
+      overshoot: 8.5486
+      settling: 0.0845
+    - rise: 0.017066
+      overshoot: 6.3199
+      settling: 0.1405
+    - rise: 0.013902
+      overshoot: 25.1365
+      settling: 0.145
+    - rise: 0.020496
+      overshoot: 16.1865
+      settling: 0.124
     steps_pybullet:
-    - rise: 0.010657
-      overshoot: 0.642
-      settling: 0.0226
-    - rise: 0.014608
-      overshoot: 1.729
-      settling: 0.0277
-    - rise: 0.013963
-      overshoot: 2.2627
-      settling: 0.0519
-    - rise: 0.02575
-      overshoot: 0.0014
-      settling: 0.0483
+    - rise: 0.011826
+      overshoot: 0.0
+      settling: 0.025
+    - rise: 0.01352
+      overshoot: 0.2098
+      settling: 0.0265
+    - rise: 0.014388
+      overshoot: 0.1472
+      settling: 0.0275
+    - rise: 0.027291
+      overshoot: 0.0001
+      settling: 0.0455
     summary_1dof:
-      rise_max: 0.020781
-      overshoot_max: 15.235662
-      settling_max: 0.1172
+      rise_max: 0.020496
+      overshoot_max: 25.136473
+      settling_max: 0.145
     summary_pybullet:
-      rise_max: 0.02575
-      overshoot_max: 2.262742
-      settling_max: 0.0519
-    seconds_tune: 3.85
-    seconds_pybullet: 21.45
+      rise_max: 0.027291
+      overshoot_max: 0.209811
+      settling_max: 0.0455
+    seconds_tune: 0.85
+    seconds_pybullet: 5.5
     refine: 30
     pi_params:
       C: 2 nF
   L2_TrF:
-    G_syn_P: 0.0863632 uS
-    G_syn_I: 1.62081 uS
-    T_max_ext: 0.273045 N
-    T_max_flx: 0.115868 N
+    G_syn_P: 0.0888035 uS
+    G_syn_I: 2.21792 uS
+    T_max_ext: 0.319288 N
+    T_max_flx: 0.0873835 N
     g_int: 0.01 uS
-    k_P: 0.87447
-    k_I: 6.80283
-    peak_tension_ext: 0.0474207 N
-    peak_tension_flx: 0.052647 N
+    k_P: 0.89717
+    k_I: 7.58164
+    peak_tension_ext: 0.0469293 N
+    peak_tension_flx: 0.0515435 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.197641 N
       T_max_flx: 0.197641 N
     tuned_1dof:
-      G_syn_P: 0.0971505 uS
-      G_syn_I: 1.5763 uS
-      T_max_ext: 0.231722 N
-      T_max_flx: 0.103232 N
-      eq8_1dof: 3777.974
-      eq8_pybullet: 5366.847
+      G_syn_P: 0.0975834 uS
+      G_syn_I: 1.82035 uS
+      T_max_ext: 0.281732 N
+      T_max_flx: 0.0848701 N
+      eq8_1dof: 1117.565
+      eq8_pybullet: 4561.95
     budget: 400
-    refine_evaluations: 29
+    refine_evaluations: 27
     evaluations: 400
-    eq8_start: 246507.244
-    eq8_start_pybullet: 246256.07
-    eq8_tuned: 13704.813
-    eq8_pybullet: 2874.932
+    eq8_start: 246687.543
+    eq8_start_pybullet: 246246.252
+    eq8_tuned: 41439.007
+    eq8_pybullet: 1035.04
     steps_1dof:
-    - rise: 0.013758
-      overshoot: 7.2131
-      settling: 0.0684
-    - rise: 0.012662
-      overshoot: 10.5603
-      settling: 0.1353
-    - rise: 0.014994
-      overshoot: 3.4126
-      settling: 0.0402
-    - rise: 0.034381
-      overshoot: 0.0594
-      settling: 0.0532
+    - rise: 0.013398
+      overshoot: 8.1234
+      settling: 0.0585
+    - rise: 0.009901
+      overshoot: 49.657
+      settling: 0.201034
+    - rise: 0.006298
+      overshoot: 36.4514
+      settling: 0.079
+    - rise: 0.022284
+      overshoot: 9.0392
+      settling: 0.0985
     steps_pybullet:
-    - rise: 0.013561
-      overshoot: 0.0982
-      settling: 0.0512
-    - rise: 0.015512
-      overshoot: 1.9568
-      settling: 0.0442
-    - rise: 0.015465
+    - rise: 0.013295
       overshoot: 0.0
-      settling: 0.0537
-    - rise: 0.038361
+      settling: 0.0465
+    - rise: 0.014326
+      overshoot: 2.0112
+      settling: 0.0445
+    - rise: 0.010791
       overshoot: 0.0
-      settling: 0.0652
+      settling: 0.0415
+    - rise: 0.028487
+      overshoot: 0.0179
+      settling: 0.0435
     summary_1dof:
-      rise_max: 0.034381
-      overshoot_max: 10.560275
-      settling_max: 0.1353
+      rise_max: 0.022284
+      overshoot_max: 49.657028
+      settling_max: 0.201034
     summary_pybullet:
-      rise_max: 0.038361
-      overshoot_max: 1.956767
-      settling_max: 0.0652
-    seconds_tune: 3.15
-    seconds_pybullet: 21.27
+      rise_max: 0.028487
+      overshoot_max: 2.011156
+      settling_max: 0.0465
+    seconds_tune: 0.92
+    seconds_pybullet: 7.63
     refine: 30
     pi_params:
       C: 2 nF
   L2_FTi:
-    G_syn_P: 0.0950805 uS
-    G_syn_I: 2.61039 uS
-    T_max_ext: 0.232182 N
-    T_max_flx: 0.310124 N
+    G_syn_P: 0.0786845 uS
+    G_syn_I: 2.7536 uS
+    T_max_ext: 0.247251 N
+    T_max_flx: 0.330391 N
     g_int: 0.01 uS
-    k_P: 0.95508
-    k_I: 7.95324
-    peak_tension_ext: 0.158895 N
-    peak_tension_flx: 0.196181 N
+    k_P: 0.80239
+    k_I: 8.06948
+    peak_tension_ext: 0.156856 N
+    peak_tension_flx: 0.195406 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.371232 N
       T_max_flx: 0.371232 N
     tuned_1dof:
-      G_syn_P: 0.129022 uS
-      G_syn_I: 2.69799 uS
-      T_max_ext: 0.206488 N
-      T_max_flx: 0.296718 N
-      eq8_1dof: 431.115
-      eq8_pybullet: 4471.997
+      G_syn_P: 0.093892 uS
+      G_syn_I: 2.33919 uS
+      T_max_ext: 0.226449 N
+      T_max_flx: 0.304416 N
+      eq8_1dof: 731.454
+      eq8_pybullet: 4841.841
     budget: 400
-    refine_evaluations: 29
-    evaluations: 400
-    eq8_start: 274022.807
-    eq8_start_pybullet: 273688.583
-    eq8_tuned: 10569.093
-    eq8_pybullet: 674.086
+    refine_evaluations: 28
+    evaluations: 399
+    eq8_start: 274164.121
+    eq8_start_pybullet: 273560.763
+    eq8_tuned: 19816.862
+    eq8_pybullet: 578.636
     steps_1dof:
-    - rise: 0.012296
-      overshoot: 5.5239
-      settling: 0.0607
-    - rise: 0.014426
-      overshoot: 5.4823
-      settling: 0.0894
-    - rise: 0.015478
-      overshoot: 11.4653
-      settling: 0.0805
-    - rise: 0.024794
-      overshoot: 4.3066
-      settling: 0.0866
+    - rise: 0.01094
+      overshoot: 12.013
+      settling: 0.0865
+    - rise: 0.012979
+      overshoot: 10.049
+      settling: 0.0845
+    - rise: 0.013648
+      overshoot: 20.2845
+      settling: 0.1255
+    - rise: 0.021682
+      overshoot: 10.1388
+      settling: 0.09
     steps_pybullet:
-    - rise: 0.011408
-      overshoot: 2.0107
-      settling: 0.0302
-    - rise: 0.012193
-      overshoot: 3.0431
-      settling: 0.0419
-    - rise: 0.016117
-      overshoot: 1.0829
-      settling: 0.0304
-    - rise: 0.028075
-      overshoot: 0.0171
-      settling: 0.0474
+    - rise: 0.009744
+      overshoot: 2.5896
+      settling: 0.0285
+    - rise: 0.010772
+      overshoot: 3.638
+      settling: 0.0365
+    - rise: 0.01554
+      overshoot: 0.026
+      settling: 0.031
+    - rise: 0.027919
+      overshoot: 0.0
+      settling: 0.0455
     summary_1dof:
-      rise_max: 0.024794
-      overshoot_max: 11.465269
-      settling_max: 0.0894
+      rise_max: 0.021682
+      overshoot_max: 20.284538
+      settling_max: 0.1255
     summary_pybullet:
-      rise_max: 0.028075
-      overshoot_max: 3.043137
-      settling_max: 0.0474
-    seconds_tune: 3.71
-    seconds_pybullet: 20.96
+      rise_max: 0.027919
+      overshoot_max: 3.638008
+      settling_max: 0.0455
+    seconds_tune: 0.86
+    seconds_pybullet: 7.67
     refine: 30
     pi_params:
       C: 2 nF
   L3_ThC2:
-    G_syn_P: 0.133273 uS
-    G_syn_I: 2.06474 uS
-    T_max_ext: 0.721384 N
-    T_max_flx: 0.932449 N
+    G_syn_P: 0.175029 uS
+    G_syn_I: 3.20986 uS
+    T_max_ext: 0.637733 N
+    T_max_flx: 0.748036 N
     g_int: 0.01 uS
-    k_P: 1.2936
-    k_I: 7.41079
-    peak_tension_ext: 0.511471 N
-    peak_tension_flx: 0.593113 N
+    k_P: 1.63853
+    k_I: 8.38709
+    peak_tension_ext: 0.483641 N
+    peak_tension_flx: 0.534791 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 1.72553 N
       T_max_flx: 1.72553 N
     tuned_1dof:
-      G_syn_P: 0.157728 uS
-      G_syn_I: 1.76737 uS
-      T_max_ext: 0.67618 N
-      T_max_flx: 0.874019 N
-      eq8_1dof: 4449.141
-      eq8_pybullet: 13433.182
+      G_syn_P: 0.185007 uS
+      G_syn_I: 2.35903 uS
+      T_max_ext: 0.626603 N
+      T_max_flx: 0.734422 N
+      eq8_1dof: 1613.67
+      eq8_pybullet: 12394.986
     budget: 400
     refine_evaluations: 28
-    evaluations: 400
-    eq8_start: 253583.033
-    eq8_start_pybullet: 252912.403
-    eq8_tuned: 32333.349
-    eq8_pybullet: 1848.031
+    evaluations: 401
+    eq8_start: 253763.101
+    eq8_start_pybullet: 252752.226
+    eq8_tuned: 54375.599
+    eq8_pybullet: 655.152
     steps_1dof:
-    - rise: 0.017319
-      overshoot: 14.5265
-      settling: 0.1144
-    - rise: 0.023874
-      overshoot: 8.8726
-      settling: 0.1279
-    - rise: 0.021933
-      overshoot: 9.8577
-      settling: 0.1091
-    - rise: 0.030354
-      overshoot: 7.09
-      settling: 0.1238
+    - rise: 0.02069
+      overshoot: 6.8199
+      settling: 0.143
+    - rise: 0.027039
+      overshoot: 3.4249
+      settling: 0.155115
+    - rise: 0.022973
+      overshoot: 21.4263
+      settling: 0.143
+    - rise: 0.021212
+      overshoot: 22.4981
+      settling: 0.14
     steps_pybullet:
-    - rise: 0.014621
-      overshoot: 3.3833
-      settling: 0.043
-    - rise: 0.019775
-      overshoot: 1.9482
-      settling: 0.0365
-    - rise: 0.02286
+    - rise: 0.014214
       overshoot: 0.0
-      settling: 0.0489
-    - rise: 0.035929
-      overshoot: 0.0
-      settling: 0.0612
+      settling: 0.028
+    - rise: 0.018172
+      overshoot: 1.4717
+      settling: 0.0325
+    - rise: 0.015713
+      overshoot: 0.4921
+      settling: 0.0515
+    - rise: 0.022012
+      overshoot: 0.0011
+      settling: 0.041
     summary_1dof:
-      rise_max: 0.030354
-      overshoot_max: 14.526544
-      settling_max: 0.1279
+      rise_max: 0.027039
+      overshoot_max: 22.498134
+      settling_max: 0.155115
     summary_pybullet:
-      rise_max: 0.035929
-      overshoot_max: 3.383342
-      settling_max: 0.0612
-    seconds_tune: 3.12
-    seconds_pybullet: 20.75
+      rise_max: 0.022012
+      overshoot_max: 1.471715
+      settling_max: 0.0515
+    seconds_tune: 0.89
+    seconds_pybullet: 5.47
     refine: 30
     pi_params:
       C: 2 nF
   L3_ThC1:
-    G_syn_P: 0.147936 uS
-    G_syn_I: 1.16963 uS
-    T_max_ext: 0.629116 N
-    T_max_flx: 0.448111 N
+    G_syn_P: 0.128813 uS
+    G_syn_I: 1.19124 uS
+    T_max_ext: 0.803397 N
+    T_max_flx: 0.489464 N
     g_int: 0.01 uS
-    k_P: 1.41758
-    k_I: 5.93
-    peak_tension_ext: 0.351032 N
-    peak_tension_flx: 0.249488 N
+    k_P: 1.25525
+    k_I: 5.98001
+    peak_tension_ext: 0.352426 N
+    peak_tension_flx: 0.239296 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.345107 N
       T_max_flx: 0.345107 N
     tuned_1dof:
-      G_syn_P: 0.143914 uS
-      G_syn_I: 1.01586 uS
-      T_max_ext: 0.505323 N
-      T_max_flx: 0.430738 N
-      eq8_1dof: 9252.178
-      eq8_pybullet: 16766.456
+      G_syn_P: 0.175693 uS
+      G_syn_I: 1.20448 uS
+      T_max_ext: 0.732351 N
+      T_max_flx: 0.423063 N
+      eq8_1dof: 6465.044
+      eq8_pybullet: 18797.085
     budget: 400
     refine_evaluations: 29
-    evaluations: 401
-    eq8_start: 276882.968
-    eq8_start_pybullet: 276361.405
-    eq8_tuned: 30306.701
-    eq8_pybullet: 7694.337
+    evaluations: 400
+    eq8_start: 277015.966
+    eq8_start_pybullet: 275778.831
+    eq8_tuned: 56754.83
+    eq8_pybullet: 6787.052
     steps_1dof:
-    - rise: 0.024055
-      overshoot: 7.0827
-      settling: 0.1298
-    - rise: 0.02161
-      overshoot: 10.9851
-      settling: 0.1062
-    - rise: 0.029022
-      overshoot: 4.3556
-      settling: 0.0993
-    - rise: 0.04931
-      overshoot: 3.6928
-      settling: 0.1226
+    - rise: 0.022401
+      overshoot: 13.6203
+      settling: 0.1325
+    - rise: 0.019113
+      overshoot: 21.8819
+      settling: 0.1455
+    - rise: 0.027014
+      overshoot: 10.6982
+      settling: 0.15383
+    - rise: 0.044315
+      overshoot: 8.6015
+      settling: 0.156786
     steps_pybullet:
-    - rise: 0.022863
-      overshoot: 3.0485
-      settling: 0.0613
-    - rise: 0.021406
-      overshoot: 3.4226
-      settling: 0.0854
-    - rise: 0.028174
-      overshoot: 0.9551
-      settling: 0.0497
-    - rise: 0.050489
-      overshoot: 1.0323
-      settling: 0.0772
+    - rise: 0.020115
+      overshoot: 2.2314
+      settling: 0.0785
+    - rise: 0.020029
+      overshoot: 1.7673
+      settling: 0.071
+    - rise: 0.022384
+      overshoot: 0.7589
+      settling: 0.041
+    - rise: 0.047737
+      overshoot: 0.3251
+      settling: 0.073
     summary_1dof:
-      rise_max: 0.04931
-      overshoot_max: 10.985057
-      settling_max: 0.1298
+      rise_max: 0.044315
+      overshoot_max: 21.881948
+      settling_max: 0.156786
     summary_pybullet:
-      rise_max: 0.050489
-      overshoot_max: 3.422575
-      settling_max: 0.0854
-    seconds_tune: 3.08
-    seconds_pybullet: 18.86
+      rise_max: 0.047737
+      overshoot_max: 2.231355
+      settling_max: 0.0785
+    seconds_tune: 0.85
+    seconds_pybullet: 5.67
     refine: 30
     pi_params:
       C: 2 nF
   L3_CTr:
-    G_syn_P: 0.121885 uS
-    G_syn_I: 2.27101 uS
-    T_max_ext: 0.806471 N
-    T_max_flx: 1.07515 N
+    G_syn_P: 0.136648 uS
+    G_syn_I: 3.05979 uS
+    T_max_ext: 0.781285 N
+    T_max_flx: 1.03067 N
     g_int: 0.01 uS
-    k_P: 1.19508
-    k_I: 7.63712
-    peak_tension_ext: 0.574249 N
-    peak_tension_flx: 0.692895 N
+    k_P: 1.32243
+    k_I: 8.2905
+    peak_tension_ext: 0.568793 N
+    peak_tension_flx: 0.683784 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 1.60197 N
       T_max_flx: 1.60197 N
     tuned_1dof:
-      G_syn_P: 0.153529 uS
-      G_syn_I: 2.01954 uS
-      T_max_ext: 0.771654 N
-      T_max_flx: 1.03207 N
-      eq8_1dof: 2201.366
-      eq8_pybullet: 9608.892
+      G_syn_P: 0.169394 uS
+      G_syn_I: 2.21692 uS
+      T_max_ext: 0.759095 N
+      T_max_flx: 1.00586 N
+      eq8_1dof: 1623.03
+      eq8_pybullet: 12267.98
     budget: 400
-    refine_evaluations: 28
-    evaluations: 398
-    eq8_start: 265354.508
-    eq8_start_pybullet: 264635.451
-    eq8_tuned: 37021.177
-    eq8_pybullet: 952.24
+    refine_evaluations: 29
+    evaluations: 400
+    eq8_start: 265509.792
+    eq8_start_pybullet: 264453.074
+    eq8_tuned: 55222.167
+    eq8_pybullet: 324.55
     steps_1dof:
-    - rise: 0.016994
-      overshoot: 10.772
-      settling: 0.1179
-    - rise: 0.023109
-      overshoot: 6.279
-      settling: 0.153354
-    - rise: 0.018748
-      overshoot: 14.2766
-      settling: 0.1053
-    - rise: 0.028862
-      overshoot: 9.0905
-      settling: 0.1187
+    - rise: 0.015687
+      overshoot: 12.4872
+      settling: 0.127
+    - rise: 0.022686
+      overshoot: 5.1359
+      settling: 0.157273
+    - rise: 0.015389
+      overshoot: 29.857
+      settling: 0.156865
+    - rise: 0.027104
+      overshoot: 21.6283
+      settling: 0.139
     steps_pybullet:
-    - rise: 0.013652
-      overshoot: 0.5217
-      settling: 0.0279
-    - rise: 0.019562
-      overshoot: 1.5352
-      settling: 0.0371
-    - rise: 0.019454
-      overshoot: 0.0394
-      settling: 0.0364
-    - rise: 0.033529
-      overshoot: 0.0074
-      settling: 0.0551
+    - rise: 0.011668
+      overshoot: 1.0874
+      settling: 0.0235
+    - rise: 0.015963
+      overshoot: 1.5607
+      settling: 0.0295
+    - rise: 0.014194
+      overshoot: 1.499
+      settling: 0.0255
+    - rise: 0.023938
+      overshoot: 0.0014
+      settling: 0.041
     summary_1dof:
-      rise_max: 0.028862
-      overshoot_max: 14.276557
-      settling_max: 0.153354
+      rise_max: 0.027104
+      overshoot_max: 29.856954
+      settling_max: 0.157273
     summary_pybullet:
-      rise_max: 0.033529
-      overshoot_max: 1.535186
-      settling_max: 0.0551
-    seconds_tune: 3.16
-    seconds_pybullet: 18.63
+      rise_max: 0.023938
+      overshoot_max: 1.560667
+      settling_max: 0.041
+    seconds_tune: 0.88
+    seconds_pybullet: 5.69
     refine: 30
     pi_params:
       C: 2 nF
   L3_TrF:
-    G_syn_P: 0.0785691 uS
-    G_syn_I: 1.50447 uS
-    T_max_ext: 0.673037 N
-    T_max_flx: 0.204723 N
+    G_syn_P: 0.0718903 uS
+    G_syn_I: 1.62785 uS
+    T_max_ext: 0.886387 N
+    T_max_flx: 0.293308 N
     g_int: 0.01 uS
-    k_P: 0.8013
-    k_I: 6.60785
-    peak_tension_ext: 0.0913233 N
-    peak_tension_flx: 0.0940642 N
+    k_P: 0.73776
+    k_I: 6.81407
+    peak_tension_ext: 0.0819639 N
+    peak_tension_flx: 0.0949605 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.345107 N
       T_max_flx: 0.345107 N
     tuned_1dof:
-      G_syn_P: 0.0837747 uS
-      G_syn_I: 1.42102 uS
-      T_max_ext: 0.709915 N
-      T_max_flx: 0.165037 N
-      eq8_1dof: 1613.364
-      eq8_pybullet: 9760.986
+      G_syn_P: 0.0790723 uS
+      G_syn_I: 1.23934 uS
+      T_max_ext: 0.87854 N
+      T_max_flx: 0.264485 N
+      eq8_1dof: 2957.195
+      eq8_pybullet: 6810.619
     budget: 400
-    refine_evaluations: 29
-    evaluations: 399
-    eq8_start: 245806.916
-    eq8_start_pybullet: 245470.237
-    eq8_tuned: 24306.686
-    eq8_pybullet: 2891.248
+    refine_evaluations: 28
+    evaluations: 398
+    eq8_start: 245986.4
+    eq8_start_pybullet: 245406.343
+    eq8_tuned: 51574.965
+    eq8_pybullet: 1205.169
     steps_1dof:
-    - rise: 0.01516
-      overshoot: 10.8674
-      settling: 0.0841
-    - rise: 0.013091
-      overshoot: 16.8876
-      settling: 0.158332
-    - rise: 0.017165
-      overshoot: 7.3774
-      settling: 0.0835
-    - rise: 0.03338
-      overshoot: 2.7494
-      settling: 0.0664
+    - rise: 0.01108
+      overshoot: 32.9962
+      settling: 0.146
+    - rise: 0.009838
+      overshoot: 64.6356
+      settling: 0.18326
+    - rise: 0.024507
+      overshoot: 17.1417
+      settling: 0.086
+    - rise: 0.022868
+      overshoot: 9.8826
+      settling: 0.105
     steps_pybullet:
-    - rise: 0.014679
-      overshoot: 1.2554
-      settling: 0.0551
-    - rise: 0.016316
-      overshoot: 2.0459
-      settling: 0.0555
-    - rise: 0.015054
-      overshoot: 0.0046
-      settling: 0.0532
-    - rise: 0.037577
-      overshoot: 0.0408
-      settling: 0.0563
+    - rise: 0.010664
+      overshoot: 3.1568
+      settling: 0.0415
+    - rise: 0.013004
+      overshoot: 1.9581
+      settling: 0.036
+    - rise: 0.011179
+      overshoot: 0.0255
+      settling: 0.043
+    - rise: 0.030546
+      overshoot: 0.0282
+      settling: 0.053
     summary_1dof:
-      rise_max: 0.03338
-      overshoot_max: 16.887608
-      settling_max: 0.158332
+      rise_max: 0.024507
+      overshoot_max: 64.63559
+      settling_max: 0.18326
     summary_pybullet:
-      rise_max: 0.037577
-      overshoot_max: 2.045883
-      settling_max: 0.0563
-    seconds_tune: 3.07
-    seconds_pybullet: 19.44
+      rise_max: 0.030546
+      overshoot_max: 3.156768
+      settling_max: 0.053
+    seconds_tune: 0.84
+    seconds_pybullet: 5.4
     refine: 30
     pi_params:
       C: 2 nF
   L3_FTi:
-    G_syn_P: 0.168025 uS
-    G_syn_I: 3.14461 uS
-    T_max_ext: 0.454679 N
-    T_max_flx: 0.663136 N
+    G_syn_P: 0.0706817 uS
+    G_syn_I: 2.4435 uS
+    T_max_ext: 0.543128 N
+    T_max_flx: 0.742521 N
     g_int: 0.01 uS
-    k_P: 1.58239
-    k_I: 8.34595
-    peak_tension_ext: 0.3431 N
-    peak_tension_flx: 0.450732 N
+    k_P: 0.72617
+    k_I: 7.80558
+    peak_tension_ext: 0.341368 N
+    peak_tension_flx: 0.42861 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.819265 N
       T_max_flx: 0.819265 N
     tuned_1dof:
-      G_syn_P: 0.15366 uS
-      G_syn_I: 2.74401 uS
-      T_max_ext: 0.449061 N
-      T_max_flx: 0.608502 N
-      eq8_1dof: 382.852
-      eq8_pybullet: 5390.829
+      G_syn_P: 0.112973 uS
+      G_syn_I: 2.02846 uS
+      T_max_ext: 0.524978 N
+      T_max_flx: 0.773148 N
+      eq8_1dof: 1926.974
+      eq8_pybullet: 7754.328
     budget: 400
-    refine_evaluations: 29
-    evaluations: 401
-    eq8_start: 273726.767
-    eq8_start_pybullet: 273316.773
-    eq8_tuned: 5493.339
-    eq8_pybullet: 1344.162
+    refine_evaluations: 28
+    evaluations: 400
+    eq8_start: 273868.586
+    eq8_start_pybullet: 273106.206
+    eq8_tuned: 22240.416
+    eq8_pybullet: 907.563
     steps_1dof:
-    - rise: 0.011786
-      overshoot: 6.3269
-      settling: 0.0636
-    - rise: 0.018136
-      overshoot: 0.9754
-      settling: 0.0354
-    - rise: 0.020566
-      overshoot: 6.1345
-      settling: 0.0742
-    - rise: 0.018092
-      overshoot: 6.1497
-      settling: 0.0768
+    - rise: 0.012465
+      overshoot: 14.0508
+      settling: 0.0955
+    - rise: 0.015442
+      overshoot: 10.7609
+      settling: 0.094
+    - rise: 0.015879
+      overshoot: 19.7297
+      settling: 0.117
+    - rise: 0.02574
+      overshoot: 11.2335
+      settling: 0.103
     steps_pybullet:
-    - rise: 0.010023
-      overshoot: 3.5391
-      settling: 0.0316
-    - rise: 0.013844
+    - rise: 0.010846
+      overshoot: 2.0474
+      settling: 0.029
+    - rise: 0.011866
+      overshoot: 1.9795
+      settling: 0.0245
+    - rise: 0.019718
       overshoot: 0.0
-      settling: 0.0282
-    - rise: 0.019155
-      overshoot: 0.3478
-      settling: 0.0535
-    - rise: 0.019489
-      overshoot: 0.0154
-      settling: 0.0552
+      settling: 0.04
+    - rise: 0.032487
+      overshoot: 0.0
+      settling: 0.0515
     summary_1dof:
-      rise_max: 0.020566
-      overshoot_max: 6.326869
-      settling_max: 0.0768
+      rise_max: 0.02574
+      overshoot_max: 19.729735
+      settling_max: 0.117
     summary_pybullet:
-      rise_max: 0.019489
-      overshoot_max: 3.539095
-      settling_max: 0.0552
-    seconds_tune: 3.37
-    seconds_pybullet: 20.9
+      rise_max: 0.032487
+      overshoot_max: 2.047375
+      settling_max: 0.0515
+    seconds_tune: 0.87
+    seconds_pybullet: 5.43
     refine: 30
     pi_params:
       C: 2 nF
   R1_ThC2:
-    G_syn_P: 0.0941108 uS
-    G_syn_I: 1.52506 uS
-    T_max_ext: 0.841158 N
-    T_max_flx: 0.410771 N
+    G_syn_P: 0.092222 uS
+    G_syn_I: 1.6599 uS
+    T_max_ext: 0.908923 N
+    T_max_flx: 0.414312 N
     g_int: 0.01 uS
-    k_P: 0.94617
-    k_I: 6.64367
-    peak_tension_ext: 0.180587 N
-    peak_tension_flx: 0.194489 N
+    k_P: 0.92879
+    k_I: 6.8645
+    peak_tension_ext: 0.171567 N
+    peak_tension_flx: 0.186541 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.609005 N
       T_max_flx: 0.609005 N
     tuned_1dof:
-      G_syn_P: 0.106502 uS
-      G_syn_I: 1.53485 uS
-      T_max_ext: 0.938859 N
-      T_max_flx: 0.336198 N
-      eq8_1dof: 1886.402
-      eq8_pybullet: 6653.75
+      G_syn_P: 0.104512 uS
+      G_syn_I: 1.48202 uS
+      T_max_ext: 1.02364 N
+      T_max_flx: 0.365075 N
+      eq8_1dof: 1877.616
+      eq8_pybullet: 7877.251
     budget: 400
-    refine_evaluations: 29
-    evaluations: 398
-    eq8_start: 253446.603
-    eq8_start_pybullet: 253032.694
-    eq8_tuned: 15156.604
-    eq8_pybullet: 3817.3
+    refine_evaluations: 28
+    evaluations: 401
+    eq8_start: 253683.756
+    eq8_start_pybullet: 252991.662
+    eq8_tuned: 28519.142
+    eq8_pybullet: 2941.092
     steps_1dof:
-    - rise: 0.016053
-      overshoot: 7.5245
-      settling: 0.0831
-    - rise: 0.013966
-      overshoot: 13.9036
-      settling: 0.1333
-    - rise: 0.019795
-      overshoot: 3.3528
-      settling: 0.0521
-    - rise: 0.035768
-      overshoot: 0.9101
-      settling: 0.0548
+    - rise: 0.014852
+      overshoot: 13.3584
+      settling: 0.088
+    - rise: 0.012388
+      overshoot: 30.515
+      settling: 0.155712
+    - rise: 0.024285
+      overshoot: 6.3784
+      settling: 0.0885
+    - rise: 0.030076
+      overshoot: 4.2948
+      settling: 0.0975
     steps_pybullet:
-    - rise: 0.015733
+    - rise: 0.014174
       overshoot: 0.0
-      settling: 0.0569
-    - rise: 0.016594
-      overshoot: 1.8935
-      settling: 0.0499
-    - rise: 0.017801
+      settling: 0.051
+    - rise: 0.016259
+      overshoot: 1.6301
+      settling: 0.044
+    - rise: 0.015148
       overshoot: 0.0
-      settling: 0.0584
-    - rise: 0.040955
+      settling: 0.0545
+    - rise: 0.038268
       overshoot: 0.0
-      settling: 0.0676
+      settling: 0.066
     summary_1dof:
-      rise_max: 0.035768
-      overshoot_max: 13.903649
-      settling_max: 0.1333
+      rise_max: 0.030076
+      overshoot_max: 30.515005
+      settling_max: 0.155712
     summary_pybullet:
-      rise_max: 0.040955
-      overshoot_max: 1.893525
-      settling_max: 0.0676
-    seconds_tune: 3.42
-    seconds_pybullet: 19.92
+      rise_max: 0.038268
+      overshoot_max: 1.630137
+      settling_max: 0.066
+    seconds_tune: 0.86
+    seconds_pybullet: 5.49
     refine: 30
     pi_params:
       C: 2 nF
   R1_ThC1:
-    G_syn_P: 0.0694385 uS
-    G_syn_I: 1.0912 uS
-    T_max_ext: 0.878425 N
-    T_max_flx: 0.226387 N
+    G_syn_P: 0.0736374 uS
+    G_syn_I: 1.23131 uS
+    T_max_ext: 0.773848 N
+    T_max_flx: 0.234778 N
     g_int: 0.01 uS
-    k_P: 0.71423
-    k_I: 5.73986
-    peak_tension_ext: 0.0892502 N
-    peak_tension_flx: 0.0701579 N
+    k_P: 0.75446
+    k_I: 6.07015
+    peak_tension_ext: 0.0871187 N
+    peak_tension_flx: 0.0723958 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.121801 N
       T_max_flx: 0.121801 N
     tuned_1dof:
-      G_syn_P: 0.0743274 uS
-      G_syn_I: 0.946223 uS
-      T_max_ext: 0.747173 N
-      T_max_flx: 0.192561 N
-      eq8_1dof: 4042.277
-      eq8_pybullet: 10936.376
+      G_syn_P: 0.0825964 uS
+      G_syn_I: 0.968037 uS
+      T_max_ext: 0.716546 N
+      T_max_flx: 0.214568 N
+      eq8_1dof: 3863.119
+      eq8_pybullet: 12798.568
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 26
     evaluations: 400
-    eq8_start: 276908.581
-    eq8_start_pybullet: 276215.162
-    eq8_tuned: 37828.226
-    eq8_pybullet: 1678.952
+    eq8_start: 277161.745
+    eq8_start_pybullet: 276197.11
+    eq8_tuned: 60295.149
+    eq8_pybullet: 2366.834
     steps_1dof:
-    - rise: 0.018294
-      overshoot: 13.2543
-      settling: 0.0986
-    - rise: 0.015475
-      overshoot: 20.7058
-      settling: 0.158373
-    - rise: 0.016951
-      overshoot: 13.7374
-      settling: 0.1124
-    - rise: 0.037208
-      overshoot: 6.6805
-      settling: 0.1232
+    - rise: 0.015861
+      overshoot: 21.4721
+      settling: 0.153273
+    - rise: 0.013299
+      overshoot: 55.1715
+      settling: 0.173655
+    - rise: 0.011639
+      overshoot: 28.4473
+      settling: 0.113
+    - rise: 0.030237
+      overshoot: 11.8312
+      settling: 0.1435
     steps_pybullet:
-    - rise: 0.019751
-      overshoot: 0.1118
-      settling: 0.0366
-    - rise: 0.023672
-      overshoot: 0.43
-      settling: 0.0403
-    - rise: 0.018555
-      overshoot: 1.4278
-      settling: 0.0342
-    - rise: 0.04334
-      overshoot: 0.6098
-      settling: 0.0608
+    - rise: 0.015885
+      overshoot: 2.4597
+      settling: 0.059
+    - rise: 0.016665
+      overshoot: 1.9457
+      settling: 0.051
+    - rise: 0.014612
+      overshoot: 3.2029
+      settling: 0.0395
+    - rise: 0.037808
+      overshoot: 0.1752
+      settling: 0.0545
     summary_1dof:
-      rise_max: 0.037208
-      overshoot_max: 20.705781
-      settling_max: 0.158373
+      rise_max: 0.030237
+      overshoot_max: 55.171535
+      settling_max: 0.173655
     summary_pybullet:
-      rise_max: 0.04334
-      overshoot_max: 1.4278
-      settling_max: 0.0608
-    seconds_tune: 3.0
-    seconds_pybullet: 18.43
+      rise_max: 0.037808
+      overshoot_max: 3.202883
+      settling_max: 0.059
+    seconds_tune: 0.84
+    seconds_pybullet: 5.15
     refine: 30
     pi_params:
       C: 2 nF
   R1_ThC3:
-    G_syn_P: 0.171242 uS
-    G_syn_I: 3.40748 uS
-    T_max_ext: 0.0633379 N
-    T_max_flx: 0.0820337 N
+    G_syn_P: 0.0611687 uS
+    G_syn_I: 1.43237 uS
+    T_max_ext: 0.908355 N
+    T_max_flx: 0.237966 N
     g_int: 0.01 uS
-    k_P: 1.60826
-    k_I: 8.50424
-    peak_tension_ext: 0.0444641 N
-    peak_tension_flx: 0.053833 N
+    k_P: 0.63407
+    k_I: 6.47765
+    peak_tension_ext: 0.0547179 N
+    peak_tension_flx: 0.0553091 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.121801 N
       T_max_flx: 0.121801 N
     tuned_1dof:
-      G_syn_P: 0.215856 uS
-      G_syn_I: 2.79007 uS
-      T_max_ext: 0.0622778 N
-      T_max_flx: 0.0746944 N
-      eq8_1dof: 2534.263
-      eq8_pybullet: 8886.131
+      G_syn_P: 0.0586044 uS
+      G_syn_I: 1.04591 uS
+      T_max_ext: 0.858906 N
+      T_max_flx: 0.178984 N
+      eq8_1dof: 1796.091
+      eq8_pybullet: 6509.417
     budget: 400
     refine_evaluations: 29
-    evaluations: 396
-    eq8_start: 267374.599
-    eq8_start_pybullet: 266725.197
-    eq8_tuned: 33826.045
-    eq8_pybullet: 692.722
+    evaluations: 401
+    eq8_start: 267528.637
+    eq8_start_pybullet: 266776.442
+    eq8_tuned: 59816.551
+    eq8_pybullet: 614.246
     steps_1dof:
-    - rise: 0.012557
-      overshoot: 9.144
-      settling: 0.0781
-    - rise: 0.017737
-      overshoot: 4.5813
-      settling: 0.154337
-    - rise: 0.012703
-      overshoot: 21.4163
-      settling: 0.1276
-    - rise: 0.015571
-      overshoot: 15.3355
-      settling: 0.1048
+    - rise: 0.011036
+      overshoot: 35.2786
+      settling: 0.141
+    - rise: 0.009667
+      overshoot: 91.3542
+      settling: 0.177042
+    - rise: 0.021389
+      overshoot: 38.7035
+      settling: 0.0865
+    - rise: 0.021647
+      overshoot: 12.8898
+      settling: 0.136
     steps_pybullet:
-    - rise: 0.009832
-      overshoot: 0.0207
-      settling: 0.0217
-    - rise: 0.014003
-      overshoot: 1.3398
-      settling: 0.0287
-    - rise: 0.013594
-      overshoot: 0.109
-      settling: 0.0434
-    - rise: 0.021087
-      overshoot: 0.0002
-      settling: 0.0461
+    - rise: 0.0117
+      overshoot: 2.4161
+      settling: 0.0425
+    - rise: 0.013784
+      overshoot: 0.6838
+      settling: 0.037
+    - rise: 0.010729
+      overshoot: 2.4851
+      settling: 0.0265
+    - rise: 0.028354
+      overshoot: 0.0037
+      settling: 0.041
     summary_1dof:
-      rise_max: 0.017737
-      overshoot_max: 21.416319
-      settling_max: 0.154337
+      rise_max: 0.021647
+      overshoot_max: 91.354249
+      settling_max: 0.177042
     summary_pybullet:
-      rise_max: 0.021087
-      overshoot_max: 1.339833
-      settling_max: 0.0461
-    seconds_tune: 3.28
-    seconds_pybullet: 19.41
+      rise_max: 0.028354
+      overshoot_max: 2.485079
+      settling_max: 0.0425
+    seconds_tune: 0.85
+    seconds_pybullet: 5.76
     refine: 30
     pi_params:
       C: 2 nF
   R1_CTr:
-    G_syn_P: 0.088204 uS
-    G_syn_I: 2.63595 uS
-    T_max_ext: 0.258956 N
-    T_max_flx: 0.328609 N
+    G_syn_P: 0.0828706 uS
+    G_syn_I: 2.91792 uS
+    T_max_ext: 0.269886 N
+    T_max_flx: 0.330351 N
     g_int: 0.01 uS
-    k_P: 0.8916
-    k_I: 7.97465
-    peak_tension_ext: 0.178351 N
-    peak_tension_flx: 0.21147 N
+    k_P: 0.84182
+    k_I: 8.19239
+    peak_tension_ext: 0.17931 N
+    peak_tension_flx: 0.20988 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.4978 N
       T_max_flx: 0.4978 N
     tuned_1dof:
-      G_syn_P: 0.130038 uS
-      G_syn_I: 2.56227 uS
-      T_max_ext: 0.237512 N
-      T_max_flx: 0.301397 N
-      eq8_1dof: 462.554
-      eq8_pybullet: 4695.942
+      G_syn_P: 0.129951 uS
+      G_syn_I: 2.65011 uS
+      T_max_ext: 0.231002 N
+      T_max_flx: 0.292978 N
+      eq8_1dof: 453.72
+      eq8_pybullet: 7871.425
     budget: 400
-    refine_evaluations: 29
+    refine_evaluations: 28
     evaluations: 401
-    eq8_start: 265063.898
-    eq8_start_pybullet: 264628.596
-    eq8_tuned: 16571.615
-    eq8_pybullet: 950.795
+    eq8_start: 265219.077
+    eq8_start_pybullet: 264609.128
+    eq8_tuned: 30292.996
+    eq8_pybullet: 524.007
     steps_1dof:
-    - rise: 0.012538
-      overshoot: 9.101
-      settling: 0.0685
-    - rise: 0.014598
-      overshoot: 7.1673
-      settling: 0.098
-    - rise: 0.01486
-      overshoot: 17.0803
-      settling: 0.1057
-    - rise: 0.023381
-      overshoot: 8.036
-      settling: 0.0942
+    - rise: 0.011593
+      overshoot: 11.563
+      settling: 0.0945
+    - rise: 0.013193
+      overshoot: 10.4375
+      settling: 0.115
+    - rise: 0.012766
+      overshoot: 25.9902
+      settling: 0.133
+    - rise: 0.019291
+      overshoot: 15.4438
+      settling: 0.1135
     steps_pybullet:
-    - rise: 0.01082
-      overshoot: 2.1905
-      settling: 0.0319
-    - rise: 0.013311
-      overshoot: 2.9035
-      settling: 0.0493
-    - rise: 0.014382
-      overshoot: 3.6286
-      settling: 0.0389
-    - rise: 0.028248
-      overshoot: 0.4691
-      settling: 0.0455
+    - rise: 0.010138
+      overshoot: 2.4588
+      settling: 0.03
+    - rise: 0.010841
+      overshoot: 3.8908
+      settling: 0.04
+    - rise: 0.012977
+      overshoot: 2.3142
+      settling: 0.0315
+    - rise: 0.0257
+      overshoot: 0.0212
+      settling: 0.0415
     summary_1dof:
-      rise_max: 0.023381
-      overshoot_max: 17.080334
-      settling_max: 0.1057
+      rise_max: 0.019291
+      overshoot_max: 25.990211
+      settling_max: 0.133
     summary_pybullet:
-      rise_max: 0.028248
-      overshoot_max: 3.628645
-      settling_max: 0.0493
-    seconds_tune: 2.94
-    seconds_pybullet: 21.31
+      rise_max: 0.0257
+      overshoot_max: 3.890788
+      settling_max: 0.0415
+    seconds_tune: 0.87
+    seconds_pybullet: 5.58
     refine: 30
     pi_params:
       C: 2 nF
   R1_FTi:
-    G_syn_P: 0.127365 uS
-    G_syn_I: 2.84498 uS
-    T_max_ext: 0.0765674 N
-    T_max_flx: 0.107549 N
+    G_syn_P: 0.161404 uS
+    G_syn_I: 3.7605 uS
+    T_max_ext: 0.0750351 N
+    T_max_flx: 0.102746 N
     g_int: 0.01 uS
-    k_P: 1.24273
-    k_I: 8.13913
-    peak_tension_ext: 0.0521613 N
-    peak_tension_flx: 0.0674066 N
+    k_P: 1.52871
+    k_I: 8.68932
+    peak_tension_ext: 0.0511673 N
+    peak_tension_flx: 0.0651366 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.121801 N
       T_max_flx: 0.121801 N
     tuned_1dof:
-      G_syn_P: 0.152412 uS
-      G_syn_I: 2.85211 uS
-      T_max_ext: 0.0756585 N
-      T_max_flx: 0.103699 N
-      eq8_1dof: 1038.948
-      eq8_pybullet: 1829.468
+      G_syn_P: 0.149567 uS
+      G_syn_I: 2.74613 uS
+      T_max_ext: 0.0793655 N
+      T_max_flx: 0.101748 N
+      eq8_1dof: 1365.848
+      eq8_pybullet: 4324.575
     budget: 400
-    refine_evaluations: 29
-    evaluations: 396
-    eq8_start: 276016.003
-    eq8_start_pybullet: 275746.921
-    eq8_tuned: 4635.494
-    eq8_pybullet: 1107.885
+    refine_evaluations: 27
+    evaluations: 401
+    eq8_start: 276156.239
+    eq8_start_pybullet: 275613.413
+    eq8_tuned: 17689.327
+    eq8_pybullet: 864.862
     steps_1dof:
-    - rise: 0.011343
-      overshoot: 5.6991
-      settling: 0.0542
-    - rise: 0.015132
-      overshoot: 2.4316
-      settling: 0.0712
-    - rise: 0.015677
-      overshoot: 8.9027
-      settling: 0.0727
-    - rise: 0.02201
-      overshoot: 2.1204
-      settling: 0.0469
+    - rise: 0.010241
+      overshoot: 6.1919
+      settling: 0.064
+    - rise: 0.014608
+      overshoot: 2.3579
+      settling: 0.1165
+    - rise: 0.013334
+      overshoot: 19.1515
+      settling: 0.111
+    - rise: 0.014827
+      overshoot: 12.714
+      settling: 0.0715
     steps_pybullet:
-    - rise: 0.010433
-      overshoot: 3.113
-      settling: 0.0319
-    - rise: 0.013006
-      overshoot: 0.8335
-      settling: 0.0267
-    - rise: 0.016302
-      overshoot: 0.9196
-      settling: 0.0534
-    - rise: 0.024414
-      overshoot: 0.0002
-      settling: 0.049
+    - rise: 0.008058
+      overshoot: 1.3436
+      settling: 0.038
+    - rise: 0.011112
+      overshoot: 0.6308
+      settling: 0.0215
+    - rise: 0.012742
+      overshoot: 1.4607
+      settling: 0.0435
+    - rise: 0.016575
+      overshoot: 0.0004
+      settling: 0.046
     summary_1dof:
-      rise_max: 0.02201
-      overshoot_max: 8.902702
-      settling_max: 0.0727
+      rise_max: 0.014827
+      overshoot_max: 19.151488
+      settling_max: 0.1165
     summary_pybullet:
-      rise_max: 0.024414
-      overshoot_max: 3.113041
-      settling_max: 0.0534
-    seconds_tune: 3.48
-    seconds_pybullet: 22.36
+      rise_max: 0.016575
+      overshoot_max: 1.460687
+      settling_max: 0.046
+    seconds_tune: 0.84
+    seconds_pybullet: 5.41
     refine: 30
     pi_params:
       C: 2 nF
   R2_ThC2:
-    G_syn_P: 0.0921376 uS
-    G_syn_I: 1.6105 uS
-    T_max_ext: 1.04732 N
-    T_max_flx: 0.504239 N
+    G_syn_P: 0.12046 uS
+    G_syn_I: 2.08547 uS
+    T_max_ext: 0.989109 N
+    T_max_flx: 0.509106 N
     g_int: 0.01 uS
-    k_P: 0.92801
-    k_I: 6.78624
-    peak_tension_ext: 0.32003 N
-    peak_tension_flx: 0.299155 N
+    k_P: 1.1826
+    k_I: 7.43491
+    peak_tension_ext: 0.327143 N
+    peak_tension_flx: 0.29916 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.988207 N
       T_max_flx: 0.988207 N
     tuned_1dof:
-      G_syn_P: 0.130737 uS
-      G_syn_I: 1.69618 uS
-      T_max_ext: 0.977866 N
-      T_max_flx: 0.470798 N
-      eq8_1dof: 2429.819
-      eq8_pybullet: 8296.836
+      G_syn_P: 0.132838 uS
+      G_syn_I: 1.72012 uS
+      T_max_ext: 0.968014 N
+      T_max_flx: 0.475431 N
+      eq8_1dof: 2286.545
+      eq8_pybullet: 10030.089
     budget: 400
-    refine_evaluations: 29
+    refine_evaluations: 28
     evaluations: 400
-    eq8_start: 253433.655
-    eq8_start_pybullet: 252932.185
-    eq8_tuned: 32017.385
-    eq8_pybullet: 3421.143
+    eq8_start: 253623.102
+    eq8_start_pybullet: 252817.607
+    eq8_tuned: 31732.14
+    eq8_pybullet: 2497.42
     steps_1dof:
-    - rise: 0.021508
-      overshoot: 4.5075
-      settling: 0.0811
-    - rise: 0.016495
-      overshoot: 21.8949
-      settling: 0.155669
-    - rise: 0.018034
-      overshoot: 8.5418
-      settling: 0.1044
-    - rise: 0.036024
-      overshoot: 4.7153
-      settling: 0.1149
+    - rise: 0.016767
+      overshoot: 9.3782
+      settling: 0.1055
+    - rise: 0.012204
+      overshoot: 34.8509
+      settling: 0.155277
+    - rise: 0.016791
+      overshoot: 14.0698
+      settling: 0.094
+    - rise: 0.025368
+      overshoot: 8.6291
+      settling: 0.0975
     steps_pybullet:
-    - rise: 0.021052
+    - rise: 0.014934
       overshoot: 0.0
-      settling: 0.0566
-    - rise: 0.018525
-      overshoot: 1.9979
-      settling: 0.0596
-    - rise: 0.020283
+      settling: 0.0545
+    - rise: 0.014823
+      overshoot: 1.8501
+      settling: 0.044
+    - rise: 0.013556
       overshoot: 0.0
-      settling: 0.0471
-    - rise: 0.041337
-      overshoot: 0.0129
-      settling: 0.0629
+      settling: 0.052
+    - rise: 0.033766
+      overshoot: 0.0
+      settling: 0.0605
     summary_1dof:
-      rise_max: 0.036024
-      overshoot_max: 21.894866
-      settling_max: 0.155669
+      rise_max: 0.025368
+      overshoot_max: 34.850852
+      settling_max: 0.155277
     summary_pybullet:
-      rise_max: 0.041337
-      overshoot_max: 1.997858
-      settling_max: 0.0629
-    seconds_tune: 3.25
-    seconds_pybullet: 20.76
+      rise_max: 0.033766
+      overshoot_max: 1.850126
+      settling_max: 0.0605
+    seconds_tune: 0.89
+    seconds_pybullet: 5.43
     refine: 30
     pi_params:
       C: 2 nF
   R2_ThC1:
-    G_syn_P: 0.0917809 uS
-    G_syn_I: 0.967553 uS
-    T_max_ext: 0.858285 N
-    T_max_flx: 0.338543 N
+    G_syn_P: 0.0854018 uS
+    G_syn_I: 1.12194 uS
+    T_max_ext: 0.977262 N
+    T_max_flx: 0.325567 N
     g_int: 0.01 uS
-    k_P: 0.92472
-    k_I: 5.4093
-    peak_tension_ext: 0.188276 N
-    peak_tension_flx: 0.125719 N
+    k_P: 0.8655
+    k_I: 5.81607
+    peak_tension_ext: 0.171509 N
+    peak_tension_flx: 0.121952 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.197641 N
       T_max_flx: 0.197641 N
     tuned_1dof:
-      G_syn_P: 0.107268 uS
-      G_syn_I: 0.981934 uS
-      T_max_ext: 0.821589 N
-      T_max_flx: 0.305516 N
-      eq8_1dof: 5852.187
-      eq8_pybullet: 12252.675
+      G_syn_P: 0.10645 uS
+      G_syn_I: 0.985571 uS
+      T_max_ext: 0.906493 N
+      T_max_flx: 0.301991 N
+      eq8_1dof: 5769.254
+      eq8_pybullet: 16421.041
     budget: 400
     refine_evaluations: 28
     evaluations: 400
-    eq8_start: 276524.035
-    eq8_start_pybullet: 276140.205
-    eq8_tuned: 17966.858
-    eq8_pybullet: 6596.782
+    eq8_start: 276663.031
+    eq8_start_pybullet: 275701.352
+    eq8_tuned: 48711.188
+    eq8_pybullet: 4626.168
     steps_1dof:
-    - rise: 0.022884
-      overshoot: 5.1159
-      settling: 0.1028
-    - rise: 0.021604
-      overshoot: 1.5588
-      settling: 0.0735
-    - rise: 0.02504
-      overshoot: 5.6922
-      settling: 0.0906
-    - rise: 0.049441
-      overshoot: 2.7301
-      settling: 0.1083
+    - rise: 0.020024
+      overshoot: 15.1194
+      settling: 0.114
+    - rise: 0.016308
+      overshoot: 26.1066
+      settling: 0.158071
+    - rise: 0.020979
+      overshoot: 14.9613
+      settling: 0.135
+    - rise: 0.038175
+      overshoot: 9.6324
+      settling: 0.1425
     steps_pybullet:
-    - rise: 0.022541
-      overshoot: 1.155
-      settling: 0.0747
-    - rise: 0.025745
-      overshoot: 0.2949
-      settling: 0.0644
-    - rise: 0.024707
-      overshoot: 1.9851
-      settling: 0.0441
-    - rise: 0.051854
-      overshoot: 0.6239
-      settling: 0.0762
+    - rise: 0.018813
+      overshoot: 2.6441
+      settling: 0.071
+    - rise: 0.019638
+      overshoot: 1.6131
+      settling: 0.0575
+    - rise: 0.018916
+      overshoot: 2.9282
+      settling: 0.0505
+    - rise: 0.044316
+      overshoot: 0.7304
+      settling: 0.064
     summary_1dof:
-      rise_max: 0.049441
-      overshoot_max: 5.692239
-      settling_max: 0.1083
+      rise_max: 0.038175
+      overshoot_max: 26.106582
+      settling_max: 0.158071
     summary_pybullet:
-      rise_max: 0.051854
-      overshoot_max: 1.985116
-      settling_max: 0.0762
-    seconds_tune: 3.26
-    seconds_pybullet: 21.63
+      rise_max: 0.044316
+      overshoot_max: 2.928249
+      settling_max: 0.071
+    seconds_tune: 0.87
+    seconds_pybullet: 5.49
     refine: 30
     pi_params:
       C: 2 nF
   R2_CTr:
-    G_syn_P: 0.137668 uS
-    G_syn_I: 2.78224 uS
-    T_max_ext: 0.444756 N
-    T_max_flx: 0.564347 N
+    G_syn_P: 0.103261 uS
+    G_syn_I: 2.87587 uS
+    T_max_ext: 0.439799 N
+    T_max_flx: 0.551398 N
     g_int: 0.01 uS
-    k_P: 1.3311
-    k_I: 8.09167
-    peak_tension_ext: 0.320508 N
-    peak_tension_flx: 0.374511 N
+    k_P: 1.02956
+    k_I: 8.16193
+    peak_tension_ext: 0.301347 N
+    peak_tension_flx: 0.356967 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.877004 N
       T_max_flx: 0.877004 N
     tuned_1dof:
-      G_syn_P: 0.148023 uS
-      G_syn_I: 2.39002 uS
-      T_max_ext: 0.427215 N
-      T_max_flx: 0.533515 N
-      eq8_1dof: 675.991
-      eq8_pybullet: 5755.684
+      G_syn_P: 0.152329 uS
+      G_syn_I: 2.59265 uS
+      T_max_ext: 0.413287 N
+      T_max_flx: 0.518158 N
+      eq8_1dof: 378.361
+      eq8_pybullet: 7728.539
     budget: 400
-    refine_evaluations: 27
-    evaluations: 399
-    eq8_start: 265057.914
-    eq8_start_pybullet: 264515.007
-    eq8_tuned: 18375.92
-    eq8_pybullet: 1068.943
+    refine_evaluations: 28
+    evaluations: 401
+    eq8_start: 265213.121
+    eq8_start_pybullet: 264425.173
+    eq8_tuned: 38330.027
+    eq8_pybullet: 477.272
     steps_1dof:
-    - rise: 0.013555
-      overshoot: 8.1078
-      settling: 0.0723
-    - rise: 0.017318
-      overshoot: 6.4241
-      settling: 0.1172
-    - rise: 0.014903
-      overshoot: 15.2357
-      settling: 0.0987
-    - rise: 0.020781
-      overshoot: 8.148
-      settling: 0.0915
+    - rise: 0.014031
+      overshoot: 8.5486
+      settling: 0.0845
+    - rise: 0.017066
+      overshoot: 6.3199
+      settling: 0.1405
+    - rise: 0.013902
+      overshoot: 25.1365
+      settling: 0.145
+    - rise: 0.020496
+      overshoot: 16.1865
+      settling: 0.124
     steps_pybullet:
-    - rise: 0.010657
-      overshoot: 0.642
-      settling: 0.0226
-    - rise: 0.014608
-      overshoot: 1.729
-      settling: 0.0277
-    - rise: 0.013963
-      overshoot: 2.2627
-      settling: 0.0519
-    - rise: 0.02575
-      overshoot: 0.0014
-      settling: 0.0483
+    - rise: 0.011826
+      overshoot: 0.0
+      settling: 0.025
+    - rise: 0.01352
+      overshoot: 0.2098
+      settling: 0.0265
+    - rise: 0.014388
+      overshoot: 0.1472
+      settling: 0.0275
+    - rise: 0.027291
+      overshoot: 0.0001
+      settling: 0.0455
     summary_1dof:
-      rise_max: 0.020781
-      overshoot_max: 15.235662
-      settling_max: 0.1172
+      rise_max: 0.020496
+      overshoot_max: 25.136473
+      settling_max: 0.145
     summary_pybullet:
-      rise_max: 0.02575
-      overshoot_max: 2.262742
-      settling_max: 0.0519
-    seconds_tune: 3.4
-    seconds_pybullet: 21.66
+      rise_max: 0.027291
+      overshoot_max: 0.209811
+      settling_max: 0.0455
+    seconds_tune: 0.85
+    seconds_pybullet: 6.3
     refine: 30
     pi_params:
       C: 2 nF
   R2_TrF:
-    G_syn_P: 0.0863632 uS
-    G_syn_I: 1.62081 uS
-    T_max_ext: 0.273045 N
-    T_max_flx: 0.115868 N
+    G_syn_P: 0.0888035 uS
+    G_syn_I: 2.21792 uS
+    T_max_ext: 0.319288 N
+    T_max_flx: 0.0873835 N
     g_int: 0.01 uS
-    k_P: 0.87447
-    k_I: 6.80283
-    peak_tension_ext: 0.0474207 N
-    peak_tension_flx: 0.052647 N
+    k_P: 0.89717
+    k_I: 7.58164
+    peak_tension_ext: 0.0469293 N
+    peak_tension_flx: 0.0515435 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.197641 N
       T_max_flx: 0.197641 N
     tuned_1dof:
-      G_syn_P: 0.0971505 uS
-      G_syn_I: 1.5763 uS
-      T_max_ext: 0.231722 N
-      T_max_flx: 0.103232 N
-      eq8_1dof: 3777.974
-      eq8_pybullet: 5366.847
+      G_syn_P: 0.0975834 uS
+      G_syn_I: 1.82035 uS
+      T_max_ext: 0.281732 N
+      T_max_flx: 0.0848701 N
+      eq8_1dof: 1117.565
+      eq8_pybullet: 4561.95
     budget: 400
-    refine_evaluations: 29
+    refine_evaluations: 27
     evaluations: 400
-    eq8_start: 246507.244
-    eq8_start_pybullet: 246256.07
-    eq8_tuned: 13704.813
-    eq8_pybullet: 2874.932
+    eq8_start: 246687.543
+    eq8_start_pybullet: 246246.252
+    eq8_tuned: 41439.007
+    eq8_pybullet: 1035.04
     steps_1dof:
-    - rise: 0.013758
-      overshoot: 7.2131
-      settling: 0.0684
-    - rise: 0.012662
-      overshoot: 10.5603
-      settling: 0.1353
-    - rise: 0.014994
-      overshoot: 3.4126
-      settling: 0.0402
-    - rise: 0.034381
-      overshoot: 0.0594
-      settling: 0.0532
+    - rise: 0.013398
+      overshoot: 8.1234
+      settling: 0.0585
+    - rise: 0.009901
+      overshoot: 49.657
+      settling: 0.201034
+    - rise: 0.006298
+      overshoot: 36.4514
+      settling: 0.079
+    - rise: 0.022284
+      overshoot: 9.0392
+      settling: 0.0985
     steps_pybullet:
-    - rise: 0.013561
-      overshoot: 0.0982
-      settling: 0.0512
-    - rise: 0.015512
-      overshoot: 1.9568
-      settling: 0.0442
-    - rise: 0.015465
+    - rise: 0.013295
       overshoot: 0.0
-      settling: 0.0537
-    - rise: 0.038361
+      settling: 0.0465
+    - rise: 0.014326
+      overshoot: 2.0112
+      settling: 0.0445
+    - rise: 0.010791
       overshoot: 0.0
-      settling: 0.0652
+      settling: 0.0415
+    - rise: 0.028487
+      overshoot: 0.0179
+      settling: 0.0435
     summary_1dof:
-      rise_max: 0.034381
-      overshoot_max: 10.560275
-      settling_max: 0.1353
+      rise_max: 0.022284
+      overshoot_max: 49.657028
+      settling_max: 0.201034
     summary_pybullet:
-      rise_max: 0.038361
-      overshoot_max: 1.956767
-      settling_max: 0.0652
-    seconds_tune: 3.81
-    seconds_pybullet: 20.89
+      rise_max: 0.028487
+      overshoot_max: 2.011156
+      settling_max: 0.0465
+    seconds_tune: 1.01
+    seconds_pybullet: 5.84
     refine: 30
     pi_params:
       C: 2 nF
   R2_FTi:
-    G_syn_P: 0.0950805 uS
-    G_syn_I: 2.61039 uS
-    T_max_ext: 0.232182 N
-    T_max_flx: 0.310124 N
+    G_syn_P: 0.0786845 uS
+    G_syn_I: 2.7536 uS
+    T_max_ext: 0.247251 N
+    T_max_flx: 0.330391 N
     g_int: 0.01 uS
-    k_P: 0.95508
-    k_I: 7.95324
-    peak_tension_ext: 0.158895 N
-    peak_tension_flx: 0.196181 N
+    k_P: 0.80239
+    k_I: 8.06948
+    peak_tension_ext: 0.156856 N
+    peak_tension_flx: 0.195406 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.371232 N
       T_max_flx: 0.371232 N
     tuned_1dof:
-      G_syn_P: 0.129022 uS
-      G_syn_I: 2.69799 uS
-      T_max_ext: 0.206488 N
-      T_max_flx: 0.296718 N
-      eq8_1dof: 431.115
-      eq8_pybullet: 4471.997
+      G_syn_P: 0.093892 uS
+      G_syn_I: 2.33919 uS
+      T_max_ext: 0.226449 N
+      T_max_flx: 0.304416 N
+      eq8_1dof: 731.454
+      eq8_pybullet: 4841.841
     budget: 400
-    refine_evaluations: 29
-    evaluations: 400
-    eq8_start: 274022.807
-    eq8_start_pybullet: 273688.583
-    eq8_tuned: 10569.093
-    eq8_pybullet: 674.086
+    refine_evaluations: 28
+    evaluations: 399
+    eq8_start: 274164.121
+    eq8_start_pybullet: 273560.763
+    eq8_tuned: 19816.862
+    eq8_pybullet: 578.636
     steps_1dof:
-    - rise: 0.012296
-      overshoot: 5.5239
-      settling: 0.0607
-    - rise: 0.014426
-      overshoot: 5.4823
-      settling: 0.0894
-    - rise: 0.015478
-      overshoot: 11.4653
-      settling: 0.0805
-    - rise: 0.024794
-      overshoot: 4.3066
-      settling: 0.0866
+    - rise: 0.01094
+      overshoot: 12.013
+      settling: 0.0865
+    - rise: 0.012979
+      overshoot: 10.049
+      settling: 0.0845
+    - rise: 0.013648
+      overshoot: 20.2845
+      settling: 0.1255
+    - rise: 0.021682
+      overshoot: 10.1388
+      settling: 0.09
     steps_pybullet:
-    - rise: 0.011408
-      overshoot: 2.0107
-      settling: 0.0302
-    - rise: 0.012193
-      overshoot: 3.0431
-      settling: 0.0419
-    - rise: 0.016117
-      overshoot: 1.0829
-      settling: 0.0304
-    - rise: 0.028075
-      overshoot: 0.0171
-      settling: 0.0474
+    - rise: 0.009744
+      overshoot: 2.5896
+      settling: 0.0285
+    - rise: 0.010772
+      overshoot: 3.638
+      settling: 0.0365
+    - rise: 0.01554
+      overshoot: 0.026
+      settling: 0.031
+    - rise: 0.027919
+      overshoot: 0.0
+      settling: 0.0455
     summary_1dof:
-      rise_max: 0.024794
-      overshoot_max: 11.465269
-      settling_max: 0.0894
+      rise_max: 0.021682
+      overshoot_max: 20.284538
+      settling_max: 0.1255
     summary_pybullet:
-      rise_max: 0.028075
-      overshoot_max: 3.043137
-      settling_max: 0.0474
-    seconds_tune: 3.09
-    seconds_pybullet: 21.58
+      rise_max: 0.027919
+      overshoot_max: 3.638008
+      settling_max: 0.0455
+    seconds_tune: 0.88
+    seconds_pybullet: 5.95
     refine: 30
     pi_params:
       C: 2 nF
   R3_ThC2:
-    G_syn_P: 0.133273 uS
-    G_syn_I: 2.06474 uS
-    T_max_ext: 0.721384 N
-    T_max_flx: 0.932449 N
+    G_syn_P: 0.175029 uS
+    G_syn_I: 3.20986 uS
+    T_max_ext: 0.637733 N
+    T_max_flx: 0.748036 N
     g_int: 0.01 uS
-    k_P: 1.2936
-    k_I: 7.41079
-    peak_tension_ext: 0.511471 N
-    peak_tension_flx: 0.593113 N
+    k_P: 1.63853
+    k_I: 8.38709
+    peak_tension_ext: 0.483641 N
+    peak_tension_flx: 0.534791 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 1.72553 N
       T_max_flx: 1.72553 N
     tuned_1dof:
-      G_syn_P: 0.157728 uS
-      G_syn_I: 1.76737 uS
-      T_max_ext: 0.67618 N
-      T_max_flx: 0.874019 N
-      eq8_1dof: 4449.141
-      eq8_pybullet: 13433.182
+      G_syn_P: 0.185007 uS
+      G_syn_I: 2.35903 uS
+      T_max_ext: 0.626603 N
+      T_max_flx: 0.734422 N
+      eq8_1dof: 1613.67
+      eq8_pybullet: 12394.986
     budget: 400
     refine_evaluations: 28
-    evaluations: 400
-    eq8_start: 253583.033
-    eq8_start_pybullet: 252912.403
-    eq8_tuned: 32333.349
-    eq8_pybullet: 1848.031
+    evaluations: 401
+    eq8_start: 253763.101
+    eq8_start_pybullet: 252752.226
+    eq8_tuned: 54375.599
+    eq8_pybullet: 655.152
     steps_1dof:
-    - rise: 0.017319
-      overshoot: 14.5265
-      settling: 0.1144
-    - rise: 0.023874
-      overshoot: 8.8726
-      settling: 0.1279
-    - rise: 0.021933
-      overshoot: 9.8577
-      settling: 0.1091
-    - rise: 0.030354
-      overshoot: 7.09
-      settling: 0.1238
+    - rise: 0.02069
+      overshoot: 6.8199
+      settling: 0.143
+    - rise: 0.027039
+      overshoot: 3.4249
+      settling: 0.155115
+    - rise: 0.022973
+      overshoot: 21.4263
+      settling: 0.143
+    - rise: 0.021212
+      overshoot: 22.4981
+      settling: 0.14
     steps_pybullet:
-    - rise: 0.014621
-      overshoot: 3.3833
-      settling: 0.043
-    - rise: 0.019775
-      overshoot: 1.9482
-      settling: 0.0365
-    - rise: 0.02286
+    - rise: 0.014214
       overshoot: 0.0
-      settling: 0.0489
-    - rise: 0.035929
-      overshoot: 0.0
-      settling: 0.0612
+      settling: 0.028
+    - rise: 0.018172
+      overshoot: 1.4717
+      settling: 0.0325
+    - rise: 0.015713
+      overshoot: 0.4921
+      settling: 0.0515
+    - rise: 0.022012
+      overshoot: 0.0011
+      settling: 0.041
     summary_1dof:
-      rise_max: 0.030354
-      overshoot_max: 14.526544
-      settling_max: 0.1279
+      rise_max: 0.027039
+      overshoot_max: 22.498134
+      settling_max: 0.155115
     summary_pybullet:
-      rise_max: 0.035929
-      overshoot_max: 3.383342
-      settling_max: 0.0612
-    seconds_tune: 3.69
-    seconds_pybullet: 23.11
+      rise_max: 0.022012
+      overshoot_max: 1.471715
+      settling_max: 0.0515
+    seconds_tune: 0.89
+    seconds_pybullet: 5.95
     refine: 30
     pi_params:
       C: 2 nF
   R3_ThC1:
-    G_syn_P: 0.147936 uS
-    G_syn_I: 1.16963 uS
-    T_max_ext: 0.629116 N
-    T_max_flx: 0.448111 N
+    G_syn_P: 0.128813 uS
+    G_syn_I: 1.19124 uS
+    T_max_ext: 0.803397 N
+    T_max_flx: 0.489464 N
     g_int: 0.01 uS
-    k_P: 1.41758
-    k_I: 5.93
-    peak_tension_ext: 0.351032 N
-    peak_tension_flx: 0.249488 N
+    k_P: 1.25525
+    k_I: 5.98001
+    peak_tension_ext: 0.352426 N
+    peak_tension_flx: 0.239296 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.345107 N
       T_max_flx: 0.345107 N
     tuned_1dof:
-      G_syn_P: 0.143914 uS
-      G_syn_I: 1.01586 uS
-      T_max_ext: 0.505323 N
-      T_max_flx: 0.430738 N
-      eq8_1dof: 9252.178
-      eq8_pybullet: 16766.456
+      G_syn_P: 0.175693 uS
+      G_syn_I: 1.20448 uS
+      T_max_ext: 0.732351 N
+      T_max_flx: 0.423063 N
+      eq8_1dof: 6465.044
+      eq8_pybullet: 18797.085
     budget: 400
     refine_evaluations: 29
-    evaluations: 401
-    eq8_start: 276882.968
-    eq8_start_pybullet: 276361.405
-    eq8_tuned: 30306.701
-    eq8_pybullet: 7694.337
+    evaluations: 400
+    eq8_start: 277015.966
+    eq8_start_pybullet: 275778.831
+    eq8_tuned: 56754.83
+    eq8_pybullet: 6787.052
     steps_1dof:
-    - rise: 0.024055
-      overshoot: 7.0827
-      settling: 0.1298
-    - rise: 0.02161
-      overshoot: 10.9851
-      settling: 0.1062
-    - rise: 0.029022
-      overshoot: 4.3556
-      settling: 0.0993
-    - rise: 0.04931
-      overshoot: 3.6928
-      settling: 0.1226
+    - rise: 0.022401
+      overshoot: 13.6203
+      settling: 0.1325
+    - rise: 0.019113
+      overshoot: 21.8819
+      settling: 0.1455
+    - rise: 0.027014
+      overshoot: 10.6982
+      settling: 0.15383
+    - rise: 0.044315
+      overshoot: 8.6015
+      settling: 0.156786
     steps_pybullet:
-    - rise: 0.022863
-      overshoot: 3.0485
-      settling: 0.0613
-    - rise: 0.021406
-      overshoot: 3.4226
-      settling: 0.0854
-    - rise: 0.028174
-      overshoot: 0.9551
-      settling: 0.0497
-    - rise: 0.050489
-      overshoot: 1.0323
-      settling: 0.0772
+    - rise: 0.020115
+      overshoot: 2.2314
+      settling: 0.0785
+    - rise: 0.020029
+      overshoot: 1.7673
+      settling: 0.071
+    - rise: 0.022384
+      overshoot: 0.7589
+      settling: 0.041
+    - rise: 0.047737
+      overshoot: 0.3251
+      settling: 0.073
     summary_1dof:
-      rise_max: 0.04931
-      overshoot_max: 10.985057
-      settling_max: 0.1298
+      rise_max: 0.044315
+      overshoot_max: 21.881948
+      settling_max: 0.156786
     summary_pybullet:
-      rise_max: 0.050489
-      overshoot_max: 3.422575
-      settling_max: 0.0854
-    seconds_tune: 4.05
-    seconds_pybullet: 20.76
+      rise_max: 0.047737
+      overshoot_max: 2.231355
+      settling_max: 0.0785
+    seconds_tune: 0.89
+    seconds_pybullet: 5.71
     refine: 30
     pi_params:
       C: 2 nF
   R3_CTr:
-    G_syn_P: 0.121885 uS
-    G_syn_I: 2.27101 uS
-    T_max_ext: 0.806471 N
-    T_max_flx: 1.07515 N
+    G_syn_P: 0.136648 uS
+    G_syn_I: 3.05979 uS
+    T_max_ext: 0.781285 N
+    T_max_flx: 1.03067 N
     g_int: 0.01 uS
-    k_P: 1.19508
-    k_I: 7.63712
-    peak_tension_ext: 0.574249 N
-    peak_tension_flx: 0.692895 N
+    k_P: 1.32243
+    k_I: 8.2905
+    peak_tension_ext: 0.568793 N
+    peak_tension_flx: 0.683784 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 1.60197 N
       T_max_flx: 1.60197 N
     tuned_1dof:
-      G_syn_P: 0.153529 uS
-      G_syn_I: 2.01954 uS
-      T_max_ext: 0.771654 N
-      T_max_flx: 1.03207 N
-      eq8_1dof: 2201.366
-      eq8_pybullet: 9608.892
+      G_syn_P: 0.169394 uS
+      G_syn_I: 2.21692 uS
+      T_max_ext: 0.759095 N
+      T_max_flx: 1.00586 N
+      eq8_1dof: 1623.03
+      eq8_pybullet: 12267.98
     budget: 400
-    refine_evaluations: 28
-    evaluations: 398
-    eq8_start: 265354.508
-    eq8_start_pybullet: 264635.451
-    eq8_tuned: 37021.177
-    eq8_pybullet: 952.24
+    refine_evaluations: 29
+    evaluations: 400
+    eq8_start: 265509.792
+    eq8_start_pybullet: 264453.074
+    eq8_tuned: 55222.167
+    eq8_pybullet: 324.55
     steps_1dof:
-    - rise: 0.016994
-      overshoot: 10.772
-      settling: 0.1179
-    - rise: 0.023109
-      overshoot: 6.279
-      settling: 0.153354
-    - rise: 0.018748
-      overshoot: 14.2766
-      settling: 0.1053
-    - rise: 0.028862
-      overshoot: 9.0905
-      settling: 0.1187
+    - rise: 0.015687
+      overshoot: 12.4872
+      settling: 0.127
+    - rise: 0.022686
+      overshoot: 5.1359
+      settling: 0.157273
+    - rise: 0.015389
+      overshoot: 29.857
+      settling: 0.156865
+    - rise: 0.027104
+      overshoot: 21.6283
+      settling: 0.139
     steps_pybullet:
-    - rise: 0.013652
-      overshoot: 0.5217
-      settling: 0.0279
-    - rise: 0.019562
-      overshoot: 1.5352
-      settling: 0.0371
-    - rise: 0.019454
-      overshoot: 0.0394
-      settling: 0.0364
-    - rise: 0.033529
-      overshoot: 0.0074
-      settling: 0.0551
+    - rise: 0.011668
+      overshoot: 1.0874
+      settling: 0.0235
+    - rise: 0.015963
+      overshoot: 1.5607
+      settling: 0.0295
+    - rise: 0.014194
+      overshoot: 1.499
+      settling: 0.0255
+    - rise: 0.023938
+      overshoot: 0.0014
+      settling: 0.041
     summary_1dof:
-      rise_max: 0.028862
-      overshoot_max: 14.276557
-      settling_max: 0.153354
+      rise_max: 0.027104
+      overshoot_max: 29.856954
+      settling_max: 0.157273
     summary_pybullet:
-      rise_max: 0.033529
-      overshoot_max: 1.535186
-      settling_max: 0.0551
-    seconds_tune: 3.24
-    seconds_pybullet: 19.19
+      rise_max: 0.023938
+      overshoot_max: 1.560667
+      settling_max: 0.041
+    seconds_tune: 0.9
+    seconds_pybullet: 5.75
     refine: 30
     pi_params:
       C: 2 nF
   R3_TrF:
-    G_syn_P: 0.0785691 uS
-    G_syn_I: 1.50447 uS
-    T_max_ext: 0.673037 N
-    T_max_flx: 0.204723 N
+    G_syn_P: 0.0718903 uS
+    G_syn_I: 1.62785 uS
+    T_max_ext: 0.886387 N
+    T_max_flx: 0.293308 N
     g_int: 0.01 uS
-    k_P: 0.8013
-    k_I: 6.60785
-    peak_tension_ext: 0.0913233 N
-    peak_tension_flx: 0.0940642 N
+    k_P: 0.73776
+    k_I: 6.81407
+    peak_tension_ext: 0.0819639 N
+    peak_tension_flx: 0.0949605 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.345107 N
       T_max_flx: 0.345107 N
     tuned_1dof:
-      G_syn_P: 0.0837747 uS
-      G_syn_I: 1.42102 uS
-      T_max_ext: 0.709915 N
-      T_max_flx: 0.165037 N
-      eq8_1dof: 1613.364
-      eq8_pybullet: 9760.986
+      G_syn_P: 0.0790723 uS
+      G_syn_I: 1.23934 uS
+      T_max_ext: 0.87854 N
+      T_max_flx: 0.264485 N
+      eq8_1dof: 2957.195
+      eq8_pybullet: 6810.619
     budget: 400
-    refine_evaluations: 29
-    evaluations: 399
-    eq8_start: 245806.916
-    eq8_start_pybullet: 245470.237
-    eq8_tuned: 24306.686
-    eq8_pybullet: 2891.248
+    refine_evaluations: 28
+    evaluations: 398
+    eq8_start: 245986.4
+    eq8_start_pybullet: 245406.343
+    eq8_tuned: 51574.965
+    eq8_pybullet: 1205.169
     steps_1dof:
-    - rise: 0.01516
-      overshoot: 10.8674
-      settling: 0.0841
-    - rise: 0.013091
-      overshoot: 16.8876
-      settling: 0.158332
-    - rise: 0.017165
-      overshoot: 7.3774
-      settling: 0.0835
-    - rise: 0.03338
-      overshoot: 2.7494
-      settling: 0.0664
+    - rise: 0.01108
+      overshoot: 32.9962
+      settling: 0.146
+    - rise: 0.009838
+      overshoot: 64.6356
+      settling: 0.18326
+    - rise: 0.024507
+      overshoot: 17.1417
+      settling: 0.086
+    - rise: 0.022868
+      overshoot: 9.8826
+      settling: 0.105
     steps_pybullet:
-    - rise: 0.014679
-      overshoot: 1.2554
-      settling: 0.0551
-    - rise: 0.016316
-      overshoot: 2.0459
-      settling: 0.0555
-    - rise: 0.015054
-      overshoot: 0.0046
-      settling: 0.0532
-    - rise: 0.037577
-      overshoot: 0.0408
-      settling: 0.0563
+    - rise: 0.010664
+      overshoot: 3.1568
+      settling: 0.0415
+    - rise: 0.013004
+      overshoot: 1.9581
+      settling: 0.036
+    - rise: 0.011179
+      overshoot: 0.0255
+      settling: 0.043
+    - rise: 0.030546
+      overshoot: 0.0282
+      settling: 0.053
     summary_1dof:
-      rise_max: 0.03338
-      overshoot_max: 16.887608
-      settling_max: 0.158332
+      rise_max: 0.024507
+      overshoot_max: 64.63559
+      settling_max: 0.18326
     summary_pybullet:
-      rise_max: 0.037577
-      overshoot_max: 2.045883
-      settling_max: 0.0563
-    seconds_tune: 3.26
-    seconds_pybullet: 19.02
+      rise_max: 0.030546
+      overshoot_max: 3.156768
+      settling_max: 0.053
+    seconds_tune: 1.65
+    seconds_pybullet: 6.93
     refine: 30
     pi_params:
       C: 2 nF
   R3_FTi:
-    G_syn_P: 0.168025 uS
-    G_syn_I: 3.14461 uS
-    T_max_ext: 0.454679 N
-    T_max_flx: 0.663136 N
+    G_syn_P: 0.0706817 uS
+    G_syn_I: 2.4435 uS
+    T_max_ext: 0.543128 N
+    T_max_flx: 0.742521 N
     g_int: 0.01 uS
-    k_P: 1.58239
-    k_I: 8.34595
-    peak_tension_ext: 0.3431 N
-    peak_tension_flx: 0.450732 N
+    k_P: 0.72617
+    k_I: 7.80558
+    peak_tension_ext: 0.341368 N
+    peak_tension_flx: 0.42861 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
       T_max_ext: 0.819265 N
       T_max_flx: 0.819265 N
     tuned_1dof:
-      G_syn_P: 0.15366 uS
-      G_syn_I: 2.74401 uS
-      T_max_ext: 0.449061 N
-      T_max_flx: 0.608502 N
-      eq8_1dof: 382.852
-      eq8_pybullet: 5390.829
+      G_syn_P: 0.112973 uS
+      G_syn_I: 2.02846 uS
+      T_max_ext: 0.524978 N
+      T_max_flx: 0.773148 N
+      eq8_1dof: 1926.974
+      eq8_pybullet: 7754.328
     budget: 400
-    refine_evaluations: 29
-    evaluations: 401
-    eq8_start: 273726.767
-    eq8_start_pybullet: 273316.773
-    eq8_tuned: 5493.339
-    eq8_pybullet: 1344.162
+    refine_evaluations: 28
+    evaluations: 400
+    eq8_start: 273868.586
+    eq8_start_pybullet: 273106.206
+    eq8_tuned: 22240.416
+    eq8_pybullet: 907.563
     steps_1dof:
-    - rise: 0.011786
-      overshoot: 6.3269
-      settling: 0.0636
-    - rise: 0.018136
-      overshoot: 0.9754
-      settling: 0.0354
-    - rise: 0.020566
-      overshoot: 6.1345
-      settling: 0.0742
-    - rise: 0.018092
-      overshoot: 6.1497
-      settling: 0.0768
+    - rise: 0.012465
+      overshoot: 14.0508
+      settling: 0.0955
+    - rise: 0.015442
+      overshoot: 10.7609
+      settling: 0.094
+    - rise: 0.015879
+      overshoot: 19.7297
+      settling: 0.117
+    - rise: 0.02574
+      overshoot: 11.2335
+      settling: 0.103
     steps_pybullet:
-    - rise: 0.010023
-      overshoot: 3.5391
-      settling: 0.0316
-    - rise: 0.013844
+    - rise: 0.010846
+      overshoot: 2.0474
+      settling: 0.029
+    - rise: 0.011866
+      overshoot: 1.9795
+      settling: 0.0245
+    - rise: 0.019718
       overshoot: 0.0
-      settling: 0.0282
-    - rise: 0.019155
-      overshoot: 0.3478
-      settling: 0.0535
-    - rise: 0.019489
-      overshoot: 0.0154
-      settling: 0.0552
+      settling: 0.04
+    - rise: 0.032487
+      overshoot: 0.0
+      settling: 0.0515
     summary_1dof:
-      rise_max: 0.020566
-      overshoot_max: 6.326869
-      settling_max: 0.0768
+      rise_max: 0.02574
+      overshoot_max: 19.729735
+      settling_max: 0.117
     summary_pybullet:
-      rise_max: 0.019489
-      overshoot_max: 3.539095
-      settling_max: 0.0552
-    seconds_tune: 3.08
-    seconds_pybullet: 19.5
+      rise_max: 0.032487
+      overshoot_max: 2.047375
+      settling_max: 0.0515
+    seconds_tune: 1.19
+    seconds_pybullet: 7.03
     refine: 30
     pi_params:
       C: 2 nF

@@ -1,7 +1,7 @@
 # a force where a stiffness is expected
 body: ../../../bodies/simroach2/simroach2.urdf
 import: ../../../bodies/simroach2/generated/params.yaml
-timestep: {physics: "0.1 ms", neural: "0.05 ms"}
+time: {physics: "0.1 ms", neural: "0.05 ms"}
 muscle_defaults:
   k_se: "45 N"
   k_pe: "11.24 N/m"

@@ -1,7 +1,7 @@
 # a load gain that is not a current per force
 body: ../../../bodies/simroach2/simroach2.urdf
 import: ../../../bodies/simroach2/generated/params.yaml
-timestep: {physics: "0.1 ms", neural: "0.05 ms"}
+time: {physics: "0.1 ms", neural: "0.05 ms"}
 muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m", S_m: "0.4 /mV", x_off: "-50 mV"}
 feet:
   L1: {link: L1_tarsus}

@@ -1,7 +1,7 @@
 # neural step does not divide the physics step
 body: ../../../bodies/simroach2/simroach2.urdf
 import: ../../../bodies/simroach2/generated/params.yaml
-timestep:
+time:
   physics: "0.1 ms"
   neural: "0.03 ms"
 muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m", S_m: "0.4 /mV", x_off: "-50 mV"}
