@@ -1,0 +1,477 @@
+"""A mutation check of our own: make one small deliberate bug at a time, run the tests that cover the
+file, and count how many bugs the tests notice (issue 15).
+
+    python tools/mutants.py                          # every target file, the default sample sizes
+    python tools/mutants.py --files units.py --max 20 --seed 1
+    python tools/mutants.py --list                   # print the mutants without running anything
+    python tools/mutants.py --rerun tools/mutants_results.json   # re-test the survivors of a run
+
+The mutator works on the abstract syntax tree (``ast``) of one file and replaces one node's source
+span at a time, so comments and layout elsewhere stay as they are:
+
+* ``cmp``   a comparison operator swapped (``<`` ↔ ``<=``, ``>`` ↔ ``>=``, ``==`` ↔ ``!=``, ``is`` ↔
+            ``is not``, ``in`` ↔ ``not in``);
+* ``arith`` an arithmetic operator swapped (``+`` ↔ ``-``, ``*`` ↔ ``/``, ``//`` → ``/``, ``**`` → ``*``);
+* ``const`` a number changed: an integer off by one (n → n + 1), a float ×10 (0.0 → 1.0);
+* ``bool``  ``and`` ↔ ``or``, ``not x`` → ``x``, a unary minus dropped;
+* ``raise`` a ``raise`` statement replaced by ``pass``;
+* ``check`` the condition of an ``if`` whose body raises or records an error replaced by ``False``.
+
+Docstrings, strings, f-strings, annotations and ``__all__`` are never mutated. Each mutant is written
+into a private copy of the repository's committed tree (``git archive HEAD``), never into the
+working tree, and the mapped test files are run there with ``pytest -x -m "not slow"`` under
+``nice``, one process at a time, with a timeout of 3× the file's clean run plus a margin (plus time
+for numba to recompile when the file holds jitted functions: those mutants run with a private
+``NUMBA_CACHE_DIR`` so that the clean tree's cache stays valid). Outcomes: *killed* (a test failed,
+or collection failed), *timeout* (counted as killed: the suite noticed something), *survived* (every
+test passed). Results go to ``tools/mutants_results.json`` and a summary to ``tools/mutants_report.md``.
+
+No third-party mutation tool is needed: the standard library and the project's pytest suffice.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import hashlib
+import json
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: source file (relative to sns_compiler/) -> the fast test files that cover it
+TARGETS: dict[str, list[str]] = {
+    "kernel.py": [
+        "tests/test_kernel_analytic.py",
+        "tests/test_reference_crosscheck.py",
+        "tests/test_compile.py",
+    ],
+    "compiler.py": [
+        "tests/test_compile.py",
+        "tests/test_kernel_analytic.py",
+        "tests/test_reference_crosscheck.py",
+    ],
+    "elaborate.py": ["tests/test_bad_inputs.py", "tests/test_compile.py", "tests/lib", "tests/test_cli.py"],
+    "units.py": ["tests/test_units.py", "tests/test_bad_inputs.py", "tests/test_expr.py"],
+    "stimuli.py": ["tests/test_cli.py", "tests/test_bad_inputs.py", "tests/test_compile.py"],
+    "rules.py": ["tests/test_rules.py", "tests/lib"],
+    "body/muscles.py": ["tests/body/test_muscles.py"],
+    "design/metrics.py": ["tests/design/test_design.py"],
+}
+
+#: default number of mutants sampled per file (seeded); files with fewer candidates run them all
+DEFAULT_SAMPLE: dict[str, int] = {
+    "kernel.py": 30,
+    "compiler.py": 47,
+    "elaborate.py": 60,
+    "units.py": 40,
+    "stimuli.py": 40,
+    "rules.py": 40,
+    "body/muscles.py": 30,
+    "design/metrics.py": 30,
+}
+
+#: files with numba-jitted functions (their mutants recompile)
+JITTED = {"kernel.py", "body/muscles.py"}
+
+CMP_SWAP = {
+    ast.Lt: ast.LtE,
+    ast.LtE: ast.Lt,
+    ast.Gt: ast.GtE,
+    ast.GtE: ast.Gt,
+    ast.Eq: ast.NotEq,
+    ast.NotEq: ast.Eq,
+    ast.Is: ast.IsNot,
+    ast.IsNot: ast.Is,
+    ast.In: ast.NotIn,
+    ast.NotIn: ast.In,
+}
+ARITH_SWAP = {
+    ast.Add: ast.Sub,
+    ast.Sub: ast.Add,
+    ast.Mult: ast.Div,
+    ast.Div: ast.Mult,
+    ast.FloorDiv: ast.Div,
+    ast.Pow: ast.Mult,
+}
+
+
+@dataclass
+class Mutant:
+    file: str  # relative to sns_compiler/
+    line: int
+    col: int
+    end_line: int
+    end_col: int
+    kind: str
+    before: str
+    after: str
+
+    @property
+    def key(self) -> str:
+        return f"{self.file}:{self.line}:{self.col}:{self.kind}:{self.after}"
+
+
+@dataclass
+class Result:
+    mutant: Mutant
+    outcome: str  # killed | survived | timeout
+    seconds: float
+    detail: str = ""
+
+
+# --------------------------------------------------------------------------------------- mutator
+def _parents(tree: ast.AST) -> dict[ast.AST, ast.AST]:
+    out: dict[ast.AST, ast.AST] = {}
+    for node in ast.walk(tree):
+        for child in ast.iter_child_nodes(node):
+            out[child] = node
+    return out
+
+
+def _excluded(node: ast.AST, parents: dict[ast.AST, ast.AST]) -> bool:
+    """Inside an f-string, an annotation, a docstring or ``__all__``: never mutated."""
+    cur: ast.AST | None = node
+    while cur is not None:
+        par = parents.get(cur)
+        if isinstance(cur, ast.JoinedStr):
+            return True
+        if isinstance(par, ast.arg) and cur is par.annotation:
+            return True
+        if isinstance(par, (ast.FunctionDef, ast.AsyncFunctionDef)) and cur is par.returns:
+            return True
+        if isinstance(par, ast.AnnAssign) and cur is par.annotation:
+            return True
+        if isinstance(par, ast.Assign) and any(
+            isinstance(t, ast.Name) and t.id == "__all__" for t in par.targets
+        ):
+            return True
+        cur = par
+    return False
+
+
+def _records_error(body: list[ast.stmt]) -> bool:
+    for stmt in body:
+        for node in ast.walk(stmt):
+            if isinstance(node, ast.Raise):
+                return True
+            if (
+                isinstance(node, ast.Call)
+                and isinstance(node.func, ast.Attribute)
+                and node.func.attr == "add"
+                and isinstance(node.func.value, ast.Attribute)
+                and node.func.value.attr == "errors"
+            ):
+                return True
+    return False
+
+
+def _span(node: ast.AST) -> tuple[int, int, int, int]:
+    return node.lineno, node.col_offset, node.end_lineno, node.end_col_offset  # type: ignore[attr-defined]
+
+
+def mutants_of(rel: str, source: str) -> list[Mutant]:
+    tree = ast.parse(source)
+    parents = _parents(tree)
+    lines = source.splitlines(keepends=True)
+
+    def seg(node: ast.AST) -> str:
+        return ast.get_source_segment(source, node) or ""
+
+    out: list[Mutant] = []
+
+    def add(node: ast.AST, kind: str, new: ast.AST | str, span: ast.AST | None = None) -> None:
+        target = span or node
+        before = seg(target)
+        after = new if isinstance(new, str) else f"({ast.unparse(new)})"
+        if not before or before == after:
+            return
+        out.append(Mutant(rel, *_span(target), kind, before, after))
+
+    for node in ast.walk(tree):
+        if not hasattr(node, "lineno") or _excluded(node, parents):
+            continue
+        if isinstance(node, ast.Compare):
+            for i, op in enumerate(node.ops):
+                if type(op) in CMP_SWAP:
+                    m = ast.Compare(
+                        left=node.left,
+                        ops=[CMP_SWAP[type(o)]() if j == i else o for j, o in enumerate(node.ops)],
+                        comparators=node.comparators,
+                    )
+                    add(node, "cmp", m)
+        elif isinstance(node, ast.BinOp) and type(node.op) in ARITH_SWAP:
+            if isinstance(node.left, ast.Constant) and isinstance(node.left.value, str):
+                continue  # string concatenation or %-formatting
+            add(node, "arith", ast.BinOp(left=node.left, op=ARITH_SWAP[type(node.op)](), right=node.right))
+        elif isinstance(node, ast.AugAssign) and type(node.op) in ARITH_SWAP:
+            m = ast.AugAssign(target=node.target, op=ARITH_SWAP[type(node.op)](), value=node.value)
+            add(node, "arith", ast.unparse(m))
+        elif isinstance(node, ast.Constant) and type(node.value) in (int, float):
+            v = node.value
+            new = v + 1 if isinstance(v, int) else (v * 10 if v != 0 else 1.0)
+            par = parents.get(node)
+            if isinstance(par, ast.UnaryOp) and isinstance(par.op, ast.USub):
+                add(par, "const", repr(-new), span=par)
+            else:
+                add(node, "const", repr(new))
+        elif isinstance(node, ast.BoolOp):
+            other = ast.Or() if isinstance(node.op, ast.And) else ast.And()
+            add(node, "bool", ast.BoolOp(op=other, values=node.values))
+        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
+            add(node, "bool", f"({seg(node.operand)})")
+        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            if not isinstance(node.operand, ast.Constant):
+                add(node, "bool", f"({seg(node.operand)})")
+        elif isinstance(node, ast.Raise):
+            add(node, "raise", "pass")
+        elif isinstance(node, ast.If) and _records_error(node.body):
+            add(node, "check", "False", span=node.test)
+    # a mutant must still parse (a span replaced inside a larger construct can rarely break it)
+    good = []
+    for m in out:
+        try:
+            ast.parse(apply(source, m, lines))
+        except SyntaxError:
+            continue
+        good.append(m)
+    good.sort(key=lambda m: (m.line, m.col, m.kind, m.after))
+    return good
+
+
+def apply(source: str, m: Mutant, lines: list[str] | None = None) -> str:
+    lines = lines if lines is not None else source.splitlines(keepends=True)
+    starts = [0]
+    for ln in lines:
+        starts.append(starts[-1] + len(ln))
+
+    # ast offsets are in UTF-8 bytes; convert on the affected lines
+    def off(line: int, col: int) -> int:
+        text = lines[line - 1]
+        return starts[line - 1] + len(text.encode("utf-8")[:col].decode("utf-8", errors="ignore"))
+
+    a, b = off(m.line, m.col), off(m.end_line, m.end_col)
+    return source[:a] + m.after + source[b:]
+
+
+# ---------------------------------------------------------------------------------------- runner
+def make_tree(dest: Path) -> None:
+    """The committed tree (``git archive HEAD``) in ``dest``: the working tree is never touched."""
+    dest.mkdir(parents=True, exist_ok=True)
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", "HEAD"], check=True, capture_output=True)
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive.stdout, check=True)
+
+
+def pytest_cmd(tests: list[str], deselect: list[str]) -> list[str]:
+    cmd = ["nice", "-n", "15", sys.executable, "-m", "pytest", "-x", "-q", "-m", "not slow"]
+    cmd += ["-p", "no:cacheprovider", "--no-header", "-o", "addopts="]
+    for d in deselect:
+        cmd += ["--deselect", d]
+    return cmd + tests
+
+
+def run_tests(tree: Path, tests: list[str], deselect: list[str], timeout: float, env_extra: dict[str, str]):
+    env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1")
+    env.update(env_extra)
+    t0 = time.monotonic()
+    try:
+        p = subprocess.run(
+            pytest_cmd(tests, deselect), cwd=tree, env=env, capture_output=True, text=True, timeout=timeout
+        )
+    except subprocess.TimeoutExpired:
+        return "timeout", time.monotonic() - t0, ""
+    dt = time.monotonic() - t0
+    tail = (p.stdout.strip().splitlines() or [""])[-1]
+    if p.returncode == 0:
+        return "survived", dt, tail
+    failed = next((ln for ln in p.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))), tail)
+    return "killed", dt, failed[:200]
+
+
+def baseline(tree: Path, tests: list[str]) -> tuple[float, list[str]]:
+    """Clean run time of the file's tests, and the tests that already fail (deselected later)."""
+    env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
+    cmd = [c for c in pytest_cmd(tests, []) if c != "-x"] + ["-rf"]
+    t0 = time.monotonic()
+    p = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
+    dt = time.monotonic() - t0
+    bad = [ln.split()[1] for ln in p.stdout.splitlines() if ln.startswith("FAILED ")]
+    if p.returncode not in (0, 1):
+        raise SystemExit(f"clean run of {tests} failed to run:\n{p.stdout[-2000:]}\n{p.stderr[-2000:]}")
+    return dt, bad
+
+
+def check_imports_from(tree: Path) -> None:
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    got = subprocess.run(
+        [sys.executable, "-c", "import sns_compiler; print(sns_compiler.__file__)"],
+        env=env,
+        cwd=tree,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    if not got.startswith(str(tree)):
+        raise SystemExit(f"the copy does not shadow the installed package: imported {got}")
+
+
+def sample(muts: list[Mutant], n: int, seed: int, rel: str) -> list[Mutant]:
+    if n <= 0 or n >= len(muts):
+        return list(muts)
+    salt = int(hashlib.sha256(rel.encode()).hexdigest()[:8], 16)
+    rng = random.Random(seed * 1_000_003 + salt)
+    return sorted(rng.sample(muts, n), key=lambda m: (m.line, m.col, m.kind, m.after))
+
+
+def run(args: argparse.Namespace) -> int:
+    files = args.files or list(TARGETS)
+    if args.rerun:
+        prev = json.loads(Path(args.rerun).read_text())
+        todo: dict[str, list[Mutant]] = {}
+        for r in prev["results"]:
+            if r["outcome"] == "survived" and r["mutant"]["file"] in files:
+                todo.setdefault(r["mutant"]["file"], []).append(Mutant(**r["mutant"]))
+        files = [f for f in files if f in todo]
+    work = Path(args.workdir or tempfile.mkdtemp(prefix="sns-mutants-"))
+    tree = work / "tree"
+    if tree.exists():
+        shutil.rmtree(tree)
+    make_tree(tree)
+    check_imports_from(tree)
+    deadline = time.time() + args.budget if args.budget else None
+    results: list[Result] = []
+    meta: dict[str, dict] = {}
+    for rel in files:
+        src_path = tree / "sns_compiler" / rel
+        original = src_path.read_text(encoding="utf-8")
+        stat = src_path.stat()
+        all_muts = mutants_of(rel, original)
+        if args.rerun:
+            chosen = todo[rel]
+        elif args.lines:
+            chosen = [m for m in all_muts if m.line in args.lines]
+        else:
+            chosen = sample(
+                all_muts, args.max if args.max is not None else DEFAULT_SAMPLE.get(rel, 30), args.seed, rel
+            )
+        tests = TARGETS[rel]
+        base_t, bad = baseline(tree, tests)
+        jit = rel in JITTED
+        timeout = 3 * base_t + 30 + (90 if jit else 0)
+        meta[rel] = {
+            "candidates": len(all_muts),
+            "sampled": len(chosen),
+            "tests": tests,
+            "baseline_s": round(base_t, 1),
+            "deselected": bad,
+        }
+        print(
+            f"{rel}: {len(all_muts)} candidates, {len(chosen)} sampled; clean run {base_t:.1f} s"
+            f"{'; deselected ' + ', '.join(bad) if bad else ''}",
+            flush=True,
+        )
+        for i, m in enumerate(chosen, 1):
+            if deadline and time.time() > deadline:
+                print("  budget exhausted", flush=True)
+                meta[rel]["stopped_at"] = i - 1
+                break
+            env_extra = {}
+            if jit:
+                env_extra["NUMBA_CACHE_DIR"] = str(work / f"numba-{i}")
+            try:
+                src_path.write_text(apply(original, m), encoding="utf-8")
+                outcome, dt, detail = run_tests(tree, tests, bad, timeout, env_extra)
+            finally:
+                src_path.write_text(original, encoding="utf-8")
+                os.utime(src_path, ns=(stat.st_atime_ns, stat.st_mtime_ns))  # keep numba's cache valid
+                shutil.rmtree(work / f"numba-{i}", ignore_errors=True)
+            results.append(Result(m, outcome, round(dt, 1), detail))
+            print(
+                f"  [{i}/{len(chosen)}] {outcome:<8} {dt:5.1f}s {rel}:{m.line} {m.kind} "
+                f"{m.before[:40]!r} -> {m.after[:40]!r}",
+                flush=True,
+            )
+        write_outputs(args, results, meta)
+    write_outputs(args, results, meta)
+    if not args.keep:
+        shutil.rmtree(work, ignore_errors=True)
+    return 0
+
+
+def write_outputs(args: argparse.Namespace, results: list[Result], meta: dict[str, dict]) -> None:
+    out_json = Path(args.json)
+    data = {
+        "seed": args.seed,
+        "files": meta,
+        "results": [dict(asdict(r), mutant=asdict(r.mutant)) for r in results],
+    }
+    out_json.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n")
+    if args.rerun:
+        return  # a re-run of survivors updates its own JSON only; the report is written by the full run
+    lines = [
+        "# Mutation check (tools/mutants.py)",
+        "",
+        f"Seed {args.seed}; each file's mutants sampled at random among its candidates (seeded), each run",
+        "against the file's fast tests (`pytest -x -m 'not slow'`). Generated by `python tools/mutants.py`;",
+        "the fate of each survivor (killed by a later test, or equivalent and why) is in the last section.",
+        "",
+        "| file | candidates | run | killed | timeout | survived | tests |",
+        "|---|---:|---:|---:|---:|---:|---|",
+    ]
+    for rel, m in meta.items():
+        rs = [r for r in results if r.mutant.file == rel]
+        k = sum(r.outcome == "killed" for r in rs)
+        t = sum(r.outcome == "timeout" for r in rs)
+        s = sum(r.outcome == "survived" for r in rs)
+        lines.append(f"| {rel} | {m['candidates']} | {len(rs)} | {k} | {t} | {s} | {', '.join(m['tests'])} |")
+    tot = len(results)
+    ks = sum(r.outcome != "survived" for r in results)
+    lines += ["", f"Total: {tot} mutants run, {ks} killed or timed out, {tot - ks} survived.", ""]
+    lines += ["## Survivors", "", "| file:line | kind | before | after |", "|---|---|---|---|"]
+    for r in results:
+        if r.outcome == "survived":
+            m = r.mutant
+            b = m.before.replace("|", "\\|").replace("\n", " ")[:60]
+            a = m.after.replace("|", "\\|").replace("\n", " ")[:60]
+            lines.append(f"| {m.file}:{m.line} | {m.kind} | `{b}` | `{a}` |")
+    Path(args.report).write_text("\n".join(lines) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--files", nargs="*", help="target files relative to sns_compiler/ (default: all)")
+    p.add_argument("--max", type=int, help="mutants per file (default: DEFAULT_SAMPLE; 0 = all)")
+    p.add_argument("--seed", type=int, default=15)
+    p.add_argument("--budget", type=float, default=0, help="stop after this many seconds (0: no limit)")
+    p.add_argument("--list", action="store_true", help="print the candidate mutants and exit")
+    p.add_argument("--lines", type=int, nargs="*", help="only the mutants on these lines (of --files)")
+    p.add_argument("--rerun", help="a results JSON: re-test its survivors only")
+    p.add_argument("--json", default=str(ROOT / "tools" / "mutants_results.json"))
+    p.add_argument("--report", default=str(ROOT / "tools" / "mutants_report.md"))
+    p.add_argument("--workdir", help="where the copy of the tree goes (default: a new temporary directory)")
+    p.add_argument("--keep", action="store_true", help="keep the work directory")
+    args = p.parse_args(argv)
+    unknown = [f for f in args.files or [] if f not in TARGETS]
+    if unknown:
+        p.error(f"unknown target(s) {unknown}; known: {', '.join(TARGETS)}")
+    if args.list:
+        for rel in args.files or TARGETS:
+            src = (ROOT / "sns_compiler" / rel).read_text(encoding="utf-8")
+            muts = mutants_of(rel, src)
+            print(f"{rel}: {len(muts)} candidates")
+            for m in sample(muts, args.max if args.max is not None else 0, args.seed, rel):
+                print(f"  {m.line}:{m.col} {m.kind} {m.before[:50]!r} -> {m.after[:50]!r}")
+        return 0
+    return run(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
