@@ -19,6 +19,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from . import fileio
 from .errors import Loc, SNSError
 
 
@@ -120,7 +121,7 @@ def register(sub: Any) -> None:
     c = sub.add_parser("lib", help="list the functional-subnetwork library; 'sns lib figures --out DIR'")
     c.add_argument("name", nargs="?", help="a template name, or 'figures'")
     c.add_argument("--dir", help="library directory (default: networks/lib)")
-    c.add_argument("--out", help="with 'figures': output directory")
+    c.add_argument("--out", help="with 'figures': output directory (created if missing)")
     c.add_argument("--wrap", action="store_true", help="print a network file instantiating the template")
     c.set_defaults(func=cmd_lib)
 
@@ -162,7 +163,7 @@ def measure_figures(directory: Path, out: Path) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         for name, (path, _tpl) in cat.items():
             wrap = Path(tmp) / f"{name}.yaml"
-            wrap.write_text(wrapper_yaml(path, name))
+            fileio.atomic_write_text(wrap, wrapper_yaml(path, name))
             how = draw(elaborate(wrap), out / f"diagram_{name}.svg")
             print(f"wrote {out / f'diagram_{name}.svg'} ({how})")
     measured: dict[str, Any] = {}
@@ -237,7 +238,7 @@ def _fig_cpg(directory: Path, out: Path) -> dict[str, Any]:
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
-    fig.savefig(out / "cpg_traces.png", dpi=100)
+    fileio.save_figure(fig, out / "cpg_traces.png", dpi=100)
     plt.close(fig)
     print(f"wrote {out / 'cpg_traces.png'}")
     return {"half_center_period_s": hc_periods, "latch_mV": latch, "course_period_s": course}
@@ -289,7 +290,7 @@ def _fig_pi(directory: Path, out: Path) -> dict[str, Any]:
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
     fig.tight_layout()
-    fig.savefig(out / "pi_step_responses.png", dpi=100)
+    fileio.save_figure(fig, out / "pi_step_responses.png", dpi=100)
     plt.close(fig)
     print(f"wrote {out / 'pi_step_responses.png'}")
     return {"pi_error_pct": pi_errors}
@@ -330,7 +331,7 @@ def _fig_integrator_differentiator(directory: Path, out: Path) -> dict[str, Any]
         ax.set_ylabel("U (mV)")
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "integrator_differentiator.png", dpi=100)
+    fileio.save_figure(fig, out / "integrator_differentiator.png", dpi=100)
     plt.close(fig)
     print(f"wrote {out / 'integrator_differentiator.png'}")
     return {"integrator_rate": float(slope), "differentiator_peak": (float(tp - 100), float(v))}

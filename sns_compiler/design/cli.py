@@ -27,7 +27,12 @@ def register(sub) -> None:
         default=None,
         help="generated params file; intermediates go next to it (default: the file the mapping imports)",
     )
-    p.add_argument("--figures", default=DEFAULT_FIG, help=f"figure directory (default {DEFAULT_FIG})")
+    p.add_argument(
+        "--figures",
+        default=DEFAULT_FIG,
+        help=f"figure directory, created if missing (default {DEFAULT_FIG}); the generated files' "
+        "directory is created too",
+    )
     p.add_argument("--workers", type=int, default=2, help="local worker processes for 'tune' (default 2)")
     p.add_argument("--scheduler", default=None, help="tcp://host:port of a running Dask scheduler")
     p.add_argument("--joints", default=None, help="glob(s) of joints to tune, comma-separated (default all)")
@@ -95,10 +100,12 @@ def _check(args) -> tuple[Path, Path]:
     ):
         raise SNSError.at(None, f"--scheduler {args.scheduler!r}", "an address like tcp://127.0.0.1:8786")
     if args.out is None:
-        import yaml
+        from ..yamlio import load_yaml
 
-        data = yaml.safe_load(body.read_text(encoding="utf-8")) or {}
+        data, _ = load_yaml(body)
         imp = data.get("import") if isinstance(data, dict) else None
+        if imp is not None and not isinstance(imp, str):
+            raise SNSError.at(None, f"--body {args.body}: 'import' is not a file name", "import: PATH")
         if not imp:
             raise SNSError.at(None, f"--body {args.body} imports no params file", "give --out PATH")
         out = body.parent / imp

@@ -157,5 +157,7 @@ def plot_sliders(postures: list[LegPosture], path) -> None:
         ax.set_xlabel("x (eq. 6)")
     fig.suptitle("Rest posture: joint angles relative to their limits (paper Fig. 7c)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    from .common import save_figure
+
+    save_figure(fig, path, dpi=110)
     plt.close(fig)

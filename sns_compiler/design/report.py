@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import atomic_write_text, read_yaml
+from .common import TuningFile, atomic_write_text, read_yaml, save_figure
 from .rig import reference
 from .stages import Body, check_params_load, gen_dir, rest_angles
 
@@ -62,7 +62,7 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     from .pybullet_rig import run_pybullet
     from .specs import joint_specs
 
-    tuning = read_yaml(gen_dir(params_out) / "tuning.yaml", "tuning.yaml (run 'sns design tune')")
+    tuning = read_yaml(gen_dir(params_out) / "tuning.yaml", "tuning.yaml (run 'sns design tune')", TuningFile)
     rows = table_rows(tuning)
     fig_dir.mkdir(parents=True, exist_ok=True)
     lines = [
@@ -145,7 +145,7 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     ax.set_title(f"Fig. 9: worst joint {name}, PyBullet leg rig, before / after tuning", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(fig_dir / "fig9_worst_joint.png", dpi=110)
+    save_figure(fig, fig_dir / "fig9_worst_joint.png", dpi=110)
     plt.close(fig)
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), sharey=True)
     for ax, label in zip(axes, ("P only (integral path off)", "after (tuned)"), strict=True):
@@ -157,7 +157,7 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     axes[0].set_ylabel("angle (rad)")
     fig.suptitle("Fig. 5: importance of the integral part (PyBullet leg rig)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(fig_dir / "fig5_p_vs_pi.png", dpi=110)
+    save_figure(fig, fig_dir / "fig5_p_vs_pi.png", dpi=110)
     plt.close(fig)
     ss = {}
     for label in ("P only (integral path off)", "after (tuned)"):

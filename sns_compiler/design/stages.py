@@ -25,10 +25,21 @@ from ..body.units import body_to_si
 from ..body.urdf_model import URDFModel, load_urdf
 from ..body.world import _sphere_radius
 from ..errors import Loc, SNSError
+from ..yamlio import load_yaml
 from . import muscles as mus
 from . import passive as pas
 from . import posture as pos
-from .common import q, read_yaml, write_yaml
+from .common import (
+    MappingHead,
+    PassiveFile,
+    PostureFile,
+    TuningFile,
+    atomic_write_text,
+    q,
+    read_yaml,
+    save_figure,
+    write_yaml,
+)
 
 H_DES = 1.2  # cm (paper §2.5.1)
 
@@ -49,10 +60,10 @@ def load_body(mapping_path: str | Path) -> Body:
     p = Path(mapping_path)
     if not p.is_file():
         raise SNSError.at(Loc(str(p)), "mapping file not found", "--body PATH to a mapping YAML")
-    with open(p, encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
-    if not isinstance(data, dict) or "body" not in data:
+    raw, _ = load_yaml(p)
+    if not isinstance(raw, dict) or "body" not in raw:
         raise SNSError.at(Loc(str(p)), "not a mapping file (no 'body' key)", "a mapping YAML with body: URDF")
+    data = read_yaml(p, "mapping file", MappingHead)
     urdf = (p.parent / data["body"]).resolve()
     model = load_urdf(urdf)
     feet = {}
@@ -107,7 +118,9 @@ def run_posture(body: Body, params_out: Path, fig_dir: Path, h_des: float = H_DE
 
 
 def rest_angles(params_out: Path) -> dict[str, float]:
-    data = read_yaml(gen_dir(params_out) / "posture.yaml", "posture.yaml (run 'sns design posture')")
+    data = read_yaml(
+        gen_dir(params_out) / "posture.yaml", "posture.yaml (run 'sns design posture')", PostureFile
+    )
     return {n: float(str(v["theta"]).split()[0]) for n, v in data["joints"].items()}
 
 
@@ -162,13 +175,15 @@ def _plot_passive(res, path: Path) -> None:
     axes[2].set_xticklabels(names, rotation=90, fontsize=7)
     axes[0].set_title("Passive joints (§2.5.2): weight torque, stiffness (orange = floor), damping (ζ = 2)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
 def passive_values(params_out: Path) -> dict[str, dict[str, float]]:
     """k_j (dyn·cm/rad), c_j (dyn·cm·s/rad) per joint from passive.yaml."""
-    data = read_yaml(gen_dir(params_out) / "passive.yaml", "passive.yaml (run 'sns design passive')")
+    data = read_yaml(
+        gen_dir(params_out) / "passive.yaml", "passive.yaml (run 'sns design passive')", PassiveFile
+    )
     out = {}
     for n, v in data["joints"].items():
         out[n] = {
@@ -266,7 +281,7 @@ def tuned_T_max(params_out: Path) -> dict[str, tuple[float, float]] | None:
     p = gen_dir(params_out) / "tuning.yaml"
     if not p.is_file():
         return None
-    data = read_yaml(p, "tuning.yaml")
+    data = read_yaml(p, "tuning.yaml", TuningFile)
     out = {}
     for n, v in (data.get("joints") or {}).items():
         out[n] = (float(v["T_max_flx"].split()[0]) * 1e5, float(v["T_max_ext"].split()[0]) * 1e5)
@@ -278,13 +293,14 @@ def check_params_load(body: Body, params_out: Path):
     next to nothing else), so a bad generated file fails here and not in the lead's run."""
     import tempfile
 
-    with open(body.mapping_path, encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
+    data, _ = load_yaml(body.mapping_path)
+    if not isinstance(data, dict):
+        raise SNSError.at(Loc(str(body.mapping_path), 1, 1), "not a mapping file", "a mapping YAML")
     data["body"] = str(body.urdf)
     data["import"] = str(Path(params_out).resolve())
     with tempfile.TemporaryDirectory() as tmp:
         mp_path = Path(tmp) / "mapping.yaml"
-        mp_path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+        atomic_write_text(mp_path, yaml.safe_dump(data, sort_keys=False))
         return load_mapping(mp_path)
 
 
@@ -311,7 +327,7 @@ def _plot_muscle_curves(path: Path) -> None:
     b.set_ylabel("active fraction")
     b.set_title("length-tension (eq. 2), zero at 67 % / 133 %", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
