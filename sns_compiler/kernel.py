@@ -6,7 +6,8 @@ Membrane (all neurons updated from the previous step's state, conductances held 
     V∞ = I_tot / G_tot,            V ← V∞ + (V − V∞)·exp(−G_tot·dt / C)
 
 which is exact for conductances constant over the step (as AnimatLab computes it) and
-unconditionally stable. Synaptic activation a = clip((V_pre − E_lo)/(E_hi − E_lo), 0, 1) is computed
+unconditionally stable. Each neuron's decay factor exp(−G·dt/C) is cached and recomputed only
+when G changes (exact). Synaptic activation a = clip((V_pre − E_lo)/(E_hi − E_lo), 0, 1) is computed
 once per *activation class* (distinct presynaptic neuron and thresholds), so each synapse streams
 only a class index and two numbers (g and g·E_syn): 20 bytes. NaP: g_Na = G_Na·m∞(V)·h with m
 instantaneous and h ← h∞ + (h − h∞)·exp(−dt/τ_h(V)). Units: mV, nA, µS, nF, ms.
@@ -47,16 +48,20 @@ def _steps(
 ) -> int:
     """Advance ``n_steps``; returns the number of rows written to ``rec_out``.
 
-    ``work`` is a (5, max(N, n_cls)) scratch array (row 0 unused, channel currents, g_Na,
-    g_Na·E_Na, activations) so that nothing is allocated here; it must start zeroed (g_Na of
-    non-NaP neurons and channel currents of non-targets stay 0). ``ch_vals[k, c]`` is the current (nA)
-    of input channel c during step k; ``rec_phase`` counts steps since the last recorded row.
+    ``work`` is a (6, max(N, n_cls)) scratch array from :func:`work_array` (exponent of the
+    cached decay factor, channel currents, g_Na, g_Na·E_Na, activations, cached decay factor
+    exp(−G·dt/C)) so that nothing is allocated here. The cache is exact: the factor is reused
+    only when its exponent is bit-identical to the one it was computed from. ``ch_vals[k, c]``
+    is the current (nA) of input channel c during step k; ``rec_phase`` counts steps since the
+    last recorded row.
     """
     n = V.shape[0]
     n_cls = cls_pre.shape[0]
     n_ch = ch_ptr.shape[0] - 1
     n_nap = nap_idx.shape[0]
     n_rec = rec_idx.shape[0]
+    x_prev = work[0]
+    decay = work[5]
     I_ch = work[1]
     gna = work[2]
     gnaE = work[3]
@@ -101,35 +106,48 @@ def _steps(
         for i in prange(n):
             # four independent partial sums break the floating-point add dependency chain
             # (a fixed order: results are bit-identical from run to run)
-            g0 = g1 = g2 = g3 = 0.0
-            e0 = e1 = e2 = e3 = 0.0
             s = indptr[i]
             end = indptr[i + 1]
-            while s + 4 <= end:
+            cnt = end - s
+            if cnt == 1:
+                # the commonest row of an SNS: one synapse (same sums as the general case)
                 a0 = act[syn_cls[s]]
-                a1 = act[syn_cls[s + 1]]
-                a2 = act[syn_cls[s + 2]]
-                a3 = act[syn_cls[s + 3]]
-                g0 += syn_g[s] * a0
-                g1 += syn_g[s + 1] * a1
-                g2 += syn_g[s + 2] * a2
-                g3 += syn_g[s + 3] * a3
-                e0 += syn_gE[s] * a0
-                e1 += syn_gE[s + 1] * a1
-                e2 += syn_gE[s + 2] * a2
-                e3 += syn_gE[s + 3] * a3
-                s += 4
-            while s < end:
-                a0 = act[syn_cls[s]]
-                g0 += syn_g[s] * a0
-                e0 += syn_gE[s] * a0
-                s += 1
-            gs = (g0 + g1) + (g2 + g3)
-            Is = (e0 + e1) + (e2 + e3)
+                gs = syn_g[s] * a0
+                Is = syn_gE[s] * a0
+            else:
+                g0 = g1 = g2 = g3 = 0.0
+                e0 = e1 = e2 = e3 = 0.0
+                while s + 4 <= end:
+                    a0 = act[syn_cls[s]]
+                    a1 = act[syn_cls[s + 1]]
+                    a2 = act[syn_cls[s + 2]]
+                    a3 = act[syn_cls[s + 3]]
+                    g0 += syn_g[s] * a0
+                    g1 += syn_g[s + 1] * a1
+                    g2 += syn_g[s + 2] * a2
+                    g3 += syn_g[s + 3] * a3
+                    e0 += syn_gE[s] * a0
+                    e1 += syn_gE[s + 1] * a1
+                    e2 += syn_gE[s + 2] * a2
+                    e3 += syn_gE[s + 3] * a3
+                    s += 4
+                while s < end:
+                    a0 = act[syn_cls[s]]
+                    g0 += syn_g[s] * a0
+                    e0 += syn_gE[s] * a0
+                    s += 1
+                gs = (g0 + g1) + (g2 + g3)
+                Is = (e0 + e1) + (e2 + e3)
             G = G_m[i] + gs + gna[i]
             Itot = GmEr[i] + Is + gnaE[i] + ((I_ext[i] + I_bias[i]) + I_ch[i])
             Vinf = Itot / G
-            V[i] = Vinf + (V[i] - Vinf) * np.exp(-G * dt / C[i])
+            # the decay factor only changes with G: most neurons sit below their synapses'
+            # thresholds or saturate them, so their G repeats and exp is not called again
+            x = -G * dt / C[i]
+            if x != x_prev[i]:
+                x_prev[i] = x
+                decay[i] = np.exp(x)
+            V[i] = Vinf + (V[i] - Vinf) * decay[i]
         rec_phase += 1
         if n_rec > 0 and rec_phase >= rec_every:
             rec_phase = 0
@@ -162,5 +180,8 @@ def parallel_run_steps():
 
 
 def work_array(n_neurons: int, n_classes: int) -> np.ndarray:
-    """Scratch space for :func:`run_steps` (zeroed: g_Na of non-NaP neurons stays 0)."""
-    return np.zeros((5, max(n_neurons, n_classes, 1)), dtype=np.float64)
+    """Scratch space for :func:`run_steps`: zeroed (g_Na of non-NaP neurons and channel
+    currents of non-targets stay 0) but for the decay cache, which starts empty (NaN)."""
+    w = np.zeros((6, max(n_neurons, n_classes, 1)), dtype=np.float64)
+    w[0] = np.nan  # no decay factor cached yet
+    return w
