@@ -200,6 +200,7 @@ class Elaborator:
         self._template_stack: list[int] = []
         self.n_synapses = 0
         self.n_instances = 0
+        self._sizes: dict[int, tuple[int, int]] = {}
 
     # ---------------------------------------------------------------- quantities
     def quantity(
@@ -679,8 +680,19 @@ class Elaborator:
         note = f"in instance '{full}' of template '{spec.template}' at {loc}"
         chain = frame.chain + (note,)
         self.n_instances += 1
-        if self.n_instances > fileio.limit("instances"):
-            raise fileio.limit_error(loc, "instances", f"{self.n_instances:,} instances").with_note(note)
+        # the whole subtree's size is known from the definitions: refuse a template that would
+        # expand beyond the limits before building any of it (a self-doubling template is 2^depth)
+        sub_neurons, sub_instances = self._template_size(tdef, ())
+        if self.n_instances + sub_instances > fileio.limit("instances"):
+            raise fileio.limit_error(
+                loc,
+                "instances",
+                f"instance '{full}' of '{spec.template}' expanding to {sub_instances + 1:,} instances",
+            ).with_note(note)
+        if len(self.names) + sub_neurons > fileio.limit("neurons"):
+            raise fileio.limit_error(
+                loc, "neurons", f"instance '{full}' of '{spec.template}' expanding to {sub_neurons:,} neurons"
+            ).with_note(note)
         if len(self._template_stack) >= fileio.limit("template_depth"):
             raise fileio.limit_error(
                 loc, "template_depth", f"template nesting {len(self._template_stack) + 1} levels deep"
@@ -1006,6 +1018,27 @@ class Elaborator:
             self._count_synapses(frame, floc, len(ij))
             return self._pairs(frame, floc, ij.astype(np.int64), pre, post, g)
         return None
+
+    def _template_size(self, tdef: Def, stack: tuple[int, ...]) -> tuple[int, int]:
+        """(neurons, instances) that one instance of ``tdef`` creates below itself (memoised)."""
+        key = id(tdef)
+        if key in self._sizes:
+            return self._sizes[key]
+        if key in stack or len(stack) > fileio.limit("template_depth"):
+            return 0, 0  # a cycle or too deep: reported when instantiated
+        template: Template = tdef.model
+        neurons = sum(1 if n.count is None else n.count for n in template.neurons.values())
+        instances = 0
+        assert tdef.src.scope is not None
+        for spec in template.instances.values():
+            sub = tdef.src.scope.lookup("templates", spec.template)
+            if sub is None:
+                continue
+            n, i = self._template_size(sub, stack + (key,))
+            neurons += n
+            instances += 1 + i
+        self._sizes[key] = (neurons, instances)
+        return neurons, instances
 
     def _count_synapses(self, frame: Frame, loc: Loc, n: int, what: str = "") -> None:
         """Count a statement's synapses before they are built; past the limit, stop at once."""
