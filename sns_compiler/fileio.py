@@ -550,10 +550,11 @@ def load_npz(path: str | Path, what: str, expected: str, cap_name: str = "snsc_b
         raise SNSError.at(where, f"cannot read {what} ({exc.strerror})", expected) from None
     cap = limit(cap_name)
     out: dict[str, Any] = {}
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode):
+        os.close(fd)
+        raise SNSError.at(where, f"{what} is {_kind(st.st_mode)}, not a regular file", expected)
     with os.fdopen(fd, "rb") as fh:
-        st = os.fstat(fh.fileno())
-        if not stat.S_ISREG(st.st_mode):
-            raise SNSError.at(where, f"{what} is {_kind(st.st_mode)}, not a regular file", expected)
         if st.st_size == 0:
             raise SNSError.at(where, f"{what} is empty", expected)
         try:
