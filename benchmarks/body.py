@@ -1,18 +1,27 @@
-"""Benchmark: physics steps per second and real-time factor of the SimRoach2 body.
+"""Benchmark: the SimRoach2 closed loop, old settings against the defaults, section by section.
 
     .venv/bin/python benchmarks/body.py [--seconds 1.0] [--repeat 3]
 
-Cases (all at the mapping's dt, 0.1 ms, feet stuck, muscles at rest activation), each for
-the solver iteration counts given (default 50, the mapping's value, and 20):
-  body       full body: 60 muscles, 30 passive elements, implicit damper, sticky feet;
-  network    body + the ~1000-neuron benchmark network (bodies/simroach2/bench), sensors and
-             foot rule, through ClosedLoop (2 neural steps of 0.05 ms per physics step).
-Prints the best of ``--repeat`` runs (this machine is shared; medians are noisier).
+Settings (both in this one process, same machine state):
+  old      physics 0.1 ms, neural 0.05 ms, 50 solver iterations, stuck feet keep their ground
+           contact, and the neural kernel before the single-pass rewrite
+           (benchmarks/kernel_baseline.py): the loop as it stood before the 0.5 ms defaults;
+  default  the mapping's settings (bodies/simroach2/simroach2.yaml: 0.5 ms, 0.1 ms, 10
+           iterations), stuck feet without ground contact, the current kernel.
+Cases: the body alone (muscles at rest voltage), the 996-neuron benchmark network
+(bodies/simroach2/bench) and the walking-sized synthetic network (benchmarks/networks:
+1,098 neurons, 1,350 synapses, 60 NaP), feet stuck, recording every 1 ms as ``sns run`` does.
+
+Per physics step, thread CPU time (µs) of: engine (stepSimulation), glue (sensing, motor-neuron
+gather, foot rule, fused torques, sending torques), neural (the network's steps) and recording;
+then the real-time factor as CPU time and as wall time. Best of ``--repeat`` runs by CPU time
+(the machine is shared: wall time varies with load, CPU time much less).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -21,84 +30,177 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from sns_compiler.body.closed_loop import ClosedLoop  # noqa: E402
+from sns_compiler.body.closed_loop import BodyRecorder, ClosedLoop  # noqa: E402
 from sns_compiler.body.mapping import load_mapping  # noqa: E402
 
 MAPPING = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
-NETWORK = ROOT / "bodies" / "simroach2" / "bench" / "simroach2_size.yaml"
+NETWORKS = {
+    "996-neuron bench network": ROOT / "bodies" / "simroach2" / "bench" / "simroach2_size.yaml",
+    "walking-sized network": ROOT / "benchmarks" / "networks" / "walking_size.yaml",
+}
+SECTIONS = ("engine", "glue", "neural", "recording")
 
 
-def _stuck_body(mp):
-    body = mp.build_body()
-    for f in body.world.foot_names:
-        body.world.stick(f)
-    return body
+def old_settings(mp):
+    """The mapping with the settings of the loop before the 0.5 ms defaults."""
+    return dataclasses.replace(mp, dt_physics=1e-4, dt_neural=0.05, substeps=2, solver_iterations=50)
 
 
-def bench_body(mp, n):
-    """Returns (steps/s, fraction of the time spent in stepSimulation)."""
-    body = _stuck_body(mp)
-    w = body.world
-    V = np.full(len(body.muscles), mp.motor_rest)
-    body.step(V)  # compile
-    t_phys = 0.0
-    t0 = time.perf_counter()
-    for _ in range(n):
-        body.compute_torques(V)
-        w.apply_torques(body.tau)
-        t1 = time.perf_counter()
-        w.step()  # stepSimulation (and invalidates the joint-state cache)
-        t_phys += time.perf_counter() - t1
-    dt = time.perf_counter() - t0
-    w.close()
-    return n / dt, t_phys / dt
+class _BaselineSim:
+    """A Simulator whose advance() runs the previous kernel (same arrays, same state)."""
+
+    def __init__(self, sim):
+        from kernel_baseline import baseline_run_steps
+
+        self.sim, self.k = sim, baseline_run_steps
+        self.net, self.dt, self.I_ext = sim.net, sim.dt, sim.I_ext
+        self._e = np.zeros(0, dtype=np.int64)
+        self._p = np.zeros(1, dtype=np.int64)
+        self._ch = np.zeros((64, 0))
+        self._rec = np.zeros((0, 0))
+
+    @property
+    def V(self):
+        return self.sim.V
+
+    def set_stimuli(self, stimuli):
+        pass
+
+    def advance(self, n):
+        s, net = self.sim, self.net
+        self.k(n, s.dt, s._V, s.h, net.nrn, s.I_ext, net.cls_pre, net.cls_par, net.indptr, net.syn_cls,
+               net.syn_w, net.nap_idx, net.nap_par, self._ch[:n], self._p, self._e, self._e, 1, self._rec,
+               0, s._work)
+        s.t += n * s.dt
 
 
-def bench_network(mp, net, n):
+def _make_loop(mp, net, stuck_contact, baseline):
     import sns_compiler as sns
 
     sim = sns.Simulator(net, dt=mp.dt_neural)
-    loop = ClosedLoop(mp, sim)
+    if baseline:
+        sim = _BaselineSim(sim)
+    orig = mp.world_settings
+
+    def settings(fixed_base=False, base_height=None):
+        return dataclasses.replace(orig(fixed_base, base_height), stuck_contact=stuck_contact)
+
+    mp.world_settings = settings  # type: ignore[method-assign]
+    try:
+        loop = ClosedLoop(mp, sim)
+    finally:
+        del mp.world_settings
     for f in loop.world.foot_names:
         loop.world.stick(f)
-    loop.step()
-    t0 = time.perf_counter()
-    for _ in range(n):
-        loop.step()
-    dt = time.perf_counter() - t0
+    return loop
+
+
+def run_case(mp, net, n, stuck_contact=False, baseline=False):
+    """(µs per physics step of each section, CPU real-time factor, wall real-time factor)."""
+    every = max(1, int(round(1e-3 / mp.dt_physics)))
+    if net is None:
+        loop = _body_only(mp, stuck_contact)
+    else:
+        loop = _make_loop(mp, net, stuck_contact, baseline)
+    rec = BodyRecorder(loop, n // every + 2)
+    loop.step()  # compile
+    acc = np.zeros(3)
+    t_rec = 0.0
+    c0, w0 = time.thread_time(), time.perf_counter()
+    for k in range(1, n + 1):
+        loop.step_profiled(acc)
+        if k % every == 0:
+            t = time.thread_time()
+            rec.record()
+            t_rec += time.thread_time() - t
+    cpu, wall = time.thread_time() - c0, time.perf_counter() - w0
     loop.world.close()
-    return n / dt
+    per = dict(zip(("glue", "neural", "engine"), acc / n * 1e6, strict=True))
+    per["recording"] = t_rec / n * 1e6
+    sim_s = n * mp.dt_physics
+    return per, sim_s / cpu, sim_s / wall
+
+
+class _NoNet:
+    """A network of the mapping's neuron names, all at rest: the body alone."""
+
+    def __init__(self, mp):
+        names = sorted({m.motor_neuron for m in mp.muscles if m.motor_neuron}
+                       | {s.neuron for s in mp.sensors} | {f.neuron for f in mp.feet if f.neuron})
+        self.names = names
+        self._i = {n: i for i, n in enumerate(names)}
+        self.meta = {}
+
+    def neuron_index(self, name):
+        return self._i[name]
+
+
+class _NoSim:
+    def __init__(self, mp):
+        self.net = _NoNet(mp)
+        self.dt = mp.dt_neural
+        self.I_ext = np.zeros(len(self.net.names))
+        self.V = np.full(len(self.net.names), mp.motor_rest)
+        # stance neurons high: the feet stay stuck
+        for f in mp.feet:
+            if f.neuron:
+                self.V[self.net.neuron_index(f.neuron)] = f.stick_above + 5.0
+
+    def advance(self, n):
+        pass
+
+
+def _body_only(mp, stuck_contact):
+    orig = mp.world_settings
+
+    def settings(fixed_base=False, base_height=None):
+        return dataclasses.replace(orig(fixed_base, base_height), stuck_contact=stuck_contact)
+
+    mp.world_settings = settings  # type: ignore[method-assign]
+    try:
+        loop = ClosedLoop(mp, _NoSim(mp))
+    finally:
+        del mp.world_settings
+    for f in loop.world.foot_names:
+        loop.world.stick(f)
+    return loop
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=1.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--iterations", type=int, nargs="*", default=[50, 20],
-                    help="solver iterations to compare (the mapping's default is 50)")
     args = ap.parse_args(argv)
     import sns_compiler as sns
 
-    mp = load_mapping(MAPPING)
-    net = sns.compile_file(NETWORK)
-    n = int(round(args.seconds / mp.dt_physics))
-    print(f"SimRoach2 body: {len(mp.joints)} joints, {len(mp.muscles)} muscles, 6 sticky feet; "
-          f"dt = {mp.dt_physics * 1e3:g} ms; network {net.n_neurons} neurons, "
-          f"{net.n_synapses} synapses, {mp.substeps} neural steps per physics step; "
-          f"{n} steps per run, best of {args.repeat}")
-    for iters in args.iterations:
-        mp.solver_iterations = iters
-        print(f" solver iterations {iters}:")
-        runs = [bench_body(mp, n) for _ in range(args.repeat)]
-        best, share = max(runs)
-        print(f"  {'body (muscles + sticky feet)':32s} {best:8.0f} steps/s   real-time factor "
-              f"{best * mp.dt_physics:.3f}   (median {np.median([r for r, _ in runs]):.0f}; "
-              f"stepSimulation {share * 100:.0f} % of the time)")
-        rates = [bench_network(mp, net, n) for _ in range(args.repeat)]
-        best = max(rates)
-        print(f"  {'body + ~1000-neuron network':32s} {best:8.0f} steps/s   real-time factor "
-              f"{best * mp.dt_physics:.3f}   (median {np.median(rates):.0f})")
+    mp_new = load_mapping(MAPPING)
+    mp_old = old_settings(mp_new)
+    nets = {"body alone": None} | {k: sns.compile_file(v) for k, v in NETWORKS.items()}
+    print(f"SimRoach2: {len(mp_new.joints)} joints, {len(mp_new.muscles)} muscles, 6 feet stuck; "
+          f"{args.seconds:g} s simulated per run, best of {args.repeat} by CPU time")
+    print(f"  old:     physics {mp_old.dt_physics * 1e3:g} ms, neural {mp_old.dt_neural:g} ms, "
+          f"{mp_old.solver_iterations} iterations, stuck feet in contact, previous kernel")
+    print(f"  default: physics {mp_new.dt_physics * 1e3:g} ms, neural {mp_new.dt_neural:g} ms, "
+          f"{mp_new.solver_iterations} iterations, stuck feet without contact")
+    head = (f"{'case':28s} {'settings':8s} " + " ".join(f"{s:>9s}" for s in SECTIONS)
+            + f" {'µs/step':>8s} {'s/sim s':>8s} {'RTF cpu':>8s} {'RTF wall':>8s}")
+    print("\nper physics step, µs of thread CPU time\n" + head)
+    rows = []
+    for name, net in nets.items():
+        res = {}
+        for label, mp, kw in (("old", mp_old, {"stuck_contact": True, "baseline": True}),
+                              ("default", mp_new, {})):
+            n = int(round(args.seconds / mp.dt_physics))
+            runs = [run_case(mp, net, n, **kw) for _ in range(args.repeat)]
+            per, rtf_cpu, rtf_wall = max(runs, key=lambda r: r[1])
+            res[label] = rtf_cpu
+            tot = sum(per.values())
+            print(f"{name:28s} {label:8s} " + " ".join(f"{per[s]:9.1f}" for s in SECTIONS)
+                  + f" {tot:8.1f} {1 / rtf_cpu:8.3f} {rtf_cpu:8.2f} {rtf_wall:8.2f}")
+            rows.append((name, label, per, rtf_cpu, rtf_wall))
+        print(f"{'':28s} {'ratio':8s} default/old real-time factor (CPU): {res['default'] / res['old']:.1f}x")
     return 0
 
 

@@ -2,8 +2,9 @@
 benchmarks only, not a controller. Run: ``.venv/bin/python benchmarks/networks/make_walking_size.py``.
 
 Per joint (30): a half-centre CPG (2 NaP neurons), the library PI controller, the mapping's
-``mn_flx``/``mn_ext``/``pp`` neurons and a ring of 18 relay interneurons: 1,080 neurons,
-1,350 synapses, 60 NaP neurons: the per-neuron cost of a walking-sized network, not its
+``mn_flx``/``mn_ext``/``pp`` neurons and a ring of 18 relay interneurons; per leg the load,
+contact and stance neurons (the stance neuron held at -40 mV, so touching feet stick): 1,098
+neurons, 1,350 synapses, 60 NaP neurons: the per-neuron cost of a walking-sized network, not its
 synapse count, is what it measures. Neuron names match ``bodies/simroach2/simroach2.yaml``.
 """
 
@@ -44,9 +45,17 @@ templates:
       - {from: ring, to: ring, type: relay, pattern: {random: {fan_in: 1, seed: 3}}}
       - {from: pp, to: "ring[0]", type: relay}
   leg:
+    neurons:
+      load: {type: nrn}
+      contact: {type: nrn}
+      stance: {type: nrn, I_bias: "20 nA", V0: "-40 mV"}
     instances:
 {joints}
   front_leg:
+    neurons:
+      load: {type: nrn}
+      contact: {type: nrn}
+      stance: {type: nrn, I_bias: "20 nA", V0: "-40 mV"}
     instances:
 {front_joints}
 instances:

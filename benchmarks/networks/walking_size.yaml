@@ -26,6 +26,10 @@ templates:
       - {from: ring, to: ring, type: relay, pattern: {random: {fan_in: 1, seed: 3}}}
       - {from: pp, to: "ring[0]", type: relay}
   leg:
+    neurons:
+      load: {type: nrn}
+      contact: {type: nrn}
+      stance: {type: nrn, I_bias: "20 nA", V0: "-40 mV"}
     instances:
       thc2: {template: joint}
       thc1: {template: joint}
@@ -33,6 +37,10 @@ templates:
       trf: {template: joint}
       fti: {template: joint}
   front_leg:
+    neurons:
+      load: {type: nrn}
+      contact: {type: nrn}
+      stance: {type: nrn, I_bias: "20 nA", V0: "-40 mV"}
     instances:
       thc2: {template: joint}
       thc1: {template: joint}

@@ -67,6 +67,44 @@ CHECK_EVERY_S = 1e-3
 EXIT_FAILED = 3
 
 
+@njit(cache=True)
+def foot_state(contact, cforce, stuck, cap, loads, touching):
+    """Loads (dyn) and touching of every foot from ground contact forces and stick-constraint
+    forces; returns (number of feet with a stick constraint at its force cap on some axis,
+    whether every foot touches). A stuck foot touches; its load is |F_z| of its constraint."""
+    saturated = 0
+    all_touch = True
+    for i in range(contact.shape[0]):
+        loads[i] = contact[i] + abs(cforce[i, 2])
+        t = contact[i] > 0.0 or stuck[i]
+        touching[i] = t
+        if not t:
+            all_touch = False
+        if stuck[i] and (abs(cforce[i, 0]) >= cap or abs(cforce[i, 1]) >= cap or abs(cforce[i, 2]) >= cap):
+            saturated += 1
+    return saturated, all_touch
+
+
+@njit(cache=True)
+def foot_rule_changes(V, nrn, foot, above, below, any_contact, touching, stuck, change):
+    """Foot rule: ``change[r]`` = 1 to stick foot r, -1 to release it, 0 to leave it; returns
+    how many change."""
+    n = 0
+    for r in range(nrn.shape[0]):
+        v = V[nrn[r]]
+        f = foot[r]
+        c = 0
+        if not stuck[f]:
+            if v > above[r] and (any_contact[r] or touching[f]):
+                c = 1
+        elif v < below[r]:
+            c = -1
+        change[r] = c
+        if c != 0:
+            n += 1
+    return n
+
+
 @dataclass
 class RunResult:
     data: dict[str, np.ndarray]
@@ -144,6 +182,7 @@ class ClosedLoop:
         self._rule_above = np.array([f.stick_above for _, f in rules], dtype=float)
         self._rule_below = np.array([f.release_below for _, f in rules], dtype=float)
         self._rule_any = np.array([f.contact == "any" for _, f in rules], dtype=bool)
+        self._rule_change = np.zeros(self._n_rule, dtype=np.int64)
         s = mapping.sensors
         self._s_kind = [x.kind for x in s]
         self._s_target = [
@@ -160,7 +199,6 @@ class ClosedLoop:
         self.loads = np.zeros(len(w.foot_names))
         self.contact = np.zeros(len(w.foot_names))
         self.touching = np.zeros(len(w.foot_names), dtype=bool)
-        self._stuck_now = np.zeros(len(w.foot_names), dtype=bool)
         self._cforce = np.zeros((len(w.foot_names), 3))
         # a stick constraint at its force cap (per axis) is saturated: the foot slips
         self._cap_sat = w.settings.foot_max_force * (1.0 - 1e-6)
@@ -178,17 +216,12 @@ class ClosedLoop:
         if self._need_feet:
             w.contact_forces(self.contact)
             w.constraint_forces(self._cforce)
-            np.abs(self._cforce[:, 2], out=self.loads)
-            self.loads += self.contact
-            self._stuck_now[:] = w.stuck_mask
-            np.greater(self.contact, 0.0, out=self.touching)
-            self.touching |= self._stuck_now
-            if not self.touching.all():
+            sat, all_touch = foot_state(self.contact, self._cforce, w.stuck_mask, self._cap_sat,
+                                        self.loads, self.touching)
+            self.saturations += sat
+            if not all_touch:
                 z = w.foot_positions()[:, 2]
                 self.touching |= z <= w.foot_radius + CONTACT_TOL
-            if self._stuck_now.any():
-                sat = np.abs(self._cforce) >= self._cap_sat
-                self.saturations += int(np.count_nonzero(sat.any(axis=1)))
         sensor_currents(self._s_code, self._s_tgt, self.bind.sensor, self._s_A, self._s_B,
                         self._s_lo, self._s_hi, self._s_cur, q, self.loads, self.touching,
                         self.sim.I_ext)
@@ -199,15 +232,14 @@ class ClosedLoop:
         if self._n_rule == 0:
             return
         w = self.world
-        v = self.sim.V[self._rule_nrn]
-        stuck = w.stuck_mask[self._rule_foot]
-        stick = ~stuck & (v > self._rule_above) & (self._rule_any | self.touching[self._rule_foot])
-        release = stuck & (v < self._rule_below)
-        if stick.any() or release.any():
-            for r in np.flatnonzero(stick):
-                w.stick(self._rule_name[r])
-            for r in np.flatnonzero(release):
-                w.release(self._rule_name[r])
+        ch = self._rule_change
+        if foot_rule_changes(self.sim.V, self._rule_nrn, self._rule_foot, self._rule_above,
+                             self._rule_below, self._rule_any, self.touching, w.stuck_mask, ch):
+            for r in range(self._n_rule):
+                if ch[r] > 0:
+                    w.stick(self._rule_name[r])
+                elif ch[r] < 0:
+                    w.release(self._rule_name[r])
 
     def step(self) -> None:
         """One physics step: sense, k neural steps, motor-neuron voltages to muscles, foot
@@ -221,6 +253,28 @@ class ClosedLoop:
             self.V_m[self._has_mn] = V[self._mn]
         self.feet_rule()
         self.body.step(self.V_m)
+
+    def step_profiled(self, acc: np.ndarray) -> None:
+        """:meth:`step`, adding the thread CPU time (s) of its sections into ``acc``: [0] glue
+        (sensing, motor-neuron gather, foot rule, torques), [1] neural, [2] engine."""
+        t0 = time.thread_time()
+        self.sense()
+        t1 = time.thread_time()
+        self.sim.advance(self.mapping.substeps)
+        t2 = time.thread_time()
+        if self._all_mn:
+            np.take(self.sim.V, self._mn, out=self.V_m)
+        else:
+            self.V_m[self._has_mn] = self.sim.V[self._mn]
+        self.feet_rule()
+        self.body.compute_torques(self.V_m)
+        self.world.apply_torques(self.body.tau)
+        t3 = time.thread_time()
+        self.world.step()
+        t4 = time.thread_time()
+        acc[0] += (t1 - t0) + (t3 - t2)
+        acc[1] += t2 - t1
+        acc[2] += t4 - t3
 
     def check(self) -> str | None:
         """Why the run must stop (body flipped, thorax out of its height band, a non-finite
@@ -244,6 +298,70 @@ class ClosedLoop:
             names = getattr(self.sim.net, "names", None)
             return f"neuron '{names[i] if names is not None else i}' is not finite"
         return None
+
+
+class BodyRecorder:
+    """Preallocated arrays of the body state, one row per :meth:`record` call (up to ``n_rec``):
+    time (s), base position (cm) and orientation (quaternion xyzw), joint angles (rad) and
+    speeds (rad/s), commanded torques (dyn·cm), muscle tensions and activations (dyn),
+    motor-neuron voltages (mV), foot loads and ground contact forces (dyn), stick states."""
+
+    def __init__(self, loop: ClosedLoop, n_rec: int):
+        self.loop = loop
+        w, mp = loop.world, loop.mapping
+        nj, nm, nf = w.n, len(mp.muscles), len(w.foot_names)
+        self.n_rec = n_rec
+        self.rows = 0
+        self.data = {
+            "t": np.zeros(n_rec),
+            "base_pos": np.zeros((n_rec, 3)),
+            "base_orn": np.zeros((n_rec, 4)),
+            "q": np.zeros((n_rec, nj)),
+            "qd": np.zeros((n_rec, nj)),
+            "torque": np.zeros((n_rec, nj)),
+            "tension": np.zeros((n_rec, nm)),
+            "activation": np.zeros((n_rec, nm)),
+            "V_mn": np.zeros((n_rec, nm)),
+            "foot_load": np.zeros((n_rec, nf)),
+            "foot_contact": np.zeros((n_rec, nf)),
+            "stuck": np.zeros((n_rec, nf), dtype=bool),
+        }
+        self.meta = {
+            "joint_names": np.array(mp.joints),
+            "muscle_names": np.array([m.name for m in mp.muscles]),
+            "foot_names": np.array(w.foot_names),
+            "units": np.array(
+                "t s; base_pos cm; q rad; qd rad/s; torque dyn*cm; tension dyn; "
+                "activation dyn; V_mn mV; foot_load dyn; foot_contact dyn"
+            ),
+            "dt_physics": np.array(mp.dt_physics),
+            "dt_neural_ms": np.array(mp.dt_neural),
+        }
+
+    def record(self) -> None:
+        r = self.rows
+        if r >= self.n_rec:
+            return
+        loop = self.loop
+        w, body, d = loop.world, loop.body, self.data
+        pos, orn = w.base_pose()
+        d["t"][r] = w.t
+        d["base_pos"][r] = pos
+        d["base_orn"][r] = orn
+        d["q"][r] = w.q
+        d["qd"][r] = w.qd
+        d["torque"][r] = body.tau
+        d["tension"][r] = body.muscles.tension
+        d["activation"][r] = body.muscles.activation
+        d["V_mn"][r] = loop.V_m
+        d["foot_load"][r] = loop.loads
+        d["foot_contact"][r] = loop.contact
+        d["stuck"][r] = w.stuck_mask
+        self.rows = r + 1
+
+    def trimmed(self) -> dict[str, np.ndarray]:
+        """The recorded rows only."""
+        return {k: v[: self.rows] for k, v in self.data.items()}
 
 
 def run_closed_loop(
@@ -294,53 +412,8 @@ def run_closed_loop(
     n_steps = int(round(duration_ms * 1e-3 / dt))
     every = max(1, int(round(record_every_ms * 1e-3 / dt)))
     n_rec = n_steps // every + 1
-    nj, nm, nf = w.n, len(mp.muscles), len(w.foot_names)
-    data = {
-        "t": np.zeros(n_rec),
-        "base_pos": np.zeros((n_rec, 3)),
-        "base_orn": np.zeros((n_rec, 4)),
-        "q": np.zeros((n_rec, nj)),
-        "qd": np.zeros((n_rec, nj)),
-        "torque": np.zeros((n_rec, nj)),
-        "tension": np.zeros((n_rec, nm)),
-        "activation": np.zeros((n_rec, nm)),
-        "V_mn": np.zeros((n_rec, nm)),
-        "foot_load": np.zeros((n_rec, nf)),
-        "foot_contact": np.zeros((n_rec, nf)),
-        "stuck": np.zeros((n_rec, nf), dtype=bool),
-    }
-    meta = {
-        "joint_names": np.array(mp.joints),
-        "muscle_names": np.array([m.name for m in mp.muscles]),
-        "foot_names": np.array(w.foot_names),
-        "units": np.array(
-            "t s; base_pos cm; q rad; qd rad/s; torque dyn*cm; tension dyn; "
-            "activation dyn; V_mn mV; foot_load dyn; foot_contact dyn"
-        ),
-        "dt_physics": np.array(dt),
-        "dt_neural_ms": np.array(mp.dt_neural),
-    }
-    body = loop.body
-    rec = 0
-
-    def record():
-        nonlocal rec
-        if rec >= n_rec:
-            return
-        pos, orn = w.base_pose()
-        data["t"][rec] = w.t
-        data["base_pos"][rec] = pos
-        data["base_orn"][rec] = orn
-        data["q"][rec] = w.q
-        data["qd"][rec] = w.qd
-        data["torque"][rec] = body.tau
-        data["tension"][rec] = body.muscles.tension
-        data["activation"][rec] = body.muscles.activation
-        data["V_mn"][rec] = loop.V_m
-        data["foot_load"][rec] = loop.loads
-        data["foot_contact"][rec] = loop.contact
-        data["stuck"][rec] = [w.is_stuck(f) for f in w.foot_names]
-        rec += 1
+    recorder = BodyRecorder(loop, n_rec)
+    data, meta, record = recorder.data, recorder.meta, recorder.record
 
     interrupted = False
     failure: str | None = None
@@ -383,8 +456,7 @@ def run_closed_loop(
         interrupted = True
     wall = time.perf_counter() - t0
     cpu = time.thread_time() - c0
-    for key in data:
-        data[key] = data[key][:rec]
+    data = recorder.trimmed()
     result = RunResult(data, steps, steps * dt, wall, interrupted)
     result.failure = failure
     result.cpu_time = cpu

@@ -47,6 +47,9 @@ class WorldSettings:
     fixed_base: bool = False
     base_height: float | None = None  # cm above the ground of the base link frame; None: feet
     damper_refresh: int = 20  # physics steps between mass-matrix refreshes
+    # keep a stuck foot's ground contact on (the behaviour before 0.5 ms steps; costs 2.4x in
+    # stepSimulation for the same stance): for comparisons only
+    stuck_contact: bool = False
 
 
 class BodyWorld:
@@ -237,8 +240,9 @@ class BodyWorld:
         # solver then has one point-to-point row instead of a contact and a constraint
         # fighting over the same point; stepSimulation costs 0.41x). Touching and load of a
         # stuck foot come from the stick state and the constraint force.
-        pb.setCollisionFilterPair(self.body, self.plane, self.foot_link[foot], -1, 0, physicsClientId=c)
-        self._stuck_count += 1
+        if not self.settings.stuck_contact:
+            pb.setCollisionFilterPair(self.body, self.plane, self.foot_link[foot], -1, 0, physicsClientId=c)
+            self._stuck_count += 1
 
     def release(self, foot: str) -> None:
         cid = self.constraints[foot]
@@ -247,10 +251,11 @@ class BodyWorld:
             self.constraints[foot] = None
             self.stuck_mask[self.foot_names.index(foot)] = False
             # contact returns the moment the foot is released
-            pb.setCollisionFilterPair(
-                self.body, self.plane, self.foot_link[foot], -1, 1, physicsClientId=self.client
-            )
-            self._stuck_count -= 1
+            if not self.settings.stuck_contact:
+                pb.setCollisionFilterPair(
+                    self.body, self.plane, self.foot_link[foot], -1, 1, physicsClientId=self.client
+                )
+                self._stuck_count -= 1
 
     def hold_link(self, link: str) -> int:
         """Fix a link to the world where it is (a rig: e.g. hold a joint's child link while
