@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from .. import fileio
 from ..body.muscles import muscle_step, passive_step
 from ..kernel import run_steps
 from .metrics import StepMetrics, step_metrics
@@ -119,7 +120,7 @@ def materialize(snap: dict[str, str]) -> Path:
     if key not in _MATERIALIZED:
         d = Path(tempfile.mkdtemp(prefix="sns_design_lib_"))
         for n, text in snap.items():
-            (d / n).write_text(text, encoding="utf-8")
+            fileio.atomic_write_text(d / n, text)
         _MATERIALIZED[key] = d / LIB_FILES[0]
     return _MATERIALIZED[key]
 
