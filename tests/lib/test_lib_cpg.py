@@ -8,7 +8,6 @@ import math
 import pytest
 from _lib_helpers import lib
 
-from sns_compiler import rules
 from sns_compiler.testing import Harness
 
 R = 20.0
@@ -26,11 +25,21 @@ def test_structure() -> None:
     assert h.count_neurons() == 3
     assert int(h.graph.has_nap.sum()) == 2
     assert h.synapse_counts() == {"inhibit": 2, "excite": 2}
-    g_na = rules.nap_rest_at_R(R=R, G_m=1, **SNST)
-    assert g_na == pytest.approx(1.0485, abs=1e-4)
-    assert h.graph.nap["G_Na"][h.index("left")] == pytest.approx(g_na)
+    # hand-derived from the steady state of docs/library.md / cpg.yaml, with m∞(U) = 1/(1 + e^(0.05(20 − U)))
+    # and h∞(U) = 1/(1 + 0.5·e^(−0.05(0 − U))) (K_m = 1, K_h = 0.5), U relative to rest:
+    # a free neuron at U = R = 20: G_m·R = G_Na·m∞(20)·h∞(20)·(dE_Na − R) with m∞(20) = 1/2 and
+    # h∞(20) = 1/(1 + 0.5e) → G_Na = 20·(1 + 0.5e)/(0.5·90) = 1.04851 µS
+    g_na = 20 * (1 + 0.5 * math.e) / (0.5 * 90)
+    assert g_na == pytest.approx(1.0485, abs=1e-4)  # the value sns-equations.md §1.5(a) lists
+    assert h.graph.nap["G_Na"][h.index("left")] == pytest.approx(g_na, rel=1e-9)
+    # the inhibited neuron at U = δ = 0.1 with its partner fully on (a = 1, dE_syn = −40):
+    # 0 = −G_m·δ + G_Na·m∞(δ)·h∞(δ)·(dE_Na − δ) + g_syn·(dE_syn − δ)
+    # → g_syn = (G_Na·mh·(110 − 0.1) − 0.1)/(0.1 + 40), mh = m∞(0.1)·h∞(0.1)
+    mh = 1 / (1 + math.exp(0.05 * (20 - 0.1))) / (1 + 0.5 * math.exp(0.05 * 0.1))
+    g_syn = (g_na * mh * (110 - 0.1) - 0.1) / (0.1 + 40)
+    assert g_syn == pytest.approx(0.5137, abs=1e-4)  # the table of §1.5(b)
     (s,) = h.synapses_between("left", "right")
-    assert s["g_max"] == pytest.approx(rules.cpg_g_syn(delta=0.1, G_m=1, G_Na=g_na, dE_syn=-40, **SNST))
+    assert s["g_max"] == pytest.approx(g_syn, rel=1e-9)
     h.assert_connected()
 
 
@@ -127,9 +136,22 @@ def test_course_cpg_period_against_drive(course: Harness, current: float, period
     if period is None:
         res.assert_locked("hc1", between=(8000, None), max_swing="0.1 mV")
         res.assert_locked("hc2", between=(8000, None), max_swing="0.1 mV")
-        # resting δ ≈ −0.2 mV: the inhibited half-centre sits just below its threshold
+        # resting δ ≈ −0.2 mV: the inhibited half-centre sits just below its threshold (δ < 0 locks)
         lo = min(res.steady("hc1"), res.steady("hc2"))
-        assert -1.0 < lo < 0.0 if current == 0 else math.isfinite(lo)
+        hi = max(res.steady("hc1"), res.steady("hc2"))
+        if current == 0:
+            assert -1.0 < lo < 0.0
+            assert hi == pytest.approx(R, abs=0.1)  # the free half-centre rests at U* = R (§1.5a)
+        else:
+            # 2 nA of speed current excites both half-centres (speed_to_hc: 0.05 µS·U_speed/20 mV,
+            # E = +160 mV): the inhibited one rises towards, but stays below, the bifurcation δ = 0,
+            # and the active one rises above R
+            rest = course.run(
+                "25 s", drive={"speed": ("constant", 0.0)}, record=["hc1", "hc2"], record_every=10
+            )
+            lo0 = min(rest.steady("hc1"), rest.steady("hc2"))
+            assert lo0 < lo < 0.0, (lo0, lo)
+            assert hi > R
     else:
         res.assert_period("hc1", period * 1000, tol="10 %", between=(8000, None))
         res.assert_phase("hc1", "hc2", 0.5, tol=0.05, between=(8000, None))

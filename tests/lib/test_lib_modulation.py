@@ -21,7 +21,10 @@ def test_modulation_reaches_its_ratio(c: float) -> None:
     assert h.synapse_counts() == {"shunt": 1}
     (s,) = h.synapses_between("mod", "out")
     assert s["dE"] == pytest.approx(0.0)
-    assert s["g_max"] == pytest.approx(rules.modulation(c=c))
+    # hand-derived (docs/library.md, modulation.yaml): with dE = 0 the post neuron driven by I sits at
+    # U = I/(G_m + g); scaling it by c at a = 1 needs G_m + g = G_m/c, g = G_m(1/c − 1):
+    # c = 0.05 → 19 µS, c = 0.5 → 1 µS
+    assert s["g_max"] == pytest.approx({0.05: 19.0, 0.5: 1.0}[c], rel=1e-12)
     h.assert_connected()
     res = h.run("300 ms", drive={"in": ("constant", "20 nA"), "mod": ("step", "20 nA", "150 ms")})
     before = res.assert_steady("out", "20 mV", tol="0.05 mV", between=(100, 150))

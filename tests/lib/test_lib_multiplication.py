@@ -22,7 +22,14 @@ def test_structure(mul: Harness) -> None:
     assert mul.synapse_counts() == {"transmit": 1, "shunt": 2}
     assert mul.graph.neurons["I_bias"][mul.index("inter")] == pytest.approx(R)  # the tonic drive
     (s,) = mul.synapses_between("b", "inter")
-    assert s["g_max"] == pytest.approx(rules.shunt(R=R, dE=-1))  # 20 µS
+    # hand-derived (docs/library.md, multiplication.yaml): a target with tonic I = R·G_m sits at
+    # U = (I + g·dE)/(G_m + g) under a full shunt; U = 0 needs g·|dE| = R·G_m, g = 20·1/1 = 20 µS
+    assert s["g_max"] == pytest.approx(20.0, rel=1e-12)
+    (s2,) = mul.synapses_between("inter", "out")
+    assert s2["g_max"] == pytest.approx(20.0, rel=1e-12) and s2["dE"] == pytest.approx(-1.0)
+    # the multiplicand's k = 1 transmission: g = k·R·G_m/(dE − k·R) = 20/(220 − 20) = 0.1 µS
+    (s3,) = mul.synapses_between("a", "out")
+    assert s3["g_max"] == pytest.approx(0.1, rel=1e-12) and s3["dE"] == pytest.approx(220.0)
     mul.assert_connected()
 
 

@@ -26,7 +26,9 @@ def test_transmission_structure(trans: Harness) -> None:
     assert trans.count_neurons() == 2
     assert trans.synapse_counts() == {"transmit": 1}
     (s,) = trans.synapses_between("in", "out")
-    assert s["g_max"] == pytest.approx(rules.transmission(k=1, R=R, dE=DE))
+    # hand-derived (docs/library.md, transmission.yaml): U_post = g·dE/(G_m + g) at U_pre = R must be
+    # k·R, so g = k·R·G_m/(dE − k·R) = 1·20·1/(220 − 20) = 0.1 µS
+    assert s["g_max"] == pytest.approx(0.1, rel=1e-12)
     assert s["dE"] == pytest.approx(DE)
     trans.assert_connected()
 
@@ -52,3 +54,16 @@ def test_transmission_other_gains(k: float) -> None:
     h = Harness.template(lib("transmission"), "transmission", params={"k": k})
     res = h.run("200 ms", drive={"in": ("constant", R)})
     res.assert_steady("out", k * R, tol="0.05 mV")
+
+
+# g = k·R·G_m/(dE − k·R) by hand, R = 20 mV, G_m = 1 µS: k = 0.5, dE = 220 → 10/210; k = 2 → 40/180;
+# k = 1, dE = 120 → 20/100; k = −0.5, dE = −40 (inhibition, dE < k·R = −10) → −10/−30
+@pytest.mark.parametrize(
+    ("k", "dE", "g"),
+    [(0.5, 220.0, 10 / 210), (2.0, 220.0, 40 / 180), (1.0, 120.0, 0.2), (-0.5, -40.0, 1 / 3)],
+)
+def test_transmission_conductance_by_hand(k: float, dE: float, g: float) -> None:
+    h = Harness.template(lib("transmission"), "transmission", params={"k": k, "dE": f"{dE} mV"})
+    (s,) = h.synapses_between("in", "out")
+    assert s["g_max"] == pytest.approx(g, rel=1e-12)
+    assert s["dE"] == pytest.approx(dE)
