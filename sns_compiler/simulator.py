@@ -23,6 +23,8 @@ from .kernel import NAP_EH, NAP_KH, NAP_SH, parallel_run_steps, run_steps, work_
 from .stimuli import channel_currents
 
 _EMPTY_F2 = np.zeros((0, 0))
+#: steps of stimulus currents evaluated at once by Simulator.advance
+STIMULUS_BLOCK = 2000
 _EMPTY_I = np.zeros(0, dtype=np.int64)
 
 
@@ -195,14 +197,24 @@ class Simulator:
             self.net.input_index(st["input"])  # SNSError naming the channel if unknown
         self._stimuli = stimuli
         self._stim_cache: dict[str, Any] = {}
+        self._stim_block: tuple[int, np.ndarray | None] = (0, None)
 
     def advance(self, n_steps: int = 1) -> None:
         """``n_steps`` neural steps with the current ``I_ext`` (closed-loop entry point), plus the
         stimuli given to :meth:`set_stimuli`, if any."""
         if self._stimuli:
             net = self.net
-            t = (self.steps + np.arange(n_steps)) * self.dt
-            ch = channel_currents(self._stimuli, net.input_names, t, self._stim_cache)
+            # stimuli are evaluated for a block of steps at once (numpy per stimulus costs
+            # ~10 µs a call, more than the network's step) and sliced: the same times, so the
+            # same currents, as evaluating each call's steps
+            b0, block = self._stim_block
+            if block is None or self.steps < b0 or self.steps + n_steps > b0 + block.shape[0]:
+                b0 = self.steps
+                t = (b0 + np.arange(max(n_steps, STIMULUS_BLOCK))) * self.dt
+                block = channel_currents(self._stimuli, net.input_names, t, self._stim_cache)
+                self._stim_block = (b0, block)
+            k = self.steps - b0
+            ch = block[k : k + n_steps]
             self._call(n_steps, ch, net.ch_ptr, net.ch_idx, _EMPTY_I, 1, self._no_rec, 0)
         else:
             self._call(n_steps, _EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, 1, self._no_rec, 0)

@@ -2,7 +2,7 @@
 benchmarks only, not a controller. Run: ``.venv/bin/python benchmarks/networks/make_walking_size.py``.
 
 Per joint (30): a half-centre CPG (2 NaP neurons), the library PI controller, the mapping's
-``mn_flx``/``mn_ext``/``pp`` neurons and a ring of 18 relay interneurons; per leg the load,
+``mn_neg``/``mn_pos``/``pp`` neurons and a ring of 18 relay interneurons; per leg the load,
 contact and stance neurons (the stance neuron held at -40 mV, so touching feet stick): 1,098
 neurons, 1,350 synapses, 60 NaP neurons: the per-neuron cost of a walking-sized network, not its
 synapse count, is what it measures. Neuron names match ``bodies/simroach2/simroach2.yaml``.
@@ -33,14 +33,14 @@ templates:
       cpg: {template: half_center, params: {delta: "0.1 mV"}}
       pi: {template: pi_controller, params: {theta_min: -1.0, theta_max: 1.0, C: "2 nF"}}
     neurons:
-      mn_flx: {type: nrn}
-      mn_ext: {type: nrn}
+      mn_neg: {type: nrn}
+      mn_pos: {type: nrn}
       pp: {type: nrn}
       ring: {type: nrn, count: 18}
     synapses:
       - {from: cpg.left, to: pi.cp, type: drive}
-      - {from: pi.mn_neg, to: mn_flx, type: drive}
-      - {from: pi.mn_pos, to: mn_ext, type: drive}
+      - {from: pi.mn_neg, to: mn_neg, type: drive}
+      - {from: pi.mn_pos, to: mn_pos, type: drive}
       - {from: pp, to: pi.pp, type: drive}
       - {from: ring, to: ring, type: relay, pattern: {random: {fan_in: 1, seed: 3}}}
       - {from: pp, to: "ring[0]", type: relay}

@@ -14,14 +14,14 @@ templates:
       cpg: {template: half_center, params: {delta: "0.1 mV"}}
       pi: {template: pi_controller, params: {theta_min: -1.0, theta_max: 1.0, C: "2 nF"}}
     neurons:
-      mn_flx: {type: nrn}
-      mn_ext: {type: nrn}
+      mn_neg: {type: nrn}
+      mn_pos: {type: nrn}
       pp: {type: nrn}
       ring: {type: nrn, count: 18}
     synapses:
       - {from: cpg.left, to: pi.cp, type: drive}
-      - {from: pi.mn_neg, to: mn_flx, type: drive}
-      - {from: pi.mn_pos, to: mn_ext, type: drive}
+      - {from: pi.mn_neg, to: mn_neg, type: drive}
+      - {from: pi.mn_pos, to: mn_pos, type: drive}
       - {from: pp, to: pi.pp, type: drive}
       - {from: ring, to: ring, type: relay, pattern: {random: {fan_in: 1, seed: 3}}}
       - {from: pp, to: "ring[0]", type: relay}

@@ -3,8 +3,10 @@
 Run from the repository root: ``.venv/bin/python bodies/simroach2/make_mapping.py``.
 
 Neuron naming (to match the SimRoach2 network): ``leg_<L1..R3>.<joint>.<role>`` with joint in
-thc1, thc2, thc3, ctr, trf, fti and role ``mn_flx`` / ``mn_ext`` (motor neurons) and ``pp``
-(perceived position); per leg ``leg_<leg>.load`` (tarsus load), ``leg_<leg>.contact`` and
+thc1, thc2, thc3, ctr, trf, fti and role ``mn_neg`` (the motor neuron that lowers θ, bound to
+the flexor) / ``mn_pos`` (raises θ, the extensor) and ``pp`` (perceived position): the names of
+the library PI controller (networks/lib/pi_controller.yaml) instantiated as the joint, whose
+gains ``sns design tune`` tuned with exactly this binding; per leg ``leg_<leg>.load`` (tarsus load), ``leg_<leg>.contact`` and
 ``leg_<leg>.stance`` (the neuron whose activity sticks the foot).
 """
 
@@ -57,8 +59,8 @@ def main():
         for j in FRONT if leg.endswith("1") else REST:
             n = f"leg_{leg}.{j.lower()}"
             out += [f"  {leg}_{j}:",
-                    f"    flexor: {{motor_neuron: {n}.mn_flx}}",
-                    f"    extensor: {{motor_neuron: {n}.mn_ext}}"]
+                    f"    flexor: {{motor_neuron: {n}.mn_neg}}",
+                    f"    extensor: {{motor_neuron: {n}.mn_pos}}"]
     out.append("sensors:")
     for leg in LEGS:
         for j in FRONT if leg.endswith("1") else REST:

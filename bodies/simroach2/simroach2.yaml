@@ -30,95 +30,95 @@ muscle_defaults:          # SimRoach2 paper §2.5.3-2.5.4; S_m, x_off estimates
   x_off: "-50 mV"
 joints:
   L1_ThC2:
-    flexor: {motor_neuron: leg_L1.thc2.mn_flx}
-    extensor: {motor_neuron: leg_L1.thc2.mn_ext}
+    flexor: {motor_neuron: leg_L1.thc2.mn_neg}
+    extensor: {motor_neuron: leg_L1.thc2.mn_pos}
   L1_ThC1:
-    flexor: {motor_neuron: leg_L1.thc1.mn_flx}
-    extensor: {motor_neuron: leg_L1.thc1.mn_ext}
+    flexor: {motor_neuron: leg_L1.thc1.mn_neg}
+    extensor: {motor_neuron: leg_L1.thc1.mn_pos}
   L1_ThC3:
-    flexor: {motor_neuron: leg_L1.thc3.mn_flx}
-    extensor: {motor_neuron: leg_L1.thc3.mn_ext}
+    flexor: {motor_neuron: leg_L1.thc3.mn_neg}
+    extensor: {motor_neuron: leg_L1.thc3.mn_pos}
   L1_CTr:
-    flexor: {motor_neuron: leg_L1.ctr.mn_flx}
-    extensor: {motor_neuron: leg_L1.ctr.mn_ext}
+    flexor: {motor_neuron: leg_L1.ctr.mn_neg}
+    extensor: {motor_neuron: leg_L1.ctr.mn_pos}
   L1_FTi:
-    flexor: {motor_neuron: leg_L1.fti.mn_flx}
-    extensor: {motor_neuron: leg_L1.fti.mn_ext}
+    flexor: {motor_neuron: leg_L1.fti.mn_neg}
+    extensor: {motor_neuron: leg_L1.fti.mn_pos}
   L2_ThC2:
-    flexor: {motor_neuron: leg_L2.thc2.mn_flx}
-    extensor: {motor_neuron: leg_L2.thc2.mn_ext}
+    flexor: {motor_neuron: leg_L2.thc2.mn_neg}
+    extensor: {motor_neuron: leg_L2.thc2.mn_pos}
   L2_ThC1:
-    flexor: {motor_neuron: leg_L2.thc1.mn_flx}
-    extensor: {motor_neuron: leg_L2.thc1.mn_ext}
+    flexor: {motor_neuron: leg_L2.thc1.mn_neg}
+    extensor: {motor_neuron: leg_L2.thc1.mn_pos}
   L2_CTr:
-    flexor: {motor_neuron: leg_L2.ctr.mn_flx}
-    extensor: {motor_neuron: leg_L2.ctr.mn_ext}
+    flexor: {motor_neuron: leg_L2.ctr.mn_neg}
+    extensor: {motor_neuron: leg_L2.ctr.mn_pos}
   L2_TrF:
-    flexor: {motor_neuron: leg_L2.trf.mn_flx}
-    extensor: {motor_neuron: leg_L2.trf.mn_ext}
+    flexor: {motor_neuron: leg_L2.trf.mn_neg}
+    extensor: {motor_neuron: leg_L2.trf.mn_pos}
   L2_FTi:
-    flexor: {motor_neuron: leg_L2.fti.mn_flx}
-    extensor: {motor_neuron: leg_L2.fti.mn_ext}
+    flexor: {motor_neuron: leg_L2.fti.mn_neg}
+    extensor: {motor_neuron: leg_L2.fti.mn_pos}
   L3_ThC2:
-    flexor: {motor_neuron: leg_L3.thc2.mn_flx}
-    extensor: {motor_neuron: leg_L3.thc2.mn_ext}
+    flexor: {motor_neuron: leg_L3.thc2.mn_neg}
+    extensor: {motor_neuron: leg_L3.thc2.mn_pos}
   L3_ThC1:
-    flexor: {motor_neuron: leg_L3.thc1.mn_flx}
-    extensor: {motor_neuron: leg_L3.thc1.mn_ext}
+    flexor: {motor_neuron: leg_L3.thc1.mn_neg}
+    extensor: {motor_neuron: leg_L3.thc1.mn_pos}
   L3_CTr:
-    flexor: {motor_neuron: leg_L3.ctr.mn_flx}
-    extensor: {motor_neuron: leg_L3.ctr.mn_ext}
+    flexor: {motor_neuron: leg_L3.ctr.mn_neg}
+    extensor: {motor_neuron: leg_L3.ctr.mn_pos}
   L3_TrF:
-    flexor: {motor_neuron: leg_L3.trf.mn_flx}
-    extensor: {motor_neuron: leg_L3.trf.mn_ext}
+    flexor: {motor_neuron: leg_L3.trf.mn_neg}
+    extensor: {motor_neuron: leg_L3.trf.mn_pos}
   L3_FTi:
-    flexor: {motor_neuron: leg_L3.fti.mn_flx}
-    extensor: {motor_neuron: leg_L3.fti.mn_ext}
+    flexor: {motor_neuron: leg_L3.fti.mn_neg}
+    extensor: {motor_neuron: leg_L3.fti.mn_pos}
   R1_ThC2:
-    flexor: {motor_neuron: leg_R1.thc2.mn_flx}
-    extensor: {motor_neuron: leg_R1.thc2.mn_ext}
+    flexor: {motor_neuron: leg_R1.thc2.mn_neg}
+    extensor: {motor_neuron: leg_R1.thc2.mn_pos}
   R1_ThC1:
-    flexor: {motor_neuron: leg_R1.thc1.mn_flx}
-    extensor: {motor_neuron: leg_R1.thc1.mn_ext}
+    flexor: {motor_neuron: leg_R1.thc1.mn_neg}
+    extensor: {motor_neuron: leg_R1.thc1.mn_pos}
   R1_ThC3:
-    flexor: {motor_neuron: leg_R1.thc3.mn_flx}
-    extensor: {motor_neuron: leg_R1.thc3.mn_ext}
+    flexor: {motor_neuron: leg_R1.thc3.mn_neg}
+    extensor: {motor_neuron: leg_R1.thc3.mn_pos}
   R1_CTr:
-    flexor: {motor_neuron: leg_R1.ctr.mn_flx}
-    extensor: {motor_neuron: leg_R1.ctr.mn_ext}
+    flexor: {motor_neuron: leg_R1.ctr.mn_neg}
+    extensor: {motor_neuron: leg_R1.ctr.mn_pos}
   R1_FTi:
-    flexor: {motor_neuron: leg_R1.fti.mn_flx}
-    extensor: {motor_neuron: leg_R1.fti.mn_ext}
+    flexor: {motor_neuron: leg_R1.fti.mn_neg}
+    extensor: {motor_neuron: leg_R1.fti.mn_pos}
   R2_ThC2:
-    flexor: {motor_neuron: leg_R2.thc2.mn_flx}
-    extensor: {motor_neuron: leg_R2.thc2.mn_ext}
+    flexor: {motor_neuron: leg_R2.thc2.mn_neg}
+    extensor: {motor_neuron: leg_R2.thc2.mn_pos}
   R2_ThC1:
-    flexor: {motor_neuron: leg_R2.thc1.mn_flx}
-    extensor: {motor_neuron: leg_R2.thc1.mn_ext}
+    flexor: {motor_neuron: leg_R2.thc1.mn_neg}
+    extensor: {motor_neuron: leg_R2.thc1.mn_pos}
   R2_CTr:
-    flexor: {motor_neuron: leg_R2.ctr.mn_flx}
-    extensor: {motor_neuron: leg_R2.ctr.mn_ext}
+    flexor: {motor_neuron: leg_R2.ctr.mn_neg}
+    extensor: {motor_neuron: leg_R2.ctr.mn_pos}
   R2_TrF:
-    flexor: {motor_neuron: leg_R2.trf.mn_flx}
-    extensor: {motor_neuron: leg_R2.trf.mn_ext}
+    flexor: {motor_neuron: leg_R2.trf.mn_neg}
+    extensor: {motor_neuron: leg_R2.trf.mn_pos}
   R2_FTi:
-    flexor: {motor_neuron: leg_R2.fti.mn_flx}
-    extensor: {motor_neuron: leg_R2.fti.mn_ext}
+    flexor: {motor_neuron: leg_R2.fti.mn_neg}
+    extensor: {motor_neuron: leg_R2.fti.mn_pos}
   R3_ThC2:
-    flexor: {motor_neuron: leg_R3.thc2.mn_flx}
-    extensor: {motor_neuron: leg_R3.thc2.mn_ext}
+    flexor: {motor_neuron: leg_R3.thc2.mn_neg}
+    extensor: {motor_neuron: leg_R3.thc2.mn_pos}
   R3_ThC1:
-    flexor: {motor_neuron: leg_R3.thc1.mn_flx}
-    extensor: {motor_neuron: leg_R3.thc1.mn_ext}
+    flexor: {motor_neuron: leg_R3.thc1.mn_neg}
+    extensor: {motor_neuron: leg_R3.thc1.mn_pos}
   R3_CTr:
-    flexor: {motor_neuron: leg_R3.ctr.mn_flx}
-    extensor: {motor_neuron: leg_R3.ctr.mn_ext}
+    flexor: {motor_neuron: leg_R3.ctr.mn_neg}
+    extensor: {motor_neuron: leg_R3.ctr.mn_pos}
   R3_TrF:
-    flexor: {motor_neuron: leg_R3.trf.mn_flx}
-    extensor: {motor_neuron: leg_R3.trf.mn_ext}
+    flexor: {motor_neuron: leg_R3.trf.mn_neg}
+    extensor: {motor_neuron: leg_R3.trf.mn_pos}
   R3_FTi:
-    flexor: {motor_neuron: leg_R3.fti.mn_flx}
-    extensor: {motor_neuron: leg_R3.fti.mn_ext}
+    flexor: {motor_neuron: leg_R3.fti.mn_neg}
+    extensor: {motor_neuron: leg_R3.fti.mn_pos}
 sensors:
   - {neuron: leg_L1.thc2.pp, joint_angle: L1_ThC2, gain: "16.66666667 nA/rad"}
   - {neuron: leg_L1.thc1.pp, joint_angle: L1_ThC1, gain: "10 nA/rad"}

@@ -67,7 +67,7 @@ def test_sensors_motor_neurons_and_foot_rule(mapping):
     try:
         stance = [net.neuron_index(f.neuron) for f in mapping.feet]
         sim.V[stance] = -40.0  # above stick_above (-45 mV): touching feet stick
-        mn = net.neuron_index("leg_L2.ctr.mn_ext")
+        mn = net.neuron_index("leg_L2.ctr.mn_pos")
         sim.V[mn] = -45.0
         for _ in range(20):
             loop.step()
@@ -98,14 +98,14 @@ def test_sensors_motor_neurons_and_foot_rule(mapping):
 
 
 def test_unknown_neuron_points_into_the_mapping(mapping):
-    names = [n for n in _names(mapping) if n != "leg_R2.fti.mn_flx"] + ["leg_R2.fti.mn_flex"]
+    names = [n for n in _names(mapping) if n != "leg_R2.fti.mn_neg"] + ["leg_R2.fti.mn_ng"]
     sim = FakeSim(FakeNet(names), mapping.dt_neural)
     with pytest.raises(SNSError) as ei:
         ClosedLoop(mapping, sim)
     d = ei.value.diagnostics[0]
-    assert "leg_R2.fti.mn_flx" in d.message and "did you mean 'leg_R2.fti.mn_flex'" in d.message
+    assert "leg_R2.fti.mn_neg" in d.message and "did you mean 'leg_R2.fti.mn_ng'" in d.message
     line = MAPPING.read_text().splitlines()[d.loc.line - 1]
-    assert "leg_R2.fti.mn_flx" in line[d.loc.col - 1:]
+    assert "leg_R2.fti.mn_neg" in line[d.loc.col - 1:]
 
 
 def test_run_records_and_saves_atomically(mapping, tmp_path):

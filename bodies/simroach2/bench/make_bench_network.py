@@ -28,15 +28,15 @@ synapse_types:
 templates:
   joint:
     neurons:
-      mn_flx: {type: nrn}
-      mn_ext: {type: nrn}
+      mn_neg: {type: nrn}
+      mn_pos: {type: nrn}
       pp: {type: nrn}
       inter: {type: nrn, count: 28}
     synapses:
       - {from: pp, to: inter, type: weak, pattern: all_to_all}
       - {from: inter, to: inter, type: inhib, pattern: {random: {fan_in: 4, seed: 1}}}
-      - {from: inter, to: mn_flx, type: weak, pattern: {random: {fan_in: 3, seed: 2}}}
-      - {from: inter, to: mn_ext, type: weak, pattern: {random: {fan_in: 3, seed: 3}}}
+      - {from: inter, to: mn_neg, type: weak, pattern: {random: {fan_in: 3, seed: 2}}}
+      - {from: inter, to: mn_pos, type: weak, pattern: {random: {fan_in: 3, seed: 3}}}
   leg:
     neurons:
       load: {type: nrn}
