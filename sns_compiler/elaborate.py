@@ -487,6 +487,11 @@ class Elaborator:
     # ---------------------------------------------------------------- bodies
     def run(self) -> NetworkGraph:
         src = self.root
+        assert src.scope is not None
+        neurons, instances = self._body_size(src.model, src.scope, ())
+        for name, value in (("neurons", neurons), ("instances", instances)):
+            if value > fileio.limit(name):
+                raise fileio.limit_error(src.loc(()), name, f"the network's {value:,} {name}")
         env = self.file_env(src)
         frame = Frame("", src, src.model, (), env, ())
         self.body(frame)
@@ -1026,18 +1031,21 @@ class Elaborator:
             return self._sizes[key]
         if key in stack or len(stack) > fileio.limit("template_depth"):
             return 0, 0  # a cycle or too deep: reported when instantiated
-        template: Template = tdef.model
-        neurons = sum(1 if n.count is None else n.count for n in template.neurons.values())
-        instances = 0
         assert tdef.src.scope is not None
-        for spec in template.instances.values():
-            sub = tdef.src.scope.lookup("templates", spec.template)
+        size = self._body_size(tdef.model, tdef.src.scope, stack + (key,))
+        self._sizes[key] = size
+        return size
+
+    def _body_size(self, body: Body, scope: Any, stack: tuple[int, ...]) -> tuple[int, int]:
+        neurons = sum(1 if n.count is None else n.count for n in body.neurons.values())
+        instances = 0
+        for spec in body.instances.values():
+            sub = scope.lookup("templates", spec.template)
             if sub is None:
                 continue
-            n, i = self._template_size(sub, stack + (key,))
+            n, i = self._template_size(sub, stack)
             neurons += n
             instances += 1 + i
-        self._sizes[key] = (neurons, instances)
         return neurons, instances
 
     def _count_synapses(self, frame: Frame, loc: Loc, n: int, what: str = "") -> None:
