@@ -258,6 +258,8 @@ def test_tune_stage_one_joint_with_pybullet(generated, tmp_path):
 @pytest.mark.slow
 def test_dask_local_cluster(generated, tmp_path):
     distributed = pytest.importorskip("distributed")
+    from sns_compiler.design import tune as tu
+    from sns_compiler.design.rig import library_snapshot
     from sns_compiler.design.tune import run_tune
 
     b, out = generated
@@ -271,9 +273,21 @@ def test_dask_local_cluster(generated, tmp_path):
             scheduler=cluster.scheduler_address,
             joints="L1_FTi",
             budget=20,
+            refine=0,
             log=lambda s: None,
         )
-    assert "L1_FTi" in data["joints"]
+    assert list(data["joints"]) == ["L1_FTi"]
+    e = data["joints"]["L1_FTi"]
+    assert e["budget"] == 20 and e["refine"] == 0 and e["refine_evaluations"] == 0
+    # the tune improved the joint (Szczecinski's eq. 8 cost in the 1-DOF rig) ...
+    assert e["tuned_1dof"]["eq8_1dof"] < e["eq8_start"]
+    # ... and a Dask worker computes exactly what the same task computes in this process (the
+    # search is seeded; the worker gets the library snapshot): tuned parameters, gains and costs
+    local = tu.tune_task(str(b.mapping_path), str(out), "L1_FTi", 20, library_snapshot(), 0)
+    for k in ("G_syn_P", "G_syn_I", "T_max_ext", "T_max_flx", "k_P", "k_I", "start", "tuned_1dof"):
+        assert e[k] == local[k], k
+    for k in ("eq8_start", "eq8_tuned", "eq8_pybullet", "evaluations"):
+        assert e[k] == local[k], k
 
 
 @pytest.mark.slow
