@@ -4,7 +4,7 @@ file, and count how many bugs the tests notice (issue 15).
     python tools/mutants.py                          # every target file, the default sample sizes
     python tools/mutants.py --files units.py --max 20 --seed 1
     python tools/mutants.py --list                   # print the mutants without running anything
-    python tools/mutants.py --rerun tools/mutants_results.json   # re-test the survivors of a run
+    python tools/mutants.py --rerun                  # re-test the recorded survivors (after new tests)
 
 The mutator works on the abstract syntax tree (``ast``) of one file and replaces one node's source
 span at a time, so comments and layout elsewhere stay as they are:
@@ -42,6 +42,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -56,10 +57,18 @@ TARGETS: dict[str, list[str]] = {
     ],
     "compiler.py": [
         "tests/test_compile.py",
+        "tests/test_hardening_snsc.py",
         "tests/test_kernel_analytic.py",
         "tests/test_reference_crosscheck.py",
     ],
-    "elaborate.py": ["tests/test_bad_inputs.py", "tests/test_compile.py", "tests/lib", "tests/test_cli.py"],
+    "elaborate.py": [
+        "tests/test_bad_inputs.py",
+        "tests/test_compile.py",
+        "tests/lib",
+        "tests/test_cli.py",
+        "tests/test_hardening_limits.py",
+        "tests/test_fuzz_structural.py",
+    ],
     "units.py": ["tests/test_units.py", "tests/test_bad_inputs.py", "tests/test_expr.py"],
     "stimuli.py": ["tests/test_cli.py", "tests/test_bad_inputs.py", "tests/test_compile.py"],
     "rules.py": ["tests/test_rules.py", "tests/lib"],
@@ -78,6 +87,9 @@ DEFAULT_SAMPLE: dict[str, int] = {
     "body/muscles.py": 30,
     "design/metrics.py": 30,
 }
+
+#: Survivors judged equivalent (or not worth a test), keyed by file|kind|before|after, with the reason.
+NOTES: dict[str, str] = {}
 
 #: files with numba-jitted functions (their mutants recompile)
 JITTED = {"kernel.py", "body/muscles.py"}
@@ -331,61 +343,92 @@ def sample(muts: list[Mutant], n: int, seed: int, rel: str) -> list[Mutant]:
     return sorted(rng.sample(muts, n), key=lambda m: (m.line, m.col, m.kind, m.after))
 
 
+def _head() -> str:
+    return subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
+    ).stdout.strip()
+
+
+def _relocate(m: Mutant, muts: list[Mutant]) -> Mutant | None:
+    """The same mutation in a (possibly edited) newer version of the file: same kind, text before
+    and after, nearest line; None when the code it mutated is gone."""
+    same = [x for x in muts if (x.kind, x.before, x.after) == (m.kind, m.before, m.after)]
+    return min(same, key=lambda x: abs(x.line - m.line)) if same else None
+
+
+def _load(path: Path) -> dict:
+    if path.is_file():
+        return json.loads(path.read_text(encoding="utf-8"))
+    return {"seed": None, "files": {}, "results": []}
+
+
 def run(args: argparse.Namespace) -> int:
     files = args.files or list(TARGETS)
+    out_json = Path(args.json)
+    data = {"seed": None, "files": {}, "results": []} if args.fresh else _load(out_json)
     if args.rerun:
-        prev = json.loads(Path(args.rerun).read_text())
-        todo: dict[str, list[Mutant]] = {}
-        for r in prev["results"]:
-            if r["outcome"] == "survived" and r["mutant"]["file"] in files:
-                todo.setdefault(r["mutant"]["file"], []).append(Mutant(**r["mutant"]))
-        files = [f for f in files if f in todo]
+        pending = {
+            f: [r for r in data["results"] if r["mutant"]["file"] == f and r["outcome"] == "survived"]
+            for f in files
+        }
+        files = [f for f in files if pending[f]]
+    else:
+        data["seed"] = args.seed
+        data["results"] = [r for r in data["results"] if r["mutant"]["file"] not in files]
     work = Path(args.workdir or tempfile.mkdtemp(prefix="sns-mutants-"))
     tree = work / "tree"
     if tree.exists():
         shutil.rmtree(tree)
     make_tree(tree)
     check_imports_from(tree)
+    head = _head()
     deadline = time.time() + args.budget if args.budget else None
-    results: list[Result] = []
-    meta: dict[str, dict] = {}
     for rel in files:
         src_path = tree / "sns_compiler" / rel
         original = src_path.read_text(encoding="utf-8")
         stat = src_path.stat()
         all_muts = mutants_of(rel, original)
         if args.rerun:
-            chosen = todo[rel]
+            chosen = []
+            for r in pending[rel]:
+                m = _relocate(Mutant(**r["mutant"]), all_muts)
+                if m is None:
+                    r["rerun"] = {"outcome": "gone", "detail": "the mutated code changed", "commit": head}
+                else:
+                    chosen.append((m, r))
         elif args.lines:
-            chosen = [m for m in all_muts if m.line in args.lines]
+            chosen = [(m, None) for m in all_muts if m.line in args.lines]
         else:
-            chosen = sample(
-                all_muts, args.max if args.max is not None else DEFAULT_SAMPLE.get(rel, 30), args.seed, rel
-            )
-        tests = TARGETS[rel]
+            n = args.max if args.max is not None else DEFAULT_SAMPLE.get(rel, 30)
+            chosen = [(m, None) for m in sample(all_muts, n, args.seed, rel)]
+        tests = [t for t in TARGETS[rel] if (tree / t).exists()]
         base_t, bad = baseline(tree, tests)
         jit = rel in JITTED
         timeout = 3 * base_t + 30 + (90 if jit else 0)
-        meta[rel] = {
+        info = {
             "candidates": len(all_muts),
             "sampled": len(chosen),
             "tests": tests,
             "baseline_s": round(base_t, 1),
             "deselected": bad,
+            "commit": head,
         }
+        if args.rerun:
+            data["files"].setdefault(rel, info)["rerun_commit"] = head
+            data["files"][rel]["rerun_tests"] = tests
+        else:
+            data["files"][rel] = info
         print(
-            f"{rel}: {len(all_muts)} candidates, {len(chosen)} sampled; clean run {base_t:.1f} s"
-            f"{'; deselected ' + ', '.join(bad) if bad else ''}",
+            f"{rel}: {len(all_muts)} candidates, {len(chosen)} to run; clean run {base_t:.1f} s"
+            + (f"; deselected {', '.join(bad)}" if bad else ""),
             flush=True,
         )
-        for i, m in enumerate(chosen, 1):
+        for i, (m, prev) in enumerate(chosen, 1):
             if deadline and time.time() > deadline:
                 print("  budget exhausted", flush=True)
-                meta[rel]["stopped_at"] = i - 1
+                data["files"][rel]["stopped_at"] = i - 1
                 break
-            env_extra = {}
-            if jit:
-                env_extra["NUMBA_CACHE_DIR"] = str(work / f"numba-{i}")
+            env_extra = {"NUMBA_CACHE_DIR": str(work / f"numba-{i}")} if jit else {}
             try:
                 src_path.write_text(apply(original, m), encoding="utf-8")
                 outcome, dt, detail = run_tests(tree, tests, bad, timeout, env_extra)
@@ -393,56 +436,96 @@ def run(args: argparse.Namespace) -> int:
                 src_path.write_text(original, encoding="utf-8")
                 os.utime(src_path, ns=(stat.st_atime_ns, stat.st_mtime_ns))  # keep numba's cache valid
                 shutil.rmtree(work / f"numba-{i}", ignore_errors=True)
-            results.append(Result(m, outcome, round(dt, 1), detail))
+            if prev is not None:
+                prev["rerun"] = {"outcome": outcome, "detail": detail, "commit": head, "line": m.line}
+            else:
+                data["results"].append(
+                    dict(asdict(Result(m, outcome, round(dt, 1), detail)), mutant=asdict(m))
+                )
             print(
                 f"  [{i}/{len(chosen)}] {outcome:<8} {dt:5.1f}s {rel}:{m.line} {m.kind} "
                 f"{m.before[:40]!r} -> {m.after[:40]!r}",
                 flush=True,
             )
-        write_outputs(args, results, meta)
-    write_outputs(args, results, meta)
+            if i % 5 == 0:
+                write_outputs(args, data)
+        write_outputs(args, data)
+    write_outputs(args, data)
     if not args.keep:
         shutil.rmtree(work, ignore_errors=True)
     return 0
 
 
-def write_outputs(args: argparse.Namespace, results: list[Result], meta: dict[str, dict]) -> None:
-    out_json = Path(args.json)
-    data = {
-        "seed": args.seed,
-        "files": meta,
-        "results": [dict(asdict(r), mutant=asdict(r.mutant)) for r in results],
-    }
-    out_json.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n")
-    if args.rerun:
-        return  # a re-run of survivors updates its own JSON only; the report is written by the full run
+def _note_key(m: dict) -> str:
+    return f"{m['file']}|{m['kind']}|{m['before']}|{m['after']}"
+
+
+def _fate(r: dict) -> tuple[str, str]:
+    """('killed' | 'equivalent' | 'open' | 'gone', text) for a survivor of the first run."""
+    rr = r.get("rerun")
+    if rr and rr["outcome"] in ("killed", "timeout"):
+        return "killed", f"killed on re-run at {rr['commit']} ({rr['detail'][:90]})"
+    if rr and rr["outcome"] == "gone":
+        return "gone", f"the mutated code changed by {rr['commit']}"
+    note = NOTES.get(_note_key(r["mutant"]))
+    if note:
+        return "equivalent", note
+    return "open", "no test kills it yet"
+
+
+def write_outputs(args: argparse.Namespace, data: dict) -> None:
+    Path(args.json).write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    results = data["results"]
     lines = [
         "# Mutation check (tools/mutants.py)",
         "",
-        f"Seed {args.seed}; each file's mutants sampled at random among its candidates (seeded), each run",
-        "against the file's fast tests (`pytest -x -m 'not slow'`). Generated by `python tools/mutants.py`;",
-        "the fate of each survivor (killed by a later test, or equivalent and why) is in the last section.",
+        f"Seed {data['seed']}. Each file's mutants are sampled at random (seeded) among its candidates and",
+        "run against the file's fast tests (`pytest -x -m 'not slow'`) in a copy of the committed tree.",
+        "Survivors were re-run (`--rerun`) after new tests were committed; the rest are equivalent",
+        "mutants, with the reason, or listed as open. Regenerate with `python tools/mutants.py`.",
         "",
-        "| file | candidates | run | killed | timeout | survived | tests |",
-        "|---|---:|---:|---:|---:|---:|---|",
+        "| file | commit | candidates | run | killed | timeout | survived | killed on re-run "
+        "| equivalent | open |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for rel, m in meta.items():
-        rs = [r for r in results if r.mutant.file == rel]
-        k = sum(r.outcome == "killed" for r in rs)
-        t = sum(r.outcome == "timeout" for r in rs)
-        s = sum(r.outcome == "survived" for r in rs)
-        lines.append(f"| {rel} | {m['candidates']} | {len(rs)} | {k} | {t} | {s} | {', '.join(m['tests'])} |")
+    for rel in TARGETS:
+        if rel not in data["files"]:
+            continue
+        m = data["files"][rel]
+        rs = [r for r in results if r["mutant"]["file"] == rel]
+        k = sum(r["outcome"] == "killed" for r in rs)
+        t = sum(r["outcome"] == "timeout" for r in rs)
+        surv = [r for r in rs if r["outcome"] == "survived"]
+        fates = Counter(_fate(r)[0] for r in surv)
+        lines.append(
+            f"| {rel} | {m.get('commit', '')} | {m['candidates']} | {len(rs)} | {k} | {t} | {len(surv)} | "
+            f"{fates['killed']} | {fates['equivalent']} | {fates['open'] + fates['gone']} |"
+        )
     tot = len(results)
-    ks = sum(r.outcome != "survived" for r in results)
-    lines += ["", f"Total: {tot} mutants run, {ks} killed or timed out, {tot - ks} survived.", ""]
-    lines += ["## Survivors", "", "| file:line | kind | before | after |", "|---|---|---|---|"]
+    ks = sum(r["outcome"] != "survived" for r in results)
+    fates = Counter(_fate(r)[0] for r in results if r["outcome"] == "survived")
+    lines += [
+        "",
+        f"Total: {tot} mutants run, {ks} killed or timed out, {tot - ks} survived; of the survivors "
+        f"{fates['killed']} were killed by later tests, {fates['equivalent']} are equivalent, "
+        f"{fates['open'] + fates['gone']} are open.",
+        "",
+        "Tests per file: " + "; ".join(f"{rel}: {', '.join(m['tests'])}" for rel, m in data["files"].items()),
+        "",
+        "## Survivors of the first run and their fate",
+        "",
+        "| file:line | kind | before | after | fate |",
+        "|---|---|---|---|---|",
+    ]
     for r in results:
-        if r.outcome == "survived":
-            m = r.mutant
-            b = m.before.replace("|", "\\|").replace("\n", " ")[:60]
-            a = m.after.replace("|", "\\|").replace("\n", " ")[:60]
-            lines.append(f"| {m.file}:{m.line} | {m.kind} | `{b}` | `{a}` |")
-    Path(args.report).write_text("\n".join(lines) + "\n")
+        if r["outcome"] != "survived":
+            continue
+        m = r["mutant"]
+        b = m["before"].replace("|", "\\|").replace("\n", " ")[:60]
+        a = m["after"].replace("|", "\\|").replace("\n", " ")[:60]
+        fate, text = _fate(r)
+        lines.append(f"| {m['file']}:{m['line']} | {m['kind']} | `{b}` | `{a}` | {fate}: {text} |")
+    Path(args.report).write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -453,7 +536,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--budget", type=float, default=0, help="stop after this many seconds (0: no limit)")
     p.add_argument("--list", action="store_true", help="print the candidate mutants and exit")
     p.add_argument("--lines", type=int, nargs="*", help="only the mutants on these lines (of --files)")
-    p.add_argument("--rerun", help="a results JSON: re-test its survivors only")
+    p.add_argument("--rerun", action="store_true", help="re-test the survivors recorded in --json")
+    p.add_argument("--fresh", action="store_true", help="discard the results recorded in --json")
     p.add_argument("--json", default=str(ROOT / "tools" / "mutants_results.json"))
     p.add_argument("--report", default=str(ROOT / "tools" / "mutants_report.md"))
     p.add_argument("--workdir", help="where the copy of the tree goes (default: a new temporary directory)")
