@@ -1010,9 +1010,15 @@ class Elaborator:
                 return None
             g = arr[:, 2].astype(np.float64) if arr.shape[1] == 3 else None
             ij = arr[:, :2]
-            if ij.dtype.kind == "f" and not (
-                np.all(np.equal(np.mod(ij, 1), 0)) and np.all(np.abs(ij) < 2**62)
-            ):
+            if ij.dtype.kind == "f" and np.all(np.isfinite(ij)) and np.any(np.abs(ij) >= 2**62):
+                self.errors.add(
+                    floc,
+                    f"connection index out of range (groups have {len(pre)} and {len(post)} neurons)",
+                    f"pre in 0..{len(pre) - 1}, post in 0..{len(post) - 1}",
+                    frame.chain,
+                )
+                return None
+            if ij.dtype.kind == "f" and not np.all(np.equal(np.mod(ij, 1), 0)):
                 self.errors.add(
                     floc,
                     "connection indices must be integers",

@@ -293,6 +293,16 @@ class Simulator:
                 "a shorter duration, fewer --record patterns, a larger --record-every, or a higher "
                 "limit (environment variable SNS_MAX_RECORD_BYTES)",
             )
+        start_problem = self.check_finite()
+        if start_problem:
+            return Recording(
+                np.zeros(0),
+                [net.names[i] for i in rec_idx],
+                np.zeros((0, len(rec_idx))),
+                {},
+                False,
+                start_problem + " (before the run)",
+            )
         out = np.empty((n_rows + 1, len(rec_idx)))
         out[0] = self._V[rec_idx]
         t = np.empty(n_rows + 1)

@@ -112,7 +112,12 @@ def test_yaml_alias_bomb(tmp_path):
 def test_self_doubling_template(tmp_path, leaf, words):
     lines = ["version: 1", "templates:", "  t0:", f"    {leaf}"]
     for i in range(1, 31):
-        lines += [f"  t{i}:", "    instances:", f"      a: {{template: t{i - 1}}}", f"      b: {{template: t{i - 1}}}"]
+        lines += [
+            f"  t{i}:",
+            "    instances:",
+            f"      a: {{template: t{i - 1}}}",
+            f"      b: {{template: t{i - 1}}}",
+        ]
     lines += ["instances:", "  top: {template: t30}"]
     net = write(tmp_path, "double.yaml", "\n".join(lines) + "\n")
     refused("validate", net, words=("double.yaml:1:1", *words), seconds=5)
