@@ -64,6 +64,10 @@ def test_run_with_cli_stimulus_and_plot(tmp_path, capsys):
         # two drives on one channel add: the file's 20 then 10, plus 20 nA from the command line
         assert list(z["names"]) == ["post"]
         assert z["t"][-1] == pytest.approx(300.0)
+        # 30 nA into pre at 300 ms (U_pre = 30 mV ≥ R: the synapse saturates, a = 1), so post sits at
+        # the transmission's k·R: g·dE/(G_m + g) = 0.1·220/1.1 = 20 mV above rest, V = -40 mV.
+        # Without the command line's 20 nA it would be a = 10/20: 0.05·220/1.05 = 10.48 mV (-49.5 mV).
+        assert z["V"][-1, 0] == pytest.approx(-40.0, abs=0.05)
     png = tmp_path / "tr.png"
     assert main(["plot", str(out), "--out", str(png)]) == 0
     assert png.stat().st_size > 1000
