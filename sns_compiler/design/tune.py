@@ -243,25 +243,45 @@ def run_tune(
         else:
             ex.shutdown(wait=True, cancel_futures=True)
     wall = time.perf_counter() - t0
-    full = set(sel) >= set(body.joints)
-    # read, merge and write under a lock (fcntl.flock on tuning.yaml.lock): two runs on different
-    # joints at once both keep their results
+    head = {
+        "budget": budget,
+        "refine": refine,
+        "pi_params": dict(pi_params or {}),
+        "workers": workers if kind == "pool" else f"dask {scheduler}",
+        "pi_library_sha1": _sha1(snap),
+    }
+    data = merge_results(final_path, partial_path, done, sel, body.joints, head, wall)
+    log(f"tuned {len(todo)} joints in {wall:.1f} s wall ({kind}); wrote {final_path}")
+    run_muscles(body, params_out, fig_dir, log=log)
+    return data
+
+
+def merge_results(
+    final_path: Path,
+    partial_path: Path,
+    done: dict[str, Any],
+    sel: list[str],
+    all_joints: list[str],
+    head: dict[str, Any],
+    wall: float,
+) -> dict[str, Any]:
+    """Merge this run's joints into tuning.yaml, read and written under a lock (fcntl.flock on
+    ``tuning.yaml.lock``), so that two runs on different joints at once both keep their results;
+    remove this run's joints from the partial file. A ``--joints`` subset keeps the full run's
+    ``wall_time_s`` and records its own under ``last_subset``."""
+    full = set(sel) >= set(all_joints)
     with locked(final_path):
         old: dict[str, Any] = {}
         if final_path.is_file():
             old = read_yaml(final_path, "tuning.yaml", TuningFile)
         merged = dict(old.get("joints") or {})
         merged.update(done)
-        order = [n for n in body.joints if n in merged]
+        order = [n for n in all_joints if n in merged]
         data = {
             "generated_by": "sns design tune",
-            "budget": budget,
-            "refine": refine,
-            "pi_params": dict(pi_params or {}),
-            # a --joints subset keeps the full run's wall time and records its own beside it
+            **{k: head[k] for k in ("budget", "refine", "pi_params")},
             "wall_time_s": round(wall, 1) if full or "wall_time_s" not in old else old["wall_time_s"],
-            "workers": workers if kind == "pool" else f"dask {scheduler}",
-            "pi_library_sha1": _sha1(snap),
+            **{k: head[k] for k in ("workers", "pi_library_sha1")},
             "joints": {n: merged[n] for n in order},
         }
         if not full:
@@ -281,6 +301,4 @@ def run_tune(
                 )
             else:
                 partial_path.unlink()
-    log(f"tuned {len(todo)} joints in {wall:.1f} s wall ({kind}); wrote {final_path}")
-    run_muscles(body, params_out, fig_dir, log=log)
     return data
