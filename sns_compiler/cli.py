@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .errors import Loc, SNSError
+from .errors import Diagnostic, Loc, SNSError, escape_controls
 
 EXIT_INPUT = 2
 EXIT_NONFINITE = 3  # sns run: the state became NaN or infinite; the recording up to there is saved
@@ -20,7 +20,7 @@ EXIT_INTERRUPTED = 130  # SIGINT or SIGTERM; a partial recording is saved
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's own errors: usage + message, exit 2
         self.print_usage(sys.stderr)
-        sys.stderr.write(f"sns: error: {message}\n")
+        sys.stderr.write(f"sns: error: {escape_controls(message)}\n")
         raise SystemExit(EXIT_INPUT)
 
 
@@ -232,13 +232,20 @@ def cmd_run(args: argparse.Namespace) -> int:
         stimuli.append(parse_cli_stimulus(text, net.input_names, scales))
     record = args.record or None
     t0 = time.perf_counter()
-    rec = sim.run(
-        duration,
-        record=record,
-        stimuli=stimuli,
-        record_every=args.record_every,
-        progress=_progress("run") if duration >= 2000 and sys.stderr.isatty() else None,
-    )
+    try:
+        rec = sim.run(
+            duration,
+            record=record,
+            stimuli=stimuli,
+            record_every=args.record_every,
+            progress=_progress("run") if duration >= 2000 and sys.stderr.isatty() else None,
+        )
+    except SNSError as exc:  # a planning limit (steps, recording memory): at the flags that set it
+        flag = "--dt" if args.dt and "dt =" in str(exc) and "steps" in str(exc) else "--duration"
+        raise SNSError(
+            Diagnostic(Loc(flag), d.message, d.expected, d.notes) if d.loc is None else d
+            for d in exc.diagnostics
+        ) from None
     wall = time.perf_counter() - t0
     rec.save(args.out, "--out")
     simulated = (rec.t[-1] - rec.t[0]) / 1000.0 if len(rec.t) else 0.0
@@ -250,8 +257,6 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"in {wall:.3f} s (real-time factor {simulated / wall if wall else float('inf'):.1f}){state}"
     )
     if rec.nonfinite:
-        from .errors import Diagnostic
-
         sys.stderr.write(f"{Diagnostic(Loc(args.network), rec.nonfinite, 'a finite state')}\n")
         return EXIT_NONFINITE
     return 0 if rec.complete else EXIT_INTERRUPTED
@@ -326,6 +331,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.set_defaults(func=cmd_compile)
     c = net_cmd("run", "simulate a network (optionally closed loop with a body)")
+    c.epilog = (
+        "exit codes: 0 ok; 2 bad input; 3 the state became NaN or infinite (the message names the "
+        "first such neuron and the time; the recording up to the step before is saved); 130 "
+        "interrupted by SIGINT or SIGTERM (the partial recording is saved)"
+    )
     c.add_argument("--duration", required=True, help="e.g. 5s or 200ms")
     c.add_argument("--dt", help="neural time step, e.g. 0.1ms (default: the file's, else 0.1 ms)")
     c.add_argument("--record", action="append", metavar="GLOB", help="neuron names to record (repeatable)")

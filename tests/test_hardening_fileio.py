@@ -150,6 +150,21 @@ def test_run_out_under_a_file_size_limit_keeps_the_existing_file(tmp_path):
     assert _temps(tmp_path) == []
 
 
+def test_full_disk_is_an_error_and_keeps_the_existing_file(tmp_path):
+    import errno
+
+    out = tmp_path / "r.npz"
+    out.write_bytes(b"old")
+
+    def full(fh):
+        fh.write(b"some")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    with pytest.raises(SNSError, match="the disk is full; the existing file is left unchanged"):
+        fileio.atomic_write_with(out, full, "--out")
+    assert out.read_bytes() == b"old" and _temps(tmp_path) == []
+
+
 def test_new_file_honours_the_umask_and_a_replaced_file_keeps_its_mode(tmp_path):
     old = os.umask(0o027)
     try:

@@ -6,7 +6,6 @@ Every case runs ``sns`` in a subprocess and must exit with the documented code, 
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -315,11 +314,18 @@ def test_large_but_finite_g_na_runs(tmp_path):
 
 
 def test_exit_codes_are_documented():
-    res = sns("--help")
-    assert (
-        "3 'sns run' stopped on a non-finite" in res.stdout.replace("\n", " ").replace("  ", " ")
-        or "non-finite" in res.stdout
-    )
+    text = " ".join(sns("run", "--help").stdout.split())
+    assert "3 the state became NaN or infinite" in text and "130 interrupted" in text
     doc = (ROOT / "docs" / "language.md").read_text()
     assert "## Limits" in doc and "SNS_MAX_RECORD_BYTES" in doc and "--allow-outside" in doc
-    assert os.path.exists(ROOT / "sns_compiler" / "fileio.py")
+    assert "Exit codes: 0 success; 2 bad input" in doc
+
+
+def test_planning_errors_point_at_the_flag(tmp_path):
+    hc = str(ROOT / "networks" / "examples" / "half_center.yaml")
+    e = err(sns("run", hc, "--duration", "1s", "--dt", "1e-30ms", "--out", str(tmp_path / "x.npz")))
+    assert e.startswith("--dt: a run of 1000 ms at dt = 1e-30 ms")
+    e = err(sns("run", hc, "--duration", "1e6s", "--out", str(tmp_path / "x.npz")))
+    assert e.startswith("--duration: recording 2 neurons")
+    e = err(sns("run", hc, "--duration", "\x1b[31m1s", "--out", str(tmp_path / "x.npz")))
+    assert "\x1b" not in e
