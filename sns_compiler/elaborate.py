@@ -979,7 +979,9 @@ class Elaborator:
                 return None
             try:
                 if fpath.suffix == ".npy":
-                    arr = np.load(io.BytesIO(data), allow_pickle=False)
+                    if data[:2] == b"PK":  # a .npz archive named .npy
+                        raise ValueError("an archive, not an array")
+                    arr = fileio.npy_from_bytes(data)
                 else:
                     arr = np.loadtxt(io.StringIO(data.decode("utf-8")), delimiter=",", ndmin=2, comments="#")
             except (ValueError, OSError, EOFError, UnicodeDecodeError) as exc:

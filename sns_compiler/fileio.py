@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import io
 import os
 import secrets
 import signal
@@ -286,7 +287,7 @@ def check_output(path: str | Path, flag: str = "output", make_parents: bool = Fa
         raise SNSError.at(where, f"{label}: a symlink loop", "a file path") from None
     if text.endswith("/"):
         raise SNSError.at(where, f"{label}: ends with '/' (names a directory)", "a file path")
-    if any(_is_within(target, Path(r)) for r in _SPECIAL_ROOTS):
+    if any(_is_within(target, Path(r)) for r in _SPECIAL_ROOTS) and not _is_within(target, Path("/dev/shm")):
         raise SNSError.at(where, f"{label}: {target} is a system path", "a file in a normal directory")
     try:
         st = os.stat(target)
@@ -526,6 +527,30 @@ __all__ = [
     "resolve_input",
     "save_figure",
 ]
+
+
+def npy_from_bytes(data: bytes) -> Any:
+    """An array from the bytes of a ``.npy`` file, its header checked against its size before
+    anything is allocated (a forged header cannot ask for terabytes); ValueError otherwise."""
+    import numpy as np
+
+    buf = io.BytesIO(data)
+    version = np.lib.format.read_magic(buf)
+    if version == (1, 0):
+        shape, fortran, dtype = np.lib.format.read_array_header_1_0(buf)
+    elif version in ((2, 0), (3, 0)):
+        shape, fortran, dtype = np.lib.format.read_array_header_2_0(buf)
+    else:
+        raise ValueError(f"npy format {version}")
+    if dtype.hasobject or dtype.fields is not None:
+        raise ValueError(f"dtype {dtype} is not a plain array")
+    count = 1
+    for n in shape:
+        count *= int(n)
+    if count * dtype.itemsize != len(data) - buf.tell():
+        raise ValueError(f"shape {shape} does not match the {len(data) - buf.tell()} stored bytes")
+    arr = np.frombuffer(data, dtype=dtype, count=count, offset=buf.tell())
+    return arr.reshape(shape, order="F" if fortran else "C").copy()
 
 
 def load_npz(path: str | Path, what: str, expected: str, cap_name: str = "snsc_bytes") -> dict[str, Any]:

@@ -151,7 +151,7 @@ def _pattern_net(tmp_path: Path, pattern: str, count: int = 3) -> Path:
         ("{random: {fan_in: 1, seed: -1}}", ("p.yaml:7:", "seed", "greater than or equal to 0")),
         ("{random: {fan_in: 1, seed: 1.5}}", ("p.yaml:7:", "seed")),
         ("{file: strings.npy}", ("p.yaml:7:", "does not hold numbers", "<U1")),
-        ("{file: archive.npy}", ("p.yaml:7:", "does not hold numbers", "an archive")),
+        ("{file: archive.npy}", ("p.yaml:7:", "cannot read connection file 'archive.npy' (an archive")),
         ("{file: text.csv}", ("p.yaml:7:", "cannot read connection file 'text.csv'")),
         ("{file: huge.csv}", ("p.yaml:7:", "connection index out of range")),
         ("{file: nan.npy}", ("p.yaml:7:", "must be integers")),

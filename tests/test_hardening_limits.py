@@ -73,6 +73,23 @@ def test_pattern_file_dev_zero_is_refused_fast(tmp_path):
     refused("validate", net, "--allow-outside", words=("p.yaml:7:", "is a device"))
 
 
+def test_forged_npy_header_does_not_allocate(tmp_path):
+    import io
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": "<f8", "fortran_order": False, "shape": (10**12, 2)})
+    (tmp_path / "c.npy").write_bytes(buf.getvalue() + b"\0" * 32)
+    net = write(
+        tmp_path,
+        "p.yaml",
+        f"version: 1\n{SYN}neurons:\n  a: {{count: 3}}\nsynapses:\n"
+        "  - {from: a, to: a, type: s, pattern: {file: c.npy}}\n",
+    )
+    refused("validate", net, words=("p.yaml:7:", "does not match the 32 stored bytes"))
+
+
 def test_import_fifo_does_not_block(tmp_path):
     os.mkfifo(tmp_path / "fifo.yaml")
     net = write(tmp_path, "f.yaml", 'version: 1\nimports: ["fifo.yaml"]\n')
