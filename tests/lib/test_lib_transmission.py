@@ -67,3 +67,24 @@ def test_transmission_conductance_by_hand(k: float, dE: float, g: float) -> None
     (s,) = h.synapses_between("in", "out")
     assert s["g_max"] == pytest.approx(g, rel=1e-12)
     assert s["dE"] == pytest.approx(dE)
+
+
+def test_two_thresholds_from_one_neuron_act_independently(tmp_path) -> None:
+    """One presynaptic neuron, two synapses with different lower thresholds (same upper one):
+    each synapse has its own activation a = clip((U_pre − lo)/R_syn, 0, 1). By hand, with U_pre = 10 mV
+    (10 nA into G_m = 1 µS): synapse 1 (lo 0, R 20 mV) a = 0.5; synapse 2 (lo 5, R 15 mV) a = 1/3.
+    g = 0.1 µS, dE = 220 mV: U_post = g·a·dE/(G_m + g·a) = 11/1.05 = 10.476 mV and 7.333/1.0333 = 7.097 mV."""
+    f = tmp_path / "thresholds.yaml"
+    f.write_text(
+        "version: 1\n"
+        "neurons: {pre: {}, p1: {}, p2: {}}\n"
+        "synapse_types:\n"
+        '  s1: {dE: "220 mV", g_max: "0.1 uS", lo: "0 mV", R: "20 mV"}\n'
+        '  s2: {dE: "220 mV", g_max: "0.1 uS", lo: "5 mV", R: "15 mV"}\n'
+        "synapses: [{from: pre, to: p1, type: s1}, {from: pre, to: p2, type: s2}]\n"
+        'inputs: {drive: {targets: [pre], scale: "1 nA"}}\n'
+    )
+    h = Harness.network(f)
+    res = h.run("100 ms", drive={"drive": ("constant", 10)})
+    res.assert_steady("p1", 0.1 * 0.5 * 220 / (1 + 0.1 * 0.5), tol="0.01 mV")
+    res.assert_steady("p2", 0.1 / 3 * 220 / (1 + 0.1 / 3), tol="0.01 mV")
