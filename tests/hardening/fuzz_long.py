@@ -27,11 +27,14 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--timeout", type=float, default=10.0, help="seconds per mutant before it is a hang")
     ap.add_argument("--only", action="append", help="run only these kinds")
+    ap.add_argument(
+        "--extra", action="store_true", help="also the body mapping reader (sns_compiler.body.mapping)"
+    )
     args = ap.parse_args()
     ws = fuzzlib.Workspace()
     bad = 0
     try:
-        for kind in ws.kinds():
+        for kind in ws.kinds() + (ws.extra_kinds() if args.extra else []):
             if args.only and kind.name not in args.only:
                 continue
             t0 = time.perf_counter()

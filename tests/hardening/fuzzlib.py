@@ -243,9 +243,31 @@ class Workspace:
         shutil.copy(ROOT / "bodies" / "simroach2" / "design.yaml", body / "design.yaml")
         self.gen = gen
         self.body = body
+        # the full body mapping with its URDF and generated params (the lead's reader, extra kinds)
+        full = self.dir / "body_full"
+        shutil.copytree(ROOT / "bodies" / "simroach2" / "generated", full / "generated")
+        for name in ("simroach2.yaml", "simroach2.urdf"):
+            shutil.copy(ROOT / "bodies" / "simroach2" / name, full / name)
+        self.full = full
 
     def close(self) -> None:
         shutil.rmtree(self.dir, ignore_errors=True)
+
+    def extra_kinds(self) -> list[Kind]:
+        """Readers outside this suite's scope (sns_compiler.body.mapping): counted, not asserted."""
+        from sns_compiler.body.mapping import load_mapping
+
+        src = ROOT / "bodies" / "simroach2"
+        mapping = self.full / "simroach2.yaml"
+        return [
+            Kind("mapping", [src / "simroach2.yaml"], lambda s: mapping, lambda p: load_mapping(mapping)),
+            Kind(
+                "params",
+                [src / "generated" / "params.yaml"],
+                lambda s: self.full / "generated" / s.name,
+                lambda p: load_mapping(mapping),
+            ),
+        ]
 
     def kinds(self) -> list[Kind]:
         from sns_compiler.compiler import compile_graph
