@@ -155,6 +155,15 @@ CASES = [
         D(9, 36, "parameter 'k' = 1.5 is out of range", "≤ 0.9"),
     ),
     case(
+        "param_cycle.yaml",
+        D(5, 10, "parameter 'a' depends on itself through other parameters", "no cycles"),
+        D(6, 10, "parameter 'b' depends on itself through other parameters", "no cycles"),
+    ),
+    case(
+        "rule_positional_argument.yaml",
+        D(3, 31, "transmission() takes keyword arguments only, e.g. transmission(k=1)", "a conductance"),
+    ),
+    case(
         "template_recursion.yaml",
         D(7, 25, "template 't' instantiates itself", "without cycles"),
     ),
@@ -275,9 +284,22 @@ def test_corpus_is_large_enough() -> None:
     files = [p for p in BAD.glob("*.yaml") if not p.name.startswith("_") and p.name != "cycle_b.yaml"]
     # the exact size of the corpus: adding a file without a case (or the reverse) fails below, and
     # losing files fails here; update the number when a case is added
-    assert len(files) == len(CASES) == 66
+    assert len(files) == len(CASES) == 68
     listed = {c.values[0] for c in CASES}  # type: ignore[attr-defined]
     assert {p.name for p in files} == listed, "every corpus file has a case and every case a file"
+
+
+def test_parameters_may_refer_forward(tmp_path: Path) -> None:
+    """Not a cycle: a needs b, b needs c, defined in that order. By hand: c = 3 mV, b = c + 1 mV =
+    4 mV, a = 2·b = 8 mV, so E_r = -60 mV + a = -52 mV."""
+    f = tmp_path / "forward.yaml"
+    f.write_text(
+        "version: 1\ntemplates:\n  t:\n    params:\n"
+        '      a: {default: "2 * b"}\n      b: {default: "c + 1 mV"}\n      c: {default: "3 mV"}\n'
+        '    neurons:\n      x: {E_r: "-60 mV + a"}\ninstances:\n  i: {template: t}\n'
+    )
+    g = elaborate(str(f))
+    assert list(g.neurons["E_r"]) == [-52.0]
 
 
 def test_import_cycle_names_both_files() -> None:
