@@ -155,6 +155,10 @@ CASES = [
         D(9, 36, "parameter 'k' = 1.5 is out of range", "≤ 0.9"),
     ),
     case(
+        "param_bound_dimension.yaml",
+        D(5, 20, "parameter 'k': its min '1 mV' has another dimension", "a number or a quantity"),
+    ),
+    case(
         "param_cycle.yaml",
         D(5, 10, "parameter 'a' depends on itself through other parameters", "no cycles"),
         D(6, 10, "parameter 'b' depends on itself through other parameters", "no cycles"),
@@ -284,7 +288,7 @@ def test_corpus_is_large_enough() -> None:
     files = [p for p in BAD.glob("*.yaml") if not p.name.startswith("_") and p.name != "cycle_b.yaml"]
     # the exact size of the corpus: adding a file without a case (or the reverse) fails below, and
     # losing files fails here; update the number when a case is added
-    assert len(files) == len(CASES) == 68
+    assert len(files) == len(CASES) == 69
     listed = {c.values[0] for c in CASES}  # type: ignore[attr-defined]
     assert {p.name for p in files} == listed, "every corpus file has a case and every case a file"
 

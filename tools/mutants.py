@@ -88,8 +88,17 @@ DEFAULT_SAMPLE: dict[str, int] = {
     "design/metrics.py": 30,
 }
 
-#: Survivors judged equivalent (or not worth a test), keyed by file|kind|before|after, with the reason.
-NOTES: dict[str, str] = {}
+#: Survivors judged equivalent (or unreachable), keyed by file:line|kind|after as recorded in the results
+#: JSON (the line of the first run), with the reason.
+NOTES: dict[str, str] = {
+    "kernel.py:185|const|7": "equivalent: one more scratch row in work_array; the kernel uses rows 0-5 only",
+    "compiler.py:352|const|1": "equivalent: the class array of a network without synapses is only read "
+    "through an empty index (cls[by_post] with S = 0)",
+    "elaborate.py:216|raise|pass": "unreachable from files: the models turn a YAML boolean into 1.0 before "
+    "elaboration ('C: true' is reported as 'the number 1.0 has no unit'; 'K_m: true' is accepted as 1)",
+    "elaborate.py:336|cmp|(raw.value is spec.default)": "equivalent: both branches of that elif set "
+    "want = None",
+}
 
 #: files with numba-jitted functions (their mutants recompile)
 JITTED = {"kernel.py", "body/muscles.py"}
@@ -457,7 +466,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _note_key(m: dict) -> str:
-    return f"{m['file']}|{m['kind']}|{m['before']}|{m['after']}"
+    return f"{m['file']}:{m['line']}|{m['kind']}|{m['after']}"
 
 
 def _fate(r: dict) -> tuple[str, str]:
