@@ -11,9 +11,13 @@ time:
   # the PI neurons' fastest time constant is C/G_m = 2 ms: 0.1 ms is 1/20 of it
   # (docs/design.md, 'Neural step')
   neural: "0.1 ms"
-  # 10 iterations give the same stand and test gait as 50 within the tolerances of
-  # tests/body/test_fidelity.py, at 0.55x the engine's cost
+  # 10 iterations give the same stand and test gait as 50 (tests/body/test_fidelity.py),
+  # at 0.55x the engine's cost
   solver_iterations: 10
+  # PyBullet steps each 0.5 ms step as two of 0.25 ms (torques held): with one, stance
+  # legs lose their propulsion in the scripted test gait (distance 0.2 % of the 0.1 ms
+  # reference's); with two, 60-73 % of it. docs/closed-loop.md, 'Fidelity'
+  engine_substeps: 2
 world:
   friction: 1.0
   foot_max_force: "0.02 N"

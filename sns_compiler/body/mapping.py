@@ -122,6 +122,7 @@ class TimeCfg(_Model):
     physics: Q
     neural: Q
     solver_iterations: int = Field(default=10, ge=1, le=1000)
+    engine_substeps: int = Field(default=1, ge=1, le=100)
 
 
 class WorldCfg(_Model):
@@ -240,6 +241,7 @@ class Mapping:
     substeps: int  # neural steps per physics step
     friction: float
     solver_iterations: int
+    engine_substeps: int  # PyBullet substeps per physics step
     max_tilt: float  # rad: |roll| or |pitch| beyond it stops a run as failed
     height_band: tuple[float, float]  # cm: thorax COM height outside it stops a run as failed
     foot_max_force: float  # dyn
@@ -291,6 +293,7 @@ class Mapping:
         return WorldSettings(
             dt=self.dt_physics,
             solver_iterations=self.solver_iterations,
+            engine_substeps=self.engine_substeps,
             friction=self.friction,
             gravity=self.gravity,
             foot_max_force=self.foot_max_force,
@@ -665,6 +668,7 @@ def load_mapping(path: str | Path) -> Mapping:
         substeps=k,
         friction=w.friction,
         solver_iterations=tm.solver_iterations,
+        engine_substeps=tm.engine_substeps,
         max_tilt=max_tilt,
         height_band=(_to_body(h_lo, "length"), _to_body(h_hi, "length")),
         foot_max_force=foot_cap,

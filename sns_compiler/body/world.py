@@ -41,6 +41,9 @@ from .urdf_model import URDFModel, load_urdf
 class WorldSettings:
     dt: float = 5e-4  # s (physics step)
     solver_iterations: int = 10
+    # PyBullet substeps per physics step (torques held over the step); PyBullet reports contact
+    # forces divided by their number (multiplied back here), constraint forces as they are
+    engine_substeps: int = 1
     friction: float = 1.0
     gravity: float = GRAVITY  # cm/s²
     foot_max_force: float = 2000.0  # dyn per axis
@@ -68,11 +71,12 @@ class BodyWorld:
         pb.resetSimulation(physicsClientId=c)
         pb.setPhysicsEngineParameter(
             fixedTimeStep=s.dt,
-            numSubSteps=0,
+            numSubSteps=s.engine_substeps if s.engine_substeps > 1 else 0,
             numSolverIterations=s.solver_iterations,
             deterministicOverlappingPairs=1,
             physicsClientId=c,
         )
+
         pb.setGravity(0, 0, -s.gravity, physicsClientId=c)
         plane_shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self.plane = pb.createMultiBody(0, plane_shape, physicsClientId=c)
@@ -300,6 +304,8 @@ class BodyWorld:
             i = link_to_foot.get(cp[3])
             if i is not None and cp[8] <= 0.0:
                 out[i] += cp[9]
+        if self.settings.engine_substeps > 1:
+            out *= self.settings.engine_substeps
         return out
 
     @property
@@ -308,9 +314,8 @@ class BodyWorld:
 
     def ground_force_total(self) -> float:
         """Sum of all ground normal forces on the body (feet and anything else), dyn."""
-        return float(
-            sum(cp[9] for cp in pb.getContactPoints(self.body, self.plane, physicsClientId=self.client))
-        )
+        total = sum(cp[9] for cp in pb.getContactPoints(self.body, self.plane, physicsClientId=self.client))
+        return float(total) * max(1, self.settings.engine_substeps)
 
     def foot_loads(self) -> np.ndarray:
         """Vertical load carried by each foot: ground normal force plus the constraint's vertical
@@ -393,7 +398,10 @@ class MusculoskeletalBody:
         self.tau_damp = np.zeros(n)
         self.D = np.zeros((n, n))
         self._since_refresh = 10**9
-        self.dissipated = 0.0  # energy removed by the passive damper (erg)
+        self.dissipated = 0.0  # energy removed by the passive damper (erg), if tracked
+        self.track_dissipation = False  # set True to account ``dissipated`` (costs ~2 µs/step)
+        self._tau_damp_prev = np.zeros(n)
+        self._qd_prev = np.zeros(n)
         world.read_joints()
 
     def refresh_damper(self) -> None:
@@ -415,12 +423,19 @@ class MusculoskeletalBody:
                          self.tau_passive, self.c_joint, p.tension)
             self.refresh_damper()
         self._since_refresh += 1
-        self.dissipated += body_torques(
+        if self.track_dissipation:
+            # the damper torque of the previous step against that step's mean speed
+            # (trapezoid): the speed changes within a step, most with engine substeps
+            self.dissipated -= float(np.dot(self._tau_damp_prev, 0.5 * (self._qd_prev + qd))) * w.settings.dt
+        body_torques(
             q, qd, V, w.settings.dt,
             m.joint, m.pr, m.cr0, m.axis, m.par, m.state,
             p.joint, p.pr, p.cr0, p.axis, p.par, p.tension,
             self.D, self.c_joint, self.tau_muscle, self.tau_passive, self.tau_damp, self.tau,
         )  # fmt: skip
+        if self.track_dissipation:
+            self._tau_damp_prev[:] = self.tau_damp
+            self._qd_prev[:] = qd
         return self.tau
 
     def step(self, V) -> None:

@@ -170,8 +170,17 @@ def test_deterministic(mapping):
 def test_ten_seconds_zero_activation_energy(mapping):
     """10 s with zero activation and sticky feet: nothing explodes, and the total energy
     (kinetic + gravity + passive springs + muscle springs) only falls, by what the damping
-    removes; once settled it stays constant."""
+    removes; once settled it stays constant.
+
+    One engine step per physics step: with engine substeps the spring torques are held over
+    two engine steps, an explicit-coupling error that returns about 2 % of the damper's
+    dissipation over the settling (measured), which would blur this identity of the muscle,
+    spring and damper code."""
+    import dataclasses
+
+    mapping = dataclasses.replace(mapping, engine_substeps=1)
     body = mapping.build_body()
+    body.track_dissipation = True
     w = body.world
     try:
         for f in w.foot_names:
