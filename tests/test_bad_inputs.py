@@ -98,6 +98,8 @@ CASES = [
     # --- value ranges -----------------------------------------------------------------------
     case("capacitance_not_positive.yaml", D(3, 10, "'C' must be > 0, found 0 nF", "a positive capacitance")),
     case("gm_negative.yaml", D(3, 14, "'G_m' must be > 0, found -1 µS", "a positive conductance")),
+    case("neuron_r_zero.yaml", D(3, 10, "'R' must be > 0, found 0 mV", "a positive voltage")),
+    case("nap_g_na_negative.yaml", D(3, 19, "'G_Na' must be ≥ 0", "a non-negative conductance")),
     case("ehi_below_elo.yaml", D(3, 46, "E_hi (-60 mV) must be above E_lo (-40 mV)", "E_hi > E_lo")),
     case("both_esyn_de.yaml", D(3, 28, "give either 'E_syn' or 'dE', not both", "'E_syn' (absolute)")),
     case("missing_reversal.yaml", D(8, 5, "synapse has no reversal potential", "'E_syn' or 'dE'")),
@@ -288,7 +290,7 @@ def test_corpus_is_large_enough() -> None:
     files = [p for p in BAD.glob("*.yaml") if not p.name.startswith("_") and p.name != "cycle_b.yaml"]
     # the exact size of the corpus: adding a file without a case (or the reverse) fails below, and
     # losing files fails here; update the number when a case is added
-    assert len(files) == len(CASES) == 69
+    assert len(files) == len(CASES) == 71
     listed = {c.values[0] for c in CASES}  # type: ignore[attr-defined]
     assert {p.name for p in files} == listed, "every corpus file has a case and every case a file"
 
@@ -304,6 +306,17 @@ def test_parameters_may_refer_forward(tmp_path: Path) -> None:
     )
     g = elaborate(str(f))
     assert list(g.neurons["E_r"]) == [-52.0]
+
+
+def test_neuron_limit_is_inclusive(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """SNS_MAX_NEURONS = 3: a network of exactly 3 neurons elaborates, one of 4 is refused."""
+    monkeypatch.setenv("SNS_MAX_NEURONS", "3")
+    ok, big = tmp_path / "three.yaml", tmp_path / "four.yaml"
+    ok.write_text("version: 1\nneurons:\n  a: {count: 2}\n  b: {}\n")
+    big.write_text("version: 1\nneurons:\n  a: {count: 2}\n  b: {count: 2}\n")
+    assert elaborate(str(ok)).n_neurons == 3
+    (d,) = _diagnostics(big)
+    assert "4 neurons exceeds the limit of 3" in d.message and "SNS_MAX_NEURONS" in d.expected
 
 
 def test_import_cycle_names_both_files() -> None:

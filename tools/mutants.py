@@ -96,6 +96,8 @@ NOTES: dict[str, str] = {
     "through an empty index (cls[by_post] with S = 0)",
     "elaborate.py:216|raise|pass": "unreachable from files: the models turn a YAML boolean into 1.0 before "
     "elaboration ('C: true' is reported as 'the number 1.0 has no unit'; 'K_m: true' is accepted as 1)",
+    "elaborate.py:569|check|False": "unreachable: run() counts the network's neurons exactly (_body_size: "
+    "counts are integers, template sizes memoised) and refuses an oversized network before any is built",
     "elaborate.py:336|cmp|(raw.value is spec.default)": "equivalent: both branches of that elif set "
     "want = None",
 }

@@ -1,0 +1,3 @@
+version: 1
+neurons:
+  a: {R: "0 mV"}
