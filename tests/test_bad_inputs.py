@@ -319,6 +319,18 @@ def test_neuron_limit_is_inclusive(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     assert "4 neurons exceeds the limit of 3" in d.message and "SNS_MAX_NEURONS" in d.expected
 
 
+def test_instance_limit_is_inclusive(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """SNS_MAX_INSTANCES = 2: two instances elaborate, three are refused."""
+    monkeypatch.setenv("SNS_MAX_INSTANCES", "2")
+    head = "version: 1\ntemplates:\n  t: {neurons: {x: {}}}\ninstances:\n"
+    two, three = tmp_path / "two.yaml", tmp_path / "three.yaml"
+    two.write_text(head + "  p: {template: t}\n  q: {template: t}\n")
+    three.write_text(head + "  p: {template: t}\n  q: {template: t}\n  r: {template: t}\n")
+    assert elaborate(str(two)).n_neurons == 2
+    (d,) = _diagnostics(three)
+    assert "3 instances exceeds the limit of 2" in d.message and "SNS_MAX_INSTANCES" in d.expected
+
+
 def test_import_cycle_names_both_files() -> None:
     (d,) = _diagnostics(BAD / "cycle_a.yaml")
     assert re.search(r"cycle_a\.yaml -> \S*cycle_b\.yaml -> \S*cycle_a\.yaml", d.message), d.message
