@@ -251,16 +251,32 @@ class Elaborator:
         chain: tuple[str, ...],
         where: Loc | None,
         template_name: str,
+        shared: dict[str, Quantity] | None = None,
     ) -> dict[str, Quantity]:
         """Evaluate a template's (or file's) parameters: given values in the caller's scope,
-        defaults in the template's own scope (in dependency order)."""
-        env: dict[str, Quantity] = {}
+        defaults in the template's own scope (in dependency order). ``shared`` holds parameters
+        already evaluated elsewhere (a file's imported params): visible to the defaults, and
+        replaced by a given value of the same name and dimension."""
+        env: dict[str, Quantity] = dict(shared or {})
         bad = self.poisoned.setdefault(id(env), set())
         specs: dict[str, ParamSpec] = {}
         for name, spec in params.items():
             specs[name] = spec if isinstance(spec, ParamSpec) else ParamSpec(default=spec)
+        for name, raw in given.items():
+            if name in specs or name not in env:
+                continue
+            q = self._eval_param(raw, given_env, ParamSpec(default=None), name, chain)
+            if q is not None and q.dim != env[name].dim:
+                self.errors.add(raw.loc, f"parameter '{name}' must be a {dim_name(env[name].dim)} like its "
+                                f"imported value {env[name]}, found a {dim_name(q.dim)}",
+                                f"a {dim_name(env[name].dim)}", chain)
+                q = None
+            if q is not None:
+                env[name] = q
+            else:
+                bad.add(name)
         for name in given:
-            if name not in specs:
+            if name not in specs and name not in env:
                 raw = given[name]
                 self.errors.add(
                     raw.src.marks.loc(raw.path, key=True),
@@ -391,7 +407,23 @@ class Elaborator:
                 marks.values[("params", k)] = (1, len(k) + 2)
                 marks.keys[("params", k)] = (1, 1)
                 given[k] = Raw(v, cli, ("params", k))
-        env = self.param_env(src.model.params, src, ("params",), given, {}, (), src.loc(()), src.display)
+        shared: dict[str, Quantity] = {}
+        origin: dict[str, Source] = {}
+        scope = src.scope
+        for child, ipath in scope.param_sources if scope is not None else ():
+            for name, q in self.file_env(child).items():
+                if name in src.model.params:
+                    self.errors.add(src.loc(("params", name), key=True),
+                                    f"parameter '{name}' is also imported from {child.display}",
+                                    "distinct names", (f"imported at {src.loc(ipath)}",))
+                elif name in shared and (shared[name].value != q.value or shared[name].dim != q.dim):
+                    self.errors.add(src.loc(ipath), f"parameter '{name}' is imported with two values "
+                                    f"({origin[name].display}: {shared[name]}, {child.display}: {q})",
+                                    "one value per name")
+                else:
+                    shared[name], origin[name] = q, child
+        env = self.param_env(src.model.params, src, ("params",), given, {}, (), src.loc(()), src.display,
+                             shared)
         self.file_envs[src.path] = env
         return env
 

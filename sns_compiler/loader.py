@@ -56,6 +56,8 @@ class Scope:
 
     src: Source
     defs: dict[str, dict[str, Def]] = field(default_factory=lambda: {k: {} for k in KINDS})
+    #: imported files whose top-level params this file shares (``imports: [{path, params: true}]``)
+    param_sources: list[tuple[Source, PathKey]] = field(default_factory=list)
 
     def lookup(self, kind: str, name: str) -> Def | None:
         return self.defs[kind].get(name)
@@ -127,6 +129,7 @@ class Loader:
                 scope.defs[kind][name] = Def(kind, name, model, src, (kind, name))
         for i, spec in enumerate(src.model.imports):
             rel, alias = (spec, None) if isinstance(spec, str) else (spec.path, spec.as_)
+            share_params = not isinstance(spec, str) and spec.params
             loc = src.loc(("imports", i))
             try:
                 resolved = fileio.resolve_input(
@@ -151,6 +154,8 @@ class Loader:
                 errors.extend(exc.with_note(f"imported from {loc}"))
                 continue
             assert child.scope is not None
+            if share_params:
+                scope.param_sources.append((child, ("imports", i)))
             for kind in KINDS:
                 for name, d in child.scope.defs[kind].items():
                     qname = f"{alias}.{name}" if alias else name

@@ -28,10 +28,13 @@ class Strict(BaseModel):
 
 
 class ImportSpec(Strict):
-    """Another network file, read once; with ``as`` its definitions are reached as ``alias.name``."""
+    """Another network file, read once; with ``as`` its definitions are reached as ``alias.name``.
+    With ``params: true`` its top-level ``params`` (evaluated in that file) become parameters of
+    the importing file too (e.g. tuned values written by a design tool)."""
 
     path: str
     as_: Name | None = Field(default=None, alias="as")
+    params: bool = False
 
 
 class NaP(Strict):
