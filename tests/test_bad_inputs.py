@@ -137,6 +137,7 @@ CASES = [
         "port_dir_mismatch.yaml",
         D(17, 12, "port 'r.inp' is an input port, used as an output", "'out' or 'inout'"),
     ),
+    case("unknown_sub_instance.yaml", D(15, 12, "instance 'o' has no sub-instance 'j'", "instance.sub.port")),
     case("bad_neuron_ref.yaml", D(5, 21, "index [3] is out of range for 'a' (2 neurons)", "indices 0..1")),
     case("extends_cycle.yaml", D(3, 3, "type 'x' extends itself", "without cycles")),
     # --- templates and parameters -----------------------------------------------------------
@@ -187,6 +188,10 @@ CASES = [
     case(
         "duplicate_synapse.yaml",
         D(9, 5, "duplicate synapse of type 'exc' from 'a' to 'b' (also defined at", "one synapse per pair"),
+    ),
+    case(
+        "pattern_two_kinds.yaml",
+        D(8, 42, "a pattern needs exactly one kind, found 2 (pairs, random)", "one of one_to_one, all_to_all"),
     ),
     case("group_without_pattern.yaml", D(8, 5, "needs a connection pattern", "pattern: one_to_one")),
     case(
@@ -290,7 +295,7 @@ def test_corpus_is_large_enough() -> None:
     files = [p for p in BAD.glob("*.yaml") if not p.name.startswith("_") and p.name != "cycle_b.yaml"]
     # the exact size of the corpus: adding a file without a case (or the reverse) fails below, and
     # losing files fails here; update the number when a case is added
-    assert len(files) == len(CASES) == 71
+    assert len(files) == len(CASES) == 73
     listed = {c.values[0] for c in CASES}  # type: ignore[attr-defined]
     assert {p.name for p in files} == listed, "every corpus file has a case and every case a file"
 
