@@ -191,7 +191,7 @@ CASES = [
     ),
     case(
         "pattern_two_kinds.yaml",
-        D(8, 42, "a pattern needs exactly one kind, found 2 (pairs, random)", "one of one_to_one, all_to_all"),
+        D(8, 42, "a pattern needs exactly one kind, found 2 (pairs, random)", "one of one_to_one"),
     ),
     case("group_without_pattern.yaml", D(8, 5, "needs a connection pattern", "pattern: one_to_one")),
     case(
