@@ -14,11 +14,11 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.414312 N
+      T_max: 0.398786 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0074519 N
+      y_off: -0.00717265 N
     extensor:
       parent_point:
       - 0.765954 cm
@@ -29,11 +29,11 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.908923 N
+      T_max: 1.04753 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0163481 N
+      y_off: -0.0188411 N
     passive:
       k_pass: 1035.11 N/m
       c_pass: 9.402 N*s/m
@@ -49,11 +49,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.234778 N
+      T_max: 0.239233 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00422277 N
+      y_off: -0.00430289 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -64,11 +64,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.773848 N
+      T_max: 0.710278 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0139186 N
+      y_off: -0.0127752 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 2.83677 N*s/m
@@ -119,11 +119,11 @@ joints:
       - 0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.330351 N
+      T_max: 0.311527 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00594176 N
+      y_off: -0.00560319 N
     extensor:
       parent_point:
       - 0.157808 cm
@@ -134,11 +134,11 @@ joints:
       - 0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.269886 N
+      T_max: 0.255088 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00485423 N
+      y_off: -0.00458807 N
     passive:
       k_pass: 846.098 N/m
       c_pass: 4.85651 N*s/m
@@ -154,11 +154,11 @@ joints:
       - 0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.102746 N
+      T_max: 0.107719 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00184801 N
+      y_off: -0.00193746 N
     extensor:
       parent_point:
       - 0.637701 cm
@@ -169,11 +169,11 @@ joints:
       - 0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.0750351 N
+      T_max: 0.081118 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0013496 N
+      y_off: -0.00145901 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 1.08171 N*s/m
@@ -189,11 +189,11 @@ joints:
       - 0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.509106 N
+      T_max: 0.517494 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00915689 N
+      y_off: -0.00930776 N
     extensor:
       parent_point:
       - -0.17457 cm
@@ -204,11 +204,11 @@ joints:
       - 0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.989109 N
+      T_max: 0.971402 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0177903 N
+      y_off: -0.0174718 N
     passive:
       k_pass: 1679.63 N/m
       c_pass: 17.1379 N*s/m
@@ -224,11 +224,11 @@ joints:
       - 0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.325567 N
+      T_max: 0.345018 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00585572 N
+      y_off: -0.00620557 N
     extensor:
       parent_point:
       - 0.298858 cm
@@ -239,11 +239,11 @@ joints:
       - 0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.977262 N
+      T_max: 0.909808 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0175772 N
+      y_off: -0.016364 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 6.04696 N*s/m
@@ -294,11 +294,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.0873835 N
+      T_max: 0.0896086 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0015717 N
+      y_off: -0.00161172 N
     extensor:
       parent_point:
       - 0.290143 cm
@@ -309,11 +309,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.319288 N
+      T_max: 0.278181 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00574278 N
+      y_off: -0.00500342 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 1.94212 N*s/m
@@ -329,11 +329,11 @@ joints:
       - 0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.330391 N
+      T_max: 0.327004 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00594248 N
+      y_off: -0.00588156 N
     extensor:
       parent_point:
       - -0.0731228 cm
@@ -344,11 +344,11 @@ joints:
       - 0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.247251 N
+      T_max: 0.239367 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00444711 N
+      y_off: -0.00430531 N
     passive:
       k_pass: 630.974 N/m
       c_pass: 3.31058 N*s/m
@@ -364,11 +364,11 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.748036 N
+      T_max: 0.760962 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0134543 N
+      y_off: -0.0136868 N
     extensor:
       parent_point:
       - -0.965954 cm
@@ -379,11 +379,11 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.637733 N
+      T_max: 0.63869 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0114704 N
+      y_off: -0.0114876 N
     passive:
       k_pass: 2932.83 N/m
       c_pass: 36.9154 N*s/m
@@ -399,11 +399,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.489464 N
+      T_max: 0.467441 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0088036 N
+      y_off: -0.00840749 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -414,11 +414,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.803397 N
+      T_max: 0.913727 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0144501 N
+      y_off: -0.0164345 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 15.0179 N*s/m
@@ -434,11 +434,11 @@ joints:
       - 0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 1.03067 N
+      T_max: 1.04713 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0185378 N
+      y_off: -0.0188339 N
     extensor:
       parent_point:
       - -0.0910946 cm
@@ -449,11 +449,11 @@ joints:
       - 0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.781285 N
+      T_max: 0.790237 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0140524 N
+      y_off: -0.0142134 N
     passive:
       k_pass: 2722.83 N/m
       c_pass: 29.343 N*s/m
@@ -484,11 +484,11 @@ joints:
       - -0.00669713 cm
       - 0.0590885 cm
       rest_length: 0.305941 cm
-      T_max: 0.886387 N
+      T_max: 0.859064 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0159427 N
+      y_off: -0.0154513 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 4.40388 N*s/m
@@ -504,11 +504,11 @@ joints:
       - 0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.742521 N
+      T_max: 0.792153 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0133551 N
+      y_off: -0.0142478 N
     extensor:
       parent_point:
       - -0.889203 cm
@@ -519,11 +519,11 @@ joints:
       - 0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.543128 N
+      T_max: 0.576044 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00976881 N
+      y_off: -0.0103608 N
     passive:
       k_pass: 1392.48 N/m
       c_pass: 9.40648 N*s/m
@@ -539,11 +539,11 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.414312 N
+      T_max: 0.398786 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0074519 N
+      y_off: -0.00717265 N
     extensor:
       parent_point:
       - 0.765954 cm
@@ -554,11 +554,11 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.908923 N
+      T_max: 1.04753 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0163481 N
+      y_off: -0.0188411 N
     passive:
       k_pass: 1035.11 N/m
       c_pass: 9.402 N*s/m
@@ -574,11 +574,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.234778 N
+      T_max: 0.239233 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00422277 N
+      y_off: -0.00430289 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -589,11 +589,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.773848 N
+      T_max: 0.710278 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0139186 N
+      y_off: -0.0127752 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 2.83677 N*s/m
@@ -644,11 +644,11 @@ joints:
       - -0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.330351 N
+      T_max: 0.311527 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00594176 N
+      y_off: -0.00560319 N
     extensor:
       parent_point:
       - 0.157808 cm
@@ -659,11 +659,11 @@ joints:
       - -0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.269886 N
+      T_max: 0.255088 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00485423 N
+      y_off: -0.00458807 N
     passive:
       k_pass: 846.098 N/m
       c_pass: 4.85651 N*s/m
@@ -679,11 +679,11 @@ joints:
       - -0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.102746 N
+      T_max: 0.107719 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00184801 N
+      y_off: -0.00193746 N
     extensor:
       parent_point:
       - 0.637701 cm
@@ -694,11 +694,11 @@ joints:
       - -0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.0750351 N
+      T_max: 0.081118 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0013496 N
+      y_off: -0.00145901 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 1.08171 N*s/m
@@ -714,11 +714,11 @@ joints:
       - -0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.509106 N
+      T_max: 0.517494 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00915689 N
+      y_off: -0.00930776 N
     extensor:
       parent_point:
       - -0.17457 cm
@@ -729,11 +729,11 @@ joints:
       - -0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.989109 N
+      T_max: 0.971402 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0177903 N
+      y_off: -0.0174718 N
     passive:
       k_pass: 1679.63 N/m
       c_pass: 17.1379 N*s/m
@@ -749,11 +749,11 @@ joints:
       - -0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.325567 N
+      T_max: 0.345018 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00585572 N
+      y_off: -0.00620557 N
     extensor:
       parent_point:
       - 0.298858 cm
@@ -764,11 +764,11 @@ joints:
       - -0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.977262 N
+      T_max: 0.909808 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0175772 N
+      y_off: -0.016364 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 6.04696 N*s/m
@@ -819,11 +819,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.0873835 N
+      T_max: 0.0896086 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0015717 N
+      y_off: -0.00161172 N
     extensor:
       parent_point:
       - 0.290143 cm
@@ -834,11 +834,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.319288 N
+      T_max: 0.278181 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00574278 N
+      y_off: -0.00500342 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 1.94212 N*s/m
@@ -854,11 +854,11 @@ joints:
       - -0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.330391 N
+      T_max: 0.327004 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00594248 N
+      y_off: -0.00588156 N
     extensor:
       parent_point:
       - -0.0731228 cm
@@ -869,11 +869,11 @@ joints:
       - -0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.247251 N
+      T_max: 0.239367 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00444711 N
+      y_off: -0.00430531 N
     passive:
       k_pass: 630.974 N/m
       c_pass: 3.31058 N*s/m
@@ -889,11 +889,11 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.748036 N
+      T_max: 0.760962 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0134543 N
+      y_off: -0.0136868 N
     extensor:
       parent_point:
       - -0.965954 cm
@@ -904,11 +904,11 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.637733 N
+      T_max: 0.63869 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0114704 N
+      y_off: -0.0114876 N
     passive:
       k_pass: 2932.83 N/m
       c_pass: 36.9154 N*s/m
@@ -924,11 +924,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.489464 N
+      T_max: 0.467441 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0088036 N
+      y_off: -0.00840749 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -939,11 +939,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.803397 N
+      T_max: 0.913727 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0144501 N
+      y_off: -0.0164345 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 15.0179 N*s/m
@@ -959,11 +959,11 @@ joints:
       - -0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 1.03067 N
+      T_max: 1.04713 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0185378 N
+      y_off: -0.0188339 N
     extensor:
       parent_point:
       - -0.0910946 cm
@@ -974,11 +974,11 @@ joints:
       - -0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.781285 N
+      T_max: 0.790237 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0140524 N
+      y_off: -0.0142134 N
     passive:
       k_pass: 2722.83 N/m
       c_pass: 29.343 N*s/m
@@ -1009,11 +1009,11 @@ joints:
       - 0.00669713 cm
       - 0.0590885 cm
       rest_length: 0.305941 cm
-      T_max: 0.886387 N
+      T_max: 0.859064 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0159427 N
+      y_off: -0.0154513 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 4.40388 N*s/m
@@ -1029,11 +1029,11 @@ joints:
       - -0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.742521 N
+      T_max: 0.792153 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0133551 N
+      y_off: -0.0142478 N
     extensor:
       parent_point:
       - -0.889203 cm
@@ -1044,11 +1044,11 @@ joints:
       - -0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.543128 N
+      T_max: 0.576044 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00976881 N
+      y_off: -0.0103608 N
     passive:
       k_pass: 1392.48 N/m
       c_pass: 9.40648 N*s/m

@@ -4,20 +4,20 @@ budget: 400
 refine: 30
 pi_params:
   C: 2 nF
-wall_time_s: 110.9
+wall_time_s: 327.2
 workers: 2
 pi_library_sha1: a2c650f928c22e223e0434990521638d7f4b3333
 joints:
   L1_ThC2:
-    G_syn_P: 0.092222 uS
-    G_syn_I: 1.6599 uS
-    T_max_ext: 0.908923 N
-    T_max_flx: 0.414312 N
+    G_syn_P: 0.0846569 uS
+    G_syn_I: 1.60322 uS
+    T_max_ext: 1.04753 N
+    T_max_flx: 0.398786 N
     g_int: 0.01 uS
-    k_P: 0.92879
-    k_I: 6.8645
-    peak_tension_ext: 0.171567 N
-    peak_tension_flx: 0.186541 N
+    k_P: 0.85854
+    k_I: 6.77447
+    peak_tension_ext: 0.166075 N
+    peak_tension_flx: 0.185585 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -29,63 +29,63 @@ joints:
       T_max_ext: 1.02364 N
       T_max_flx: 0.365075 N
       eq8_1dof: 1877.616
-      eq8_pybullet: 7877.251
+      eq8_pybullet: 8551.099
     budget: 400
     refine_evaluations: 28
     evaluations: 401
     eq8_start: 253683.756
-    eq8_start_pybullet: 252991.662
-    eq8_tuned: 28519.142
-    eq8_pybullet: 2941.092
+    eq8_start_pybullet: 252991.203
+    eq8_tuned: 29525.349
+    eq8_pybullet: 2956.665
     steps_1dof:
-    - rise: 0.014852
-      overshoot: 13.3584
-      settling: 0.088
-    - rise: 0.012388
-      overshoot: 30.515
-      settling: 0.155712
-    - rise: 0.024285
-      overshoot: 6.3784
-      settling: 0.0885
-    - rise: 0.030076
-      overshoot: 4.2948
-      settling: 0.0975
+    - rise: 0.016012
+      overshoot: 12.0019
+      settling: 0.093
+    - rise: 0.013074
+      overshoot: 31.3523
+      settling: 0.15369
+    - rise: 0.024307
+      overshoot: 6.2163
+      settling: 0.09
+    - rise: 0.031107
+      overshoot: 5.4188
+      settling: 0.1025
     steps_pybullet:
-    - rise: 0.014174
+    - rise: 0.015483
       overshoot: 0.0
-      settling: 0.051
-    - rise: 0.016259
-      overshoot: 1.6301
-      settling: 0.044
-    - rise: 0.015148
+      settling: 0.053
+    - rise: 0.017758
+      overshoot: 1.153
+      settling: 0.0455
+    - rise: 0.015294
       overshoot: 0.0
       settling: 0.0545
-    - rise: 0.038268
+    - rise: 0.038655
       overshoot: 0.0
-      settling: 0.066
+      settling: 0.0645
     summary_1dof:
-      rise_max: 0.030076
-      overshoot_max: 30.515005
-      settling_max: 0.155712
+      rise_max: 0.031107
+      overshoot_max: 31.352314
+      settling_max: 0.15369
     summary_pybullet:
-      rise_max: 0.038268
-      overshoot_max: 1.630137
-      settling_max: 0.066
-    seconds_tune: 4.96
-    seconds_pybullet: 6.38
+      rise_max: 0.038655
+      overshoot_max: 1.152952
+      settling_max: 0.0645
+    seconds_tune: 13.6
+    seconds_pybullet: 20.61
     refine: 30
     pi_params:
       C: 2 nF
   L1_ThC1:
-    G_syn_P: 0.0736374 uS
-    G_syn_I: 1.23131 uS
-    T_max_ext: 0.773848 N
-    T_max_flx: 0.234778 N
+    G_syn_P: 0.0790658 uS
+    G_syn_I: 1.23435 uS
+    T_max_ext: 0.710278 N
+    T_max_flx: 0.239233 N
     g_int: 0.01 uS
-    k_P: 0.75446
-    k_I: 6.07015
-    peak_tension_ext: 0.0871187 N
-    peak_tension_flx: 0.0723958 N
+    k_P: 0.806
+    k_I: 6.07688
+    peak_tension_ext: 0.0930889 N
+    peak_tension_flx: 0.0722572 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -97,50 +97,50 @@ joints:
       T_max_ext: 0.716546 N
       T_max_flx: 0.214568 N
       eq8_1dof: 3863.119
-      eq8_pybullet: 12798.568
+      eq8_pybullet: 12894.629
     budget: 400
     refine_evaluations: 26
     evaluations: 400
     eq8_start: 277161.745
-    eq8_start_pybullet: 276197.11
-    eq8_tuned: 60295.149
-    eq8_pybullet: 2366.834
+    eq8_start_pybullet: 276199.078
+    eq8_tuned: 48236.596
+    eq8_pybullet: 2263.952
     steps_1dof:
-    - rise: 0.015861
-      overshoot: 21.4721
-      settling: 0.153273
-    - rise: 0.013299
-      overshoot: 55.1715
-      settling: 0.173655
-    - rise: 0.011639
-      overshoot: 28.4473
-      settling: 0.113
-    - rise: 0.030237
-      overshoot: 11.8312
-      settling: 0.1435
+    - rise: 0.015527
+      overshoot: 19.667
+      settling: 0.143
+    - rise: 0.012974
+      overshoot: 43.4685
+      settling: 0.16558
+    - rise: 0.013868
+      overshoot: 21.0642
+      settling: 0.11
+    - rise: 0.030869
+      overshoot: 9.1795
+      settling: 0.1175
     steps_pybullet:
-    - rise: 0.015885
-      overshoot: 2.4597
-      settling: 0.059
-    - rise: 0.016665
-      overshoot: 1.9457
-      settling: 0.051
-    - rise: 0.014612
-      overshoot: 3.2029
-      settling: 0.0395
-    - rise: 0.037808
-      overshoot: 0.1752
-      settling: 0.0545
+    - rise: 0.015424
+      overshoot: 1.3167
+      settling: 0.057
+    - rise: 0.01686
+      overshoot: 1.9481
+      settling: 0.049
+    - rise: 0.014621
+      overshoot: 2.1983
+      settling: 0.035
+    - rise: 0.038704
+      overshoot: 0.0203
+      settling: 0.057
     summary_1dof:
-      rise_max: 0.030237
-      overshoot_max: 55.171535
-      settling_max: 0.173655
+      rise_max: 0.030869
+      overshoot_max: 43.468549
+      settling_max: 0.16558
     summary_pybullet:
-      rise_max: 0.037808
-      overshoot_max: 3.202883
-      settling_max: 0.059
-    seconds_tune: 5.1
-    seconds_pybullet: 6.1
+      rise_max: 0.038704
+      overshoot_max: 2.19825
+      settling_max: 0.057
+    seconds_tune: 13.69
+    seconds_pybullet: 19.13
     refine: 30
     pi_params:
       C: 2 nF
@@ -152,8 +152,8 @@ joints:
     g_int: 0.01 uS
     k_P: 0.63407
     k_I: 6.47765
-    peak_tension_ext: 0.0547179 N
-    peak_tension_flx: 0.0553091 N
+    peak_tension_ext: 0.0549141 N
+    peak_tension_flx: 0.0553821 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -165,14 +165,14 @@ joints:
       T_max_ext: 0.858906 N
       T_max_flx: 0.178984 N
       eq8_1dof: 1796.091
-      eq8_pybullet: 6509.417
+      eq8_pybullet: 6527.494
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 267528.637
-    eq8_start_pybullet: 266776.442
+    eq8_start_pybullet: 266776.53
     eq8_tuned: 59816.551
-    eq8_pybullet: 614.246
+    eq8_pybullet: 629.418
     steps_1dof:
     - rise: 0.011036
       overshoot: 35.2786
@@ -187,41 +187,41 @@ joints:
       overshoot: 12.8898
       settling: 0.136
     steps_pybullet:
-    - rise: 0.0117
-      overshoot: 2.4161
-      settling: 0.0425
-    - rise: 0.013784
-      overshoot: 0.6838
+    - rise: 0.011618
+      overshoot: 2.594
+      settling: 0.043
+    - rise: 0.013658
+      overshoot: 0.7308
       settling: 0.037
-    - rise: 0.010729
-      overshoot: 2.4851
-      settling: 0.0265
-    - rise: 0.028354
-      overshoot: 0.0037
+    - rise: 0.010633
+      overshoot: 2.6698
+      settling: 0.027
+    - rise: 0.028295
+      overshoot: 0.0038
       settling: 0.041
     summary_1dof:
       rise_max: 0.021647
       overshoot_max: 91.354249
       settling_max: 0.177042
     summary_pybullet:
-      rise_max: 0.028354
-      overshoot_max: 2.485079
-      settling_max: 0.0425
-    seconds_tune: 0.94
-    seconds_pybullet: 5.57
+      rise_max: 0.028295
+      overshoot_max: 2.669812
+      settling_max: 0.043
+    seconds_tune: 2.72
+    seconds_pybullet: 18.75
     refine: 30
     pi_params:
       C: 2 nF
   L1_CTr:
-    G_syn_P: 0.0828706 uS
-    G_syn_I: 2.91792 uS
-    T_max_ext: 0.269886 N
-    T_max_flx: 0.330351 N
+    G_syn_P: 0.0718862 uS
+    G_syn_I: 2.89667 uS
+    T_max_ext: 0.255088 N
+    T_max_flx: 0.311527 N
     g_int: 0.01 uS
-    k_P: 0.84182
-    k_I: 8.19239
-    peak_tension_ext: 0.17931 N
-    peak_tension_flx: 0.20988 N
+    k_P: 0.73772
+    k_I: 8.17708
+    peak_tension_ext: 0.173011 N
+    peak_tension_flx: 0.204433 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -233,63 +233,63 @@ joints:
       T_max_ext: 0.231002 N
       T_max_flx: 0.292978 N
       eq8_1dof: 453.72
-      eq8_pybullet: 7871.425
+      eq8_pybullet: 7869.925
     budget: 400
     refine_evaluations: 28
     evaluations: 401
     eq8_start: 265219.077
-    eq8_start_pybullet: 264609.128
-    eq8_tuned: 30292.996
-    eq8_pybullet: 524.007
+    eq8_start_pybullet: 264608.999
+    eq8_tuned: 30530.995
+    eq8_pybullet: 500.843
     steps_1dof:
-    - rise: 0.011593
-      overshoot: 11.563
-      settling: 0.0945
-    - rise: 0.013193
-      overshoot: 10.4375
-      settling: 0.115
-    - rise: 0.012766
-      overshoot: 25.9902
-      settling: 0.133
-    - rise: 0.019291
-      overshoot: 15.4438
-      settling: 0.1135
+    - rise: 0.01273
+      overshoot: 7.4233
+      settling: 0.0815
+    - rise: 0.014095
+      overshoot: 7.1094
+      settling: 0.1165
+    - rise: 0.013675
+      overshoot: 24.8597
+      settling: 0.1375
+    - rise: 0.020425
+      overshoot: 15.6424
+      settling: 0.118
     steps_pybullet:
-    - rise: 0.010138
-      overshoot: 2.4588
-      settling: 0.03
-    - rise: 0.010841
-      overshoot: 3.8908
-      settling: 0.04
-    - rise: 0.012977
-      overshoot: 2.3142
-      settling: 0.0315
-    - rise: 0.0257
-      overshoot: 0.0212
-      settling: 0.0415
+    - rise: 0.011115
+      overshoot: 0.4115
+      settling: 0.0235
+    - rise: 0.011603
+      overshoot: 2.3006
+      settling: 0.036
+    - rise: 0.013657
+      overshoot: 2.681
+      settling: 0.0355
+    - rise: 0.026764
+      overshoot: 0.5062
+      settling: 0.042
     summary_1dof:
-      rise_max: 0.019291
-      overshoot_max: 25.990211
-      settling_max: 0.133
+      rise_max: 0.020425
+      overshoot_max: 24.859705
+      settling_max: 0.1375
     summary_pybullet:
-      rise_max: 0.0257
-      overshoot_max: 3.890788
-      settling_max: 0.0415
-    seconds_tune: 0.89
-    seconds_pybullet: 5.65
+      rise_max: 0.026764
+      overshoot_max: 2.680974
+      settling_max: 0.042
+    seconds_tune: 2.44
+    seconds_pybullet: 17.95
     refine: 30
     pi_params:
       C: 2 nF
   L1_FTi:
-    G_syn_P: 0.161404 uS
-    G_syn_I: 3.7605 uS
-    T_max_ext: 0.0750351 N
-    T_max_flx: 0.102746 N
+    G_syn_P: 0.135189 uS
+    G_syn_I: 3.39386 uS
+    T_max_ext: 0.081118 N
+    T_max_flx: 0.107719 N
     g_int: 0.01 uS
-    k_P: 1.52871
-    k_I: 8.68932
-    peak_tension_ext: 0.0511673 N
-    peak_tension_flx: 0.0651366 N
+    k_P: 1.30998
+    k_I: 8.49651
+    peak_tension_ext: 0.0537561 N
+    peak_tension_flx: 0.0660845 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -301,63 +301,63 @@ joints:
       T_max_ext: 0.0793655 N
       T_max_flx: 0.101748 N
       eq8_1dof: 1365.848
-      eq8_pybullet: 4324.575
+      eq8_pybullet: 4331.484
     budget: 400
     refine_evaluations: 27
     evaluations: 401
     eq8_start: 276156.239
-    eq8_start_pybullet: 275613.413
-    eq8_tuned: 17689.327
-    eq8_pybullet: 864.862
+    eq8_start_pybullet: 275613.334
+    eq8_tuned: 16131.434
+    eq8_pybullet: 892.424
     steps_1dof:
-    - rise: 0.010241
-      overshoot: 6.1919
-      settling: 0.064
-    - rise: 0.014608
-      overshoot: 2.3579
-      settling: 0.1165
-    - rise: 0.013334
-      overshoot: 19.1515
-      settling: 0.111
-    - rise: 0.014827
-      overshoot: 12.714
-      settling: 0.0715
+    - rise: 0.010129
+      overshoot: 8.8991
+      settling: 0.0595
+    - rise: 0.013212
+      overshoot: 6.506
+      settling: 0.1025
+    - rise: 0.011626
+      overshoot: 22.1117
+      settling: 0.1135
+    - rise: 0.016571
+      overshoot: 11.2514
+      settling: 0.0755
     steps_pybullet:
-    - rise: 0.008058
-      overshoot: 1.3436
-      settling: 0.038
-    - rise: 0.011112
-      overshoot: 0.6308
-      settling: 0.0215
-    - rise: 0.012742
-      overshoot: 1.4607
-      settling: 0.0435
-    - rise: 0.016575
-      overshoot: 0.0004
-      settling: 0.046
+    - rise: 0.008173
+      overshoot: 2.9722
+      settling: 0.0245
+    - rise: 0.010276
+      overshoot: 3.7086
+      settling: 0.0365
+    - rise: 0.011586
+      overshoot: 2.6262
+      settling: 0.044
+    - rise: 0.01952
+      overshoot: 0.0001
+      settling: 0.047
     summary_1dof:
-      rise_max: 0.014827
-      overshoot_max: 19.151488
-      settling_max: 0.1165
+      rise_max: 0.016571
+      overshoot_max: 22.111741
+      settling_max: 0.1135
     summary_pybullet:
-      rise_max: 0.016575
-      overshoot_max: 1.460687
-      settling_max: 0.046
-    seconds_tune: 0.86
-    seconds_pybullet: 5.36
+      rise_max: 0.01952
+      overshoot_max: 3.708561
+      settling_max: 0.047
+    seconds_tune: 3.39
+    seconds_pybullet: 19.39
     refine: 30
     pi_params:
       C: 2 nF
   L2_ThC2:
-    G_syn_P: 0.12046 uS
-    G_syn_I: 2.08547 uS
-    T_max_ext: 0.989109 N
-    T_max_flx: 0.509106 N
+    G_syn_P: 0.121587 uS
+    G_syn_I: 2.07057 uS
+    T_max_ext: 0.971402 N
+    T_max_flx: 0.517494 N
     g_int: 0.01 uS
-    k_P: 1.1826
-    k_I: 7.43491
-    peak_tension_ext: 0.327143 N
-    peak_tension_flx: 0.29916 N
+    k_P: 1.19247
+    k_I: 7.41761
+    peak_tension_ext: 0.328569 N
+    peak_tension_flx: 0.299162 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -369,63 +369,63 @@ joints:
       T_max_ext: 0.968014 N
       T_max_flx: 0.475431 N
       eq8_1dof: 2286.545
-      eq8_pybullet: 10030.089
+      eq8_pybullet: 10063.098
     budget: 400
     refine_evaluations: 28
     evaluations: 400
     eq8_start: 253623.102
-    eq8_start_pybullet: 252817.607
-    eq8_tuned: 31732.14
-    eq8_pybullet: 2497.42
+    eq8_start_pybullet: 252817.123
+    eq8_tuned: 31125.872
+    eq8_pybullet: 2898.411
     steps_1dof:
-    - rise: 0.016767
-      overshoot: 9.3782
-      settling: 0.1055
-    - rise: 0.012204
-      overshoot: 34.8509
-      settling: 0.155277
-    - rise: 0.016791
-      overshoot: 14.0698
-      settling: 0.094
-    - rise: 0.025368
-      overshoot: 8.6291
+    - rise: 0.016474
+      overshoot: 9.754
+      settling: 0.1035
+    - rise: 0.012233
+      overshoot: 33.4142
+      settling: 0.154733
+    - rise: 0.016645
+      overshoot: 13.7322
+      settling: 0.0935
+    - rise: 0.0256
+      overshoot: 7.8225
       settling: 0.0975
     steps_pybullet:
-    - rise: 0.014934
+    - rise: 0.014505
       overshoot: 0.0
-      settling: 0.0545
-    - rise: 0.014823
-      overshoot: 1.8501
-      settling: 0.044
-    - rise: 0.013556
-      overshoot: 0.0
+      settling: 0.054
+    - rise: 0.014512
+      overshoot: 2.0795
       settling: 0.052
-    - rise: 0.033766
+    - rise: 0.013557
       overshoot: 0.0
-      settling: 0.0605
+      settling: 0.0525
+    - rise: 0.034213
+      overshoot: 0.0
+      settling: 0.062
     summary_1dof:
-      rise_max: 0.025368
-      overshoot_max: 34.850852
-      settling_max: 0.155277
+      rise_max: 0.0256
+      overshoot_max: 33.414226
+      settling_max: 0.154733
     summary_pybullet:
-      rise_max: 0.033766
-      overshoot_max: 1.850126
-      settling_max: 0.0605
-    seconds_tune: 0.86
-    seconds_pybullet: 5.5
+      rise_max: 0.034213
+      overshoot_max: 2.079461
+      settling_max: 0.062
+    seconds_tune: 3.32
+    seconds_pybullet: 19.5
     refine: 30
     pi_params:
       C: 2 nF
   L2_ThC1:
-    G_syn_P: 0.0854018 uS
-    G_syn_I: 1.12194 uS
-    T_max_ext: 0.977262 N
-    T_max_flx: 0.325567 N
+    G_syn_P: 0.0836683 uS
+    G_syn_I: 1.04154 uS
+    T_max_ext: 0.909808 N
+    T_max_flx: 0.345018 N
     g_int: 0.01 uS
-    k_P: 0.8655
-    k_I: 5.81607
-    peak_tension_ext: 0.171509 N
-    peak_tension_flx: 0.121952 N
+    k_P: 0.84929
+    k_I: 5.61191
+    peak_tension_ext: 0.155459 N
+    peak_tension_flx: 0.118036 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -437,50 +437,50 @@ joints:
       T_max_ext: 0.906493 N
       T_max_flx: 0.301991 N
       eq8_1dof: 5769.254
-      eq8_pybullet: 16421.041
+      eq8_pybullet: 16514.599
     budget: 400
     refine_evaluations: 28
     evaluations: 400
     eq8_start: 276663.031
-    eq8_start_pybullet: 275701.352
-    eq8_tuned: 48711.188
-    eq8_pybullet: 4626.168
+    eq8_start_pybullet: 275703.766
+    eq8_tuned: 49248.693
+    eq8_pybullet: 4963.928
     steps_1dof:
-    - rise: 0.020024
-      overshoot: 15.1194
+    - rise: 0.020939
+      overshoot: 12.1321
       settling: 0.114
-    - rise: 0.016308
-      overshoot: 26.1066
-      settling: 0.158071
-    - rise: 0.020979
-      overshoot: 14.9613
+    - rise: 0.018206
+      overshoot: 18.9203
+      settling: 0.157189
+    - rise: 0.025157
+      overshoot: 10.1761
       settling: 0.135
-    - rise: 0.038175
-      overshoot: 9.6324
-      settling: 0.1425
+    - rise: 0.042238
+      overshoot: 7.1085
+      settling: 0.1475
     steps_pybullet:
-    - rise: 0.018813
-      overshoot: 2.6441
-      settling: 0.071
-    - rise: 0.019638
-      overshoot: 1.6131
-      settling: 0.0575
-    - rise: 0.018916
-      overshoot: 2.9282
-      settling: 0.0505
-    - rise: 0.044316
-      overshoot: 0.7304
-      settling: 0.064
+    - rise: 0.019893
+      overshoot: 0.2376
+      settling: 0.0695
+    - rise: 0.023834
+      overshoot: 0.4993
+      settling: 0.058
+    - rise: 0.020412
+      overshoot: 0.0573
+      settling: 0.0385
+    - rise: 0.04846
+      overshoot: 0.0142
+      settling: 0.0715
     summary_1dof:
-      rise_max: 0.038175
-      overshoot_max: 26.106582
-      settling_max: 0.158071
+      rise_max: 0.042238
+      overshoot_max: 18.920347
+      settling_max: 0.157189
     summary_pybullet:
-      rise_max: 0.044316
-      overshoot_max: 2.928249
-      settling_max: 0.071
-    seconds_tune: 0.86
-    seconds_pybullet: 5.43
+      rise_max: 0.04846
+      overshoot_max: 0.499262
+      settling_max: 0.0715
+    seconds_tune: 3.24
+    seconds_pybullet: 20.95
     refine: 30
     pi_params:
       C: 2 nF
@@ -492,8 +492,8 @@ joints:
     g_int: 0.01 uS
     k_P: 1.02956
     k_I: 8.16193
-    peak_tension_ext: 0.301347 N
-    peak_tension_flx: 0.356967 N
+    peak_tension_ext: 0.301541 N
+    peak_tension_flx: 0.357098 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -505,14 +505,14 @@ joints:
       T_max_ext: 0.413287 N
       T_max_flx: 0.518158 N
       eq8_1dof: 378.361
-      eq8_pybullet: 7728.539
+      eq8_pybullet: 7726.513
     budget: 400
     refine_evaluations: 28
     evaluations: 401
     eq8_start: 265213.121
-    eq8_start_pybullet: 264425.173
+    eq8_start_pybullet: 264425.097
     eq8_tuned: 38330.027
-    eq8_pybullet: 477.272
+    eq8_pybullet: 482.621
     steps_1dof:
     - rise: 0.014031
       overshoot: 8.5486
@@ -527,16 +527,16 @@ joints:
       overshoot: 16.1865
       settling: 0.124
     steps_pybullet:
-    - rise: 0.011826
+    - rise: 0.011747
       overshoot: 0.0
       settling: 0.025
-    - rise: 0.01352
-      overshoot: 0.2098
+    - rise: 0.013463
+      overshoot: 0.2853
       settling: 0.0265
-    - rise: 0.014388
-      overshoot: 0.1472
-      settling: 0.0275
-    - rise: 0.027291
+    - rise: 0.014269
+      overshoot: 0.2698
+      settling: 0.027
+    - rise: 0.02723
       overshoot: 0.0001
       settling: 0.0455
     summary_1dof:
@@ -544,24 +544,24 @@ joints:
       overshoot_max: 25.136473
       settling_max: 0.145
     summary_pybullet:
-      rise_max: 0.027291
-      overshoot_max: 0.209811
+      rise_max: 0.02723
+      overshoot_max: 0.285287
       settling_max: 0.0455
-    seconds_tune: 0.85
-    seconds_pybullet: 5.5
+    seconds_tune: 3.41
+    seconds_pybullet: 18.38
     refine: 30
     pi_params:
       C: 2 nF
   L2_TrF:
-    G_syn_P: 0.0888035 uS
-    G_syn_I: 2.21792 uS
-    T_max_ext: 0.319288 N
-    T_max_flx: 0.0873835 N
+    G_syn_P: 0.0902714 uS
+    G_syn_I: 2.14303 uS
+    T_max_ext: 0.278181 N
+    T_max_flx: 0.0896086 N
     g_int: 0.01 uS
-    k_P: 0.89717
-    k_I: 7.58164
-    peak_tension_ext: 0.0469293 N
-    peak_tension_flx: 0.0515435 N
+    k_P: 0.91077
+    k_I: 7.50019
+    peak_tension_ext: 0.0463055 N
+    peak_tension_flx: 0.0515182 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -573,63 +573,63 @@ joints:
       T_max_ext: 0.281732 N
       T_max_flx: 0.0848701 N
       eq8_1dof: 1117.565
-      eq8_pybullet: 4561.95
+      eq8_pybullet: 4559.468
     budget: 400
     refine_evaluations: 27
     evaluations: 400
     eq8_start: 246687.543
-    eq8_start_pybullet: 246246.252
-    eq8_tuned: 41439.007
-    eq8_pybullet: 1035.04
+    eq8_start_pybullet: 246246.389
+    eq8_tuned: 32936.411
+    eq8_pybullet: 1292.873
     steps_1dof:
-    - rise: 0.013398
-      overshoot: 8.1234
-      settling: 0.0585
-    - rise: 0.009901
-      overshoot: 49.657
-      settling: 0.201034
-    - rise: 0.006298
-      overshoot: 36.4514
-      settling: 0.079
-    - rise: 0.022284
-      overshoot: 9.0392
-      settling: 0.0985
+    - rise: 0.013384
+      overshoot: 8.0046
+      settling: 0.0795
+    - rise: 0.01029
+      overshoot: 41.6934
+      settling: 0.180819
+    - rise: 0.007806
+      overshoot: 27.2698
+      settling: 0.078
+    - rise: 0.023832
+      overshoot: 6.1736
+      settling: 0.0805
     steps_pybullet:
-    - rise: 0.013295
+    - rise: 0.013547
       overshoot: 0.0
-      settling: 0.0465
-    - rise: 0.014326
-      overshoot: 2.0112
-      settling: 0.0445
-    - rise: 0.010791
+      settling: 0.047
+    - rise: 0.014777
+      overshoot: 1.3474
+      settling: 0.038
+    - rise: 0.011616
       overshoot: 0.0
-      settling: 0.0415
-    - rise: 0.028487
-      overshoot: 0.0179
       settling: 0.0435
+    - rise: 0.030504
+      overshoot: 0.0004
+      settling: 0.0525
     summary_1dof:
-      rise_max: 0.022284
-      overshoot_max: 49.657028
-      settling_max: 0.201034
+      rise_max: 0.023832
+      overshoot_max: 41.693439
+      settling_max: 0.180819
     summary_pybullet:
-      rise_max: 0.028487
-      overshoot_max: 2.011156
-      settling_max: 0.0465
-    seconds_tune: 0.92
-    seconds_pybullet: 7.63
+      rise_max: 0.030504
+      overshoot_max: 1.347368
+      settling_max: 0.0525
+    seconds_tune: 3.77
+    seconds_pybullet: 20.23
     refine: 30
     pi_params:
       C: 2 nF
   L2_FTi:
-    G_syn_P: 0.0786845 uS
-    G_syn_I: 2.7536 uS
-    T_max_ext: 0.247251 N
-    T_max_flx: 0.330391 N
+    G_syn_P: 0.0778083 uS
+    G_syn_I: 2.78222 uS
+    T_max_ext: 0.239367 N
+    T_max_flx: 0.327004 N
     g_int: 0.01 uS
-    k_P: 0.80239
-    k_I: 8.06948
-    peak_tension_ext: 0.156856 N
-    peak_tension_flx: 0.195406 N
+    k_P: 0.7941
+    k_I: 8.09165
+    peak_tension_ext: 0.154157 N
+    peak_tension_flx: 0.195204 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -641,63 +641,63 @@ joints:
       T_max_ext: 0.226449 N
       T_max_flx: 0.304416 N
       eq8_1dof: 731.454
-      eq8_pybullet: 4841.841
+      eq8_pybullet: 4876.898
     budget: 400
     refine_evaluations: 28
     evaluations: 399
     eq8_start: 274164.121
-    eq8_start_pybullet: 273560.763
-    eq8_tuned: 19816.862
-    eq8_pybullet: 578.636
+    eq8_start_pybullet: 273560.653
+    eq8_tuned: 21290.49
+    eq8_pybullet: 539.088
     steps_1dof:
-    - rise: 0.01094
-      overshoot: 12.013
-      settling: 0.0865
-    - rise: 0.012979
-      overshoot: 10.049
-      settling: 0.0845
-    - rise: 0.013648
-      overshoot: 20.2845
-      settling: 0.1255
-    - rise: 0.021682
-      overshoot: 10.1388
+    - rise: 0.010996
+      overshoot: 11.5676
+      settling: 0.087
+    - rise: 0.013321
+      overshoot: 8.1891
+      settling: 0.0935
+    - rise: 0.013744
+      overshoot: 20.7008
+      settling: 0.1275
+    - rise: 0.021645
+      overshoot: 10.2992
       settling: 0.09
     steps_pybullet:
-    - rise: 0.009744
-      overshoot: 2.5896
+    - rise: 0.009647
+      overshoot: 2.5892
       settling: 0.0285
-    - rise: 0.010772
-      overshoot: 3.638
-      settling: 0.0365
-    - rise: 0.01554
-      overshoot: 0.026
-      settling: 0.031
-    - rise: 0.027919
-      overshoot: 0.0
+    - rise: 0.010779
+      overshoot: 2.698
+      settling: 0.033
+    - rise: 0.015481
+      overshoot: 0.0427
+      settling: 0.0305
+    - rise: 0.027792
+      overshoot: 0.0001
       settling: 0.0455
     summary_1dof:
-      rise_max: 0.021682
-      overshoot_max: 20.284538
-      settling_max: 0.1255
+      rise_max: 0.021645
+      overshoot_max: 20.700753
+      settling_max: 0.1275
     summary_pybullet:
-      rise_max: 0.027919
-      overshoot_max: 3.638008
+      rise_max: 0.027792
+      overshoot_max: 2.697958
       settling_max: 0.0455
-    seconds_tune: 0.86
-    seconds_pybullet: 7.67
+    seconds_tune: 3.06
+    seconds_pybullet: 21.57
     refine: 30
     pi_params:
       C: 2 nF
   L3_ThC2:
-    G_syn_P: 0.175029 uS
-    G_syn_I: 3.20986 uS
-    T_max_ext: 0.637733 N
-    T_max_flx: 0.748036 N
+    G_syn_P: 0.159295 uS
+    G_syn_I: 3.09017 uS
+    T_max_ext: 0.63869 N
+    T_max_flx: 0.760962 N
     g_int: 0.01 uS
-    k_P: 1.63853
-    k_I: 8.38709
-    peak_tension_ext: 0.483641 N
-    peak_tension_flx: 0.534791 N
+    k_P: 1.51148
+    k_I: 8.31063
+    peak_tension_ext: 0.482176 N
+    peak_tension_flx: 0.539515 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -709,63 +709,63 @@ joints:
       T_max_ext: 0.626603 N
       T_max_flx: 0.734422 N
       eq8_1dof: 1613.67
-      eq8_pybullet: 12394.986
+      eq8_pybullet: 12381.218
     budget: 400
     refine_evaluations: 28
     evaluations: 401
     eq8_start: 253763.101
-    eq8_start_pybullet: 252752.226
-    eq8_tuned: 54375.599
-    eq8_pybullet: 655.152
+    eq8_start_pybullet: 252751.958
+    eq8_tuned: 53920.131
+    eq8_pybullet: 726.973
     steps_1dof:
-    - rise: 0.02069
-      overshoot: 6.8199
-      settling: 0.143
-    - rise: 0.027039
-      overshoot: 3.4249
-      settling: 0.155115
-    - rise: 0.022973
-      overshoot: 21.4263
-      settling: 0.143
-    - rise: 0.021212
-      overshoot: 22.4981
-      settling: 0.14
+    - rise: 0.020186
+      overshoot: 8.138
+      settling: 0.132
+    - rise: 0.026975
+      overshoot: 3.5203
+      settling: 0.155247
+    - rise: 0.021912
+      overshoot: 24.0215
+      settling: 0.1465
+    - rise: 0.021238
+      overshoot: 23.4857
+      settling: 0.144
     steps_pybullet:
-    - rise: 0.014214
-      overshoot: 0.0
-      settling: 0.028
-    - rise: 0.018172
-      overshoot: 1.4717
+    - rise: 0.01406
+      overshoot: 0.6102
+      settling: 0.027
+    - rise: 0.017991
+      overshoot: 1.5069
       settling: 0.0325
-    - rise: 0.015713
-      overshoot: 0.4921
-      settling: 0.0515
-    - rise: 0.022012
-      overshoot: 0.0011
-      settling: 0.041
+    - rise: 0.015949
+      overshoot: 1.7467
+      settling: 0.0535
+    - rise: 0.022794
+      overshoot: 0.0279
+      settling: 0.0395
     summary_1dof:
-      rise_max: 0.027039
-      overshoot_max: 22.498134
-      settling_max: 0.155115
+      rise_max: 0.026975
+      overshoot_max: 24.021527
+      settling_max: 0.155247
     summary_pybullet:
-      rise_max: 0.022012
-      overshoot_max: 1.471715
-      settling_max: 0.0515
-    seconds_tune: 0.89
-    seconds_pybullet: 5.47
+      rise_max: 0.022794
+      overshoot_max: 1.746684
+      settling_max: 0.0535
+    seconds_tune: 4.0
+    seconds_pybullet: 20.99
     refine: 30
     pi_params:
       C: 2 nF
   L3_ThC1:
-    G_syn_P: 0.128813 uS
-    G_syn_I: 1.19124 uS
-    T_max_ext: 0.803397 N
-    T_max_flx: 0.489464 N
+    G_syn_P: 0.109018 uS
+    G_syn_I: 1.07237 uS
+    T_max_ext: 0.913727 N
+    T_max_flx: 0.467441 N
     g_int: 0.01 uS
-    k_P: 1.25525
-    k_I: 5.98001
-    peak_tension_ext: 0.352426 N
-    peak_tension_flx: 0.239296 N
+    k_P: 1.08132
+    k_I: 5.69206
+    peak_tension_ext: 0.297057 N
+    peak_tension_flx: 0.218137 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -777,63 +777,63 @@ joints:
       T_max_ext: 0.732351 N
       T_max_flx: 0.423063 N
       eq8_1dof: 6465.044
-      eq8_pybullet: 18797.085
+      eq8_pybullet: 18951.739
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 277015.966
-    eq8_start_pybullet: 275778.831
-    eq8_tuned: 56754.83
-    eq8_pybullet: 6787.052
+    eq8_start_pybullet: 275780.81
+    eq8_tuned: 63463.664
+    eq8_pybullet: 5962.772
     steps_1dof:
-    - rise: 0.022401
-      overshoot: 13.6203
-      settling: 0.1325
-    - rise: 0.019113
-      overshoot: 21.8819
-      settling: 0.1455
-    - rise: 0.027014
-      overshoot: 10.6982
-      settling: 0.15383
-    - rise: 0.044315
-      overshoot: 8.6015
-      settling: 0.156786
+    - rise: 0.026248
+      overshoot: 12.8274
+      settling: 0.1475
+    - rise: 0.022468
+      overshoot: 19.8073
+      settling: 0.155681
+    - rise: 0.027382
+      overshoot: 12.7035
+      settling: 0.156148
+    - rise: 0.052429
+      overshoot: 9.3692
+      settling: 0.156455
     steps_pybullet:
-    - rise: 0.020115
-      overshoot: 2.2314
-      settling: 0.0785
-    - rise: 0.020029
-      overshoot: 1.7673
-      settling: 0.071
-    - rise: 0.022384
-      overshoot: 0.7589
-      settling: 0.041
-    - rise: 0.047737
-      overshoot: 0.3251
-      settling: 0.073
+    - rise: 0.024206
+      overshoot: 1.4564
+      settling: 0.0435
+    - rise: 0.02563
+      overshoot: 0.6777
+      settling: 0.075
+    - rise: 0.026019
+      overshoot: 1.4661
+      settling: 0.0465
+    - rise: 0.052978
+      overshoot: 1.185
+      settling: 0.078
     summary_1dof:
-      rise_max: 0.044315
-      overshoot_max: 21.881948
-      settling_max: 0.156786
+      rise_max: 0.052429
+      overshoot_max: 19.807291
+      settling_max: 0.156455
     summary_pybullet:
-      rise_max: 0.047737
-      overshoot_max: 2.231355
-      settling_max: 0.0785
-    seconds_tune: 0.85
-    seconds_pybullet: 5.67
+      rise_max: 0.052978
+      overshoot_max: 1.466107
+      settling_max: 0.078
+    seconds_tune: 3.84
+    seconds_pybullet: 19.98
     refine: 30
     pi_params:
       C: 2 nF
   L3_CTr:
-    G_syn_P: 0.136648 uS
-    G_syn_I: 3.05979 uS
-    T_max_ext: 0.781285 N
-    T_max_flx: 1.03067 N
+    G_syn_P: 0.111891 uS
+    G_syn_I: 2.72774 uS
+    T_max_ext: 0.790237 N
+    T_max_flx: 1.04713 N
     g_int: 0.01 uS
-    k_P: 1.32243
-    k_I: 8.2905
-    peak_tension_ext: 0.568793 N
-    peak_tension_flx: 0.683784 N
+    k_P: 1.10694
+    k_I: 8.04915
+    peak_tension_ext: 0.558636 N
+    peak_tension_flx: 0.675914 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -845,63 +845,63 @@ joints:
       T_max_ext: 0.759095 N
       T_max_flx: 1.00586 N
       eq8_1dof: 1623.03
-      eq8_pybullet: 12267.98
+      eq8_pybullet: 12324.575
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 265509.792
-    eq8_start_pybullet: 264453.074
-    eq8_tuned: 55222.167
-    eq8_pybullet: 324.55
+    eq8_start_pybullet: 264453.372
+    eq8_tuned: 52937.775
+    eq8_pybullet: 431.931
     steps_1dof:
-    - rise: 0.015687
-      overshoot: 12.4872
-      settling: 0.127
-    - rise: 0.022686
-      overshoot: 5.1359
-      settling: 0.157273
-    - rise: 0.015389
-      overshoot: 29.857
-      settling: 0.156865
-    - rise: 0.027104
-      overshoot: 21.6283
-      settling: 0.139
+    - rise: 0.01615
+      overshoot: 13.0145
+      settling: 0.1265
+    - rise: 0.022555
+      overshoot: 5.7908
+      settling: 0.157491
+    - rise: 0.014774
+      overshoot: 30.0588
+      settling: 0.1405
+    - rise: 0.027245
+      overshoot: 19.5304
+      settling: 0.1465
     steps_pybullet:
-    - rise: 0.011668
-      overshoot: 1.0874
-      settling: 0.0235
-    - rise: 0.015963
-      overshoot: 1.5607
-      settling: 0.0295
-    - rise: 0.014194
-      overshoot: 1.499
+    - rise: 0.012623
+      overshoot: 1.0543
       settling: 0.0255
-    - rise: 0.023938
-      overshoot: 0.0014
-      settling: 0.041
+    - rise: 0.016621
+      overshoot: 1.1218
+      settling: 0.032
+    - rise: 0.016119
+      overshoot: 0.7843
+      settling: 0.0295
+    - rise: 0.028219
+      overshoot: 0.0056
+      settling: 0.046
     summary_1dof:
-      rise_max: 0.027104
-      overshoot_max: 29.856954
-      settling_max: 0.157273
+      rise_max: 0.027245
+      overshoot_max: 30.058807
+      settling_max: 0.157491
     summary_pybullet:
-      rise_max: 0.023938
-      overshoot_max: 1.560667
-      settling_max: 0.041
-    seconds_tune: 0.88
-    seconds_pybullet: 5.69
+      rise_max: 0.028219
+      overshoot_max: 1.121762
+      settling_max: 0.046
+    seconds_tune: 2.39
+    seconds_pybullet: 17.36
     refine: 30
     pi_params:
       C: 2 nF
   L3_TrF:
     G_syn_P: 0.0718903 uS
     G_syn_I: 1.62785 uS
-    T_max_ext: 0.886387 N
+    T_max_ext: 0.859064 N
     T_max_flx: 0.293308 N
     g_int: 0.01 uS
     k_P: 0.73776
     k_I: 6.81407
-    peak_tension_ext: 0.0819639 N
-    peak_tension_flx: 0.0949605 N
+    peak_tension_ext: 0.0824319 N
+    peak_tension_flx: 0.0950465 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -913,63 +913,63 @@ joints:
       T_max_ext: 0.87854 N
       T_max_flx: 0.264485 N
       eq8_1dof: 2957.195
-      eq8_pybullet: 6810.619
+      eq8_pybullet: 6804.386
     budget: 400
     refine_evaluations: 28
     evaluations: 398
     eq8_start: 245986.4
-    eq8_start_pybullet: 245406.343
-    eq8_tuned: 51574.965
-    eq8_pybullet: 1205.169
+    eq8_start_pybullet: 245406.586
+    eq8_tuned: 49428.021
+    eq8_pybullet: 1400.958
     steps_1dof:
     - rise: 0.01108
-      overshoot: 32.9962
+      overshoot: 33.0125
       settling: 0.146
-    - rise: 0.009838
-      overshoot: 64.6356
-      settling: 0.18326
-    - rise: 0.024507
-      overshoot: 17.1417
-      settling: 0.086
-    - rise: 0.022868
-      overshoot: 9.8826
-      settling: 0.105
+    - rise: 0.009887
+      overshoot: 64.6671
+      settling: 0.183411
+    - rise: 0.024863
+      overshoot: 15.5149
+      settling: 0.0865
+    - rise: 0.022933
+      overshoot: 9.7975
+      settling: 0.0885
     steps_pybullet:
-    - rise: 0.010664
-      overshoot: 3.1568
+    - rise: 0.010553
+      overshoot: 3.4169
       settling: 0.0415
-    - rise: 0.013004
-      overshoot: 1.9581
-      settling: 0.036
-    - rise: 0.011179
-      overshoot: 0.0255
-      settling: 0.043
-    - rise: 0.030546
-      overshoot: 0.0282
-      settling: 0.053
+    - rise: 0.012579
+      overshoot: 2.363
+      settling: 0.0435
+    - rise: 0.011191
+      overshoot: 0.0235
+      settling: 0.0435
+    - rise: 0.03062
+      overshoot: 0.0266
+      settling: 0.0535
     summary_1dof:
-      rise_max: 0.024507
-      overshoot_max: 64.63559
-      settling_max: 0.18326
+      rise_max: 0.024863
+      overshoot_max: 64.66714
+      settling_max: 0.183411
     summary_pybullet:
-      rise_max: 0.030546
-      overshoot_max: 3.156768
-      settling_max: 0.053
-    seconds_tune: 0.84
-    seconds_pybullet: 5.4
+      rise_max: 0.03062
+      overshoot_max: 3.416937
+      settling_max: 0.0535
+    seconds_tune: 2.55
+    seconds_pybullet: 16.97
     refine: 30
     pi_params:
       C: 2 nF
   L3_FTi:
-    G_syn_P: 0.0706817 uS
-    G_syn_I: 2.4435 uS
-    T_max_ext: 0.543128 N
-    T_max_flx: 0.742521 N
+    G_syn_P: 0.0902042 uS
+    G_syn_I: 2.49685 uS
+    T_max_ext: 0.576044 N
+    T_max_flx: 0.792153 N
     g_int: 0.01 uS
-    k_P: 0.72617
-    k_I: 7.80558
-    peak_tension_ext: 0.341368 N
-    peak_tension_flx: 0.42861 N
+    k_P: 0.91015
+    k_I: 7.85431
+    peak_tension_ext: 0.355433 N
+    peak_tension_flx: 0.434676 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -981,63 +981,63 @@ joints:
       T_max_ext: 0.524978 N
       T_max_flx: 0.773148 N
       eq8_1dof: 1926.974
-      eq8_pybullet: 7754.328
+      eq8_pybullet: 7751.073
     budget: 400
     refine_evaluations: 28
     evaluations: 400
     eq8_start: 273868.586
-    eq8_start_pybullet: 273106.206
-    eq8_tuned: 22240.416
-    eq8_pybullet: 907.563
+    eq8_start_pybullet: 273106.085
+    eq8_tuned: 20305.129
+    eq8_pybullet: 1206.132
     steps_1dof:
-    - rise: 0.012465
-      overshoot: 14.0508
-      settling: 0.0955
-    - rise: 0.015442
-      overshoot: 10.7609
-      settling: 0.094
-    - rise: 0.015879
-      overshoot: 19.7297
-      settling: 0.117
-    - rise: 0.02574
-      overshoot: 11.2335
-      settling: 0.103
+    - rise: 0.01132
+      overshoot: 17.1095
+      settling: 0.085
+    - rise: 0.014195
+      overshoot: 14.0127
+      settling: 0.106
+    - rise: 0.014891
+      overshoot: 18.3435
+      settling: 0.108
+    - rise: 0.023109
+      overshoot: 9.6822
+      settling: 0.096
     steps_pybullet:
-    - rise: 0.010846
-      overshoot: 2.0474
-      settling: 0.029
-    - rise: 0.011866
-      overshoot: 1.9795
-      settling: 0.0245
-    - rise: 0.019718
+    - rise: 0.009628
+      overshoot: 2.8254
+      settling: 0.043
+    - rise: 0.011185
+      overshoot: 2.9838
+      settling: 0.03
+    - rise: 0.018525
       overshoot: 0.0
-      settling: 0.04
-    - rise: 0.032487
+      settling: 0.0435
+    - rise: 0.031025
       overshoot: 0.0
-      settling: 0.0515
+      settling: 0.053
     summary_1dof:
-      rise_max: 0.02574
-      overshoot_max: 19.729735
-      settling_max: 0.117
+      rise_max: 0.023109
+      overshoot_max: 18.343483
+      settling_max: 0.108
     summary_pybullet:
-      rise_max: 0.032487
-      overshoot_max: 2.047375
-      settling_max: 0.0515
-    seconds_tune: 0.87
-    seconds_pybullet: 5.43
+      rise_max: 0.031025
+      overshoot_max: 2.983772
+      settling_max: 0.053
+    seconds_tune: 2.33
+    seconds_pybullet: 16.53
     refine: 30
     pi_params:
       C: 2 nF
   R1_ThC2:
-    G_syn_P: 0.092222 uS
-    G_syn_I: 1.6599 uS
-    T_max_ext: 0.908923 N
-    T_max_flx: 0.414312 N
+    G_syn_P: 0.0846569 uS
+    G_syn_I: 1.60322 uS
+    T_max_ext: 1.04753 N
+    T_max_flx: 0.398786 N
     g_int: 0.01 uS
-    k_P: 0.92879
-    k_I: 6.8645
-    peak_tension_ext: 0.171567 N
-    peak_tension_flx: 0.186541 N
+    k_P: 0.85854
+    k_I: 6.77447
+    peak_tension_ext: 0.166075 N
+    peak_tension_flx: 0.185585 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1049,63 +1049,63 @@ joints:
       T_max_ext: 1.02364 N
       T_max_flx: 0.365075 N
       eq8_1dof: 1877.616
-      eq8_pybullet: 7877.251
+      eq8_pybullet: 8551.099
     budget: 400
     refine_evaluations: 28
     evaluations: 401
     eq8_start: 253683.756
-    eq8_start_pybullet: 252991.662
-    eq8_tuned: 28519.142
-    eq8_pybullet: 2941.092
+    eq8_start_pybullet: 252991.203
+    eq8_tuned: 29525.349
+    eq8_pybullet: 2956.665
     steps_1dof:
-    - rise: 0.014852
-      overshoot: 13.3584
-      settling: 0.088
-    - rise: 0.012388
-      overshoot: 30.515
-      settling: 0.155712
-    - rise: 0.024285
-      overshoot: 6.3784
-      settling: 0.0885
-    - rise: 0.030076
-      overshoot: 4.2948
-      settling: 0.0975
+    - rise: 0.016012
+      overshoot: 12.0019
+      settling: 0.093
+    - rise: 0.013074
+      overshoot: 31.3523
+      settling: 0.15369
+    - rise: 0.024307
+      overshoot: 6.2163
+      settling: 0.09
+    - rise: 0.031107
+      overshoot: 5.4188
+      settling: 0.1025
     steps_pybullet:
-    - rise: 0.014174
+    - rise: 0.015483
       overshoot: 0.0
-      settling: 0.051
-    - rise: 0.016259
-      overshoot: 1.6301
-      settling: 0.044
-    - rise: 0.015148
+      settling: 0.053
+    - rise: 0.017758
+      overshoot: 1.153
+      settling: 0.0455
+    - rise: 0.015294
       overshoot: 0.0
       settling: 0.0545
-    - rise: 0.038268
+    - rise: 0.038655
       overshoot: 0.0
-      settling: 0.066
+      settling: 0.0645
     summary_1dof:
-      rise_max: 0.030076
-      overshoot_max: 30.515005
-      settling_max: 0.155712
+      rise_max: 0.031107
+      overshoot_max: 31.352314
+      settling_max: 0.15369
     summary_pybullet:
-      rise_max: 0.038268
-      overshoot_max: 1.630137
-      settling_max: 0.066
-    seconds_tune: 0.86
-    seconds_pybullet: 5.49
+      rise_max: 0.038655
+      overshoot_max: 1.152952
+      settling_max: 0.0645
+    seconds_tune: 2.56
+    seconds_pybullet: 16.54
     refine: 30
     pi_params:
       C: 2 nF
   R1_ThC1:
-    G_syn_P: 0.0736374 uS
-    G_syn_I: 1.23131 uS
-    T_max_ext: 0.773848 N
-    T_max_flx: 0.234778 N
+    G_syn_P: 0.0790658 uS
+    G_syn_I: 1.23435 uS
+    T_max_ext: 0.710278 N
+    T_max_flx: 0.239233 N
     g_int: 0.01 uS
-    k_P: 0.75446
-    k_I: 6.07015
-    peak_tension_ext: 0.0871187 N
-    peak_tension_flx: 0.0723958 N
+    k_P: 0.806
+    k_I: 6.07688
+    peak_tension_ext: 0.0930889 N
+    peak_tension_flx: 0.0722572 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1117,50 +1117,50 @@ joints:
       T_max_ext: 0.716546 N
       T_max_flx: 0.214568 N
       eq8_1dof: 3863.119
-      eq8_pybullet: 12798.568
+      eq8_pybullet: 12894.629
     budget: 400
     refine_evaluations: 26
     evaluations: 400
     eq8_start: 277161.745
-    eq8_start_pybullet: 276197.11
-    eq8_tuned: 60295.149
-    eq8_pybullet: 2366.834
+    eq8_start_pybullet: 276199.078
+    eq8_tuned: 48236.596
+    eq8_pybullet: 2263.952
     steps_1dof:
-    - rise: 0.015861
-      overshoot: 21.4721
-      settling: 0.153273
-    - rise: 0.013299
-      overshoot: 55.1715
-      settling: 0.173655
-    - rise: 0.011639
-      overshoot: 28.4473
-      settling: 0.113
-    - rise: 0.030237
-      overshoot: 11.8312
-      settling: 0.1435
+    - rise: 0.015527
+      overshoot: 19.667
+      settling: 0.143
+    - rise: 0.012974
+      overshoot: 43.4685
+      settling: 0.16558
+    - rise: 0.013868
+      overshoot: 21.0642
+      settling: 0.11
+    - rise: 0.030869
+      overshoot: 9.1795
+      settling: 0.1175
     steps_pybullet:
-    - rise: 0.015885
-      overshoot: 2.4597
-      settling: 0.059
-    - rise: 0.016665
-      overshoot: 1.9457
-      settling: 0.051
-    - rise: 0.014612
-      overshoot: 3.2029
-      settling: 0.0395
-    - rise: 0.037808
-      overshoot: 0.1752
-      settling: 0.0545
+    - rise: 0.015424
+      overshoot: 1.3167
+      settling: 0.057
+    - rise: 0.01686
+      overshoot: 1.9481
+      settling: 0.049
+    - rise: 0.014621
+      overshoot: 2.1983
+      settling: 0.035
+    - rise: 0.038704
+      overshoot: 0.0203
+      settling: 0.057
     summary_1dof:
-      rise_max: 0.030237
-      overshoot_max: 55.171535
-      settling_max: 0.173655
+      rise_max: 0.030869
+      overshoot_max: 43.468549
+      settling_max: 0.16558
     summary_pybullet:
-      rise_max: 0.037808
-      overshoot_max: 3.202883
-      settling_max: 0.059
-    seconds_tune: 0.84
-    seconds_pybullet: 5.15
+      rise_max: 0.038704
+      overshoot_max: 2.19825
+      settling_max: 0.057
+    seconds_tune: 2.67
+    seconds_pybullet: 15.45
     refine: 30
     pi_params:
       C: 2 nF
@@ -1172,8 +1172,8 @@ joints:
     g_int: 0.01 uS
     k_P: 0.63407
     k_I: 6.47765
-    peak_tension_ext: 0.0547179 N
-    peak_tension_flx: 0.0553091 N
+    peak_tension_ext: 0.0549141 N
+    peak_tension_flx: 0.0553821 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1185,14 +1185,14 @@ joints:
       T_max_ext: 0.858906 N
       T_max_flx: 0.178984 N
       eq8_1dof: 1796.091
-      eq8_pybullet: 6509.417
+      eq8_pybullet: 6527.494
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 267528.637
-    eq8_start_pybullet: 266776.442
+    eq8_start_pybullet: 266776.53
     eq8_tuned: 59816.551
-    eq8_pybullet: 614.246
+    eq8_pybullet: 629.418
     steps_1dof:
     - rise: 0.011036
       overshoot: 35.2786
@@ -1207,41 +1207,41 @@ joints:
       overshoot: 12.8898
       settling: 0.136
     steps_pybullet:
-    - rise: 0.0117
-      overshoot: 2.4161
-      settling: 0.0425
-    - rise: 0.013784
-      overshoot: 0.6838
+    - rise: 0.011618
+      overshoot: 2.594
+      settling: 0.043
+    - rise: 0.013658
+      overshoot: 0.7308
       settling: 0.037
-    - rise: 0.010729
-      overshoot: 2.4851
-      settling: 0.0265
-    - rise: 0.028354
-      overshoot: 0.0037
+    - rise: 0.010633
+      overshoot: 2.6698
+      settling: 0.027
+    - rise: 0.028295
+      overshoot: 0.0038
       settling: 0.041
     summary_1dof:
       rise_max: 0.021647
       overshoot_max: 91.354249
       settling_max: 0.177042
     summary_pybullet:
-      rise_max: 0.028354
-      overshoot_max: 2.485079
-      settling_max: 0.0425
-    seconds_tune: 0.85
-    seconds_pybullet: 5.76
+      rise_max: 0.028295
+      overshoot_max: 2.669812
+      settling_max: 0.043
+    seconds_tune: 2.58
+    seconds_pybullet: 17.19
     refine: 30
     pi_params:
       C: 2 nF
   R1_CTr:
-    G_syn_P: 0.0828706 uS
-    G_syn_I: 2.91792 uS
-    T_max_ext: 0.269886 N
-    T_max_flx: 0.330351 N
+    G_syn_P: 0.0718862 uS
+    G_syn_I: 2.89667 uS
+    T_max_ext: 0.255088 N
+    T_max_flx: 0.311527 N
     g_int: 0.01 uS
-    k_P: 0.84182
-    k_I: 8.19239
-    peak_tension_ext: 0.17931 N
-    peak_tension_flx: 0.20988 N
+    k_P: 0.73772
+    k_I: 8.17708
+    peak_tension_ext: 0.173011 N
+    peak_tension_flx: 0.204433 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1253,63 +1253,63 @@ joints:
       T_max_ext: 0.231002 N
       T_max_flx: 0.292978 N
       eq8_1dof: 453.72
-      eq8_pybullet: 7871.425
+      eq8_pybullet: 7869.925
     budget: 400
     refine_evaluations: 28
     evaluations: 401
     eq8_start: 265219.077
-    eq8_start_pybullet: 264609.128
-    eq8_tuned: 30292.996
-    eq8_pybullet: 524.007
+    eq8_start_pybullet: 264608.999
+    eq8_tuned: 30530.995
+    eq8_pybullet: 500.843
     steps_1dof:
-    - rise: 0.011593
-      overshoot: 11.563
-      settling: 0.0945
-    - rise: 0.013193
-      overshoot: 10.4375
-      settling: 0.115
-    - rise: 0.012766
-      overshoot: 25.9902
-      settling: 0.133
-    - rise: 0.019291
-      overshoot: 15.4438
-      settling: 0.1135
+    - rise: 0.01273
+      overshoot: 7.4233
+      settling: 0.0815
+    - rise: 0.014095
+      overshoot: 7.1094
+      settling: 0.1165
+    - rise: 0.013675
+      overshoot: 24.8597
+      settling: 0.1375
+    - rise: 0.020425
+      overshoot: 15.6424
+      settling: 0.118
     steps_pybullet:
-    - rise: 0.010138
-      overshoot: 2.4588
-      settling: 0.03
-    - rise: 0.010841
-      overshoot: 3.8908
-      settling: 0.04
-    - rise: 0.012977
-      overshoot: 2.3142
-      settling: 0.0315
-    - rise: 0.0257
-      overshoot: 0.0212
-      settling: 0.0415
+    - rise: 0.011115
+      overshoot: 0.4115
+      settling: 0.0235
+    - rise: 0.011603
+      overshoot: 2.3006
+      settling: 0.036
+    - rise: 0.013657
+      overshoot: 2.681
+      settling: 0.0355
+    - rise: 0.026764
+      overshoot: 0.5062
+      settling: 0.042
     summary_1dof:
-      rise_max: 0.019291
-      overshoot_max: 25.990211
-      settling_max: 0.133
+      rise_max: 0.020425
+      overshoot_max: 24.859705
+      settling_max: 0.1375
     summary_pybullet:
-      rise_max: 0.0257
-      overshoot_max: 3.890788
-      settling_max: 0.0415
-    seconds_tune: 0.87
-    seconds_pybullet: 5.58
+      rise_max: 0.026764
+      overshoot_max: 2.680974
+      settling_max: 0.042
+    seconds_tune: 2.73
+    seconds_pybullet: 16.08
     refine: 30
     pi_params:
       C: 2 nF
   R1_FTi:
-    G_syn_P: 0.161404 uS
-    G_syn_I: 3.7605 uS
-    T_max_ext: 0.0750351 N
-    T_max_flx: 0.102746 N
+    G_syn_P: 0.135189 uS
+    G_syn_I: 3.39386 uS
+    T_max_ext: 0.081118 N
+    T_max_flx: 0.107719 N
     g_int: 0.01 uS
-    k_P: 1.52871
-    k_I: 8.68932
-    peak_tension_ext: 0.0511673 N
-    peak_tension_flx: 0.0651366 N
+    k_P: 1.30998
+    k_I: 8.49651
+    peak_tension_ext: 0.0537561 N
+    peak_tension_flx: 0.0660845 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1321,63 +1321,63 @@ joints:
       T_max_ext: 0.0793655 N
       T_max_flx: 0.101748 N
       eq8_1dof: 1365.848
-      eq8_pybullet: 4324.575
+      eq8_pybullet: 4331.484
     budget: 400
     refine_evaluations: 27
     evaluations: 401
     eq8_start: 276156.239
-    eq8_start_pybullet: 275613.413
-    eq8_tuned: 17689.327
-    eq8_pybullet: 864.862
+    eq8_start_pybullet: 275613.334
+    eq8_tuned: 16131.434
+    eq8_pybullet: 892.424
     steps_1dof:
-    - rise: 0.010241
-      overshoot: 6.1919
-      settling: 0.064
-    - rise: 0.014608
-      overshoot: 2.3579
-      settling: 0.1165
-    - rise: 0.013334
-      overshoot: 19.1515
-      settling: 0.111
-    - rise: 0.014827
-      overshoot: 12.714
-      settling: 0.0715
+    - rise: 0.010129
+      overshoot: 8.8991
+      settling: 0.0595
+    - rise: 0.013212
+      overshoot: 6.506
+      settling: 0.1025
+    - rise: 0.011626
+      overshoot: 22.1117
+      settling: 0.1135
+    - rise: 0.016571
+      overshoot: 11.2514
+      settling: 0.0755
     steps_pybullet:
-    - rise: 0.008058
-      overshoot: 1.3436
-      settling: 0.038
-    - rise: 0.011112
-      overshoot: 0.6308
-      settling: 0.0215
-    - rise: 0.012742
-      overshoot: 1.4607
-      settling: 0.0435
-    - rise: 0.016575
-      overshoot: 0.0004
-      settling: 0.046
+    - rise: 0.008173
+      overshoot: 2.9722
+      settling: 0.0245
+    - rise: 0.010276
+      overshoot: 3.7086
+      settling: 0.0365
+    - rise: 0.011586
+      overshoot: 2.6262
+      settling: 0.044
+    - rise: 0.01952
+      overshoot: 0.0001
+      settling: 0.047
     summary_1dof:
-      rise_max: 0.014827
-      overshoot_max: 19.151488
-      settling_max: 0.1165
+      rise_max: 0.016571
+      overshoot_max: 22.111741
+      settling_max: 0.1135
     summary_pybullet:
-      rise_max: 0.016575
-      overshoot_max: 1.460687
-      settling_max: 0.046
-    seconds_tune: 0.84
-    seconds_pybullet: 5.41
+      rise_max: 0.01952
+      overshoot_max: 3.708561
+      settling_max: 0.047
+    seconds_tune: 2.56
+    seconds_pybullet: 16.41
     refine: 30
     pi_params:
       C: 2 nF
   R2_ThC2:
-    G_syn_P: 0.12046 uS
-    G_syn_I: 2.08547 uS
-    T_max_ext: 0.989109 N
-    T_max_flx: 0.509106 N
+    G_syn_P: 0.121587 uS
+    G_syn_I: 2.07057 uS
+    T_max_ext: 0.971402 N
+    T_max_flx: 0.517494 N
     g_int: 0.01 uS
-    k_P: 1.1826
-    k_I: 7.43491
-    peak_tension_ext: 0.327143 N
-    peak_tension_flx: 0.29916 N
+    k_P: 1.19247
+    k_I: 7.41761
+    peak_tension_ext: 0.328569 N
+    peak_tension_flx: 0.299162 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1389,63 +1389,63 @@ joints:
       T_max_ext: 0.968014 N
       T_max_flx: 0.475431 N
       eq8_1dof: 2286.545
-      eq8_pybullet: 10030.089
+      eq8_pybullet: 10063.098
     budget: 400
     refine_evaluations: 28
     evaluations: 400
     eq8_start: 253623.102
-    eq8_start_pybullet: 252817.607
-    eq8_tuned: 31732.14
-    eq8_pybullet: 2497.42
+    eq8_start_pybullet: 252817.123
+    eq8_tuned: 31125.872
+    eq8_pybullet: 2898.411
     steps_1dof:
-    - rise: 0.016767
-      overshoot: 9.3782
-      settling: 0.1055
-    - rise: 0.012204
-      overshoot: 34.8509
-      settling: 0.155277
-    - rise: 0.016791
-      overshoot: 14.0698
-      settling: 0.094
-    - rise: 0.025368
-      overshoot: 8.6291
+    - rise: 0.016474
+      overshoot: 9.754
+      settling: 0.1035
+    - rise: 0.012233
+      overshoot: 33.4142
+      settling: 0.154733
+    - rise: 0.016645
+      overshoot: 13.7322
+      settling: 0.0935
+    - rise: 0.0256
+      overshoot: 7.8225
       settling: 0.0975
     steps_pybullet:
-    - rise: 0.014934
+    - rise: 0.014505
       overshoot: 0.0
-      settling: 0.0545
-    - rise: 0.014823
-      overshoot: 1.8501
-      settling: 0.044
-    - rise: 0.013556
-      overshoot: 0.0
+      settling: 0.054
+    - rise: 0.014512
+      overshoot: 2.0795
       settling: 0.052
-    - rise: 0.033766
+    - rise: 0.013557
       overshoot: 0.0
-      settling: 0.0605
+      settling: 0.0525
+    - rise: 0.034213
+      overshoot: 0.0
+      settling: 0.062
     summary_1dof:
-      rise_max: 0.025368
-      overshoot_max: 34.850852
-      settling_max: 0.155277
+      rise_max: 0.0256
+      overshoot_max: 33.414226
+      settling_max: 0.154733
     summary_pybullet:
-      rise_max: 0.033766
-      overshoot_max: 1.850126
-      settling_max: 0.0605
-    seconds_tune: 0.89
-    seconds_pybullet: 5.43
+      rise_max: 0.034213
+      overshoot_max: 2.079461
+      settling_max: 0.062
+    seconds_tune: 2.56
+    seconds_pybullet: 16.75
     refine: 30
     pi_params:
       C: 2 nF
   R2_ThC1:
-    G_syn_P: 0.0854018 uS
-    G_syn_I: 1.12194 uS
-    T_max_ext: 0.977262 N
-    T_max_flx: 0.325567 N
+    G_syn_P: 0.0836683 uS
+    G_syn_I: 1.04154 uS
+    T_max_ext: 0.909808 N
+    T_max_flx: 0.345018 N
     g_int: 0.01 uS
-    k_P: 0.8655
-    k_I: 5.81607
-    peak_tension_ext: 0.171509 N
-    peak_tension_flx: 0.121952 N
+    k_P: 0.84929
+    k_I: 5.61191
+    peak_tension_ext: 0.155459 N
+    peak_tension_flx: 0.118036 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1457,50 +1457,50 @@ joints:
       T_max_ext: 0.906493 N
       T_max_flx: 0.301991 N
       eq8_1dof: 5769.254
-      eq8_pybullet: 16421.041
+      eq8_pybullet: 16514.599
     budget: 400
     refine_evaluations: 28
     evaluations: 400
     eq8_start: 276663.031
-    eq8_start_pybullet: 275701.352
-    eq8_tuned: 48711.188
-    eq8_pybullet: 4626.168
+    eq8_start_pybullet: 275703.766
+    eq8_tuned: 49248.693
+    eq8_pybullet: 4963.928
     steps_1dof:
-    - rise: 0.020024
-      overshoot: 15.1194
+    - rise: 0.020939
+      overshoot: 12.1321
       settling: 0.114
-    - rise: 0.016308
-      overshoot: 26.1066
-      settling: 0.158071
-    - rise: 0.020979
-      overshoot: 14.9613
+    - rise: 0.018206
+      overshoot: 18.9203
+      settling: 0.157189
+    - rise: 0.025157
+      overshoot: 10.1761
       settling: 0.135
-    - rise: 0.038175
-      overshoot: 9.6324
-      settling: 0.1425
+    - rise: 0.042238
+      overshoot: 7.1085
+      settling: 0.1475
     steps_pybullet:
-    - rise: 0.018813
-      overshoot: 2.6441
-      settling: 0.071
-    - rise: 0.019638
-      overshoot: 1.6131
-      settling: 0.0575
-    - rise: 0.018916
-      overshoot: 2.9282
-      settling: 0.0505
-    - rise: 0.044316
-      overshoot: 0.7304
-      settling: 0.064
+    - rise: 0.019893
+      overshoot: 0.2376
+      settling: 0.0695
+    - rise: 0.023834
+      overshoot: 0.4993
+      settling: 0.058
+    - rise: 0.020412
+      overshoot: 0.0573
+      settling: 0.0385
+    - rise: 0.04846
+      overshoot: 0.0142
+      settling: 0.0715
     summary_1dof:
-      rise_max: 0.038175
-      overshoot_max: 26.106582
-      settling_max: 0.158071
+      rise_max: 0.042238
+      overshoot_max: 18.920347
+      settling_max: 0.157189
     summary_pybullet:
-      rise_max: 0.044316
-      overshoot_max: 2.928249
-      settling_max: 0.071
-    seconds_tune: 0.87
-    seconds_pybullet: 5.49
+      rise_max: 0.04846
+      overshoot_max: 0.499262
+      settling_max: 0.0715
+    seconds_tune: 2.58
+    seconds_pybullet: 16.32
     refine: 30
     pi_params:
       C: 2 nF
@@ -1512,8 +1512,8 @@ joints:
     g_int: 0.01 uS
     k_P: 1.02956
     k_I: 8.16193
-    peak_tension_ext: 0.301347 N
-    peak_tension_flx: 0.356967 N
+    peak_tension_ext: 0.301541 N
+    peak_tension_flx: 0.357098 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1525,14 +1525,14 @@ joints:
       T_max_ext: 0.413287 N
       T_max_flx: 0.518158 N
       eq8_1dof: 378.361
-      eq8_pybullet: 7728.539
+      eq8_pybullet: 7726.513
     budget: 400
     refine_evaluations: 28
     evaluations: 401
     eq8_start: 265213.121
-    eq8_start_pybullet: 264425.173
+    eq8_start_pybullet: 264425.097
     eq8_tuned: 38330.027
-    eq8_pybullet: 477.272
+    eq8_pybullet: 482.621
     steps_1dof:
     - rise: 0.014031
       overshoot: 8.5486
@@ -1547,16 +1547,16 @@ joints:
       overshoot: 16.1865
       settling: 0.124
     steps_pybullet:
-    - rise: 0.011826
+    - rise: 0.011747
       overshoot: 0.0
       settling: 0.025
-    - rise: 0.01352
-      overshoot: 0.2098
+    - rise: 0.013463
+      overshoot: 0.2853
       settling: 0.0265
-    - rise: 0.014388
-      overshoot: 0.1472
-      settling: 0.0275
-    - rise: 0.027291
+    - rise: 0.014269
+      overshoot: 0.2698
+      settling: 0.027
+    - rise: 0.02723
       overshoot: 0.0001
       settling: 0.0455
     summary_1dof:
@@ -1564,24 +1564,24 @@ joints:
       overshoot_max: 25.136473
       settling_max: 0.145
     summary_pybullet:
-      rise_max: 0.027291
-      overshoot_max: 0.209811
+      rise_max: 0.02723
+      overshoot_max: 0.285287
       settling_max: 0.0455
-    seconds_tune: 0.85
-    seconds_pybullet: 6.3
+    seconds_tune: 2.98
+    seconds_pybullet: 12.51
     refine: 30
     pi_params:
       C: 2 nF
   R2_TrF:
-    G_syn_P: 0.0888035 uS
-    G_syn_I: 2.21792 uS
-    T_max_ext: 0.319288 N
-    T_max_flx: 0.0873835 N
+    G_syn_P: 0.0902714 uS
+    G_syn_I: 2.14303 uS
+    T_max_ext: 0.278181 N
+    T_max_flx: 0.0896086 N
     g_int: 0.01 uS
-    k_P: 0.89717
-    k_I: 7.58164
-    peak_tension_ext: 0.0469293 N
-    peak_tension_flx: 0.0515435 N
+    k_P: 0.91077
+    k_I: 7.50019
+    peak_tension_ext: 0.0463055 N
+    peak_tension_flx: 0.0515182 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1593,63 +1593,63 @@ joints:
       T_max_ext: 0.281732 N
       T_max_flx: 0.0848701 N
       eq8_1dof: 1117.565
-      eq8_pybullet: 4561.95
+      eq8_pybullet: 4559.468
     budget: 400
     refine_evaluations: 27
     evaluations: 400
     eq8_start: 246687.543
-    eq8_start_pybullet: 246246.252
-    eq8_tuned: 41439.007
-    eq8_pybullet: 1035.04
+    eq8_start_pybullet: 246246.389
+    eq8_tuned: 32936.411
+    eq8_pybullet: 1292.873
     steps_1dof:
-    - rise: 0.013398
-      overshoot: 8.1234
-      settling: 0.0585
-    - rise: 0.009901
-      overshoot: 49.657
-      settling: 0.201034
-    - rise: 0.006298
-      overshoot: 36.4514
-      settling: 0.079
-    - rise: 0.022284
-      overshoot: 9.0392
-      settling: 0.0985
+    - rise: 0.013384
+      overshoot: 8.0046
+      settling: 0.0795
+    - rise: 0.01029
+      overshoot: 41.6934
+      settling: 0.180819
+    - rise: 0.007806
+      overshoot: 27.2698
+      settling: 0.078
+    - rise: 0.023832
+      overshoot: 6.1736
+      settling: 0.0805
     steps_pybullet:
-    - rise: 0.013295
+    - rise: 0.013547
       overshoot: 0.0
-      settling: 0.0465
-    - rise: 0.014326
-      overshoot: 2.0112
-      settling: 0.0445
-    - rise: 0.010791
+      settling: 0.047
+    - rise: 0.014777
+      overshoot: 1.3474
+      settling: 0.038
+    - rise: 0.011616
       overshoot: 0.0
-      settling: 0.0415
-    - rise: 0.028487
-      overshoot: 0.0179
       settling: 0.0435
+    - rise: 0.030504
+      overshoot: 0.0004
+      settling: 0.0525
     summary_1dof:
-      rise_max: 0.022284
-      overshoot_max: 49.657028
-      settling_max: 0.201034
+      rise_max: 0.023832
+      overshoot_max: 41.693439
+      settling_max: 0.180819
     summary_pybullet:
-      rise_max: 0.028487
-      overshoot_max: 2.011156
-      settling_max: 0.0465
-    seconds_tune: 1.01
-    seconds_pybullet: 5.84
+      rise_max: 0.030504
+      overshoot_max: 1.347368
+      settling_max: 0.0525
+    seconds_tune: 1.82
+    seconds_pybullet: 14.23
     refine: 30
     pi_params:
       C: 2 nF
   R2_FTi:
-    G_syn_P: 0.0786845 uS
-    G_syn_I: 2.7536 uS
-    T_max_ext: 0.247251 N
-    T_max_flx: 0.330391 N
+    G_syn_P: 0.0778083 uS
+    G_syn_I: 2.78222 uS
+    T_max_ext: 0.239367 N
+    T_max_flx: 0.327004 N
     g_int: 0.01 uS
-    k_P: 0.80239
-    k_I: 8.06948
-    peak_tension_ext: 0.156856 N
-    peak_tension_flx: 0.195406 N
+    k_P: 0.7941
+    k_I: 8.09165
+    peak_tension_ext: 0.154157 N
+    peak_tension_flx: 0.195204 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1661,63 +1661,63 @@ joints:
       T_max_ext: 0.226449 N
       T_max_flx: 0.304416 N
       eq8_1dof: 731.454
-      eq8_pybullet: 4841.841
+      eq8_pybullet: 4876.898
     budget: 400
     refine_evaluations: 28
     evaluations: 399
     eq8_start: 274164.121
-    eq8_start_pybullet: 273560.763
-    eq8_tuned: 19816.862
-    eq8_pybullet: 578.636
+    eq8_start_pybullet: 273560.653
+    eq8_tuned: 21290.49
+    eq8_pybullet: 539.088
     steps_1dof:
-    - rise: 0.01094
-      overshoot: 12.013
-      settling: 0.0865
-    - rise: 0.012979
-      overshoot: 10.049
-      settling: 0.0845
-    - rise: 0.013648
-      overshoot: 20.2845
-      settling: 0.1255
-    - rise: 0.021682
-      overshoot: 10.1388
+    - rise: 0.010996
+      overshoot: 11.5676
+      settling: 0.087
+    - rise: 0.013321
+      overshoot: 8.1891
+      settling: 0.0935
+    - rise: 0.013744
+      overshoot: 20.7008
+      settling: 0.1275
+    - rise: 0.021645
+      overshoot: 10.2992
       settling: 0.09
     steps_pybullet:
-    - rise: 0.009744
-      overshoot: 2.5896
+    - rise: 0.009647
+      overshoot: 2.5892
       settling: 0.0285
-    - rise: 0.010772
-      overshoot: 3.638
-      settling: 0.0365
-    - rise: 0.01554
-      overshoot: 0.026
-      settling: 0.031
-    - rise: 0.027919
-      overshoot: 0.0
+    - rise: 0.010779
+      overshoot: 2.698
+      settling: 0.033
+    - rise: 0.015481
+      overshoot: 0.0427
+      settling: 0.0305
+    - rise: 0.027792
+      overshoot: 0.0001
       settling: 0.0455
     summary_1dof:
-      rise_max: 0.021682
-      overshoot_max: 20.284538
-      settling_max: 0.1255
+      rise_max: 0.021645
+      overshoot_max: 20.700753
+      settling_max: 0.1275
     summary_pybullet:
-      rise_max: 0.027919
-      overshoot_max: 3.638008
+      rise_max: 0.027792
+      overshoot_max: 2.697958
       settling_max: 0.0455
-    seconds_tune: 0.88
-    seconds_pybullet: 5.95
+    seconds_tune: 2.59
+    seconds_pybullet: 16.49
     refine: 30
     pi_params:
       C: 2 nF
   R3_ThC2:
-    G_syn_P: 0.175029 uS
-    G_syn_I: 3.20986 uS
-    T_max_ext: 0.637733 N
-    T_max_flx: 0.748036 N
+    G_syn_P: 0.159295 uS
+    G_syn_I: 3.09017 uS
+    T_max_ext: 0.63869 N
+    T_max_flx: 0.760962 N
     g_int: 0.01 uS
-    k_P: 1.63853
-    k_I: 8.38709
-    peak_tension_ext: 0.483641 N
-    peak_tension_flx: 0.534791 N
+    k_P: 1.51148
+    k_I: 8.31063
+    peak_tension_ext: 0.482176 N
+    peak_tension_flx: 0.539515 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1729,63 +1729,63 @@ joints:
       T_max_ext: 0.626603 N
       T_max_flx: 0.734422 N
       eq8_1dof: 1613.67
-      eq8_pybullet: 12394.986
+      eq8_pybullet: 12381.218
     budget: 400
     refine_evaluations: 28
     evaluations: 401
     eq8_start: 253763.101
-    eq8_start_pybullet: 252752.226
-    eq8_tuned: 54375.599
-    eq8_pybullet: 655.152
+    eq8_start_pybullet: 252751.958
+    eq8_tuned: 53920.131
+    eq8_pybullet: 726.973
     steps_1dof:
-    - rise: 0.02069
-      overshoot: 6.8199
-      settling: 0.143
-    - rise: 0.027039
-      overshoot: 3.4249
-      settling: 0.155115
-    - rise: 0.022973
-      overshoot: 21.4263
-      settling: 0.143
-    - rise: 0.021212
-      overshoot: 22.4981
-      settling: 0.14
+    - rise: 0.020186
+      overshoot: 8.138
+      settling: 0.132
+    - rise: 0.026975
+      overshoot: 3.5203
+      settling: 0.155247
+    - rise: 0.021912
+      overshoot: 24.0215
+      settling: 0.1465
+    - rise: 0.021238
+      overshoot: 23.4857
+      settling: 0.144
     steps_pybullet:
-    - rise: 0.014214
-      overshoot: 0.0
-      settling: 0.028
-    - rise: 0.018172
-      overshoot: 1.4717
+    - rise: 0.01406
+      overshoot: 0.6102
+      settling: 0.027
+    - rise: 0.017991
+      overshoot: 1.5069
       settling: 0.0325
-    - rise: 0.015713
-      overshoot: 0.4921
-      settling: 0.0515
-    - rise: 0.022012
-      overshoot: 0.0011
-      settling: 0.041
+    - rise: 0.015949
+      overshoot: 1.7467
+      settling: 0.0535
+    - rise: 0.022794
+      overshoot: 0.0279
+      settling: 0.0395
     summary_1dof:
-      rise_max: 0.027039
-      overshoot_max: 22.498134
-      settling_max: 0.155115
+      rise_max: 0.026975
+      overshoot_max: 24.021527
+      settling_max: 0.155247
     summary_pybullet:
-      rise_max: 0.022012
-      overshoot_max: 1.471715
-      settling_max: 0.0515
-    seconds_tune: 0.89
-    seconds_pybullet: 5.95
+      rise_max: 0.022794
+      overshoot_max: 1.746684
+      settling_max: 0.0535
+    seconds_tune: 2.84
+    seconds_pybullet: 16.29
     refine: 30
     pi_params:
       C: 2 nF
   R3_ThC1:
-    G_syn_P: 0.128813 uS
-    G_syn_I: 1.19124 uS
-    T_max_ext: 0.803397 N
-    T_max_flx: 0.489464 N
+    G_syn_P: 0.109018 uS
+    G_syn_I: 1.07237 uS
+    T_max_ext: 0.913727 N
+    T_max_flx: 0.467441 N
     g_int: 0.01 uS
-    k_P: 1.25525
-    k_I: 5.98001
-    peak_tension_ext: 0.352426 N
-    peak_tension_flx: 0.239296 N
+    k_P: 1.08132
+    k_I: 5.69206
+    peak_tension_ext: 0.297057 N
+    peak_tension_flx: 0.218137 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1797,63 +1797,63 @@ joints:
       T_max_ext: 0.732351 N
       T_max_flx: 0.423063 N
       eq8_1dof: 6465.044
-      eq8_pybullet: 18797.085
+      eq8_pybullet: 18951.739
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 277015.966
-    eq8_start_pybullet: 275778.831
-    eq8_tuned: 56754.83
-    eq8_pybullet: 6787.052
+    eq8_start_pybullet: 275780.81
+    eq8_tuned: 63463.664
+    eq8_pybullet: 5962.772
     steps_1dof:
-    - rise: 0.022401
-      overshoot: 13.6203
-      settling: 0.1325
-    - rise: 0.019113
-      overshoot: 21.8819
-      settling: 0.1455
-    - rise: 0.027014
-      overshoot: 10.6982
-      settling: 0.15383
-    - rise: 0.044315
-      overshoot: 8.6015
-      settling: 0.156786
+    - rise: 0.026248
+      overshoot: 12.8274
+      settling: 0.1475
+    - rise: 0.022468
+      overshoot: 19.8073
+      settling: 0.155681
+    - rise: 0.027382
+      overshoot: 12.7035
+      settling: 0.156148
+    - rise: 0.052429
+      overshoot: 9.3692
+      settling: 0.156455
     steps_pybullet:
-    - rise: 0.020115
-      overshoot: 2.2314
-      settling: 0.0785
-    - rise: 0.020029
-      overshoot: 1.7673
-      settling: 0.071
-    - rise: 0.022384
-      overshoot: 0.7589
-      settling: 0.041
-    - rise: 0.047737
-      overshoot: 0.3251
-      settling: 0.073
+    - rise: 0.024206
+      overshoot: 1.4564
+      settling: 0.0435
+    - rise: 0.02563
+      overshoot: 0.6777
+      settling: 0.075
+    - rise: 0.026019
+      overshoot: 1.4661
+      settling: 0.0465
+    - rise: 0.052978
+      overshoot: 1.185
+      settling: 0.078
     summary_1dof:
-      rise_max: 0.044315
-      overshoot_max: 21.881948
-      settling_max: 0.156786
+      rise_max: 0.052429
+      overshoot_max: 19.807291
+      settling_max: 0.156455
     summary_pybullet:
-      rise_max: 0.047737
-      overshoot_max: 2.231355
-      settling_max: 0.0785
-    seconds_tune: 0.89
-    seconds_pybullet: 5.71
+      rise_max: 0.052978
+      overshoot_max: 1.466107
+      settling_max: 0.078
+    seconds_tune: 2.51
+    seconds_pybullet: 17.26
     refine: 30
     pi_params:
       C: 2 nF
   R3_CTr:
-    G_syn_P: 0.136648 uS
-    G_syn_I: 3.05979 uS
-    T_max_ext: 0.781285 N
-    T_max_flx: 1.03067 N
+    G_syn_P: 0.111891 uS
+    G_syn_I: 2.72774 uS
+    T_max_ext: 0.790237 N
+    T_max_flx: 1.04713 N
     g_int: 0.01 uS
-    k_P: 1.32243
-    k_I: 8.2905
-    peak_tension_ext: 0.568793 N
-    peak_tension_flx: 0.683784 N
+    k_P: 1.10694
+    k_I: 8.04915
+    peak_tension_ext: 0.558636 N
+    peak_tension_flx: 0.675914 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1865,63 +1865,63 @@ joints:
       T_max_ext: 0.759095 N
       T_max_flx: 1.00586 N
       eq8_1dof: 1623.03
-      eq8_pybullet: 12267.98
+      eq8_pybullet: 12324.575
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 265509.792
-    eq8_start_pybullet: 264453.074
-    eq8_tuned: 55222.167
-    eq8_pybullet: 324.55
+    eq8_start_pybullet: 264453.372
+    eq8_tuned: 52937.775
+    eq8_pybullet: 431.931
     steps_1dof:
-    - rise: 0.015687
-      overshoot: 12.4872
-      settling: 0.127
-    - rise: 0.022686
-      overshoot: 5.1359
-      settling: 0.157273
-    - rise: 0.015389
-      overshoot: 29.857
-      settling: 0.156865
-    - rise: 0.027104
-      overshoot: 21.6283
-      settling: 0.139
+    - rise: 0.01615
+      overshoot: 13.0145
+      settling: 0.1265
+    - rise: 0.022555
+      overshoot: 5.7908
+      settling: 0.157491
+    - rise: 0.014774
+      overshoot: 30.0588
+      settling: 0.1405
+    - rise: 0.027245
+      overshoot: 19.5304
+      settling: 0.1465
     steps_pybullet:
-    - rise: 0.011668
-      overshoot: 1.0874
-      settling: 0.0235
-    - rise: 0.015963
-      overshoot: 1.5607
-      settling: 0.0295
-    - rise: 0.014194
-      overshoot: 1.499
+    - rise: 0.012623
+      overshoot: 1.0543
       settling: 0.0255
-    - rise: 0.023938
-      overshoot: 0.0014
-      settling: 0.041
+    - rise: 0.016621
+      overshoot: 1.1218
+      settling: 0.032
+    - rise: 0.016119
+      overshoot: 0.7843
+      settling: 0.0295
+    - rise: 0.028219
+      overshoot: 0.0056
+      settling: 0.046
     summary_1dof:
-      rise_max: 0.027104
-      overshoot_max: 29.856954
-      settling_max: 0.157273
+      rise_max: 0.027245
+      overshoot_max: 30.058807
+      settling_max: 0.157491
     summary_pybullet:
-      rise_max: 0.023938
-      overshoot_max: 1.560667
-      settling_max: 0.041
-    seconds_tune: 0.9
-    seconds_pybullet: 5.75
+      rise_max: 0.028219
+      overshoot_max: 1.121762
+      settling_max: 0.046
+    seconds_tune: 2.61
+    seconds_pybullet: 17.35
     refine: 30
     pi_params:
       C: 2 nF
   R3_TrF:
     G_syn_P: 0.0718903 uS
     G_syn_I: 1.62785 uS
-    T_max_ext: 0.886387 N
+    T_max_ext: 0.859064 N
     T_max_flx: 0.293308 N
     g_int: 0.01 uS
     k_P: 0.73776
     k_I: 6.81407
-    peak_tension_ext: 0.0819639 N
-    peak_tension_flx: 0.0949605 N
+    peak_tension_ext: 0.0824319 N
+    peak_tension_flx: 0.0950465 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1933,63 +1933,63 @@ joints:
       T_max_ext: 0.87854 N
       T_max_flx: 0.264485 N
       eq8_1dof: 2957.195
-      eq8_pybullet: 6810.619
+      eq8_pybullet: 6804.386
     budget: 400
     refine_evaluations: 28
     evaluations: 398
     eq8_start: 245986.4
-    eq8_start_pybullet: 245406.343
-    eq8_tuned: 51574.965
-    eq8_pybullet: 1205.169
+    eq8_start_pybullet: 245406.586
+    eq8_tuned: 49428.021
+    eq8_pybullet: 1400.958
     steps_1dof:
     - rise: 0.01108
-      overshoot: 32.9962
+      overshoot: 33.0125
       settling: 0.146
-    - rise: 0.009838
-      overshoot: 64.6356
-      settling: 0.18326
-    - rise: 0.024507
-      overshoot: 17.1417
-      settling: 0.086
-    - rise: 0.022868
-      overshoot: 9.8826
-      settling: 0.105
+    - rise: 0.009887
+      overshoot: 64.6671
+      settling: 0.183411
+    - rise: 0.024863
+      overshoot: 15.5149
+      settling: 0.0865
+    - rise: 0.022933
+      overshoot: 9.7975
+      settling: 0.0885
     steps_pybullet:
-    - rise: 0.010664
-      overshoot: 3.1568
+    - rise: 0.010553
+      overshoot: 3.4169
       settling: 0.0415
-    - rise: 0.013004
-      overshoot: 1.9581
-      settling: 0.036
-    - rise: 0.011179
-      overshoot: 0.0255
-      settling: 0.043
-    - rise: 0.030546
-      overshoot: 0.0282
-      settling: 0.053
+    - rise: 0.012579
+      overshoot: 2.363
+      settling: 0.0435
+    - rise: 0.011191
+      overshoot: 0.0235
+      settling: 0.0435
+    - rise: 0.03062
+      overshoot: 0.0266
+      settling: 0.0535
     summary_1dof:
-      rise_max: 0.024507
-      overshoot_max: 64.63559
-      settling_max: 0.18326
+      rise_max: 0.024863
+      overshoot_max: 64.66714
+      settling_max: 0.183411
     summary_pybullet:
-      rise_max: 0.030546
-      overshoot_max: 3.156768
-      settling_max: 0.053
-    seconds_tune: 1.65
-    seconds_pybullet: 6.93
+      rise_max: 0.03062
+      overshoot_max: 3.416937
+      settling_max: 0.0535
+    seconds_tune: 2.48
+    seconds_pybullet: 16.28
     refine: 30
     pi_params:
       C: 2 nF
   R3_FTi:
-    G_syn_P: 0.0706817 uS
-    G_syn_I: 2.4435 uS
-    T_max_ext: 0.543128 N
-    T_max_flx: 0.742521 N
+    G_syn_P: 0.0902042 uS
+    G_syn_I: 2.49685 uS
+    T_max_ext: 0.576044 N
+    T_max_flx: 0.792153 N
     g_int: 0.01 uS
-    k_P: 0.72617
-    k_I: 7.80558
-    peak_tension_ext: 0.341368 N
-    peak_tension_flx: 0.42861 N
+    k_P: 0.91015
+    k_I: 7.85431
+    peak_tension_ext: 0.355433 N
+    peak_tension_flx: 0.434676 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -2001,50 +2001,50 @@ joints:
       T_max_ext: 0.524978 N
       T_max_flx: 0.773148 N
       eq8_1dof: 1926.974
-      eq8_pybullet: 7754.328
+      eq8_pybullet: 7751.073
     budget: 400
     refine_evaluations: 28
     evaluations: 400
     eq8_start: 273868.586
-    eq8_start_pybullet: 273106.206
-    eq8_tuned: 22240.416
-    eq8_pybullet: 907.563
+    eq8_start_pybullet: 273106.085
+    eq8_tuned: 20305.129
+    eq8_pybullet: 1206.132
     steps_1dof:
-    - rise: 0.012465
-      overshoot: 14.0508
-      settling: 0.0955
-    - rise: 0.015442
-      overshoot: 10.7609
-      settling: 0.094
-    - rise: 0.015879
-      overshoot: 19.7297
-      settling: 0.117
-    - rise: 0.02574
-      overshoot: 11.2335
-      settling: 0.103
+    - rise: 0.01132
+      overshoot: 17.1095
+      settling: 0.085
+    - rise: 0.014195
+      overshoot: 14.0127
+      settling: 0.106
+    - rise: 0.014891
+      overshoot: 18.3435
+      settling: 0.108
+    - rise: 0.023109
+      overshoot: 9.6822
+      settling: 0.096
     steps_pybullet:
-    - rise: 0.010846
-      overshoot: 2.0474
-      settling: 0.029
-    - rise: 0.011866
-      overshoot: 1.9795
-      settling: 0.0245
-    - rise: 0.019718
+    - rise: 0.009628
+      overshoot: 2.8254
+      settling: 0.043
+    - rise: 0.011185
+      overshoot: 2.9838
+      settling: 0.03
+    - rise: 0.018525
       overshoot: 0.0
-      settling: 0.04
-    - rise: 0.032487
+      settling: 0.0435
+    - rise: 0.031025
       overshoot: 0.0
-      settling: 0.0515
+      settling: 0.053
     summary_1dof:
-      rise_max: 0.02574
-      overshoot_max: 19.729735
-      settling_max: 0.117
+      rise_max: 0.023109
+      overshoot_max: 18.343483
+      settling_max: 0.108
     summary_pybullet:
-      rise_max: 0.032487
-      overshoot_max: 2.047375
-      settling_max: 0.0515
-    seconds_tune: 1.19
-    seconds_pybullet: 7.03
+      rise_max: 0.031025
+      overshoot_max: 2.983772
+      settling_max: 0.053
+    seconds_tune: 2.52
+    seconds_pybullet: 14.33
     refine: 30
     pi_params:
       C: 2 nF
