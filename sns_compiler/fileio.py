@@ -59,7 +59,7 @@ _SPECIAL_ROOTS = ("/proc", "/sys", "/dev")
 LIMITS: dict[str, tuple[str, int, str]] = {
     "file_bytes": ("SNS_MAX_FILE_BYTES", 64 * 2**20, "size of one input file (YAML, .npy, .csv, .snsc)"),
     "snsc_bytes": ("SNS_MAX_SNSC_BYTES", 8 * 2**30, "uncompressed size of a compiled .snsc"),
-    "yaml_nodes": ("SNS_MAX_YAML_NODES", 2_000_000, "YAML values in one file, aliases expanded"),
+    "yaml_nodes": ("SNS_MAX_YAML_NODES", 500_000, "YAML values in one file, aliases expanded"),
     "neurons": ("SNS_MAX_NEURONS", 10_000_000, "neurons in one network"),
     "synapses": ("SNS_MAX_SYNAPSES", 100_000_000, "synapses in one network"),
     "instances": ("SNS_MAX_INSTANCES", 1_000_000, "template instances in one network"),

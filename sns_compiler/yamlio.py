@@ -64,7 +64,22 @@ class CoreLoader(yaml.SafeLoader):
     are decimal, ``0o`` octal or ``0x`` hex, floats are decimal with an optional exponent, ``.inf``
     or ``.nan``. YAML 1.1's ``yes``/``no``/``on``/``off``, sexagesimal ``1:00`` (60), ``1_000``,
     ``0b1`` and timestamps are plain strings, as in YAML 1.2 and JSON.
+
+    Composing counts nodes (an alias counts once) and stops past the ``yaml_nodes`` limit, so that
+    a huge document is refused before its node tree fills memory.
     """
+
+    sns_nodes_left: int = 0
+    sns_file: str = ""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self.sns_nodes_left -= 1
+        if self.sns_nodes_left < 0:
+            mark = self.peek_event().start_mark
+            raise fileio.limit_error(
+                Loc(self.sns_file, mark.line + 1, mark.column + 1), "yaml_nodes", "the number of YAML values"
+            )
+        return super().compose_node(parent, index)
 
 
 CoreLoader.yaml_implicit_resolvers = {}
@@ -291,13 +306,127 @@ def _reader_error(exc: yaml.reader.ReaderError, text: str, file: str) -> SNSErro
     )
 
 
+_FALLBACK = object()
+_SLOW_ERRORS_UP_TO = 1 << 20  # a broken file this small is re-read by PyYAML for its messages
+
+if getattr(yaml, "__with_libyaml__", False):
+    from yaml.cyaml import CParser
+
+    class _CCoreLoader(CParser, yaml.constructor.SafeConstructor, yaml.resolver.Resolver):
+        """libyaml's parser and composer (C, ~50x faster) with the core-schema resolvers."""
+
+        def __init__(self, stream: str) -> None:
+            CParser.__init__(self, stream)
+            yaml.constructor.SafeConstructor.__init__(self)
+            yaml.resolver.Resolver.__init__(self)
+
+    _CCoreLoader.yaml_implicit_resolvers = CoreLoader.yaml_implicit_resolvers
+else:  # pragma: no cover - PyYAML without libyaml
+    _CCoreLoader = None
+
+_OPEN_EVENTS = (yaml.SequenceStartEvent, yaml.MappingStartEvent)
+_CLOSE_EVENTS = (yaml.SequenceEndEvent, yaml.MappingEndEvent)
+
+
+def _fast_compose(text: str, file: str) -> Any:
+    """The root node composed by libyaml, after a streaming pass over its events has checked the
+    number of values and the nesting depth (so that neither the C composer's recursion nor its
+    node tree can grow without bound). ``_FALLBACK`` when PyYAML should parse it instead: no
+    libyaml, a tab, a BOM or a character PyYAML refuses, or a syntax error whose PyYAML message is
+    wanted. Both paths give the same data, positions and errors (checked by
+    tests/test_hardening_yaml_paths.py over mutants of every YAML file of the repository)."""
+    if (
+        _CCoreLoader is None
+        or "\t" in text
+        or "\ufeff" in text
+        or yaml.reader.Reader.NON_PRINTABLE.search(text)
+    ):
+        return _FALLBACK  # libyaml accepts some tabs PyYAML refuses, and counts a BOM's column otherwise
+    left = fileio.limit("yaml_nodes")
+    depth = 0
+    events = _CCoreLoader(text)
+    try:
+        while True:
+            ev = events.get_event()
+            if ev is None or isinstance(ev, yaml.StreamEndEvent):
+                break
+            if isinstance(ev, _OPEN_EVENTS):
+                depth += 1
+                if depth > 200:
+                    m = ev.start_mark
+                    raise SNSError.at(
+                        Loc(file, m.line + 1, m.column + 1), "YAML nesting is too deep", "≤ 200 levels"
+                    )
+            elif isinstance(ev, _CLOSE_EVENTS):
+                depth -= 1
+                continue
+            elif not isinstance(ev, yaml.ScalarEvent | yaml.AliasEvent):
+                continue
+            left -= 1
+            if left < 0:
+                m = ev.start_mark
+                raise fileio.limit_error(
+                    Loc(file, m.line + 1, m.column + 1), "yaml_nodes", "the number of YAML values"
+                )
+    except yaml.MarkedYAMLError as exc:
+        if len(text) <= _SLOW_ERRORS_UP_TO:
+            return _FALLBACK
+        mark = exc.problem_mark or exc.context_mark
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        problem = _short(str(exc.problem or exc.context or "invalid YAML"), 100)
+        raise SNSError.at(Loc(file, line, col), f"YAML syntax error: {problem}", "valid YAML") from None
+    except yaml.YAMLError:
+        return _FALLBACK
+    finally:
+        events.dispose()
+    loader = _CCoreLoader(text)
+    try:
+        root = loader.get_single_node()
+    except yaml.YAMLError:
+        return _FALLBACK
+    finally:
+        loader.dispose()
+    _align_empty_scalars(root, text)
+    return root
+
+
+def _align_empty_scalars(root: Any, text: str) -> None:
+    """libyaml places an empty value in a flow collection (``{a: , b: 1}``) after the spaces that
+    follow its colon, PyYAML right after the colon: use PyYAML's position."""
+    seen: set[int] = set()
+    todo = [root] if root is not None else []
+    while todo:
+        node = todo.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                todo += [k, v]
+        elif isinstance(node, yaml.SequenceNode):
+            todo += node.value
+        elif node.value == "" and not node.style:
+            m = node.start_mark
+            i = m.index
+            if 0 < i < len(text) and text[i] in ",}]" and text[i - 1] == " ":
+                j = i
+                while j > 0 and text[j - 1] == " ":
+                    j -= 1
+                node.start_mark = yaml.Mark(m.name, j, m.line, m.column - (i - j), None, None)
+
+
 def parse_yaml(text: str, file: str) -> tuple[Any, Marks]:
     """Parse one YAML document from text; returns (data, marks)."""
     marks = Marks(file, text=text)
+    root = _fast_compose(text, file)
+    if root is not _FALLBACK:
+        return _from_root(root, text, file, marks)
     try:
         loader = CoreLoader(text)
     except yaml.reader.ReaderError as exc:
         raise _reader_error(exc, text, file) from None
+    loader.sns_nodes_left = fileio.limit("yaml_nodes")
+    loader.sns_file = file
     try:
         try:
             root = loader.get_single_node()
@@ -314,25 +443,30 @@ def parse_yaml(text: str, file: str) -> tuple[Any, Marks]:
             raise SNSError.at(Loc(file, 1, 1), "YAML error", "valid YAML") from None
         except RecursionError:
             raise _too_deep(text, file) from None
-        if root is None:
-            return {}, marks
-        try:
-            total = _expanded_size(root)
-            if total > fileio.limit("yaml_nodes"):
-                raise fileio.limit_error(
-                    Loc(file, 1, 1), "yaml_nodes", f"the document's {total:,} values (aliases expanded)"
-                )
-            data = _build(loader, root, (), marks, 0, _Budget(file))
-        except yaml.constructor.ConstructorError as exc:
-            mark = exc.problem_mark
-            line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-            raise SNSError.at(
-                Loc(file, line, col), f"YAML value error: {exc.problem}", "a plain YAML value"
-            ) from None
-        except RecursionError:
-            raise _too_deep(text, file) from None
     finally:
         loader.dispose()
+    return _from_root(root, text, file, marks)
+
+
+def _from_root(root: Any, text: str, file: str, marks: Marks) -> tuple[Any, Marks]:
+    """Plain data from a composed node tree (aliases counted as expanded)."""
+    if root is None:
+        return {}, marks
+    try:
+        total = _expanded_size(root)
+        if total > fileio.limit("yaml_nodes"):
+            raise fileio.limit_error(
+                Loc(file, 1, 1), "yaml_nodes", f"the document's {total:,} values (aliases expanded)"
+            )
+        data = _build(None, root, (), marks, 0, _Budget(file))
+    except yaml.constructor.ConstructorError as exc:
+        mark = exc.problem_mark
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        raise SNSError.at(
+            Loc(file, line, col), f"YAML value error: {exc.problem}", "a plain YAML value"
+        ) from None
+    except RecursionError:
+        raise _too_deep(text, file) from None
     return data, marks
 
 
