@@ -669,6 +669,36 @@ def angle_to_current_B(*, theta_min: float, theta_max: float, R: float, G_m: flo
     return _angle("angle_to_current_B", theta_min, theta_max, R, G_m)[1]
 
 
+def level_shift(*, dU: float, U0: float, dE: float, G_m: float = 1.0) -> float:
+    """Conductance g [µS] that moves a neuron held at U0 (by its bias) to U0 + dU while the
+    presynaptic neuron is at R (a = 1), through a synapse of reversal dE (relative to rest).
+
+    Steady state ``(U0·G_m + g·dE)/(G_m + g) = U0 + dU`` gives ``g = G_m·dU/(dE − U0 − dU)``.
+    Only a synapse whose reversal lies beyond the target can do it: when dU = 0 or dU points
+    away from dE (an excitatory synapse asked to lower the level, an inhibitory one to raise it)
+    the result is 0, so that an excitatory and an inhibitory synapse with the same dU leave
+    exactly one of them active (a commanded position above or below its rest level).
+    dU, U0, dE [mV]; G_m [µS] > 0. Example: U0 = 10, dU = 5, dE = 160 → 5/145 = 0.0345 µS;
+    dE = −40 mV, dU = −5 → 5/45 = 0.111 µS.
+    """
+    rule = "level_shift"
+    dU = _num(rule, "dU", dU)
+    U0 = _num(rule, "U0", U0)
+    dE = _num(rule, "dE", dE)
+    G_m = _num(rule, "G_m", G_m)
+    _positive(rule, "G_m", G_m, " µS")
+    room = dE - U0 - dU
+    if dU == 0 or (dU > 0) != (dE - U0 > 0):
+        return 0.0
+    if (dU > 0) != (room > 0) or room == 0:
+        raise RuleError(
+            "dU",
+            f"{rule}: a synapse of dE = {_fmt(dE)} mV cannot move a neuron from U0 = {_fmt(U0)} mV "
+            f"by dU = {_fmt(dU)} mV (the target lies beyond its reversal)",
+        )
+    return G_m * dU / room
+
+
 # ---------------------------------------------------------------------------------------------
 # registry for the YAML compiler
 
@@ -694,6 +724,7 @@ RULES: dict[str, Callable[..., float]] = {
     "cpg_g_syn": cpg_g_syn,
     "angle_to_current_A": angle_to_current_A,
     "angle_to_current_B": angle_to_current_B,
+    "level_shift": level_shift,
 }
 
 #: dimension name → canonical unit. ``voltage_rate`` (mV/ms) is needed by ``max_slope`` and by
@@ -721,6 +752,7 @@ ARG_DIMS: dict[str, str] = {
     "delta": "voltage",
     "dU": "voltage",
     "U": "voltage",
+    "U0": "voltage",
     "E_m": "voltage",
     "E_h": "voltage",
     "G_m": "conductance",
@@ -765,4 +797,5 @@ RESULT_DIMS: dict[str, str] = {
     "cpg_g_syn": "conductance",
     "angle_to_current_A": "current",
     "angle_to_current_B": "current",
+    "level_shift": "conductance",
 }

@@ -68,8 +68,8 @@ templates:
       - {from: int_pos, to: mn_pos, type: gain_I}
       - {from: int_neg, to: mn_neg, type: gain_I}
     ports:
-      cp: {dir: in, neuron: cp, doc: "Commanded position: inject A·θ_cmd (nA)."}
-      pp: {dir: in, neuron: pp, doc: "Perceived position: inject A·θ (nA)."}
+      cp: {dir: inout, neuron: cp, doc: "Commanded position: inject A·θ_cmd (nA), or drive it by synapses (a stepping network)."}
+      pp: {dir: inout, neuron: pp, doc: "Perceived position: inject A·θ (nA); also a source for position detectors."}
       reset: {dir: in, neuron: int.reset, doc: "Drive to R to zero the integral."}
       err_pos: {dir: out, neuron: err_pos}
       err_neg: {dir: out, neuron: err_neg}
