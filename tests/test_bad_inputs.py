@@ -193,6 +193,13 @@ CASES = [
         "pattern_two_kinds.yaml",
         D(8, 42, "a pattern needs exactly one kind, found 2 (pairs, random)", "one of one_to_one"),
     ),
+    # pair indices beyond int64 are reported at the first offending pair, not by an overflow
+    case(
+        "pairs_index_huge.yaml",
+        D(8, 59, "connection index out of range (groups have 2 and 2 neurons)", "pre in 0..1, post in 0..1"),
+    ),
+    # within one group without allow_self a neuron cannot be its own input: 3 - 1 = 2 available
+    case("fan_in_self.yaml", D(7, 60, "fan_in 3 exceeds the 2 available presynaptic neurons", "fan_in ≤ 2")),
     case("group_without_pattern.yaml", D(8, 5, "needs a connection pattern", "pattern: one_to_one")),
     case(
         "one_to_one_mismatch.yaml",
@@ -295,7 +302,7 @@ def test_corpus_is_large_enough() -> None:
     files = [p for p in BAD.glob("*.yaml") if not p.name.startswith("_") and p.name != "cycle_b.yaml"]
     # the exact size of the corpus: adding a file without a case (or the reverse) fails below, and
     # losing files fails here; update the number when a case is added
-    assert len(files) == len(CASES) == 73
+    assert len(files) == len(CASES) == 75
     listed = {c.values[0] for c in CASES}  # type: ignore[attr-defined]
     assert {p.name for p in files} == listed, "every corpus file has a case and every case a file"
 
