@@ -200,6 +200,14 @@ CASES = [
     ),
     # within one group without allow_self a neuron cannot be its own input: 3 - 1 = 2 available
     case("fan_in_self.yaml", D(7, 60, "fan_in 3 exceeds the 2 available presynaptic neurons", "fan_in ≤ 2")),
+    case(
+        "pairs_out_of_range.yaml",
+        D(8, 42, "connection index out of range (groups have 2 and 3 neurons)", "pre in 0..1, post in 0..2"),
+    ),
+    case(
+        "connection_file_fractional.yaml",
+        D(8, 49, "connection indices must be integers", "integer pre and post indices"),
+    ),
     case("group_without_pattern.yaml", D(8, 5, "needs a connection pattern", "pattern: one_to_one")),
     case(
         "one_to_one_mismatch.yaml",
@@ -302,7 +310,7 @@ def test_corpus_is_large_enough() -> None:
     files = [p for p in BAD.glob("*.yaml") if not p.name.startswith("_") and p.name != "cycle_b.yaml"]
     # the exact size of the corpus: adding a file without a case (or the reverse) fails below, and
     # losing files fails here; update the number when a case is added
-    assert len(files) == len(CASES) == 75
+    assert len(files) == len(CASES) == 77
     listed = {c.values[0] for c in CASES}  # type: ignore[attr-defined]
     assert {p.name for p in files} == listed, "every corpus file has a case and every case a file"
 
@@ -341,6 +349,20 @@ def test_instance_limit_is_inclusive(tmp_path: Path, monkeypatch: pytest.MonkeyP
     assert elaborate(str(two)).n_neurons == 2
     (d,) = _diagnostics(three)
     assert "3 instances exceeds the limit of 2" in d.message and "SNS_MAX_INSTANCES" in d.expected
+
+
+def test_connection_file_with_conductances(tmp_path: Path) -> None:
+    """A float (n, 3) .npy file: integral indices and a conductance per pair. By hand: a = neurons
+    0-1, b = 2-3; pair (0, 1) is a[0] -> b[1] = 0 -> 3 with 0.25 µS, (1, 0) is 1 -> 2 with 0.5 µS."""
+    import numpy as np
+
+    np.save(tmp_path / "conn.npy", np.array([[0.0, 1.0, 0.25], [1.0, 0.0, 0.5]]))
+    f = tmp_path / "net.yaml"
+    f.write_text(
+        (BAD / "connection_file_fractional.yaml").read_text().replace("conn_fractional.npy", "conn.npy")
+    )
+    g = elaborate(str(f))
+    assert (list(g.pre), list(g.post), list(g.syn["g_max"])) == ([0, 1], [3, 2], [0.25, 0.5])
 
 
 def test_import_cycle_names_both_files() -> None:
