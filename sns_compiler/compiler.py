@@ -20,7 +20,7 @@ from . import fileio
 from .errors import Loc, SNSError, did_you_mean
 from .graph import NetworkGraph, name_matcher
 from .kernel import NRN_C, NRN_GM, NRN_GMER, NRN_IBIAS
-from .stimuli import REQUIRED_KEYS
+from .stimuli import REQUIRED_KEYS, stimulus_problem
 
 FORMAT_VERSION = 2  # 2: checksum in the metadata, every array validated on load
 
@@ -291,6 +291,9 @@ def validate_arrays(d: dict[str, np.ndarray], meta: dict[str, Any], where: Loc) 
         for k, v in st.items():
             if isinstance(v, float) and not np.isfinite(v):
                 raise bad(f"stimulus value '{k}' is not finite")
+        problem = stimulus_problem(st)
+        if problem:
+            raise bad(f"stimulus: {problem[1]}")
 
 
 _ARRAYS = (

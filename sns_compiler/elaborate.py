@@ -26,7 +26,15 @@ from .graph import NAP_FIELDS, NEURON_FIELDS, InputChannel, InstanceInfo, Networ
 from .loader import Def, Loader, Source
 from .models import Body, InstanceSpec, NeuronSpec, ParamSpec, PortSpec, SynapseSpec, Template
 from .rules import RuleError
-from .stimuli import AMOUNT_EXPECTED, KEY_DIMS, REQUIRED_KEYS, SLOPE_EXPECTED, load_csv, to_current
+from .stimuli import (
+    AMOUNT_EXPECTED,
+    KEY_DIMS,
+    REQUIRED_KEYS,
+    SLOPE_EXPECTED,
+    load_csv,
+    stimulus_problem,
+    to_current,
+)
 from .units import DIMENSIONS, Quantity, UnitError, dim_name, parse_quantity, resolve_dim
 from .yamlio import Marks
 
@@ -267,9 +275,13 @@ class Elaborator:
                 continue
             q = self._eval_param(raw, given_env, ParamSpec(default=None), name, chain)
             if q is not None and q.dim != env[name].dim:
-                self.errors.add(raw.loc, f"parameter '{name}' must be a {dim_name(env[name].dim)} like its "
-                                f"imported value {env[name]}, found a {dim_name(q.dim)}",
-                                f"a {dim_name(env[name].dim)}", chain)
+                self.errors.add(
+                    raw.loc,
+                    f"parameter '{name}' must be a {dim_name(env[name].dim)} like its "
+                    f"imported value {env[name]}, found a {dim_name(q.dim)}",
+                    f"a {dim_name(env[name].dim)}",
+                    chain,
+                )
                 q = None
             if q is not None:
                 env[name] = q
@@ -413,17 +425,24 @@ class Elaborator:
         for child, ipath in scope.param_sources if scope is not None else ():
             for name, q in self.file_env(child).items():
                 if name in src.model.params:
-                    self.errors.add(src.loc(("params", name), key=True),
-                                    f"parameter '{name}' is also imported from {child.display}",
-                                    "distinct names", (f"imported at {src.loc(ipath)}",))
+                    self.errors.add(
+                        src.loc(("params", name), key=True),
+                        f"parameter '{name}' is also imported from {child.display}",
+                        "distinct names",
+                        (f"imported at {src.loc(ipath)}",),
+                    )
                 elif name in shared and (shared[name].value != q.value or shared[name].dim != q.dim):
-                    self.errors.add(src.loc(ipath), f"parameter '{name}' is imported with two values "
-                                    f"({origin[name].display}: {shared[name]}, {child.display}: {q})",
-                                    "one value per name")
+                    self.errors.add(
+                        src.loc(ipath),
+                        f"parameter '{name}' is imported with two values "
+                        f"({origin[name].display}: {shared[name]}, {child.display}: {q})",
+                        "one value per name",
+                    )
                 else:
                     shared[name], origin[name] = q, child
-        env = self.param_env(src.model.params, src, ("params",), given, {}, (), src.loc(()), src.display,
-                             shared)
+        env = self.param_env(
+            src.model.params, src, ("params",), given, {}, (), src.loc(()), src.display, shared
+        )
         self.file_envs[src.path] = env
         return env
 
@@ -1513,6 +1532,10 @@ class Elaborator:
                 )
                 continue
             if any(v is None for v in row.values() if not isinstance(v, str)):
+                continue
+            problem = stimulus_problem(row)
+            if problem:
+                self.errors.add(src.loc(path + (problem[0],)), problem[1], problem[2])
                 continue
             if st.kind == "sine" and "frequency" not in row and "period" not in row:
                 self.errors.add(

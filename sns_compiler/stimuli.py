@@ -61,6 +61,22 @@ def to_current(q: Quantity, key: str, scale: float) -> float:
     raise UnitError(f"'{key}' must be a number or a current, found {q}")
 
 
+def stimulus_problem(st: dict[str, Any]) -> tuple[str, str, str] | None:
+    """(key, message, expected) for a value no time course can have, else None: a period ≤ 0
+    (a sine divides by it), a negative width, an infinite start, stop, frequency or phase."""
+    period = st.get("period")
+    if isinstance(period, int | float) and not period > 0:
+        return "period", f"'period' must be > 0, found {period:g} ms", "a positive time such as '500 ms'"
+    width = st.get("width")
+    if isinstance(width, int | float) and not width >= 0:
+        return "width", f"'width' must be ≥ 0, found {width:g} ms", "a non-negative time"
+    for key in ("start", "stop", "frequency", "phase", "value", "amplitude", "offset", "slope"):
+        v = st.get(key)
+        if isinstance(v, float) and not math.isfinite(v):
+            return key, f"'{key}' is not finite", "a finite value"
+    return None
+
+
 def _window(t: np.ndarray, st: dict[str, Any], default_start: float = 0.0) -> np.ndarray:
     start = st.get("start", default_start)
     stop = st.get("stop", math.inf)
@@ -225,4 +241,7 @@ def parse_cli_stimulus(text: str, channels: list[str], scales: list[float]) -> d
         missing.append("frequency")
     if missing:
         raise SNSError.at(where, f"a {kind} stimulus needs {', '.join(missing)}", f"{kind} with {needed}")
+    problem = stimulus_problem(st)
+    if problem:
+        raise SNSError.at(where, f"stimulus '{text}': {problem[1]}", problem[2])
     return st

@@ -247,6 +247,23 @@ def test_control_characters_are_escaped(tmp_path):
     assert "\x1b" not in e and "we\\x1bird.yaml:2:" in e
 
 
+@pytest.mark.parametrize(
+    "stim", ["d:sine:amplitude=1,period=0ms", "d:pulse:value=1,start=0ms,width=-1ms,period=-2ms"]
+)
+def test_stimulus_without_a_time_course_is_refused(tmp_path, stim):
+    """A sine of period 0 divided by zero (a traceback found while hardening)."""
+    p = write(tmp_path, "st.yaml", "version: 1\nneurons: {a: {}}\ninputs: {d: {targets: [a]}}\n")
+    e = err(sns("run", str(p), "--duration", "10ms", "--stim", stim, "--out", str(tmp_path / "s.npz")))
+    assert e.startswith("--stim:1:1:") and "must be" in e
+    q = write(
+        tmp_path,
+        "st2.yaml",
+        "version: 1\nneurons: {a: {}}\ninputs: {d: {targets: [a]}}\n"
+        "stimuli:\n  - {input: d, kind: sine, amplitude: 1, period: 0 ms}\n",
+    )
+    assert "st2.yaml:5:50: 'period' must be > 0" in err(sns("validate", str(q)))
+
+
 # --- item 9: --param errors at the command line ---------------------------------------------
 @pytest.mark.parametrize(
     ("param", "words"),

@@ -211,6 +211,7 @@ def _meta_cases():
             [{"input": "nope", "kind": "step"}],
             [{"input": "drive", "kind": "laser"}],
             [{"input": "drive", "kind": "step", "value": [1]}],
+            [{"input": "drive", "kind": "sine", "amplitude": 1.0, "period": 0.0}],
         ],
         "dt": [0, -0.1, "0.1", [0.1]],
         "duration": [-1.0, "1 s"],
