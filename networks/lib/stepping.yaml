@@ -63,7 +63,8 @@ templates:
       the latch through a steep synapse when it exceeds trigger_on; the AEP input flips it back
       to stance the same way. The time-out (a slow neuron charged in stance, discharged in
       swing) guards against a leg stuck in stance when a joint never reaches its PEP; 'stand'
-      vetoes every swing.
+      vetoes every swing and holds the time-out discharged, so that walking starts from a fresh
+      stance.
     params:
       delta: {default: "-1 mV", doc: "CPG bifurcation parameter: < 0 makes it a latch."}
       trigger_on: {default: "4 mV", doc: "Trigger level (mV) that starts a swing."}
@@ -96,6 +97,7 @@ templates:
       - {from: cpg.left, to: timeout, type: discharge}
       - {from: timeout, to: trigger, type: timeout}
       - {from: stand, to: trigger, type: veto}
+      - {from: stand, to: timeout, type: discharge}
     ports:
       trigger: {dir: in, neuron: trigger, doc: "Swing start (PEP detector, inter-leg influences)."}
       aep: {dir: in, neuron: aep, doc: "Stance start (AEP detector)."}

@@ -1,0 +1,322 @@
+# yaml-language-server: $schema=../../sns.schema.json
+# SimRoach2's nervous system (Rubeo, Szczecinski & Quinn 2018): descending commands, six legs
+# (leg.yaml), Cruse influences 1-3 between the legs' phases. The tuned joint gains come from
+# generated/gains.yaml (networks/simroach2/make_gains.py after 'sns design tune').
+# docs/walking.md explains the design, what the paper states and what is reconstructed.
+version: 1
+doc: SimRoach2 walking network.
+imports:
+  - {path: generated/gains.yaml, params: true}
+  - leg.yaml
+  - descending.yaml
+  - ../lib/cruse.yaml
+params:
+  thc1_stroke: {default: 0.25, doc: "ThC1 swing target (rad, protraction)."}
+  thc1_drive: {default: 0.5, doc: "ThC1 stance target (rad, retraction): beyond the PEP, so that the P path pushes (stance legs reach about half their command)."}
+  thc1_pep: {default: -0.15, doc: "ThC1 angle of the PEP (rad)."}
+  thc1_aep: {default: 0.2, doc: "ThC1 angle of the AEP (rad)."}
+  ctr_lift: {default: 0.35, doc: "CTr levation in swing (rad)."}
+  ctr_press: {default: -0.1, doc: "CTr in stance (rad): slightly depressed, so that the foot loads."}
+  g_inf1: {default: "1 uS", doc: "Influence 1: a caudal leg in swing vetoes the rostral leg's swing start."}
+  k_inf2: {default: 0.15, doc: "Influence 2: gain of the touch-down pulse onto the receiver's trigger."}
+  k_inf3: {default: 0.15, doc: "Influence 3: gain of the stance ramp onto the receiver's trigger."}
+  contra: {default: 0.5, doc: "Contralateral influences relative to ipsilateral (Dürr & Ebeling 2005: at most 1/2)."}
+synapse_types:
+  copy: {dE: "160 mV", g_max: "transmission(k=1, dE=160 mV)"}
+  inf1: {dE: "-40 mV", g_max: g_inf1}
+  inf2: {dE: "160 mV", g_max: "transmission(k=k_inf2, dE=160 mV)"}
+  inf2_contra: {dE: "160 mV", g_max: "transmission(k=k_inf2 * contra, dE=160 mV)"}
+  inf3: {dE: "160 mV", g_max: "transmission(k=k_inf3, dE=160 mV)"}
+  inf3_contra: {dE: "160 mV", g_max: "transmission(k=k_inf3 * contra, dE=160 mV)"}
+instances:
+  desc: {template: descending}
+  leg_L1:
+    template: front_leg
+    params:
+      thc2_kP: L1_ThC2_kP
+      thc2_kI: L1_ThC2_kI
+      thc2_gint: L1_ThC2_gint
+      thc2_min: L1_ThC2_min
+      thc2_max: L1_ThC2_max
+      thc1_kP: L1_ThC1_kP
+      thc1_kI: L1_ThC1_kI
+      thc1_gint: L1_ThC1_gint
+      thc1_min: L1_ThC1_min
+      thc1_max: L1_ThC1_max
+      thc3_kP: L1_ThC3_kP
+      thc3_kI: L1_ThC3_kI
+      thc3_gint: L1_ThC3_gint
+      thc3_min: L1_ThC3_min
+      thc3_max: L1_ThC3_max
+      ctr_kP: L1_CTr_kP
+      ctr_kI: L1_CTr_kI
+      ctr_gint: L1_CTr_gint
+      ctr_min: L1_CTr_min
+      ctr_max: L1_CTr_max
+      fti_kP: L1_FTi_kP
+      fti_kI: L1_FTi_kI
+      fti_gint: L1_FTi_gint
+      fti_min: L1_FTi_min
+      fti_max: L1_FTi_max
+      thc1_sw: thc1_stroke
+      thc1_st: "0 - thc1_drive"
+      pep_angle: thc1_pep
+      aep_angle: thc1_aep
+      ctr_sw: ctr_lift
+      ctr_st: ctr_press
+      C_pi: pi_C
+  leg_L2:
+    template: rear_leg
+    params:
+      thc2_kP: L2_ThC2_kP
+      thc2_kI: L2_ThC2_kI
+      thc2_gint: L2_ThC2_gint
+      thc2_min: L2_ThC2_min
+      thc2_max: L2_ThC2_max
+      thc1_kP: L2_ThC1_kP
+      thc1_kI: L2_ThC1_kI
+      thc1_gint: L2_ThC1_gint
+      thc1_min: L2_ThC1_min
+      thc1_max: L2_ThC1_max
+      ctr_kP: L2_CTr_kP
+      ctr_kI: L2_CTr_kI
+      ctr_gint: L2_CTr_gint
+      ctr_min: L2_CTr_min
+      ctr_max: L2_CTr_max
+      trf_kP: L2_TrF_kP
+      trf_kI: L2_TrF_kI
+      trf_gint: L2_TrF_gint
+      trf_min: L2_TrF_min
+      trf_max: L2_TrF_max
+      fti_kP: L2_FTi_kP
+      fti_kI: L2_FTi_kI
+      fti_gint: L2_FTi_gint
+      fti_min: L2_FTi_min
+      fti_max: L2_FTi_max
+      thc1_sw: thc1_stroke
+      thc1_st: "0 - thc1_drive"
+      pep_angle: thc1_pep
+      aep_angle: thc1_aep
+      ctr_sw: ctr_lift
+      ctr_st: ctr_press
+      C_pi: pi_C
+  leg_L3:
+    template: rear_leg
+    params:
+      thc2_kP: L3_ThC2_kP
+      thc2_kI: L3_ThC2_kI
+      thc2_gint: L3_ThC2_gint
+      thc2_min: L3_ThC2_min
+      thc2_max: L3_ThC2_max
+      thc1_kP: L3_ThC1_kP
+      thc1_kI: L3_ThC1_kI
+      thc1_gint: L3_ThC1_gint
+      thc1_min: L3_ThC1_min
+      thc1_max: L3_ThC1_max
+      ctr_kP: L3_CTr_kP
+      ctr_kI: L3_CTr_kI
+      ctr_gint: L3_CTr_gint
+      ctr_min: L3_CTr_min
+      ctr_max: L3_CTr_max
+      trf_kP: L3_TrF_kP
+      trf_kI: L3_TrF_kI
+      trf_gint: L3_TrF_gint
+      trf_min: L3_TrF_min
+      trf_max: L3_TrF_max
+      fti_kP: L3_FTi_kP
+      fti_kI: L3_FTi_kI
+      fti_gint: L3_FTi_gint
+      fti_min: L3_FTi_min
+      fti_max: L3_FTi_max
+      thc1_sw: thc1_stroke
+      thc1_st: "0 - thc1_drive"
+      pep_angle: thc1_pep
+      aep_angle: thc1_aep
+      ctr_sw: ctr_lift
+      ctr_st: ctr_press
+      C_pi: pi_C
+  leg_R1:
+    template: front_leg
+    params:
+      thc2_kP: R1_ThC2_kP
+      thc2_kI: R1_ThC2_kI
+      thc2_gint: R1_ThC2_gint
+      thc2_min: R1_ThC2_min
+      thc2_max: R1_ThC2_max
+      thc1_kP: R1_ThC1_kP
+      thc1_kI: R1_ThC1_kI
+      thc1_gint: R1_ThC1_gint
+      thc1_min: R1_ThC1_min
+      thc1_max: R1_ThC1_max
+      thc3_kP: R1_ThC3_kP
+      thc3_kI: R1_ThC3_kI
+      thc3_gint: R1_ThC3_gint
+      thc3_min: R1_ThC3_min
+      thc3_max: R1_ThC3_max
+      ctr_kP: R1_CTr_kP
+      ctr_kI: R1_CTr_kI
+      ctr_gint: R1_CTr_gint
+      ctr_min: R1_CTr_min
+      ctr_max: R1_CTr_max
+      fti_kP: R1_FTi_kP
+      fti_kI: R1_FTi_kI
+      fti_gint: R1_FTi_gint
+      fti_min: R1_FTi_min
+      fti_max: R1_FTi_max
+      thc1_sw: thc1_stroke
+      thc1_st: "0 - thc1_drive"
+      pep_angle: thc1_pep
+      aep_angle: thc1_aep
+      ctr_sw: ctr_lift
+      ctr_st: ctr_press
+      C_pi: pi_C
+  leg_R2:
+    template: rear_leg
+    params:
+      thc2_kP: R2_ThC2_kP
+      thc2_kI: R2_ThC2_kI
+      thc2_gint: R2_ThC2_gint
+      thc2_min: R2_ThC2_min
+      thc2_max: R2_ThC2_max
+      thc1_kP: R2_ThC1_kP
+      thc1_kI: R2_ThC1_kI
+      thc1_gint: R2_ThC1_gint
+      thc1_min: R2_ThC1_min
+      thc1_max: R2_ThC1_max
+      ctr_kP: R2_CTr_kP
+      ctr_kI: R2_CTr_kI
+      ctr_gint: R2_CTr_gint
+      ctr_min: R2_CTr_min
+      ctr_max: R2_CTr_max
+      trf_kP: R2_TrF_kP
+      trf_kI: R2_TrF_kI
+      trf_gint: R2_TrF_gint
+      trf_min: R2_TrF_min
+      trf_max: R2_TrF_max
+      fti_kP: R2_FTi_kP
+      fti_kI: R2_FTi_kI
+      fti_gint: R2_FTi_gint
+      fti_min: R2_FTi_min
+      fti_max: R2_FTi_max
+      thc1_sw: thc1_stroke
+      thc1_st: "0 - thc1_drive"
+      pep_angle: thc1_pep
+      aep_angle: thc1_aep
+      ctr_sw: ctr_lift
+      ctr_st: ctr_press
+      C_pi: pi_C
+  leg_R3:
+    template: rear_leg
+    params:
+      thc2_kP: R3_ThC2_kP
+      thc2_kI: R3_ThC2_kI
+      thc2_gint: R3_ThC2_gint
+      thc2_min: R3_ThC2_min
+      thc2_max: R3_ThC2_max
+      thc1_kP: R3_ThC1_kP
+      thc1_kI: R3_ThC1_kI
+      thc1_gint: R3_ThC1_gint
+      thc1_min: R3_ThC1_min
+      thc1_max: R3_ThC1_max
+      ctr_kP: R3_CTr_kP
+      ctr_kI: R3_CTr_kI
+      ctr_gint: R3_CTr_gint
+      ctr_min: R3_CTr_min
+      ctr_max: R3_CTr_max
+      trf_kP: R3_TrF_kP
+      trf_kI: R3_TrF_kI
+      trf_gint: R3_TrF_gint
+      trf_min: R3_TrF_min
+      trf_max: R3_TrF_max
+      fti_kP: R3_FTi_kP
+      fti_kI: R3_FTi_kI
+      fti_gint: R3_FTi_gint
+      fti_min: R3_FTi_min
+      fti_max: R3_FTi_max
+      thc1_sw: thc1_stroke
+      thc1_st: "0 - thc1_drive"
+      pep_angle: thc1_pep
+      aep_angle: thc1_aep
+      ctr_sw: ctr_lift
+      ctr_st: ctr_press
+      C_pi: pi_C
+  inf2_L1: {template: cruse_influence_2, params: {tau_slow: "30 ms", k_inf: 1}}
+  inf3_L1: {template: cruse_influence_3, params: {k_inf: 1}}
+  inf2_L2: {template: cruse_influence_2, params: {tau_slow: "30 ms", k_inf: 1}}
+  inf3_L2: {template: cruse_influence_3, params: {k_inf: 1}}
+  inf2_L3: {template: cruse_influence_2, params: {tau_slow: "30 ms", k_inf: 1}}
+  inf3_L3: {template: cruse_influence_3, params: {k_inf: 1}}
+  inf2_R1: {template: cruse_influence_2, params: {tau_slow: "30 ms", k_inf: 1}}
+  inf3_R1: {template: cruse_influence_3, params: {k_inf: 1}}
+  inf2_R2: {template: cruse_influence_2, params: {tau_slow: "30 ms", k_inf: 1}}
+  inf3_R2: {template: cruse_influence_3, params: {k_inf: 1}}
+  inf2_R3: {template: cruse_influence_2, params: {tau_slow: "30 ms", k_inf: 1}}
+  inf3_R3: {template: cruse_influence_3, params: {k_inf: 1}}
+synapses:
+  - {from: desc.stand, to: leg_L1.hold, type: copy}
+  - {from: desc.slow, to: leg_L1.stride, type: copy}
+  - {from: leg_L1.stance_phase, to: inf2_L1.stance, type: copy}
+  - {from: leg_L1.stance_phase, to: inf3_L1.stance, type: copy}
+  - {from: leg_L1.swing, to: inf3_L1.swing, type: copy}
+  - {from: desc.stand, to: leg_L2.hold, type: copy}
+  - {from: desc.slow, to: leg_L2.stride, type: copy}
+  - {from: leg_L2.stance_phase, to: inf2_L2.stance, type: copy}
+  - {from: leg_L2.stance_phase, to: inf3_L2.stance, type: copy}
+  - {from: leg_L2.swing, to: inf3_L2.swing, type: copy}
+  - {from: desc.stand, to: leg_L3.hold, type: copy}
+  - {from: desc.slow, to: leg_L3.stride, type: copy}
+  - {from: leg_L3.stance_phase, to: inf2_L3.stance, type: copy}
+  - {from: leg_L3.stance_phase, to: inf3_L3.stance, type: copy}
+  - {from: leg_L3.swing, to: inf3_L3.swing, type: copy}
+  - {from: desc.stand, to: leg_R1.hold, type: copy}
+  - {from: desc.slow, to: leg_R1.stride, type: copy}
+  - {from: leg_R1.stance_phase, to: inf2_R1.stance, type: copy}
+  - {from: leg_R1.stance_phase, to: inf3_R1.stance, type: copy}
+  - {from: leg_R1.swing, to: inf3_R1.swing, type: copy}
+  - {from: desc.stand, to: leg_R2.hold, type: copy}
+  - {from: desc.slow, to: leg_R2.stride, type: copy}
+  - {from: leg_R2.stance_phase, to: inf2_R2.stance, type: copy}
+  - {from: leg_R2.stance_phase, to: inf3_R2.stance, type: copy}
+  - {from: leg_R2.swing, to: inf3_R2.swing, type: copy}
+  - {from: desc.stand, to: leg_R3.hold, type: copy}
+  - {from: desc.slow, to: leg_R3.stride, type: copy}
+  - {from: leg_R3.stance_phase, to: inf2_R3.stance, type: copy}
+  - {from: leg_R3.stance_phase, to: inf3_R3.stance, type: copy}
+  - {from: leg_R3.swing, to: inf3_R3.swing, type: copy}
+  # influence 1 (rostral): a caudal leg in swing vetoes its rostral neighbour's swing start
+  - {from: leg_L3.swing, to: leg_L2.trigger, type: inf1}
+  - {from: leg_L2.swing, to: leg_L1.trigger, type: inf1}
+  - {from: leg_R3.swing, to: leg_R2.trigger, type: inf1}
+  - {from: leg_R2.swing, to: leg_R1.trigger, type: inf1}
+  # influence 2 (rostral and contralateral): the sender's touch-down pulse excites swing start
+  - {from: inf2_L3.trigger, to: leg_L2.trigger, type: inf2}
+  - {from: inf2_L2.trigger, to: leg_L1.trigger, type: inf2}
+  - {from: inf2_R3.trigger, to: leg_R2.trigger, type: inf2}
+  - {from: inf2_R2.trigger, to: leg_R1.trigger, type: inf2}
+  - {from: inf2_L1.trigger, to: leg_R1.trigger, type: inf2_contra}
+  - {from: inf2_R1.trigger, to: leg_L1.trigger, type: inf2_contra}
+  - {from: inf2_L2.trigger, to: leg_R2.trigger, type: inf2_contra}
+  - {from: inf2_R2.trigger, to: leg_L2.trigger, type: inf2_contra}
+  - {from: inf2_L3.trigger, to: leg_R3.trigger, type: inf2_contra}
+  - {from: inf2_R3.trigger, to: leg_L3.trigger, type: inf2_contra}
+  # influence 3 (caudal and contralateral): the sender's growing stance excites swing start
+  - {from: inf3_L1.trigger, to: leg_L2.trigger, type: inf3}
+  - {from: inf3_L2.trigger, to: leg_L3.trigger, type: inf3}
+  - {from: inf3_R1.trigger, to: leg_R2.trigger, type: inf3}
+  - {from: inf3_R2.trigger, to: leg_R3.trigger, type: inf3}
+  - {from: inf3_L1.trigger, to: leg_R1.trigger, type: inf3_contra}
+  - {from: inf3_R1.trigger, to: leg_L1.trigger, type: inf3_contra}
+  - {from: inf3_L2.trigger, to: leg_R2.trigger, type: inf3_contra}
+  - {from: inf3_R2.trigger, to: leg_L2.trigger, type: inf3_contra}
+  - {from: inf3_L3.trigger, to: leg_R3.trigger, type: inf3_contra}
+  - {from: inf3_R3.trigger, to: leg_L3.trigger, type: inf3_contra}
+inputs:
+  walk: {targets: [desc.walk], scale: "20 nA", doc: "1: walk, 0: stand."}
+  slow: {targets: [desc.slow], scale: "20 nA", doc: "1: short stride (slow), 0: full stride."}
+  seed_stance: {targets: [leg_L1.aep, leg_L2.aep, leg_L3.aep, leg_R1.aep, leg_R2.aep, leg_R3.aep], scale: "20 nA"}
+  seed_swing: {targets: [leg_L1.trigger, leg_R2.trigger, leg_L3.trigger], scale: "20 nA"}
+stimuli:
+  - {input: seed_stance, kind: pulse, value: 1, start: "0 ms", width: "10 ms"}
+  - {input: walk, kind: step, value: 1, start: "300 ms"}
+  - {input: seed_swing, kind: pulse, value: 1, start: "350 ms", width: "10 ms"}
+simulation: {dt: "0.1 ms", duration: "5 s"}
