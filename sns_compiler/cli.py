@@ -240,8 +240,14 @@ def cmd_run(args: argparse.Namespace) -> int:
             record_every=args.record_every,
             progress=_progress("run") if duration >= 2000 and sys.stderr.isatty() else None,
         )
-    except SNSError as exc:  # a planning limit (steps, recording memory): at the flags that set it
-        flag = "--dt" if args.dt and "dt =" in str(exc) and "steps" in str(exc) else "--duration"
+    except SNSError as exc:  # at the flag that caused it: --record, --dt or --duration
+        text = str(exc)
+        if "record pattern" in text:
+            flag = "--record"
+        elif "steps" in text and args.dt:
+            flag = "--dt"
+        else:
+            flag = "--duration"
         raise SNSError(
             Diagnostic(Loc(flag), d.message, d.expected, d.notes) if d.loc is None else d
             for d in exc.diagnostics

@@ -281,7 +281,7 @@ class Simulator:
             )
         n_steps = int(round(steps_f))
         rec_idx = self.record_indices(record if record is not None else net.meta.get("record") or None)
-        rec_every = max(1, int(record_every))
+        rec_every = max(1, min(int(record_every), n_steps + 1))  # the kernel takes an int64
         n_rows = n_steps // rec_every
         need = (n_rows + 1) * (len(rec_idx) + 1) * 8
         if need > fileio.limit("record_bytes"):

@@ -338,6 +338,15 @@ def test_exit_codes_are_documented():
     assert "Exit codes: 0 success; 2 bad input" in doc
 
 
+def test_odd_run_flags(tmp_path):
+    hc = str(ROOT / "networks" / "examples" / "half_center.yaml")
+    out = str(tmp_path / "x.npz")
+    res = sns("run", hc, "--duration", "1s", "--record-every", "99999999999999999999", "--out", out)
+    assert res.returncode == 0 and "Traceback" not in res.stderr and np.load(out)["V"].shape[0] == 1
+    e = err(sns("run", hc, "--duration", "1s", "--record", "[", "--out", out))
+    assert e.startswith("--record: record pattern '[' matches no neuron")
+
+
 def test_planning_errors_point_at_the_flag(tmp_path):
     hc = str(ROOT / "networks" / "examples" / "half_center.yaml")
     e = err(sns("run", hc, "--duration", "1s", "--dt", "1e-30ms", "--out", str(tmp_path / "x.npz")))
