@@ -242,7 +242,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
     except SNSError as exc:  # at the flag that caused it: --record, --dt or --duration
         text = str(exc)
-        if "record pattern" in text:
+        if "matches no neuron" in text:
             flag = "--record"
         elif "steps" in text and args.dt:
             flag = "--dt"
