@@ -262,6 +262,11 @@ def test_canonical_unit_and_dim_name() -> None:
     assert dim_name(D["angular_stiffness"]) == "torque"
     assert dim_name(D["current_per_angle"]) == "current"
     assert dim_name((2, 1, -1, 0, 0)) == "voltage^2·current/time"
+    # unnamed dimensions with only a numerator or only a denominator (base order mV, nA, ms, m, kg)
+    assert dim_name((2, 0, 0, 0, 0)) == "voltage^2"
+    assert dim_name((1, 1, 0, 0, 0)) == "voltage·current"
+    assert dim_name((-2, 0, 0, 0, 0)) == "1/voltage^2"
+    assert dim_name((0, 0, 2, 0, 0)) == "time^2"
     # Every canonical unit parses back to its own dimension.
     for dim in DIMENSIONS.values():
         unit = canonical_unit(dim)
