@@ -278,3 +278,15 @@ def test_error_show() -> None:
     with pytest.raises(UnitError) as e:
         parse_quantity("5 mv")
     assert e.value.show("5 mv").splitlines()[-1] == "    ^"
+
+
+def test_power_limits_and_zero() -> None:
+    mv = parse_quantity("1 mV")
+    assert (mv**64).dim == (64, 0, 0, 0, 0)  # the largest exponent of a dimension allowed is 64
+    with pytest.raises(UnitError, match="the power 65 of voltage is too large"):
+        mv**65
+    zero = parse_quantity("0 mV")
+    assert zero**0 == Quantity(1.0, DIMENSIONLESS)  # x^0 = 1 for every x, 0 included
+    with pytest.raises(ZeroDivisionError):
+        zero**-1
+    assert parse_quantity("4 mV*mV") ** 0.5 == parse_quantity("2 mV")  # a fractional power, integral dims
