@@ -181,7 +181,7 @@ def test_parse_quantity_errors() -> None:
 
 
 def test_parse_unit_errors() -> None:
-    for bad, off in [("", 0), ("mV/", 3), ("mV//ms", 3), ("foo", 0), ("mV ms", 3), ("1 mV", 2)]:
+    for bad, off in [("", 0), ("   ", 3), ("mV/", 3), ("mV//ms", 3), ("foo", 0), ("mV ms", 3), ("1 mV", 2)]:
         with pytest.raises(UnitError) as e:
             parse_unit(bad)
         assert e.value.offset == off, bad
