@@ -102,6 +102,10 @@ CASES = [
     case("nap_g_na_negative.yaml", D(3, 19, "'G_Na' must be ≥ 0", "a non-negative conductance")),
     case("ehi_below_elo.yaml", D(3, 46, "E_hi (-60 mV) must be above E_lo (-40 mV)", "E_hi > E_lo")),
     case("both_esyn_de.yaml", D(3, 28, "give either 'E_syn' or 'dE', not both", "'E_syn' (absolute)")),
+    case(
+        "thresholds_absolute_and_relative.yaml",
+        D(3, 59, "thresholds are given both absolute and relative", "either E_lo and E_hi, or lo and R"),
+    ),
     case("missing_reversal.yaml", D(8, 5, "synapse has no reversal potential", "'E_syn' or 'dE'")),
     case("simulation_dt_negative.yaml", D(2, 18, "'dt' must be > 0", "a positive time")),
     case(
@@ -310,7 +314,7 @@ def test_corpus_is_large_enough() -> None:
     files = [p for p in BAD.glob("*.yaml") if not p.name.startswith("_") and p.name != "cycle_b.yaml"]
     # the exact size of the corpus: adding a file without a case (or the reverse) fails below, and
     # losing files fails here; update the number when a case is added
-    assert len(files) == len(CASES) == 77
+    assert len(files) == len(CASES) == 78
     listed = {c.values[0] for c in CASES}  # type: ignore[attr-defined]
     assert {p.name for p in files} == listed, "every corpus file has a case and every case a file"
 
@@ -363,6 +367,19 @@ def test_connection_file_with_conductances(tmp_path: Path) -> None:
     )
     g = elaborate(str(f))
     assert (list(g.pre), list(g.post), list(g.syn["g_max"])) == ([0, 1], [3, 2], [0.25, 0.5])
+
+
+def test_statement_g_max_sees_the_template_parameters(tmp_path: Path) -> None:
+    """A g_max written on a synapse statement inside a template is evaluated with the instance's
+    parameters, even when the synapse type is a file-level one: gain = 2, g = 2·0.1 µS = 0.2 µS."""
+    f = tmp_path / "stmt.yaml"
+    f.write_text(
+        'version: 1\nsynapse_types:\n  exc: {dE: "100 mV", g_max: "0.1 uS"}\ntemplates:\n  t:\n'
+        "    params:\n      gain: {default: 3}\n    neurons: {x: {}, y: {}}\n    synapses:\n"
+        '      - {from: x, to: y, type: exc, g_max: "gain * 0.1 uS"}\n'
+        "instances:\n  i: {template: t, params: {gain: 2}}\n"
+    )
+    assert list(elaborate(str(f)).syn["g_max"]) == pytest.approx([0.2])
 
 
 def test_import_cycle_names_both_files() -> None:
