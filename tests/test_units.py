@@ -290,3 +290,8 @@ def test_power_limits_and_zero() -> None:
     with pytest.raises(ZeroDivisionError):
         zero**-1
     assert parse_quantity("4 mV*mV") ** 0.5 == parse_quantity("2 mV")  # a fractional power, integral dims
+
+
+def test_parse_unit_needs_a_string() -> None:
+    with pytest.raises(UnitError, match="a unit must be a string, got int"):
+        parse_unit(5)  # type: ignore[arg-type]
