@@ -98,6 +98,10 @@ NOTES: dict[str, str] = {
     "elaboration ('C: true' is reported as 'the number 1.0 has no unit'; 'K_m: true' is accepted as 1)",
     "elaborate.py:569|check|False": "unreachable: run() counts the network's neurons exactly (_body_size: "
     "counts are integers, template sizes memoised) and refuses an oversized network before any is built",
+    "elaborate.py:1273|const|1": "equivalent: the NaP columns of the rule context are filled for neurons "
+    "without NaP only to make a rectangular array; _g_max pops them before any rule sees them",
+    "units.py:395|cmp|(abs(d - round(d)) >= 1e-09)": "equivalent in practice: differs only when a "
+    "dimension times the exponent is off an integer by exactly 1e-9",
     "elaborate.py:336|cmp|(raw.value is spec.default)": "equivalent: both branches of that elif set "
     "want = None",
 }
