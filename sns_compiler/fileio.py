@@ -329,6 +329,29 @@ def check_output(path: str | Path, flag: str = "output", make_parents: bool = Fa
     return target
 
 
+def output_directory(path: str | Path, flag: str = "--out") -> Path:
+    """An output directory, created if missing (for commands that document it); a file, a device or
+    a system path in its place is an SNSError."""
+    text = os.fspath(path)
+    problem = _path_problem(text)
+    if problem:
+        raise SNSError.at(Loc(flag), f"{flag} {text!r}: {problem}", "a directory path")
+    target = Path(text).resolve()
+    if any(_is_within(target, Path(r)) for r in _SPECIAL_ROOTS) and not _is_within(target, Path("/dev/shm")):
+        raise SNSError.at(Loc(flag), f"{flag} {text!r}: {target} is a system path", "a normal directory")
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise SNSError.at(
+            Loc(flag), f"{flag} {text!r} exists and is not a directory", "a directory"
+        ) from None
+    except OSError as exc:
+        raise SNSError.at(
+            Loc(flag), f"{flag} {text!r}: cannot create it ({exc.strerror})", "a directory"
+        ) from None
+    return target
+
+
 def _pid_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)

@@ -158,7 +158,7 @@ def measure_figures(directory: Path, out: Path) -> dict[str, Any]:
     from .elaborate import elaborate
     from .testing import wrapper_yaml
 
-    out.mkdir(parents=True, exist_ok=True)
+    fileio.output_directory(out, "--out")
     cat = catalogue(directory)
     with tempfile.TemporaryDirectory() as tmp:
         for name, (path, _tpl) in cat.items():

@@ -305,3 +305,20 @@ def test_every_writer_goes_through_fileio():
             if pattern.search(line) and "fh.savefig" not in line and "np.savez(fh" not in line:
                 offenders.append(f"{path.relative_to(ROOT)}:{i}: {line.strip()}")
     assert not offenders, "\n".join(offenders)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["lib", "figures", "--out", "/dev/null"],
+        ["design", "posture", "--figures", "/dev/null"],
+    ],
+    ids=["lib-figures", "design-figures"],
+)
+def test_output_directories_that_are_not_directories(tmp_path, args):
+    f = tmp_path / "plain"
+    f.write_text("keep")
+    for target in ("/dev/null", str(f)):
+        err = _clean(sns(*[target if a == "/dev/null" else a for a in args]))
+        assert "system path" in err or "exists and is not a directory" in err, err
+    assert f.read_text() == "keep"

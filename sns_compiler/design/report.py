@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import fileio
 from .common import TuningFile, atomic_write_text, read_yaml, save_figure
 from .rig import reference
 from .stages import Body, check_params_load, gen_dir, rest_angles
@@ -64,7 +65,7 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
 
     tuning = read_yaml(gen_dir(params_out) / "tuning.yaml", "tuning.yaml (run 'sns design tune')", TuningFile)
     rows = table_rows(tuning)
-    fig_dir.mkdir(parents=True, exist_ok=True)
+    fileio.output_directory(fig_dir, "--figures")
     lines = [
         "| joint | rise (ms) max / median | overshoot max (%) | settling max (ms) | eq. 8 PyBullet "
         "| eq. 8 start (PyBullet) | 1-DOF: rise / overshoot / settling | eq. 8 1-DOF start → final "
