@@ -75,5 +75,5 @@ templates:
       err_neg: {dir: out, neuron: err_neg}
       int_pos: {dir: out, neuron: int_pos}
       int_neg: {dir: out, neuron: int_neg}
-      mn_pos: {dir: out, neuron: mn_pos, doc: "Motor neuron raising θ."}
-      mn_neg: {dir: out, neuron: mn_neg, doc: "Motor neuron lowering θ."}
+      mn_pos: {dir: inout, neuron: mn_pos, doc: "Motor neuron raising θ (inout: a stepping network may gate it)."}
+      mn_neg: {dir: inout, neuron: mn_neg, doc: "Motor neuron lowering θ (inout: a stepping network may gate it)."}

@@ -117,9 +117,13 @@ templates:
     params:
       c_stride: {default: 0.5, doc: "Stroke ratio when 'stride' is at R (short stride).", min: 0.01, max: 0.99}
       c_hold: {default: 0.02, doc: "Stroke ratio when 'hold' is at R (standing).", min: 0.001, max: 0.99}
+      tau_swing: {default: "2 ms", doc: "Time constant of the swing interneuron (how fast the command moves to its swing target)."}
+      tau_stance: {default: "2 ms", doc: "Time constant of the stance interneuron: a slow one ramps the stance command."}
       R: {default: "20 mV"}
     neuron_types:
       nrn: {C: "2 nF", G_m: "1 uS", E_r: "-60 mV", R: R}
+      m_sw: {C: "tau_swing * (1 uS + transmission(k=1, R=R, dE=160 mV))", G_m: "1 uS", E_r: "-60 mV", R: R}
+      m_st: {C: "tau_stance * (1 uS + transmission(k=1, R=R, dE=160 mV))", G_m: "1 uS", E_r: "-60 mV", R: R}
     synapse_types:
       follow: {dE: "160 mV", g_max: "transmission(k=1, dE=160 mV)"}
       shunt_stride: {dE: "0 mV", g_max: "modulation(c=c_stride)"}
@@ -127,8 +131,8 @@ templates:
     neurons:
       swing_in: {type: nrn}
       stance_in: {type: nrn}
-      m_swing: {type: nrn, doc: "Swing interneuron (M_A)."}
-      m_stance: {type: nrn, doc: "Stance interneuron (M_B)."}
+      m_swing: {type: m_sw, doc: "Swing interneuron (M_A)."}
+      m_stance: {type: m_st, doc: "Stance interneuron (M_B)."}
       stride: {type: nrn, doc: "Short-stride command relay."}
       hold: {type: nrn, doc: "Stand command relay."}
     synapses:

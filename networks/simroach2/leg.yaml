@@ -4,7 +4,7 @@
 # stick. docs/walking.md explains each unit and which parts are reconstructed.
 version: 1
 doc: SimRoach2 leg templates (front legs with ThC3, middle and hind legs with TrF).
-imports: [../lib/pi_controller.yaml, ../lib/cpg.yaml, ../lib/stepping.yaml]
+imports: [../lib/pi_controller.yaml, ../lib/cpg.yaml, ../lib/stepping.yaml, ../lib/differentiator.yaml]
 templates:
   front_leg:
     doc: >-
@@ -45,6 +45,9 @@ templates:
       fti_max: {dim: dimensionless}
       fti_sw: {default: 0, doc: "Commanded angle (rad) in swing."}
       fti_st: {default: 0, doc: "Commanded angle (rad) in stance."}
+      stance_gain: {default: 0.5, doc: "Stance compliance: the motor neurons are shunted to this ratio in stance (the leg is a closed chain).", min: 0.01, max: 0.99}
+      tau_swing: {default: "5 ms", doc: "How fast a joint's command moves to its swing target."}
+      tau_stance: {default: "30 ms", doc: "How fast it ramps to its stance target (stance legs push gradually)."}
       C_pi: {default: "2 nF", doc: "Capacitance of the PI controllers' neurons (the tuning's)."}
       c_stride: {default: 0.5, doc: "Stroke ratio of a short stride (descending slow command)."}
       pep_angle: {default: "thc1_st + 0.05", doc: "ThC1 angle (rad) of the PEP: stance ends below it."}
@@ -59,30 +62,35 @@ templates:
       stance_phase: {dE: "160 mV", g_max: "12 uS / 148"}
       stance_load: {dE: "160 mV", g_max: "8 uS / 152", E_lo: "-60 mV", E_hi: "-56 mV"}
       stance_veto: {dE: "-40 mV", g_max: "2 uS"}
+      pulse: {dE: "160 mV", g_max: "1 uS", E_lo: "-60 mV", E_hi: "-57 mV"}
+      comply: {dE: "0 mV", g_max: "modulation(c=stance_gain)"}
     neurons:
       load: {type: nrn, doc: "Tarsus load: 1 nA per mN (the mapping's load sensor)."}
       contact: {type: nrn, doc: "Tarsus contact (the mapping's contact sensor)."}
       stance: {type: nrn, doc: "Foot stick: stance phase AND load (the mapping's foot rule, above -45 mV)."}
       stride: {type: nrn, doc: "Short-stride command relay."}
       hold: {type: nrn, doc: "Stand command relay."}
+      reset: {type: nrn, doc: "Integrator reset: a pulse at every stance/swing switch."}
     instances:
       phase: {template: leg_switch}
+      edge_stance: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
+      edge_swing: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
       pep: {template: below_threshold, params: {U_th: "20 mV * (pep_angle - thc1_min) / (thc1_max - thc1_min)"}}
       aep: {template: above_threshold, params: {U_th: "20 mV * (aep_angle - thc1_min) / (thc1_max - thc1_min)"}}
       thc2: {template: pi_controller, params: {theta_min: thc2_min, theta_max: thc2_max, k_P: thc2_kP, k_I: thc2_kI, g_int: thc2_gint, C: C_pi}}
       thc2_cpg: {template: half_center, params: {delta: "-1 mV"}}
-      thc2_cp: {template: cp_shaper, params: {c_stride: c_stride}}
+      thc2_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
       thc1: {template: pi_controller, params: {theta_min: thc1_min, theta_max: thc1_max, k_P: thc1_kP, k_I: thc1_kI, g_int: thc1_gint, C: C_pi}}
       thc1_cpg: {template: half_center, params: {delta: "-1 mV"}}
-      thc1_cp: {template: cp_shaper, params: {c_stride: c_stride}}
+      thc1_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
       thc3: {template: pi_controller, params: {theta_min: thc3_min, theta_max: thc3_max, k_P: thc3_kP, k_I: thc3_kI, g_int: thc3_gint, C: C_pi}}
       thc3_cpg: {template: half_center, params: {delta: "-1 mV"}}
-      thc3_cp: {template: cp_shaper, params: {c_stride: c_stride}}
+      thc3_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
       ctr: {template: pi_controller, params: {theta_min: ctr_min, theta_max: ctr_max, k_P: ctr_kP, k_I: ctr_kI, g_int: ctr_gint, C: C_pi}}
-      ctr_cp: {template: cp_shaper, params: {c_stride: c_stride}}
+      ctr_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
       fti: {template: pi_controller, params: {theta_min: fti_min, theta_max: fti_max, k_P: fti_kP, k_I: fti_kI, g_int: fti_gint, C: C_pi}}
       fti_cpg: {template: half_center, params: {delta: "-1 mV"}}
-      fti_cp: {template: cp_shaper, params: {c_stride: c_stride}}
+      fti_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
     synapses:
       - {from: thc1.pp, to: pep.in, type: copy}
       - {from: thc1.pp, to: aep.in, type: copy}
@@ -92,6 +100,10 @@ templates:
       - {from: phase.stance, to: stance, type: stance_phase}
       - {from: load, to: stance, type: stance_load}
       - {from: phase.swing, to: stance, type: stance_veto}
+      - {from: phase.stance, to: edge_stance.in, type: copy}
+      - {from: phase.swing, to: edge_swing.in, type: copy}
+      - {from: edge_stance.out, to: reset, type: pulse}
+      - {from: edge_swing.out, to: reset, type: pulse}
       - {from: phase.swing, to: thc2_cpg.left, type: flip}
       - {from: phase.stance, to: thc2_cpg.right, type: flip}
       - {from: thc2_cpg.left, to: thc2_cp.swing, type: copy}
@@ -102,7 +114,9 @@ templates:
       - {from: thc2_cp.m_stance, to: thc2.cp, type: down, g_max: "level_shift(dU=20 mV * (thc2_st) / (thc2_max - thc2_min), U0=20 mV * (0 - thc2_min) / (thc2_max - thc2_min), dE=-40 mV)"}
       - {from: stride, to: thc2_cp.stride, type: copy}
       - {from: hold, to: thc2_cp.hold, type: copy}
-      - {from: phase.stance, to: thc2.reset, type: copy}
+      - {from: reset, to: thc2.reset, type: copy}
+      - {from: phase.stance, to: thc2.mn_pos, type: comply}
+      - {from: phase.stance, to: thc2.mn_neg, type: comply}
       - {from: phase.swing, to: thc1_cpg.left, type: flip}
       - {from: phase.stance, to: thc1_cpg.right, type: flip}
       - {from: thc1_cpg.left, to: thc1_cp.swing, type: copy}
@@ -113,7 +127,9 @@ templates:
       - {from: thc1_cp.m_stance, to: thc1.cp, type: down, g_max: "level_shift(dU=20 mV * (thc1_st) / (thc1_max - thc1_min), U0=20 mV * (0 - thc1_min) / (thc1_max - thc1_min), dE=-40 mV)"}
       - {from: stride, to: thc1_cp.stride, type: copy}
       - {from: hold, to: thc1_cp.hold, type: copy}
-      - {from: phase.stance, to: thc1.reset, type: copy}
+      - {from: reset, to: thc1.reset, type: copy}
+      - {from: phase.stance, to: thc1.mn_pos, type: comply}
+      - {from: phase.stance, to: thc1.mn_neg, type: comply}
       - {from: phase.swing, to: thc3_cpg.left, type: flip}
       - {from: phase.stance, to: thc3_cpg.right, type: flip}
       - {from: thc3_cpg.left, to: thc3_cp.swing, type: copy}
@@ -124,7 +140,9 @@ templates:
       - {from: thc3_cp.m_stance, to: thc3.cp, type: down, g_max: "level_shift(dU=20 mV * (thc3_st) / (thc3_max - thc3_min), U0=20 mV * (0 - thc3_min) / (thc3_max - thc3_min), dE=-40 mV)"}
       - {from: stride, to: thc3_cp.stride, type: copy}
       - {from: hold, to: thc3_cp.hold, type: copy}
-      - {from: phase.stance, to: thc3.reset, type: copy}
+      - {from: reset, to: thc3.reset, type: copy}
+      - {from: phase.stance, to: thc3.mn_pos, type: comply}
+      - {from: phase.stance, to: thc3.mn_neg, type: comply}
       - {from: phase.swing, to: ctr_cp.swing, type: copy}
       - {from: phase.stance, to: ctr_cp.stance, type: copy}
       - {from: ctr_cp.m_swing, to: ctr.cp, type: up, g_max: "level_shift(dU=20 mV * (ctr_sw) / (ctr_max - ctr_min), U0=20 mV * (0 - ctr_min) / (ctr_max - ctr_min), dE=160 mV)"}
@@ -133,7 +151,9 @@ templates:
       - {from: ctr_cp.m_stance, to: ctr.cp, type: down, g_max: "level_shift(dU=20 mV * (ctr_st) / (ctr_max - ctr_min), U0=20 mV * (0 - ctr_min) / (ctr_max - ctr_min), dE=-40 mV)"}
       - {from: stride, to: ctr_cp.stride, type: copy}
       - {from: hold, to: ctr_cp.hold, type: copy}
-      - {from: phase.stance, to: ctr.reset, type: copy}
+      - {from: reset, to: ctr.reset, type: copy}
+      - {from: phase.stance, to: ctr.mn_pos, type: comply}
+      - {from: phase.stance, to: ctr.mn_neg, type: comply}
       - {from: phase.swing, to: fti_cpg.left, type: flip}
       - {from: phase.stance, to: fti_cpg.right, type: flip}
       - {from: fti_cpg.left, to: fti_cp.swing, type: copy}
@@ -144,7 +164,9 @@ templates:
       - {from: fti_cp.m_stance, to: fti.cp, type: down, g_max: "level_shift(dU=20 mV * (fti_st) / (fti_max - fti_min), U0=20 mV * (0 - fti_min) / (fti_max - fti_min), dE=-40 mV)"}
       - {from: stride, to: fti_cp.stride, type: copy}
       - {from: hold, to: fti_cp.hold, type: copy}
-      - {from: phase.stance, to: fti.reset, type: copy}
+      - {from: reset, to: fti.reset, type: copy}
+      - {from: phase.stance, to: fti.mn_pos, type: comply}
+      - {from: phase.stance, to: fti.mn_neg, type: comply}
     ports:
       swing: {dir: out, neuron: phase.swing, doc: "U = R in swing (for inter-leg influences)."}
       stance_phase: {dir: out, neuron: phase.stance, doc: "U = R in stance."}
@@ -192,6 +214,9 @@ templates:
       fti_max: {dim: dimensionless}
       fti_sw: {default: 0, doc: "Commanded angle (rad) in swing."}
       fti_st: {default: 0, doc: "Commanded angle (rad) in stance."}
+      stance_gain: {default: 0.5, doc: "Stance compliance: the motor neurons are shunted to this ratio in stance (the leg is a closed chain).", min: 0.01, max: 0.99}
+      tau_swing: {default: "5 ms", doc: "How fast a joint's command moves to its swing target."}
+      tau_stance: {default: "30 ms", doc: "How fast it ramps to its stance target (stance legs push gradually)."}
       C_pi: {default: "2 nF", doc: "Capacitance of the PI controllers' neurons (the tuning's)."}
       c_stride: {default: 0.5, doc: "Stroke ratio of a short stride (descending slow command)."}
       pep_angle: {default: "thc1_st + 0.05", doc: "ThC1 angle (rad) of the PEP: stance ends below it."}
@@ -206,30 +231,35 @@ templates:
       stance_phase: {dE: "160 mV", g_max: "12 uS / 148"}
       stance_load: {dE: "160 mV", g_max: "8 uS / 152", E_lo: "-60 mV", E_hi: "-56 mV"}
       stance_veto: {dE: "-40 mV", g_max: "2 uS"}
+      pulse: {dE: "160 mV", g_max: "1 uS", E_lo: "-60 mV", E_hi: "-57 mV"}
+      comply: {dE: "0 mV", g_max: "modulation(c=stance_gain)"}
     neurons:
       load: {type: nrn, doc: "Tarsus load: 1 nA per mN (the mapping's load sensor)."}
       contact: {type: nrn, doc: "Tarsus contact (the mapping's contact sensor)."}
       stance: {type: nrn, doc: "Foot stick: stance phase AND load (the mapping's foot rule, above -45 mV)."}
       stride: {type: nrn, doc: "Short-stride command relay."}
       hold: {type: nrn, doc: "Stand command relay."}
+      reset: {type: nrn, doc: "Integrator reset: a pulse at every stance/swing switch."}
     instances:
       phase: {template: leg_switch}
+      edge_stance: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
+      edge_swing: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
       pep: {template: below_threshold, params: {U_th: "20 mV * (pep_angle - thc1_min) / (thc1_max - thc1_min)"}}
       aep: {template: above_threshold, params: {U_th: "20 mV * (aep_angle - thc1_min) / (thc1_max - thc1_min)"}}
       thc2: {template: pi_controller, params: {theta_min: thc2_min, theta_max: thc2_max, k_P: thc2_kP, k_I: thc2_kI, g_int: thc2_gint, C: C_pi}}
       thc2_cpg: {template: half_center, params: {delta: "-1 mV"}}
-      thc2_cp: {template: cp_shaper, params: {c_stride: c_stride}}
+      thc2_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
       thc1: {template: pi_controller, params: {theta_min: thc1_min, theta_max: thc1_max, k_P: thc1_kP, k_I: thc1_kI, g_int: thc1_gint, C: C_pi}}
       thc1_cpg: {template: half_center, params: {delta: "-1 mV"}}
-      thc1_cp: {template: cp_shaper, params: {c_stride: c_stride}}
+      thc1_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
       ctr: {template: pi_controller, params: {theta_min: ctr_min, theta_max: ctr_max, k_P: ctr_kP, k_I: ctr_kI, g_int: ctr_gint, C: C_pi}}
-      ctr_cp: {template: cp_shaper, params: {c_stride: c_stride}}
+      ctr_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
       trf: {template: pi_controller, params: {theta_min: trf_min, theta_max: trf_max, k_P: trf_kP, k_I: trf_kI, g_int: trf_gint, C: C_pi}}
       trf_cpg: {template: half_center, params: {delta: "-1 mV"}}
-      trf_cp: {template: cp_shaper, params: {c_stride: c_stride}}
+      trf_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
       fti: {template: pi_controller, params: {theta_min: fti_min, theta_max: fti_max, k_P: fti_kP, k_I: fti_kI, g_int: fti_gint, C: C_pi}}
       fti_cpg: {template: half_center, params: {delta: "-1 mV"}}
-      fti_cp: {template: cp_shaper, params: {c_stride: c_stride}}
+      fti_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
     synapses:
       - {from: thc1.pp, to: pep.in, type: copy}
       - {from: thc1.pp, to: aep.in, type: copy}
@@ -239,6 +269,10 @@ templates:
       - {from: phase.stance, to: stance, type: stance_phase}
       - {from: load, to: stance, type: stance_load}
       - {from: phase.swing, to: stance, type: stance_veto}
+      - {from: phase.stance, to: edge_stance.in, type: copy}
+      - {from: phase.swing, to: edge_swing.in, type: copy}
+      - {from: edge_stance.out, to: reset, type: pulse}
+      - {from: edge_swing.out, to: reset, type: pulse}
       - {from: phase.swing, to: thc2_cpg.left, type: flip}
       - {from: phase.stance, to: thc2_cpg.right, type: flip}
       - {from: thc2_cpg.left, to: thc2_cp.swing, type: copy}
@@ -249,7 +283,9 @@ templates:
       - {from: thc2_cp.m_stance, to: thc2.cp, type: down, g_max: "level_shift(dU=20 mV * (thc2_st) / (thc2_max - thc2_min), U0=20 mV * (0 - thc2_min) / (thc2_max - thc2_min), dE=-40 mV)"}
       - {from: stride, to: thc2_cp.stride, type: copy}
       - {from: hold, to: thc2_cp.hold, type: copy}
-      - {from: phase.stance, to: thc2.reset, type: copy}
+      - {from: reset, to: thc2.reset, type: copy}
+      - {from: phase.stance, to: thc2.mn_pos, type: comply}
+      - {from: phase.stance, to: thc2.mn_neg, type: comply}
       - {from: phase.swing, to: thc1_cpg.left, type: flip}
       - {from: phase.stance, to: thc1_cpg.right, type: flip}
       - {from: thc1_cpg.left, to: thc1_cp.swing, type: copy}
@@ -260,7 +296,9 @@ templates:
       - {from: thc1_cp.m_stance, to: thc1.cp, type: down, g_max: "level_shift(dU=20 mV * (thc1_st) / (thc1_max - thc1_min), U0=20 mV * (0 - thc1_min) / (thc1_max - thc1_min), dE=-40 mV)"}
       - {from: stride, to: thc1_cp.stride, type: copy}
       - {from: hold, to: thc1_cp.hold, type: copy}
-      - {from: phase.stance, to: thc1.reset, type: copy}
+      - {from: reset, to: thc1.reset, type: copy}
+      - {from: phase.stance, to: thc1.mn_pos, type: comply}
+      - {from: phase.stance, to: thc1.mn_neg, type: comply}
       - {from: phase.swing, to: ctr_cp.swing, type: copy}
       - {from: phase.stance, to: ctr_cp.stance, type: copy}
       - {from: ctr_cp.m_swing, to: ctr.cp, type: up, g_max: "level_shift(dU=20 mV * (ctr_sw) / (ctr_max - ctr_min), U0=20 mV * (0 - ctr_min) / (ctr_max - ctr_min), dE=160 mV)"}
@@ -269,7 +307,9 @@ templates:
       - {from: ctr_cp.m_stance, to: ctr.cp, type: down, g_max: "level_shift(dU=20 mV * (ctr_st) / (ctr_max - ctr_min), U0=20 mV * (0 - ctr_min) / (ctr_max - ctr_min), dE=-40 mV)"}
       - {from: stride, to: ctr_cp.stride, type: copy}
       - {from: hold, to: ctr_cp.hold, type: copy}
-      - {from: phase.stance, to: ctr.reset, type: copy}
+      - {from: reset, to: ctr.reset, type: copy}
+      - {from: phase.stance, to: ctr.mn_pos, type: comply}
+      - {from: phase.stance, to: ctr.mn_neg, type: comply}
       - {from: phase.swing, to: trf_cpg.left, type: flip}
       - {from: phase.stance, to: trf_cpg.right, type: flip}
       - {from: trf_cpg.left, to: trf_cp.swing, type: copy}
@@ -280,7 +320,9 @@ templates:
       - {from: trf_cp.m_stance, to: trf.cp, type: down, g_max: "level_shift(dU=20 mV * (trf_st) / (trf_max - trf_min), U0=20 mV * (0 - trf_min) / (trf_max - trf_min), dE=-40 mV)"}
       - {from: stride, to: trf_cp.stride, type: copy}
       - {from: hold, to: trf_cp.hold, type: copy}
-      - {from: phase.stance, to: trf.reset, type: copy}
+      - {from: reset, to: trf.reset, type: copy}
+      - {from: phase.stance, to: trf.mn_pos, type: comply}
+      - {from: phase.stance, to: trf.mn_neg, type: comply}
       - {from: phase.swing, to: fti_cpg.left, type: flip}
       - {from: phase.stance, to: fti_cpg.right, type: flip}
       - {from: fti_cpg.left, to: fti_cp.swing, type: copy}
@@ -291,7 +333,9 @@ templates:
       - {from: fti_cp.m_stance, to: fti.cp, type: down, g_max: "level_shift(dU=20 mV * (fti_st) / (fti_max - fti_min), U0=20 mV * (0 - fti_min) / (fti_max - fti_min), dE=-40 mV)"}
       - {from: stride, to: fti_cp.stride, type: copy}
       - {from: hold, to: fti_cp.hold, type: copy}
-      - {from: phase.stance, to: fti.reset, type: copy}
+      - {from: reset, to: fti.reset, type: copy}
+      - {from: phase.stance, to: fti.mn_pos, type: comply}
+      - {from: phase.stance, to: fti.mn_neg, type: comply}
     ports:
       swing: {dir: out, neuron: phase.swing, doc: "U = R in swing (for inter-leg influences)."}
       stance_phase: {dir: out, neuron: phase.stance, doc: "U = R in stance."}

@@ -1,4 +1,5 @@
-"""Write ``generated/gains.yaml``: the tuned joint controllers' parameters as network params.
+"""Write ``generated/gains.yaml``: the tuned joint controllers' parameters and the legs' stroke
+kinematics as network params.
 
 Run from the repository root after ``sns design tune``:
 ``.venv/bin/python networks/simroach2/make_gains.py``. The walking network imports the file with
@@ -6,6 +7,12 @@ Run from the repository root after ``sns design tune``:
 controller capacitance it tuned them with reach the network from one place
 (``bodies/simroach2/generated/tuning.yaml``); the joint ranges come from the body's URDF.
 ``tests/test_walking_network.py`` checks that the committed file is what this script writes.
+
+Stroke kinematics (the paper's joint-specific gains, computed offline from the leg's inverse
+kinematics; Szczecinski et al. 2017): per leg, the joint angles that put the tarsus at its AEP and
+its PEP, a stride STRIDE cm ahead of and behind a centre shifted by CENTRE (front legs reach less
+far forward, hind legs less far back within the body's joint limits), at the rest height, solved
+by bounded least squares over the leg's five joints with a small pull towards the rest posture.
 """
 
 from __future__ import annotations
@@ -23,6 +30,34 @@ from sns_compiler.yamlio import load_yaml  # noqa: E402
 MAPPING = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
 TUNING = ROOT / "bodies" / "simroach2" / "generated" / "tuning.yaml"
 OUT = HERE / "generated" / "gains.yaml"
+STRIDE = 1.0  # cm, foot travel relative to the body in stance
+CENTRE = {"1": -0.15, "2": 0.0, "3": 0.15}  # cm, stride centre ahead of the rest foot position
+
+
+def stroke_angles(mp, leg: str) -> dict[str, tuple[float, float]]:
+    """Per joint of ``leg``: (angle at the AEP, angle at the PEP), rad."""
+    import numpy as np
+    from scipy.optimize import least_squares
+
+    m = mp.model
+    joints = [j for j in mp.joints if j.startswith(leg + "_")]
+    foot = f"{leg}_tarsus"
+    p0 = m.point(foot)
+    lo = [m.joints[j].lower for j in joints]
+    hi = [m.joints[j].upper for j in joints]
+    out = {}
+    for name, dx in (("aep", CENTRE[leg[1]] + STRIDE / 2), ("pep", CENTRE[leg[1]] - STRIDE / 2)):
+        target = p0 + np.array([dx, 0.0, 0.0])
+
+        def residual(x, target=target):
+            return np.concatenate([m.point(foot, q=dict(zip(joints, x, strict=True))) - target, 0.02 * x])
+
+        sol = least_squares(residual, np.zeros(len(joints)), bounds=(lo, hi), xtol=1e-12, ftol=1e-12)
+        err = float(np.linalg.norm(sol.fun[:3]))
+        if err > 0.01:
+            raise SystemExit(f"{leg}: the {name.upper()} is {err:.3f} cm out of reach")
+        out[name] = sol.x
+    return {j: (float(out["aep"][i]), float(out["pep"][i])) for i, j in enumerate(joints)}
 
 
 def gains_yaml() -> str:
@@ -49,6 +84,10 @@ def gains_yaml() -> str:
             f"  {j}_min: {J.lower:.10g}  # rad",
             f"  {j}_max: {J.upper:.10g}",
         ]
+    lines.append(f"  # stroke kinematics: stride {STRIDE:g} cm, centres {CENTRE} cm (make_gains.py)")
+    for leg in ("L1", "L2", "L3", "R1", "R2", "R3"):
+        for j, (aep, pep) in stroke_angles(mp, leg).items():
+            lines += [f"  {j}_aep: {aep:.6f}", f"  {j}_pep: {pep:.6f}"]
     return "\n".join(lines) + "\n"
 
 

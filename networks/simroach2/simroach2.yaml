@@ -11,12 +11,12 @@ imports:
   - descending.yaml
   - ../lib/cruse.yaml
 params:
-  thc1_stroke: {default: 0.25, doc: "ThC1 swing target (rad, protraction)."}
-  thc1_drive: {default: 0.5, doc: "ThC1 stance target (rad, retraction): beyond the PEP, so that the P path pushes (stance legs reach about half their command)."}
-  thc1_pep: {default: -0.15, doc: "ThC1 angle of the PEP (rad)."}
-  thc1_aep: {default: 0.2, doc: "ThC1 angle of the AEP (rad)."}
-  ctr_lift: {default: 0.35, doc: "CTr levation in swing (rad)."}
-  ctr_press: {default: -0.1, doc: "CTr in stance (rad): slightly depressed, so that the foot loads."}
+  overdrive: {default: 1.5, doc: "Stance target = AEP + overdrive·(PEP − AEP): beyond the PEP, since stance legs reach about half their command."}
+  detect: {default: 0.2, doc: "AEP and PEP detected this fraction of ThC1's stroke before its targets."}
+  ctr_lift: {default: 0.35, doc: "CTr levation in swing (rad), above its AEP angle."}
+  stance_gain: {default: 0.5, doc: "Stance compliance of every joint (motor neurons shunted to this ratio in stance)."}
+  tau_stance: {default: "30 ms", doc: "Ramp time constant of the stance commands."}
+  tau_swing: {default: "5 ms", doc: "Time constant of the swing commands."}
   g_inf1: {default: "1 uS", doc: "Influence 1: a caudal leg in swing vetoes the rostral leg's swing start."}
   k_inf2: {default: 0.15, doc: "Influence 2: gain of the touch-down pulse onto the receiver's trigger."}
   k_inf3: {default: 0.15, doc: "Influence 3: gain of the stance ramp onto the receiver's trigger."}
@@ -58,13 +58,22 @@ instances:
       fti_gint: L1_FTi_gint
       fti_min: L1_FTi_min
       fti_max: L1_FTi_max
-      thc1_sw: thc1_stroke
-      thc1_st: "0 - thc1_drive"
-      pep_angle: thc1_pep
-      aep_angle: thc1_aep
-      ctr_sw: ctr_lift
-      ctr_st: ctr_press
+      thc2_sw: L1_ThC2_aep
+      thc2_st: "L1_ThC2_aep + overdrive * (L1_ThC2_pep - L1_ThC2_aep)"
+      thc1_sw: L1_ThC1_aep
+      thc1_st: "L1_ThC1_aep + overdrive * (L1_ThC1_pep - L1_ThC1_aep)"
+      thc3_sw: L1_ThC3_aep
+      thc3_st: "L1_ThC3_aep + overdrive * (L1_ThC3_pep - L1_ThC3_aep)"
+      ctr_sw: "L1_CTr_aep + ctr_lift"
+      ctr_st: "L1_CTr_aep + overdrive * (L1_CTr_pep - L1_CTr_aep)"
+      fti_sw: L1_FTi_aep
+      fti_st: "L1_FTi_aep + overdrive * (L1_FTi_pep - L1_FTi_aep)"
+      pep_angle: "L1_ThC1_pep + detect * (L1_ThC1_aep - L1_ThC1_pep)"
+      aep_angle: "L1_ThC1_aep - detect * (L1_ThC1_aep - L1_ThC1_pep)"
       C_pi: pi_C
+      stance_gain: stance_gain
+      tau_stance: tau_stance
+      tau_swing: tau_swing
   leg_L2:
     template: rear_leg
     params:
@@ -93,13 +102,22 @@ instances:
       fti_gint: L2_FTi_gint
       fti_min: L2_FTi_min
       fti_max: L2_FTi_max
-      thc1_sw: thc1_stroke
-      thc1_st: "0 - thc1_drive"
-      pep_angle: thc1_pep
-      aep_angle: thc1_aep
-      ctr_sw: ctr_lift
-      ctr_st: ctr_press
+      thc2_sw: L2_ThC2_aep
+      thc2_st: "L2_ThC2_aep + overdrive * (L2_ThC2_pep - L2_ThC2_aep)"
+      thc1_sw: L2_ThC1_aep
+      thc1_st: "L2_ThC1_aep + overdrive * (L2_ThC1_pep - L2_ThC1_aep)"
+      ctr_sw: "L2_CTr_aep + ctr_lift"
+      ctr_st: "L2_CTr_aep + overdrive * (L2_CTr_pep - L2_CTr_aep)"
+      trf_sw: L2_TrF_aep
+      trf_st: "L2_TrF_aep + overdrive * (L2_TrF_pep - L2_TrF_aep)"
+      fti_sw: L2_FTi_aep
+      fti_st: "L2_FTi_aep + overdrive * (L2_FTi_pep - L2_FTi_aep)"
+      pep_angle: "L2_ThC1_pep + detect * (L2_ThC1_aep - L2_ThC1_pep)"
+      aep_angle: "L2_ThC1_aep - detect * (L2_ThC1_aep - L2_ThC1_pep)"
       C_pi: pi_C
+      stance_gain: stance_gain
+      tau_stance: tau_stance
+      tau_swing: tau_swing
   leg_L3:
     template: rear_leg
     params:
@@ -128,13 +146,22 @@ instances:
       fti_gint: L3_FTi_gint
       fti_min: L3_FTi_min
       fti_max: L3_FTi_max
-      thc1_sw: thc1_stroke
-      thc1_st: "0 - thc1_drive"
-      pep_angle: thc1_pep
-      aep_angle: thc1_aep
-      ctr_sw: ctr_lift
-      ctr_st: ctr_press
+      thc2_sw: L3_ThC2_aep
+      thc2_st: "L3_ThC2_aep + overdrive * (L3_ThC2_pep - L3_ThC2_aep)"
+      thc1_sw: L3_ThC1_aep
+      thc1_st: "L3_ThC1_aep + overdrive * (L3_ThC1_pep - L3_ThC1_aep)"
+      ctr_sw: "L3_CTr_aep + ctr_lift"
+      ctr_st: "L3_CTr_aep + overdrive * (L3_CTr_pep - L3_CTr_aep)"
+      trf_sw: L3_TrF_aep
+      trf_st: "L3_TrF_aep + overdrive * (L3_TrF_pep - L3_TrF_aep)"
+      fti_sw: L3_FTi_aep
+      fti_st: "L3_FTi_aep + overdrive * (L3_FTi_pep - L3_FTi_aep)"
+      pep_angle: "L3_ThC1_pep + detect * (L3_ThC1_aep - L3_ThC1_pep)"
+      aep_angle: "L3_ThC1_aep - detect * (L3_ThC1_aep - L3_ThC1_pep)"
       C_pi: pi_C
+      stance_gain: stance_gain
+      tau_stance: tau_stance
+      tau_swing: tau_swing
   leg_R1:
     template: front_leg
     params:
@@ -163,13 +190,22 @@ instances:
       fti_gint: R1_FTi_gint
       fti_min: R1_FTi_min
       fti_max: R1_FTi_max
-      thc1_sw: thc1_stroke
-      thc1_st: "0 - thc1_drive"
-      pep_angle: thc1_pep
-      aep_angle: thc1_aep
-      ctr_sw: ctr_lift
-      ctr_st: ctr_press
+      thc2_sw: R1_ThC2_aep
+      thc2_st: "R1_ThC2_aep + overdrive * (R1_ThC2_pep - R1_ThC2_aep)"
+      thc1_sw: R1_ThC1_aep
+      thc1_st: "R1_ThC1_aep + overdrive * (R1_ThC1_pep - R1_ThC1_aep)"
+      thc3_sw: R1_ThC3_aep
+      thc3_st: "R1_ThC3_aep + overdrive * (R1_ThC3_pep - R1_ThC3_aep)"
+      ctr_sw: "R1_CTr_aep + ctr_lift"
+      ctr_st: "R1_CTr_aep + overdrive * (R1_CTr_pep - R1_CTr_aep)"
+      fti_sw: R1_FTi_aep
+      fti_st: "R1_FTi_aep + overdrive * (R1_FTi_pep - R1_FTi_aep)"
+      pep_angle: "R1_ThC1_pep + detect * (R1_ThC1_aep - R1_ThC1_pep)"
+      aep_angle: "R1_ThC1_aep - detect * (R1_ThC1_aep - R1_ThC1_pep)"
       C_pi: pi_C
+      stance_gain: stance_gain
+      tau_stance: tau_stance
+      tau_swing: tau_swing
   leg_R2:
     template: rear_leg
     params:
@@ -198,13 +234,22 @@ instances:
       fti_gint: R2_FTi_gint
       fti_min: R2_FTi_min
       fti_max: R2_FTi_max
-      thc1_sw: thc1_stroke
-      thc1_st: "0 - thc1_drive"
-      pep_angle: thc1_pep
-      aep_angle: thc1_aep
-      ctr_sw: ctr_lift
-      ctr_st: ctr_press
+      thc2_sw: R2_ThC2_aep
+      thc2_st: "R2_ThC2_aep + overdrive * (R2_ThC2_pep - R2_ThC2_aep)"
+      thc1_sw: R2_ThC1_aep
+      thc1_st: "R2_ThC1_aep + overdrive * (R2_ThC1_pep - R2_ThC1_aep)"
+      ctr_sw: "R2_CTr_aep + ctr_lift"
+      ctr_st: "R2_CTr_aep + overdrive * (R2_CTr_pep - R2_CTr_aep)"
+      trf_sw: R2_TrF_aep
+      trf_st: "R2_TrF_aep + overdrive * (R2_TrF_pep - R2_TrF_aep)"
+      fti_sw: R2_FTi_aep
+      fti_st: "R2_FTi_aep + overdrive * (R2_FTi_pep - R2_FTi_aep)"
+      pep_angle: "R2_ThC1_pep + detect * (R2_ThC1_aep - R2_ThC1_pep)"
+      aep_angle: "R2_ThC1_aep - detect * (R2_ThC1_aep - R2_ThC1_pep)"
       C_pi: pi_C
+      stance_gain: stance_gain
+      tau_stance: tau_stance
+      tau_swing: tau_swing
   leg_R3:
     template: rear_leg
     params:
@@ -233,13 +278,22 @@ instances:
       fti_gint: R3_FTi_gint
       fti_min: R3_FTi_min
       fti_max: R3_FTi_max
-      thc1_sw: thc1_stroke
-      thc1_st: "0 - thc1_drive"
-      pep_angle: thc1_pep
-      aep_angle: thc1_aep
-      ctr_sw: ctr_lift
-      ctr_st: ctr_press
+      thc2_sw: R3_ThC2_aep
+      thc2_st: "R3_ThC2_aep + overdrive * (R3_ThC2_pep - R3_ThC2_aep)"
+      thc1_sw: R3_ThC1_aep
+      thc1_st: "R3_ThC1_aep + overdrive * (R3_ThC1_pep - R3_ThC1_aep)"
+      ctr_sw: "R3_CTr_aep + ctr_lift"
+      ctr_st: "R3_CTr_aep + overdrive * (R3_CTr_pep - R3_CTr_aep)"
+      trf_sw: R3_TrF_aep
+      trf_st: "R3_TrF_aep + overdrive * (R3_TrF_pep - R3_TrF_aep)"
+      fti_sw: R3_FTi_aep
+      fti_st: "R3_FTi_aep + overdrive * (R3_FTi_pep - R3_FTi_aep)"
+      pep_angle: "R3_ThC1_pep + detect * (R3_ThC1_aep - R3_ThC1_pep)"
+      aep_angle: "R3_ThC1_aep - detect * (R3_ThC1_aep - R3_ThC1_pep)"
       C_pi: pi_C
+      stance_gain: stance_gain
+      tau_stance: tau_stance
+      tau_swing: tau_swing
   inf2_L1: {template: cruse_influence_2, params: {tau_slow: "30 ms", k_inf: 1}}
   inf3_L1: {template: cruse_influence_3, params: {k_inf: 1}}
   inf2_L2: {template: cruse_influence_2, params: {tau_slow: "30 ms", k_inf: 1}}

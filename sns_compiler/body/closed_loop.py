@@ -375,6 +375,7 @@ def run_closed_loop(
     progress: bool = True,
     stream: TextIO | None = None,
     fixed_base: bool = False,
+    base_height: float | None = None,
     stick_at_start: bool = False,
     video_fps: float = 30.0,
     video_size: tuple[int, int] = (320, 240),
@@ -403,7 +404,7 @@ def run_closed_loop(
         net_stimuli = list(getattr(simulator.net, "meta", {}).get("stimuli", []))
         simulator.set_stimuli(net_stimuli if stimuli is None else stimuli)
     writer = _VideoWriter(video, video_fps, video_size) if video is not None else None
-    loop = ClosedLoop(mp, simulator, fixed_base=fixed_base)
+    loop = ClosedLoop(mp, simulator, fixed_base=fixed_base, base_height=base_height)
     w = loop.world
     if stick_at_start:
         for f in w.foot_names:
