@@ -73,7 +73,9 @@ class GaitSummary:
         return max(errs) if errs and not any(math.isnan(e) for e in errs) else math.nan
 
 
-def summarize(data: dict[str, np.ndarray], feet: list[str], t0: float = 1.0, t1: float | None = None) -> GaitSummary:
+def summarize(
+    data: dict[str, np.ndarray], feet: list[str], t0: float = 1.0, t1: float | None = None
+) -> GaitSummary:
     """Gait measures over the window [t0, t1] (s) of a closed-loop recording."""
     t = np.asarray(data["t"], dtype=float)
     t1 = float(t[-1]) if t1 is None else t1
