@@ -10,8 +10,9 @@ import pytest
 
 from sns_compiler import Simulator, compile_file
 from sns_compiler.cli import main
+from sns_compiler.errors import SNSError
 from sns_compiler.models import json_schema
-from sns_compiler.stimuli import evaluate_stimulus
+from sns_compiler.stimuli import evaluate_stimulus, load_csv, parse_cli_stimulus
 
 ROOT = Path(__file__).resolve().parents[1]
 HC = str(ROOT / "networks/examples/half_center.yaml")
@@ -248,3 +249,144 @@ def test_pulse_times_with_and_without_period():
         {"kind": "pulse", "value": 1.0, "start": 3.0, "width": 2.0, "period": 5.0, "stop": 10.0}, t
     )
     assert list(t[stop != 0]) == [3, 4, 8, 9]
+
+
+# --- `sns compile` then `sns run FILE.snsc` reproduces the run from YAML ---------------------------
+EMPTY_INSTANCE = """\
+version: 1
+templates:
+  nothing: {doc: "a template without neurons"}
+  pair:
+    neurons: {x: {}, y: {}}
+    synapse_types: {exc: {dE: "100 mV", g_max: "0.1 uS"}}
+    synapses: [{from: x, to: y, type: exc}]
+    ports: {in: {dir: in, neuron: x}}
+instances:
+  e: {template: nothing}
+  p: {template: pair}
+inputs:
+  drive: {targets: [p.in], scale: "1 nA"}
+stimuli:
+  - {input: drive, kind: step, value: 10, start: "1 ms"}
+"""
+
+
+@pytest.mark.parametrize(
+    "network",
+    ["transmission", "two_channels", "empty_instance"],
+)
+def test_compiled_file_runs_like_the_yaml(tmp_path, capsys, network):
+    # networks without NaP neurons (their NaP table is empty) and one with an instance of a template
+    # that has no neurons (its neuron range is empty): the .snsc must load and give the same traces
+    if network == "empty_instance":
+        src = tmp_path / "empty_instance.yaml"
+        src.write_text(EMPTY_INSTANCE)
+    else:
+        src = ROOT / f"networks/examples/{network}.yaml"
+    snsc = tmp_path / "net.snsc"
+    assert main(["compile", str(src), "-o", str(snsc)]) == 0
+    a, b = tmp_path / "a.npz", tmp_path / "b.npz"
+    assert main(["run", str(src), "--duration", "20ms", "--out", str(a)]) == 0
+    assert main(["run", str(snsc), "--duration", "20ms", "--out", str(b)]) == 0
+    with np.load(a) as za, np.load(b) as zb:
+        assert list(za["names"]) == list(zb["names"])
+        np.testing.assert_array_equal(za["V"], zb["V"])
+    if network == "empty_instance":
+        with np.load(b) as zb:
+            assert float(np.ptp(zb["V"])) > 1.0  # the stimulus reached the pair: not a trivial trace
+
+
+def test_compiled_file_without_neurons_is_refused(tmp_path, capsys):
+    """A re-sealed .snsc (valid checksum) whose neuron list is empty is refused by name."""
+    from sns_compiler.compiler import _checksum
+
+    snsc = tmp_path / "net.snsc"
+    assert main(["compile", TR, "-o", str(snsc)]) == 0
+    with np.load(snsc) as z:
+        data = {k: z[k] for k in z.files}
+    meta = json.loads(data.pop("meta").tobytes())
+    data["names"] = np.array([], dtype="<U1")
+    meta.pop("checksum")
+    meta["checksum"] = _checksum(data, meta)
+    data["meta"] = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8)
+    forged = tmp_path / "empty.snsc"
+    with forged.open("wb") as fh:
+        np.savez(fh, **data)
+    capsys.readouterr()
+    assert main(["run", str(forged), "--duration", "1ms", "--out", str(tmp_path / "o.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "corrupted compiled network (no neurons)" in err and "Traceback" not in err
+
+
+# --- stimulus kinds, amounts and CSV files (what `--stim` and the stimuli: section give) ----------
+def test_stim_amounts_times_the_channel_scale():
+    # a plain number is a multiple of the channel's scale (1.5 nA here); a current is taken as given
+    st = parse_cli_stimulus("drive:step:value=2,start=0ms", ["drive"], [1.5])
+    assert st["value"] == pytest.approx(3.0)
+    assert parse_cli_stimulus("drive:step:value=2nA,start=0ms", ["drive"], [1.5])["value"] == 2.0
+    # a slope: a current per time as given (0.01 nA/ms), a rate times the scale (0.5 /s = 5e-4 /ms)
+    assert parse_cli_stimulus("drive:ramp:slope=0.01nA/ms", ["drive"], [1.5])["slope"] == pytest.approx(0.01)
+    assert parse_cli_stimulus("drive:ramp:slope=0.5/s", ["drive"], [2.0])["slope"] == pytest.approx(1e-3)
+
+
+def test_stim_error_columns(capsys):
+    # the column of --stim errors points at the offending part: "kick:wiggle" -> 'wiggle' at col 6
+    with pytest.raises(SNSError) as e:
+        parse_cli_stimulus("kick:wiggle", ["kick"], [1.0])
+    assert (e.value.diagnostics[0].loc.line, e.value.diagnostics[0].loc.col) == (1, 6)
+    # "kick:step:value=1,oops" -> the second item 'oops' starts at column 19
+    with pytest.raises(SNSError) as e:
+        parse_cli_stimulus("kick:step:value=1,oops", ["kick"], [1.0])
+    d = e.value.diagnostics[0]
+    assert (d.loc.line, d.loc.col) == (1, 19) and "'oops' is not key=value" in d.message
+
+
+def test_step_and_sine_times():
+    t = np.arange(0.0, 10.0, 1.0)
+    step = evaluate_stimulus({"kind": "step", "value": 2.0, "start": 3.0, "stop": 6.0}, t)
+    assert list(t[step != 0]) == [3, 4, 5]  # on from start (inclusive) to stop (exclusive)
+    # sine given by its period: 2·sin(2π(t − 1)/8) from t = 1 ms, zero before; offset 0 by default
+    t = np.array([0.0, 1.0, 3.0, 5.0, 7.0])
+    s = evaluate_stimulus({"kind": "sine", "amplitude": 2.0, "period": 8.0, "start": 1.0}, t)
+    np.testing.assert_allclose(s, [0.0, 0.0, 2.0, 0.0, -2.0], atol=1e-12)
+    s = evaluate_stimulus({"kind": "sine", "amplitude": 1.0, "frequency": 0.25, "offset": 0.5}, t)
+    np.testing.assert_allclose(s, 0.5 + np.sin(2 * np.pi * 0.25 * t), atol=1e-12)
+
+
+def _csv(tmp_path, text, name="s.csv"):
+    f = tmp_path / name
+    f.write_text(text)
+    return str(f)
+
+
+def test_csv_stimulus_columns_units_and_blank_rows(tmp_path):
+    # times in seconds are converted to ms; the first non-time column is the default value column;
+    # blank rows are skipped; a repeated time makes a step
+    f = _csv(tmp_path, "a,t_s,b\n1,0,10\n\n2,0.001,20\n3,0.001,30\n , \n")
+    for cache in (None, {}):
+        t, v = load_csv({"file": f}, cache)
+        assert list(t) == [0.0, 1.0, 1.0] and list(v) == [1.0, 2.0, 3.0]
+    t, v = load_csv({"file": f, "column": "b"})
+    assert list(v) == [10.0, 20.0, 30.0]
+    # interpolated between rows and scaled: at 0.5 ms halfway between 1 and 2, times 2
+    got = evaluate_stimulus({"kind": "csv", "file": f, "scale": 2.0}, np.array([0.5]))
+    assert got == pytest.approx([3.0])
+
+
+@pytest.mark.parametrize(
+    ("text", "column", "line", "col", "message"),
+    [
+        ("t_ms,v\n", None, 1, 1, "stimulus CSV has no data rows"),
+        ("x,v\n0,1\n", None, 1, 1, "no time column in the header row"),
+        ("t_ms,v\n0,1\n", "w", 1, 1, "no value column 'w' in the header row"),
+        ("t_ms,v\n0,1\n1,x\n", None, 3, 1, "row 3 is not numeric"),
+        ("v,t_ms\n1,0\n2,5\n3,4\n", None, 2, 2, "times are not increasing"),
+    ],
+)
+def test_csv_stimulus_errors(tmp_path, text, column, line, col, message):
+    f = _csv(tmp_path, text)
+    with pytest.raises(SNSError) as e:
+        load_csv({"file": f, "column": column})
+    (d,) = e.value.diagnostics
+    assert (Path(d.loc.file).name, d.loc.line, d.loc.col) == ("s.csv", line, col)
+    assert message in d.message
