@@ -102,6 +102,7 @@ NOTES: dict[str, str] = {
     "without NaP only to make a rectangular array; _g_max pops them before any rule sees them",
     "units.py:395|cmp|(abs(d - round(d)) >= 1e-09)": "equivalent in practice: differs only when a "
     "dimension times the exponent is off an integer by exactly 1e-9",
+    "stimuli.py:83|cmp|(rel > 0)": "equivalent: at rel = 0 both branches give 0 (mod(0, period) = 0)",
     "elaborate.py:336|cmp|(raw.value is spec.default)": "equivalent: both branches of that elif set "
     "want = None",
 }
