@@ -171,3 +171,43 @@ def test_subset_keeps_the_full_runs_wall_time(tmp_path):
     assert set(left) == {"J2"}  # this run's joint leaves the partial file, the other's stays
     full = merge_results(final, partial, copy.deepcopy(data["joints"]), joints, joints, HEAD, 99.0)
     assert full["wall_time_s"] == 99.0 and "last_subset" not in full
+
+
+def test_mapping_naming_a_device_as_its_urdf_is_refused_fast(tmp_path):
+    """'body: /dev/zero' used to read without end (run under RLIMIT_AS so a regression fails)."""
+    import resource
+    import subprocess
+    import sys
+
+    (tmp_path / "m.yaml").write_text("body: /dev/zero\nimport: gen/params.yaml\n")
+    os_fifo = tmp_path / "fifo.urdf"
+    import os
+
+    os.mkfifo(os_fifo)
+    (tmp_path / "f.yaml").write_text("body: fifo.urdf\nimport: gen/params.yaml\n")
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
+
+    for name, words in (("m.yaml", "'/dev/zero' is a device"), ("f.yaml", "'fifo.urdf' is a FIFO")):
+        t0 = time.perf_counter()
+        res = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "sns_compiler.cli",
+                "design",
+                "posture",
+                "--body",
+                str(tmp_path / name),
+                "--figures",
+                str(tmp_path / "fig"),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            preexec_fn=limit,
+            cwd=ROOT,
+        )
+        assert res.returncode == 2 and words in res.stderr and f"{name}:1:7" in res.stderr, res.stderr
+        assert "Traceback" not in res.stderr and time.perf_counter() - t0 < 30

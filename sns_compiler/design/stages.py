@@ -61,11 +61,21 @@ def load_body(mapping_path: str | Path) -> Body:
     p = Path(mapping_path)
     if not p.is_file():
         raise SNSError.at(Loc(str(p)), "mapping file not found", "--body PATH to a mapping YAML")
-    raw, _ = load_yaml(p)
+    raw, marks = load_yaml(p)
     if not isinstance(raw, dict) or "body" not in raw:
         raise SNSError.at(Loc(str(p)), "not a mapping file (no 'body' key)", "a mapping YAML with body: URDF")
     data = read_yaml(p, "mapping file", MappingHead)
-    urdf = (p.parent / data["body"]).resolve()
+    # the URDF must be a regular file under the size limit (not /dev/zero, a FIFO or a directory)
+    where = marks.loc(("body",))
+    urdf = fileio.resolve_input(
+        p.parent,
+        data["body"],
+        where,
+        [p.parent.resolve()],
+        "URDF file",
+        "a URDF file relative to the mapping",
+    )
+    fileio.read_input_bytes(urdf, where, f"URDF file '{data['body']}'")
     model = load_urdf(urdf)
     feet = {}
     for leg, rule in (data.get("feet") or {}).items():
