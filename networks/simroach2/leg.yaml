@@ -52,6 +52,8 @@ templates:
       c_stride: {default: 0.5, doc: "Stroke ratio of a short stride (descending slow command)."}
       pep_angle: {default: "thc1_st + 0.05", doc: "ThC1 angle (rad) of the PEP: stance ends below it."}
       aep_angle: {default: "thc1_sw - 0.05", doc: "ThC1 angle (rad) of the AEP: swing ends above it."}
+      U_pep: {default: "20 mV * (pep_angle - thc1_min) / (thc1_max - thc1_min)", doc: "PEP level of ThC1's perceived position."}
+      U_aep: {default: "20 mV * (aep_angle - thc1_min) / (thc1_max - thc1_min)", doc: "AEP level."}
     neuron_types:
       nrn: {C: "5 nF", G_m: "1 uS", E_r: "-60 mV", R: "20 mV"}
     synapse_types:
@@ -64,6 +66,7 @@ templates:
       stance_veto: {dE: "-40 mV", g_max: "2 uS"}
       pulse: {dE: "160 mV", g_max: "1 uS", E_lo: "-60 mV", E_hi: "-57 mV"}
       comply: {dE: "0 mV", g_max: "modulation(c=stance_gain)"}
+      steep: {dE: "160 mV", g_max: "transmission(k=1, R=20 mV, dE=160 mV)", E_lo: "-60 mV", E_hi: "-59.5 mV", doc: "A detector's output as a switch: full scale 0.5 mV past its threshold."}
     neurons:
       load: {type: nrn, doc: "Tarsus load: 1 nA per mN (the mapping's load sensor)."}
       contact: {type: nrn, doc: "Tarsus contact (the mapping's contact sensor)."}
@@ -75,8 +78,11 @@ templates:
       phase: {template: leg_switch}
       edge_stance: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
       edge_swing: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
-      pep: {template: below_threshold, params: {U_th: "20 mV * (pep_angle - thc1_min) / (thc1_max - thc1_min)"}}
-      aep: {template: above_threshold, params: {U_th: "20 mV * (aep_angle - thc1_min) / (thc1_max - thc1_min)"}}
+      # the detectors read ThC1's perceived position through a 'copy' synapse (transmission,
+      # k = 1, dE = 160 mV: U_copy = 160·U/(140 + U) mV), so their thresholds are the copies of
+      # the PEP and AEP levels U = R·(θ − θmin)/(θmax − θmin)
+      pep: {template: below_threshold, params: {U_th: "160 mV * U_pep / (140 mV + U_pep)"}}
+      aep: {template: above_threshold, params: {U_th: "160 mV * U_aep / (140 mV + U_aep)"}}
       thc2: {template: pi_controller, params: {theta_min: thc2_min, theta_max: thc2_max, k_P: thc2_kP, k_I: thc2_kI, g_int: thc2_gint, C: C_pi}}
       thc2_cpg: {template: half_center, params: {delta: "-1 mV"}}
       thc2_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
@@ -94,8 +100,8 @@ templates:
     synapses:
       - {from: thc1.pp, to: pep.in, type: copy}
       - {from: thc1.pp, to: aep.in, type: copy}
-      - {from: pep.out, to: phase.trigger, type: copy}
-      - {from: aep.out, to: phase.aep, type: copy}
+      - {from: pep.out, to: phase.trigger, type: steep}
+      - {from: aep.out, to: phase.aep, type: steep}
       - {from: hold, to: phase.stand, type: copy}
       - {from: phase.stance, to: stance, type: stance_phase}
       - {from: load, to: stance, type: stance_load}
@@ -221,6 +227,8 @@ templates:
       c_stride: {default: 0.5, doc: "Stroke ratio of a short stride (descending slow command)."}
       pep_angle: {default: "thc1_st + 0.05", doc: "ThC1 angle (rad) of the PEP: stance ends below it."}
       aep_angle: {default: "thc1_sw - 0.05", doc: "ThC1 angle (rad) of the AEP: swing ends above it."}
+      U_pep: {default: "20 mV * (pep_angle - thc1_min) / (thc1_max - thc1_min)", doc: "PEP level of ThC1's perceived position."}
+      U_aep: {default: "20 mV * (aep_angle - thc1_min) / (thc1_max - thc1_min)", doc: "AEP level."}
     neuron_types:
       nrn: {C: "5 nF", G_m: "1 uS", E_r: "-60 mV", R: "20 mV"}
     synapse_types:
@@ -233,6 +241,7 @@ templates:
       stance_veto: {dE: "-40 mV", g_max: "2 uS"}
       pulse: {dE: "160 mV", g_max: "1 uS", E_lo: "-60 mV", E_hi: "-57 mV"}
       comply: {dE: "0 mV", g_max: "modulation(c=stance_gain)"}
+      steep: {dE: "160 mV", g_max: "transmission(k=1, R=20 mV, dE=160 mV)", E_lo: "-60 mV", E_hi: "-59.5 mV", doc: "A detector's output as a switch: full scale 0.5 mV past its threshold."}
     neurons:
       load: {type: nrn, doc: "Tarsus load: 1 nA per mN (the mapping's load sensor)."}
       contact: {type: nrn, doc: "Tarsus contact (the mapping's contact sensor)."}
@@ -244,8 +253,11 @@ templates:
       phase: {template: leg_switch}
       edge_stance: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
       edge_swing: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
-      pep: {template: below_threshold, params: {U_th: "20 mV * (pep_angle - thc1_min) / (thc1_max - thc1_min)"}}
-      aep: {template: above_threshold, params: {U_th: "20 mV * (aep_angle - thc1_min) / (thc1_max - thc1_min)"}}
+      # the detectors read ThC1's perceived position through a 'copy' synapse (transmission,
+      # k = 1, dE = 160 mV: U_copy = 160·U/(140 + U) mV), so their thresholds are the copies of
+      # the PEP and AEP levels U = R·(θ − θmin)/(θmax − θmin)
+      pep: {template: below_threshold, params: {U_th: "160 mV * U_pep / (140 mV + U_pep)"}}
+      aep: {template: above_threshold, params: {U_th: "160 mV * U_aep / (140 mV + U_aep)"}}
       thc2: {template: pi_controller, params: {theta_min: thc2_min, theta_max: thc2_max, k_P: thc2_kP, k_I: thc2_kI, g_int: thc2_gint, C: C_pi}}
       thc2_cpg: {template: half_center, params: {delta: "-1 mV"}}
       thc2_cp: {template: cp_shaper, params: {c_stride: c_stride, tau_swing: tau_swing, tau_stance: tau_stance}}
@@ -263,8 +275,8 @@ templates:
     synapses:
       - {from: thc1.pp, to: pep.in, type: copy}
       - {from: thc1.pp, to: aep.in, type: copy}
-      - {from: pep.out, to: phase.trigger, type: copy}
-      - {from: aep.out, to: phase.aep, type: copy}
+      - {from: pep.out, to: phase.trigger, type: steep}
+      - {from: aep.out, to: phase.aep, type: steep}
       - {from: hold, to: phase.stand, type: copy}
       - {from: phase.stance, to: stance, type: stance_phase}
       - {from: load, to: stance, type: stance_load}
