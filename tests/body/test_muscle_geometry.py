@@ -1,0 +1,68 @@
+"""Muscle-path geometry (sns_compiler/body/muscles.py) against hand-derived 3-D cases (issue 15).
+
+A muscle runs from a parent attachment p to a child attachment c that rotates with the joint about
+the unit axis a through the joint origin: c(q) = Rodrigues(a, q)·c0. Its length is L = |c(q) − p|
+and dL/dq = (c − p)·(a × c)/L. The cases below have attachments off the plane of rotation (z ≠ 0),
+where a sign error in one component changes the length.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sns_compiler.body.muscles import _length_and_slope, muscle_lengths
+
+AXIS_Z = np.array([0.0, 0.0, 1.0])
+
+
+@pytest.mark.parametrize("q", [0.0, math.pi / 6, -1.0, 2.5])
+def test_length_and_slope_about_z(q: float) -> None:
+    # c0 = (1, 0, 0.3) about z: c = (cos q, sin q, 0.3); p = (0, 2, 0.5): c − p = (cos q, sin q − 2, −0.2)
+    # L² = cos² q + (sin q − 2)² + 0.04 = 5.04 − 4 sin q; a × c = (−sin q, cos q, 0), so
+    # (c − p)·(a × c) = −cos q sin q + (sin q − 2) cos q = −2 cos q and dL/dq = −2 cos q / L
+    p, c0 = np.array([0.0, 2.0, 0.5]), np.array([1.0, 0.0, 0.3])
+    L, s = _length_and_slope(q, p, c0, AXIS_Z)
+    want = math.sqrt(5.04 - 4 * math.sin(q))
+    assert L == pytest.approx(want, rel=1e-12)
+    assert s == pytest.approx(-2 * math.cos(q) / want, rel=1e-12, abs=1e-15)
+
+
+def test_length_about_x_with_every_component() -> None:
+    # about x: c0 = (0.4, 1, 0) -> c = (0.4, cos q, sin q); p = (−1, 0, 3): c − p = (1.4, cos q, sin q − 3)
+    # L² = 1.96 + cos² q + sin² q − 6 sin q + 9 = 11.96 − 6 sin q; a × c = (0, −sin q, cos q), so
+    # (c − p)·(a × c) = −cos q sin q + (sin q − 3) cos q = −3 cos q
+    axis = np.array([1.0, 0.0, 0.0])
+    p, c0 = np.array([-1.0, 0.0, 3.0]), np.array([0.4, 1.0, 0.0])
+    for q in (0.3, 1.2, -0.7):
+        L, s = _length_and_slope(q, p, c0, axis)
+        assert L == pytest.approx(math.sqrt(11.96 - 6 * math.sin(q)), rel=1e-12)
+        assert s == pytest.approx(-3 * math.cos(q) / L, rel=1e-12)
+
+
+def test_slope_is_the_derivative_of_the_length() -> None:
+    # an oblique axis, checked against a central difference of the length itself
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    p, c0 = np.array([0.3, -0.8, 1.1]), np.array([0.9, 0.2, -0.4])
+    for q in (-1.0, 0.1, 0.8):
+        h = 1e-6
+        lp, _ = _length_and_slope(q + h, p, c0, axis)
+        lm, _ = _length_and_slope(q - h, p, c0, axis)
+        _, s = _length_and_slope(q, p, c0, axis)
+        assert s == pytest.approx((lp - lm) / (2 * h), rel=1e-6)
+
+
+def test_muscle_lengths_fills_each_muscle_from_its_joint() -> None:
+    # two muscles on joints 1 and 0 of q = (π/6, −1): each must read its own joint's angle
+    q = np.array([math.pi / 6, -1.0])
+    joint = np.array([1, 0], dtype=np.int64)
+    pr = np.array([[0.0, 2.0, 0.5], [0.0, 2.0, 0.5]])
+    cr0 = np.array([[1.0, 0.0, 0.3], [1.0, 0.0, 0.3]])
+    axis = np.array([AXIS_Z, AXIS_Z])
+    length, dldq = np.zeros(2), np.zeros(2)
+    muscle_lengths(q, joint, pr, cr0, axis, length, dldq)
+    want = [math.sqrt(5.04 - 4 * math.sin(-1.0)), math.sqrt(5.04 - 4 * math.sin(math.pi / 6))]
+    np.testing.assert_allclose(length, want, rtol=1e-12)
+    np.testing.assert_allclose(dldq, [-2 * math.cos(-1.0) / want[0], -2 * math.cos(math.pi / 6) / want[1]])
