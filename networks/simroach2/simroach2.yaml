@@ -342,6 +342,15 @@ synapses:
   - {from: leg_L2.swing, to: leg_L1.trigger, type: inf1}
   - {from: leg_R3.swing, to: leg_R2.trigger, type: inf1}
   - {from: leg_R2.swing, to: leg_R1.trigger, type: inf1}
+  # influence 1 also across each segment (a reconstruction: the paper's Table 2 has it rostral
+  # only; here it keeps the two legs of a segment out of swing together, and the stance time-out
+  # prevents the deadlock of two legs vetoing each other)
+  - {from: leg_L1.swing, to: leg_R1.trigger, type: inf1}
+  - {from: leg_R1.swing, to: leg_L1.trigger, type: inf1}
+  - {from: leg_L2.swing, to: leg_R2.trigger, type: inf1}
+  - {from: leg_R2.swing, to: leg_L2.trigger, type: inf1}
+  - {from: leg_L3.swing, to: leg_R3.trigger, type: inf1}
+  - {from: leg_R3.swing, to: leg_L3.trigger, type: inf1}
   # influence 2 (rostral and contralateral): the sender's touch-down pulse excites swing start
   - {from: inf2_L3.trigger, to: leg_L2.trigger, type: inf2}
   - {from: inf2_L2.trigger, to: leg_L1.trigger, type: inf2}
