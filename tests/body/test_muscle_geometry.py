@@ -66,3 +66,16 @@ def test_muscle_lengths_fills_each_muscle_from_its_joint() -> None:
     want = [math.sqrt(5.04 - 4 * math.sin(-1.0)), math.sqrt(5.04 - 4 * math.sin(math.pi / 6))]
     np.testing.assert_allclose(length, want, rtol=1e-12)
     np.testing.assert_allclose(dldq, [-2 * math.cos(-1.0) / want[0], -2 * math.cos(math.pi / 6) / want[1]])
+
+
+def test_short_muscle_and_zero_length() -> None:
+    # a muscle shorter than one length unit: c0 = (0.5, 0, 0) about z, p = (0, 0.6, 0):
+    # L² = 0.25 cos² q + (0.5 sin q − 0.6)² = 0.61 − 0.6 sin q, (c − p)·(a × c) = −0.3 cos q
+    p, c0 = np.array([0.0, 0.6, 0.0]), np.array([0.5, 0.0, 0.0])
+    L, s = _length_and_slope(0.5, p, c0, AXIS_Z)
+    assert L == pytest.approx(math.sqrt(0.61 - 0.6 * math.sin(0.5)), rel=1e-12) and L < 1
+    assert s == pytest.approx(-0.3 * math.cos(0.5) / L, rel=1e-12)
+    # attachments that coincide (c = p exactly at q = 0: cos 0 = 1, sin 0 = 0): length 0 and, by
+    # convention (the direction is undefined), slope 0
+    L, s = _length_and_slope(0.0, np.array([1.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]), AXIS_Z)
+    assert (L, s) == (0.0, 0.0)
