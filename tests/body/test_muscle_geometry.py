@@ -79,3 +79,53 @@ def test_short_muscle_and_zero_length() -> None:
     # convention (the direction is undefined), slope 0
     L, s = _length_and_slope(0.0, np.array([1.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]), AXIS_Z)
     assert (L, s) == (0.0, 0.0)
+
+
+def test_body_torques_is_the_three_steps_in_order() -> None:
+    """body_torques fuses muscle_step, passive_step and apply_damper (its docstring); called on the
+    same inputs the three must give the same torques, states and damper energy. Every row and
+    element differs, so a swapped index shows; the damper is checked against numpy's D @ qd."""
+    from sns_compiler.body.muscles import apply_damper, body_torques, muscle_step, passive_step
+
+    rng = np.random.default_rng(15)
+    n, nm, npas = 3, 4, 2
+    q, qd = rng.uniform(-1, 1, n), rng.uniform(-2, 2, n)
+    V = rng.uniform(-70, -20, nm)
+    dt = 5e-4
+    m_joint, p_joint = np.array([0, 2, 1, 2], dtype=np.int64), np.array([1, 0], dtype=np.int64)
+    m_pr, m_cr0 = rng.uniform(-1, 1, (nm, 3)), rng.uniform(-1, 1, (nm, 3))
+    p_pr, p_cr0 = rng.uniform(-1, 1, (npas, 3)), rng.uniform(-1, 1, (npas, 3))
+    m_axis = rng.normal(size=(nm, 3))
+    m_axis /= np.linalg.norm(m_axis, axis=1)[:, None]
+    p_axis = rng.normal(size=(npas, 3))
+    p_axis /= np.linalg.norm(p_axis, axis=1)[:, None]
+    # k_se, k_pe, b, l_width, T_max, S_m, x_off, y_off, L_rest
+    lo = np.array([50, 5, 1, 0.5, 100, 0.1, -50, -5, 0.5])[:, None]
+    m_par = lo * rng.uniform(1.0, 2.0, (9, nm))
+    m_state = np.zeros((6, nm))
+    m_state[0] = rng.uniform(0, 50, nm)  # internal tension T
+    p_par = np.array([[30.0, 40.0], [0.2, 0.5], [0.6, 0.9]])  # k_pass, c_pass, x_rest
+    D = rng.uniform(-0.5, 1.0, (n, n))
+
+    st1, tens1, c1 = m_state.copy(), np.zeros(npas), np.zeros(n)
+    tm, tp, td, tau = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    energy = body_torques(
+        q, qd, V, dt, m_joint, m_pr, m_cr0, m_axis, m_par, st1,
+        p_joint, p_pr, p_cr0, p_axis, p_par, tens1, D, c1, tm, tp, td, tau,
+    )  # fmt: skip
+
+    st2, tens2, c2 = m_state.copy(), np.zeros(npas), np.zeros(n)
+    t_m, t_p, t_d = np.zeros(n), np.zeros(n), np.zeros(n)
+    muscle_step(q, qd, V, dt, m_joint, m_pr, m_cr0, m_axis, *m_par, *st2, t_m)
+    passive_step(q, qd, p_joint, p_pr, p_cr0, p_axis, p_par[0], p_par[1], p_par[2], t_p, c2, tens2)
+    apply_damper(D, qd, t_d)
+    np.testing.assert_allclose(t_d, -(D @ qd), rtol=1e-12)
+    np.testing.assert_allclose(tm, t_m, rtol=1e-12)
+    np.testing.assert_allclose(td, t_d, rtol=1e-12)
+    np.testing.assert_allclose(tp, t_p + t_d, rtol=1e-12)
+    np.testing.assert_allclose(tau, t_m + t_p + t_d, rtol=1e-12)
+    np.testing.assert_allclose(st1, st2, rtol=1e-12)
+    np.testing.assert_allclose(tens1, tens2, rtol=1e-12)
+    np.testing.assert_allclose(c1, c2, rtol=1e-12)
+    assert energy == pytest.approx(-float(np.dot(t_d, qd)) * dt, rel=1e-12)
+    assert np.all(st1[1] >= 0) and np.any(st1[1] > 0)  # tensions clipped at 0, and some muscle pulls
