@@ -329,6 +329,11 @@ def test_stim_amounts_times_the_channel_scale():
     assert parse_cli_stimulus("drive:ramp:slope=0.5/s", ["drive"], [2.0])["slope"] == pytest.approx(1e-3)
 
 
+def test_stim_csv_file_and_column_keys():
+    st = parse_cli_stimulus("drive:csv:file=s.csv,column=b", ["drive"], [1.0])
+    assert (st["kind"], st["file"], st["column"]) == ("csv", "s.csv", "b")
+
+
 def test_stim_error_columns(capsys):
     # the column of --stim errors points at the offending part: "kick:wiggle" -> 'wiggle' at col 6
     with pytest.raises(SNSError) as e:

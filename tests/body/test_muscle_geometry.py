@@ -129,3 +129,19 @@ def test_body_torques_is_the_three_steps_in_order() -> None:
     np.testing.assert_allclose(c1, c2, rtol=1e-12)
     assert energy == pytest.approx(-float(np.dot(t_d, qd)) * dt, rel=1e-12)
     assert np.all(st1[1] >= 0) and np.any(st1[1] > 0)  # tensions clipped at 0, and some muscle pulls
+
+
+def test_elastic_energy_by_hand() -> None:
+    """T²/(2k_se) + k_pe·(Δx − T/k_se)²/2 per muscle, Δx = length − L_rest. By hand:
+    k_se 100, k_pe 10, T 20, Δx 0.5: x_se = 0.2, 0.5·100·0.04 + 0.5·10·0.3² = 2 + 0.45 = 2.45;
+    k_se 50, k_pe 20, T 10, Δx −0.1: x_se = 0.2, 0.5·50·0.04 + 0.5·20·(−0.3)² = 1 + 0.9 = 1.9."""
+    from sns_compiler.body.muscles import MuscleSet
+
+    params = dict(
+        k_se=[100.0, 50.0], k_pe=[10.0, 20.0], b=[1.0, 1.0], l_width=[1.0, 1.0], T_max=[1.0, 1.0],
+        S_m=[0.1, 0.1], x_off=[-40.0, -40.0], y_off=[0.0, 0.0], L_rest=[1.0, 1.0],
+    )  # fmt: skip
+    ms = MuscleSet(["m1", "m2"], [0, 0], np.zeros((2, 3)), np.ones((2, 3)), np.tile(AXIS_Z, (2, 1)), **params)
+    ms.T[:] = [20.0, 10.0]
+    ms.length[:] = [1.5, 0.9]
+    assert ms.elastic_energy() == pytest.approx(2.45 + 1.9, rel=1e-12)
