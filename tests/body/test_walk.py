@@ -1,0 +1,104 @@
+"""SimRoach2 walking closed loop: rigs and the paper's acceptance figures.
+
+What holds today is asserted; the acceptance figures the walk does not reach yet are strict
+xfails (they fail loudly, as XPASS, the day the walk reaches them): see docs/walking.md.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sns_compiler as sns
+from sns_compiler.body.closed_loop import run_closed_loop
+from sns_compiler.body.gait import TRIPODS, onsets, phase_distance, summarize
+from sns_compiler.body.mapping import load_mapping
+
+ROOT = Path(__file__).resolve().parents[2]
+NET = ROOT / "networks" / "simroach2" / "simroach2.yaml"
+MAPPING = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def mapping():
+    return load_mapping(MAPPING)
+
+
+@pytest.fixture(scope="module")
+def net():
+    return sns.compile_file(NET)
+
+
+@pytest.fixture(scope="module")
+def walk(mapping, net):
+    return run_closed_loop(net, mapping, 2000.0, progress=False)
+
+
+def test_legs_step_in_the_air_with_the_thorax_held(mapping, net):
+    """Rig 1: thorax held 3 cm up, feet free: every leg cycles between its swing and stance
+    targets (the IK postures of generated/gains.yaml), switched by its own AEP and PEP detectors
+    (or the stance time-out)."""
+    from sns_compiler.yamlio import load_yaml
+
+    gains = load_yaml(ROOT / "networks" / "simroach2" / "generated" / "gains.yaml")[0]["params"]
+    res = run_closed_loop(net, mapping, 1500.0, progress=False, fixed_base=True, base_height=3.0)
+    t, q = res.data["t"], res.data["q"]
+    for leg in ("L1", "L2", "L3", "R1", "R2", "R3"):
+        j = mapping.joints.index(f"{leg}_ThC1")
+        x = q[t > 0.5, j]
+        stroke = float(gains[f"{leg}_ThC1_aep"]) - float(gains[f"{leg}_ThC1_pep"])
+        assert np.ptp(x) > 0.5 * stroke, leg  # more than half the designed AEP-PEP stroke
+        ups = np.flatnonzero(np.diff(np.sign(x - x.mean())) > 0)
+        assert len(ups) >= 2, leg  # at least two steps in one second (hind legs: 2)
+
+
+def test_free_walk_2_s_steps_without_a_flip(walk, mapping):
+    """Rig 3: free walking from a stand (walk command at 0.3 s)."""
+    assert walk.failure is None and walk.sim_time == pytest.approx(2.0)
+    feet = [f.name for f in mapping.feet]
+    g = summarize(walk.data, feet, t0=1.0)
+    assert g.distance > 1.0  # forward
+    assert all(f > 2.0 for f in g.frequency.values())  # every leg steps, > 2 Hz
+    assert all(0.2 < d < 0.8 for d in g.duty.values())
+    assert g.tripod_error < 0.25  # measured 0.17
+
+
+def test_tripods_alternate_across_segments(walk, mapping):
+    """Within each segment the left and right legs step in antiphase (measured 0.40-0.66)."""
+    feet = [f.name for f in mapping.feet]
+    t, stuck = walk.data["t"], walk.data["stuck"]
+    w = t >= 1.0
+    ons = {f: onsets(t[w], stuck[w, i]) for i, f in enumerate(feet)}
+    from sns_compiler.body.gait import relative_phase
+
+    for seg in "123":
+        p = relative_phase(ons["L" + seg], ons["R" + seg])
+        assert phase_distance(p, 0.5) < 0.2, (seg, p)
+
+
+@pytest.mark.xfail(strict=True, reason="steady speed 2.8 cm/s, not 18-22 cm/s (docs/walking.md)")
+def test_acceptance_speed(walk, mapping):
+    g = summarize(walk.data, [f.name for f in mapping.feet], t0=1.0)
+    assert 18.0 <= g.speed <= 22.0
+
+
+@pytest.mark.xfail(strict=True, reason="tripod error 0.17 cycles, not within 0.1 (docs/walking.md)")
+def test_acceptance_tripod(walk, mapping):
+    g = summarize(walk.data, [f.name for f in mapping.feet], t0=1.0)
+    assert g.tripod_error <= 0.1
+    assert set(TRIPODS[0]) | set(TRIPODS[1]) == set(g.phase)
+
+
+@pytest.mark.xfail(strict=True, reason="pitch -18.8..8.4 deg, not within ±6 deg (docs/walking.md)")
+def test_acceptance_attitude(walk, mapping):
+    g = summarize(walk.data, [f.name for f in mapping.feet], t0=1.0)
+    assert -6 <= g.pitch[0] and g.pitch[1] <= 6 and -7 <= g.roll[0] and g.roll[1] <= 7
+
+
+@pytest.mark.xfail(strict=True, reason="the walk flips after about 2 s (docs/walking.md)")
+def test_acceptance_five_seconds(mapping, net):
+    res = run_closed_loop(net, mapping, 5000.0, progress=False)
+    assert res.failure is None
