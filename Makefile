@@ -16,10 +16,9 @@ $(STAMP): $(BIN)/python pyproject.toml
 
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/sns validate networks/examples/half_center.yaml
-	$(BIN)/sns run networks/examples/half_center.yaml --duration 5s --record 'hc.*' --out out/half_center.npz
-	$(BIN)/sns plot out/half_center.npz --out out/half_center.png
-	@echo "demo: wrote out/half_center.npz and out/half_center.png"
+	$(BIN)/sns validate networks/simroach2/simroach2.yaml --body bodies/simroach2/simroach2.yaml
+	$(BIN)/sns walk --duration 2s --out out/walk
+	@echo "demo: SimRoach2 walked; out/walk/ holds walk.npz, walk.mp4, summary.json and the gait report (path, attitude, joints, gait .png)"
 
 test: $(STAMP)
 	$(BIN)/ruff check sns_compiler tests benchmarks
