@@ -398,6 +398,8 @@ class _HeldSignals:
         if threading.current_thread() is not threading.main_thread():
             return self
         for sig in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(sig) is None:  # a handler installed from C: leave it alone
+                continue
             try:
                 self.saved[sig] = signal.signal(sig, self._hold)
             except (ValueError, OSError):  # pragma: no cover
