@@ -153,6 +153,40 @@ def test_metrics_never_reaching_is_penalised():
     assert me.eq8([m]) > me.eq8([me.StepMetrics(0.02, 0.0, 0.03)]) == 0.0
 
 
+def test_eq8_cost_by_hand():
+    # eq. (8) for one step: overshoot² + (1000·(rise − 0.02 s))² + (1000·(settling − 0.03 s))²
+    # rise 50 ms, overshoot 3 %, settling 80 ms: 9 + 30² + 50² = 9 + 900 + 2500 = 3409
+    m = me.StepMetrics(rise=0.05, overshoot=3.0, settling=0.08)
+    assert m.cost() == pytest.approx(3409.0, rel=1e-12)
+    # a faster-than-desired step costs as much as a slower one: rise 10 ms, settling 20 ms, 0.5 %:
+    # 0.25 + 10² + 10² = 200.25; two steps sum
+    m2 = me.StepMetrics(rise=0.01, overshoot=0.5, settling=0.02)
+    assert m2.cost() == pytest.approx(200.25, rel=1e-12)
+    assert me.eq8([m, m2]) == pytest.approx(3409.0 + 200.25, rel=1e-12)
+
+
+def test_metrics_response_already_past_10_percent_at_the_step():
+    # sampled every 1 ms: z = 0.5 at t0, 0.95 one sample later, then 1: the 10 % level is met at the
+    # first sample (t = 0), the 90 % level interpolated at (0.9 − 0.5)/(0.95 − 0.5) = 8/9 of a step
+    t = np.arange(0.0, 0.1, 1e-3)
+    y = np.ones_like(t)
+    y[0], y[1] = 0.5, 0.95
+    m = me.step_metrics(t, y, 0.0, 0.0, 1.0, 0.1)
+    assert m.rise == pytest.approx(8 / 9 * 1e-3, rel=1e-9)
+    assert m.overshoot == 0.0
+    assert m.settling == pytest.approx(2e-3)  # the last sample outside ±2 % is t = 1 ms (z = 0.95)
+
+
+def test_metrics_penalties_by_hand():
+    # never reaching: z_max = 0.5 in a 150 ms window: rise = W·(1 + 0.9 − 0.5) = 0.21 s; z_end = 0.5,
+    # so settling = W·(1 + min(1, 0.5)) = 0.225 s; eq. (8): 0 + 190² + 195² = 74125
+    t = np.arange(0, 0.15, 1e-4)
+    y = np.where(t > 0.01, 0.5, 0.0)
+    m = me.step_metrics(t, y, 0.0, 0.0, 1.0, 0.15)
+    assert (m.rise, m.overshoot, m.settling) == pytest.approx((0.21, 0.0, 0.225), rel=1e-9)
+    assert me.eq8([m]) == pytest.approx(74125.0, rel=1e-9)
+
+
 # ---- tuning ----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
