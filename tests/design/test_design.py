@@ -187,6 +187,19 @@ def test_metrics_penalties_by_hand():
     assert me.eq8([m]) == pytest.approx(74125.0, rel=1e-9)
 
 
+def test_metrics_window_is_half_open():
+    # the window [t0, t0 + W) includes the sample at t0 and excludes the one at t0 + W: here the
+    # response is settled at 1 inside [50, 150) ms and drops to 0.5 from 150 ms on (the next step)
+    t = np.arange(0, 300) * 1e-3
+    y = np.where(t < 0.05, 0.0, np.where(t < 0.15, 1.0, 0.5))
+    y[50] = 0.5  # the sample at t0 itself: half-way, 0.5 ms after it the response is at 1
+    m = me.step_metrics(t, y, 0.05, 0.0, 1.0, 0.1)
+    # t10 at the first sample (z = 0.5 ≥ 0.1): 0; t90 interpolated 0.4/0.5 of the way to the next
+    assert m.rise == pytest.approx(0.8e-3, rel=1e-9)
+    assert m.settling == pytest.approx(1e-3, rel=1e-9)  # inside the band from the second sample on
+    assert m.overshoot == 0.0
+
+
 # ---- tuning ----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory):
