@@ -103,6 +103,10 @@ NOTES: dict[str, str] = {
     "units.py:395|cmp|(abs(d - round(d)) >= 1e-09)": "equivalent in practice: differs only when a "
     "dimension times the exponent is off an integer by exactly 1e-9",
     "stimuli.py:83|cmp|(rel > 0)": "equivalent: at rel = 0 both branches give 0 (mod(0, period) = 0)",
+    "design/metrics.py:63|const|1e-11": "equivalent in practice: the window's rounding tolerance; differs "
+    "only for samples within 1e-11 s of a window edge",
+    "design/metrics.py:63|cmp|(t <= t0 + window - 1e-12)": "equivalent in practice: differs only for a "
+    "sample exactly 1e-12 s before the window's end",
     "elaborate.py:336|cmp|(raw.value is spec.default)": "equivalent: both branches of that elif set "
     "want = None",
 }
