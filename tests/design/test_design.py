@@ -187,6 +187,19 @@ def test_metrics_penalties_by_hand():
     assert me.eq8([m]) == pytest.approx(74125.0, rel=1e-9)
 
 
+def test_metrics_do_not_depend_on_the_step_size():
+    # a step 0.5 -> 2.5 (size 2) with the first-order response of test_metrics_first_order, and a
+    # 10 % overshoot: the same rise and settling as for size 1, overshoot in % of the step
+    t = np.arange(0, 0.3, 1e-4)
+    tau = 0.01
+    y = 0.5 + 2.0 * (1.0 - np.exp(-t / tau))
+    m = me.step_metrics(t, y, 0.0, 0.5, 2.5, 0.3)
+    assert m.rise == pytest.approx(tau * math.log(9), rel=1e-3)
+    assert m.settling == pytest.approx(-tau * math.log(0.02), abs=2e-4)
+    z = np.interp(t, [0, 0.02, 0.05, 0.3], [0, 1.1, 1.0, 1.0])
+    assert me.step_metrics(t, 0.5 + 2.0 * z, 0.0, 0.5, 2.5, 0.3).overshoot == pytest.approx(10.0, rel=1e-6)
+
+
 def test_metrics_window_is_half_open():
     # the window [t0, t0 + W) includes the sample at t0 and excludes the one at t0 + W: here the
     # response is settled at 1 inside [50, 150) ms and drops to 0.5 from 150 ms on (the next step)
