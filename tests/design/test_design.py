@@ -185,6 +185,10 @@ def test_metrics_penalties_by_hand():
     m = me.step_metrics(t, y, 0.0, 0.0, 1.0, 0.15)
     assert (m.rise, m.overshoot, m.settling) == pytest.approx((0.21, 0.0, 0.225), rel=1e-9)
     assert me.eq8([m]) == pytest.approx(74125.0, rel=1e-9)
+    # the wrong way: z ends at −0.5, |z_end − 1| = 1.5 is capped at 1, settling = 2·W = 0.3 s;
+    # z never exceeds its start 0, rise = W·(1 + 0.9 − 0) = 0.285 s
+    m = me.step_metrics(t, np.where(t > 0.01, -0.5, 0.0), 0.0, 0.0, 1.0, 0.15)
+    assert (m.rise, m.overshoot, m.settling) == pytest.approx((0.285, 0.0, 0.3), rel=1e-9)
 
 
 def test_metrics_do_not_depend_on_the_step_size():
