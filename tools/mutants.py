@@ -60,6 +60,8 @@ TARGETS: dict[str, list[str]] = {
         "tests/test_hardening_snsc.py",
         "tests/test_kernel_analytic.py",
         "tests/test_reference_crosscheck.py",
+        "tests/test_cli.py",
+        "tests/lib/test_lib_transmission.py",
     ],
     "elaborate.py": [
         "tests/test_bad_inputs.py",
@@ -72,7 +74,7 @@ TARGETS: dict[str, list[str]] = {
     "units.py": ["tests/test_units.py", "tests/test_bad_inputs.py", "tests/test_expr.py"],
     "stimuli.py": ["tests/test_cli.py", "tests/test_bad_inputs.py", "tests/test_compile.py"],
     "rules.py": ["tests/test_rules.py", "tests/lib"],
-    "body/muscles.py": ["tests/body/test_muscles.py"],
+    "body/muscles.py": ["tests/body/test_muscles.py", "tests/body/test_muscle_geometry.py"],
     "design/metrics.py": ["tests/design/test_design.py"],
 }
 
