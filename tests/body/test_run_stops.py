@@ -36,10 +36,15 @@ def _fighting_stand(mapping, path: Path) -> Path:
 
 
 def test_flip_stops_the_run_and_keeps_the_recording(mapping, tmp_path):
+    import dataclasses
+
     import sns_compiler as sns
 
     net = sns.compile_file(_fighting_stand(mapping, tmp_path / "fight.yaml"))
-    res = run_closed_loop(net, mapping, 3000.0, stick_at_start=True, progress=False, out=tmp_path / "r.npz")
+    # with the mapping's band (0.3-4 cm) the collapse stops the run first (next test); a wide
+    # band lets it go on until the body rolls over
+    wide = dataclasses.replace(mapping, height_band=(0.05, 10.0))
+    res = run_closed_loop(net, wide, 3000.0, stick_at_start=True, progress=False, out=tmp_path / "r.npz")
     assert res.failure is not None and "flipped" in res.failure
     assert res.sim_time < 2.9  # stopped early
     assert res.saturations > 0  # the stick constraints hit their cap before the flip
@@ -58,7 +63,7 @@ def test_cli_exit_code_of_a_failed_run(mapping, tmp_path, capsys):
     # the CLI does not stick the feet at start: the stance neurons do, on touching feet
     assert run_closed_loop_cli(args, 3000.0, None) == EXIT_FAILED == 3
     printed = capsys.readouterr()
-    assert "FAILED" in printed.out and "flipped" in printed.out
+    assert "FAILED" in printed.out and "the thorax left its height band" in printed.out
     assert "foot-force-cap saturations" in printed.err
     assert out.exists()
 
