@@ -416,6 +416,9 @@ def load_mapping(path: str | Path) -> Mapping:
         _quantity(w.foot_max_force, "force", marks.loc(("world", "foot_max_force")), "world.foot_max_force"),
         "force",
     )
+    if not foot_cap > 0:
+        err.add(marks.loc(("world", "foot_max_force")), f"foot_max_force {w.foot_max_force} is not positive",
+                "a force > 0 (the stick constraint's cap per axis)")
     gravity = _to_body(
         _quantity(w.gravity, "acceleration", marks.loc(("world", "gravity")), "world.gravity"), "acceleration"
     )
@@ -512,13 +515,27 @@ def load_mapping(path: str | Path) -> Mapping:
                         err.extend(exc)
                         vals.append(0.0)
                 pts.append(np.array(vals))
-            for f in ("k_se", "k_pe", "b", "l_width"):
-                if f in params and params[f] <= 0:
+            for f in ("k_se", "k_pe", "b", "l_width", "rest_length"):
+                if f in params and not params[f] > 0:
                     err.add(
                         _param_loc(f, j, role, gm, mm, gmarks, marks),
                         f"'{f}' of {j}.{role} is {params[f]:g} (body units)",
                         "> 0",
                     )
+            for f in ("T_max", "S_m"):
+                if f in params and not params[f] >= 0:
+                    err.add(
+                        _param_loc(f, j, role, gm, mm, gmarks, marks),
+                        f"'{f}' of {j}.{role} is {params[f]:g} (body units): negative",
+                        ">= 0 (a muscle pulls; its tension rises with the motor-neuron voltage)",
+                    )
+            if len(pts) == 2 and np.all(np.isfinite(pts[0])) and j in model.joints:
+                J = model.joints[j]
+                pr, cr0, _ = geometry_from_points(J.xyz, J.rot, J.axis, pts[0], pts[1])
+                if float(np.linalg.norm(cr0 - pr)) < 1e-9:
+                    err.add(gmarks.loc(("joints", j, role, "child_point")),
+                            f"{j}.{role}: the attachment points coincide (a muscle of length 0)",
+                            "distinct parent and child attachment points")
             if mm.motor_neuron is not None:
                 neuron_locs.setdefault(mm.motor_neuron, marks.loc(("joints", j, role, "motor_neuron")))
             muscles.append(
@@ -539,8 +556,10 @@ def load_mapping(path: str | Path) -> Mapping:
             loc = gmarks.loc(("joints", j, "passive", f))
             try:
                 pv[f] = _to_body(_quantity(getattr(gp, f), dim, loc, f), dim)
-                if f != "x_rest" and pv[f] < 0:
+                if f != "x_rest" and not pv[f] >= 0:
                     err.add(loc, f"'{f}' of {j} is negative", ">= 0")
+                if f == "x_rest" and not pv[f] > 0:
+                    err.add(loc, f"'x_rest' of {j} is {pv[f]:g} cm", "a rest length > 0")
             except SNSError as exc:
                 err.extend(exc)
         passive[j] = pv
@@ -555,6 +574,7 @@ def load_mapping(path: str | Path) -> Mapping:
 
     # feet
     feet: list[ResolvedFoot] = []
+    foot_of_link: dict[str, str] = {}
     for name, fr in mf.feet.items():
         if fr.link not in model.links:
             err.add(
@@ -563,6 +583,21 @@ def load_mapping(path: str | Path) -> Mapping:
                 f"a link of {mf.body}",
             )
             continue
+        if fr.link == model.root:
+            err.add(
+                marks.loc(("feet", name, "link")),
+                f"foot '{name}' names the base link '{fr.link}'",
+                "a leg's distal link (a foot is a link below the base, e.g. '<leg>_tarsus')",
+            )
+            continue
+        if fr.link in foot_of_link:
+            err.add(
+                marks.loc(("feet", name, "link")),
+                f"feet '{foot_of_link[fr.link]}' and '{name}' name the same link '{fr.link}'",
+                "one foot per link",
+            )
+            continue
+        foot_of_link[fr.link] = name
         sa = rb = None
         if fr.neuron is not None:
             if fr.stick_above is None or fr.release_below is None:

@@ -116,6 +116,11 @@ CASES = [
     ("unknown_foot.yaml", 9, 23, "unknown foot 'L4'"),
     ("missing_hill.yaml", 5, 18, "Hill parameter 'k_se' is given nowhere for 60 muscle(s)"),
     ("load_gain_dim.yaml", 9, 33, "is not a current per force"),
+    ("foot_base_link.yaml", 7, 14, "foot 'L1' names the base link 'thorax'"),
+    ("two_feet_one_link.yaml", 8, 14, "feet 'L1' and 'L2' name the same link 'L1_tarsus'"),
+    ("negative_foot_cap.yaml", 5, 25, "foot_max_force -0.02 N is not positive"),
+    ("huge_physics_step.yaml", 4, 17, "physics step 1e6 s is out of range"),
+    ("huge_substeps.yaml", 4, 33, "gives 100000000 neural steps per physics step"),
 ]
 
 
@@ -152,3 +157,53 @@ def test_error_in_generated_file_points_into_it(tmp_path):
     line = next(i for i, s in enumerate(text.splitlines(), 1) if re.search(r'k_pass: "?x', s))
     assert d.loc.line == line and "k_pass" in d.message
     assert not math.isnan(d.loc.col)
+
+
+@pytest.mark.parametrize("key,old,new,text", [
+    ("S_m", "S_m: 0.4 /mV", "S_m: -0.4 /mV", "'S_m' of L1_ThC2.flexor is -0.4"),
+    ("T_max", "T_max: ", "T_max: -", "'T_max' of L1_ThC2.flexor is -"),
+    ("rest_length", "rest_length: ", "rest_length: -", "'rest_length' of L1_ThC2.flexor is -"),
+    ("x_rest", "x_rest: ", "x_rest: -", "'x_rest' of L1_ThC2 is -"),
+])
+def test_negative_computed_values_are_refused(tmp_path, key, old, new, text):
+    """Values of the generated parameter file that would run but are wrong: each is an error at
+    its own line in that file (the first muscle's entry is changed)."""
+    import shutil
+
+    shutil.copy(URDF, tmp_path / "simroach2.urdf")
+    gen = PARAMS.read_text()
+    i = gen.index(old)
+    (tmp_path / "params.yaml").write_text(gen[:i] + new + gen[i + len(old):])
+    f = tmp_path / "m.yaml"
+    f.write_text('body: simroach2.urdf\nimport: params.yaml\ntime: {physics: "0.5 ms", neural: "0.1 ms"}\n'
+                 'muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m"}\n')
+    with pytest.raises(SNSError) as ei:
+        load_mapping(f)
+    d = next(d for d in ei.value.diagnostics if text in d.message)
+    assert d.loc.file.endswith("params.yaml")
+    line = (tmp_path / "params.yaml").read_text().splitlines()[d.loc.line - 1]
+    assert key in line
+
+
+def test_zero_length_muscle_is_refused(tmp_path):
+    import re
+    import shutil
+
+    shutil.copy(URDF, tmp_path / "simroach2.urdf")
+    gen = PARAMS.read_text()
+    # the first flexor's child point placed on its parent point: the joint origin is the
+    # parent frame's (xyz of L1_ThC2), so set the child point to parent_point − xyz in the
+    # child frame; simpler and equivalent for the check: both points at the joint origin
+    m = load_mapping(MAPPING)
+    J = m.model.joints["L1_ThC2"]
+    px, py, pz = (float(v) for v in J.xyz)
+    gen = re.sub(r"(  L1_ThC2:\n    flexor:\n      parent_point:\n)      - [^\n]*\n      - [^\n]*\n      - [^\n]*\n"
+                 r"      child_point:\n      - [^\n]*\n      - [^\n]*\n      - [^\n]*\n",
+                 lambda mm: mm.group(1) + f"      - {px} cm\n      - {py} cm\n      - {pz} cm\n"
+                 "      child_point:\n      - 0 cm\n      - 0 cm\n      - 0 cm\n", gen, count=1)
+    (tmp_path / "params.yaml").write_text(gen)
+    f = tmp_path / "m.yaml"
+    f.write_text('body: simroach2.urdf\nimport: params.yaml\ntime: {physics: "0.5 ms", neural: "0.1 ms"}\n'
+                 'muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m"}\n')
+    with pytest.raises(SNSError, match="attachment points coincide"):
+        load_mapping(f)

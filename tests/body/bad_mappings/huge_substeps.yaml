@@ -1,0 +1,5 @@
+# a neural step that implies 1e8 neural steps per physics step
+body: ../../../bodies/simroach2/simroach2.urdf
+import: ../../../bodies/simroach2/generated/params.yaml
+time: {physics: "1 ms", neural: "1e-8 ms"}
+muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m", S_m: "0.4 /mV", x_off: "-50 mV"}
