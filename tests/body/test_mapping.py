@@ -191,14 +191,14 @@ def test_zero_length_muscle_is_refused(tmp_path):
 
     shutil.copy(URDF, tmp_path / "simroach2.urdf")
     gen = PARAMS.read_text()
-    # the first flexor's child point placed on its parent point: the joint origin is the
-    # parent frame's (xyz of L1_ThC2), so set the child point to parent_point − xyz in the
-    # child frame; simpler and equivalent for the check: both points at the joint origin
+    # the first flexor's two attachment points both at the joint origin: the parent point at
+    # the joint's xyz in the parent frame, the child point at 0 in the child frame
     m = load_mapping(MAPPING)
     J = m.model.joints["L1_ThC2"]
     px, py, pz = (float(v) for v in J.xyz)
-    gen = re.sub(r"(  L1_ThC2:\n    flexor:\n      parent_point:\n)      - [^\n]*\n      - [^\n]*\n      - [^\n]*\n"
-                 r"      child_point:\n      - [^\n]*\n      - [^\n]*\n      - [^\n]*\n",
+    three = r"      - [^\n]*\n" * 3
+    pattern = r"(  L1_ThC2:\n    flexor:\n      parent_point:\n)" + three + r"      child_point:\n" + three
+    gen = re.sub(pattern,
                  lambda mm: mm.group(1) + f"      - {px} cm\n      - {py} cm\n      - {pz} cm\n"
                  "      child_point:\n      - 0 cm\n      - 0 cm\n      - 0 cm\n", gen, count=1)
     (tmp_path / "params.yaml").write_text(gen)
