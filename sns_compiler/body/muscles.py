@@ -30,12 +30,12 @@ AnimatLab holds the motor-neuron voltage), its exact solution is
     T ← T_ss + (T - T_ss)·exp(-dt/τ_T),   T_ss = k_se/(k_se + k_pe)·(k_pe·Δx + b·ẋ + A)
 
 which is unconditionally stable for any dt (explicit Euler would need dt < 2·τ_T and is
-inaccurate near it; sns-equations.md §5.1) and exact for an isometric step. The output tension
+inaccurate near it) and exact for an isometric step. The output tension
 is clip(T, 0, ∞): a muscle pulls and never pushes. The remaining stability bound is that of the
 explicit coupling of tensions with the rigid-body step: with the joint-space stiffness
 K ≈ Σ k_eff·(dL/dq)², k_eff = k_se·k_pe/(k_se + k_pe) for the muscles plus k_pass·(dL/dq)² for
 the passive spring, dt·sqrt(K/I_eff) must stay below ~1 for the lightest distal segment
-(pybullet-insect-scale.md §2.2). For SimRoach2's estimates the fastest coupled mode (largest
+(docs/closed-loop.md, "The time step and the fastest mode"). For SimRoach2's estimates the fastest coupled mode (largest
 eigenvalue of M⁻¹K with the joint-space mass matrix of the legs, thorax fixed) gives
 ω_max·dt ≈ 0.32 at dt = 0.1 ms, so springs and muscles are stable explicitly; the passive
 damper is not (an explicit damper would need dt < 24 µs), hence its implicit treatment.
@@ -48,7 +48,7 @@ k_pass·(x_rest - x) with tension counted positive when it pushes the joint back
 is the same). The spring torque is returned explicitly; the damper is returned as a joint-space
 damping coefficient C_j = c_pass·(dL/dq)² for the implicit (backward-Euler) damper of
 :mod:`sns_compiler.body.world`, because an explicit overdamped joint damper is unstable at any
-practical dt once joints are coupled (walking-feasibility.md §3.2).
+practical dt once joints are coupled (its limit is about 25 µs here).
 
 Units: whatever consistent set the caller uses; the body code uses CGS (cm, g, s, dyn) with V,
 x_off in mV and S_m in 1/mV.

@@ -1,7 +1,7 @@
 """The scaled unit system of bodies in PyBullet, and conversions to it.
 
 PyBullet misbehaves at insect scale in SI units (several contact points per foot, sinking feet,
-5-9x slower; see shared/reference/pybullet-insect-scale.md §0), so bodies are simulated in
+5-9x slower steps, measured when the body was built; docs/closed-loop.md), so bodies are simulated in
 **centimetre-gram-second (CGS)** units:
 
 ============  ===============  ==========================
