@@ -32,13 +32,12 @@ AnimatLab holds the motor-neuron voltage), its exact solution is
 which is unconditionally stable for any dt (explicit Euler would need dt < 2·τ_T and is
 inaccurate near it) and exact for an isometric step. The output tension
 is clip(T, 0, ∞): a muscle pulls and never pushes. The remaining stability bound is that of the
-explicit coupling of tensions with the rigid-body step: with the joint-space stiffness
-K ≈ Σ k_eff·(dL/dq)², k_eff = k_se·k_pe/(k_se + k_pe) for the muscles plus k_pass·(dL/dq)² for
-the passive spring, dt·sqrt(K/I_eff) must stay below ~1 for the lightest distal segment
-(docs/closed-loop.md, "The time step and the fastest mode"). For SimRoach2's estimates the fastest coupled mode (largest
-eigenvalue of M⁻¹K with the joint-space mass matrix of the legs, thorax fixed) gives
-ω_max·dt ≈ 0.32 at dt = 0.1 ms, so springs and muscles are stable explicitly; the passive
-damper is not (an explicit damper would need dt < 24 µs), hence its implicit treatment.
+explicit coupling of tensions with the rigid-body step: a mode of frequency ω is stable while
+ω·dt < 2, with the stiffness of a muscle at the time scale of one step that of its series
+element (k_se·(dL/dq)²) plus the passive spring's; sns_compiler.body.modes computes the fastest
+mode (1828 rad/s for SimRoach2: ω·dt = 0.91 at the default 0.5 ms; docs/closed-loop.md). The
+passive damper would not be stable explicitly (an overdamped joint damper needs steps of about
+25 µs here), hence its implicit treatment.
 
 Passive element (eq. 4)
 -----------------------
