@@ -11,9 +11,9 @@ time:
   # the PI neurons' fastest time constant is C/G_m = 2 ms: 0.1 ms is 1/20 of it
   # (docs/design.md, 'Neural step')
   neural: "0.1 ms"
-  # 10 iterations give the same stand and test gait as 50 (tests/body/test_fidelity.py),
-  # at 0.55x the engine's cost
-  solver_iterations: 10
+  # 30 iterations give the same test gait as 50 to 3 digits; 10 lose half the stance
+  # propulsion of the 6 Hz test gait (tests/body/test_fidelity.py; docs/closed-loop.md)
+  solver_iterations: 30
   # PyBullet steps each 0.5 ms step as two of 0.25 ms (torques held): with one, stance
   # legs lose their propulsion in the scripted test gait (distance 0.2 % of the 0.1 ms
   # reference's); with two, 60-73 % of it. docs/closed-loop.md, 'Fidelity'

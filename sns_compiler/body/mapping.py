@@ -121,7 +121,7 @@ class MapJoint(_Model):
 class TimeCfg(_Model):
     physics: Q
     neural: Q
-    solver_iterations: int = Field(default=10, ge=1, le=1000)
+    solver_iterations: int = Field(default=30, ge=1, le=1000)
     engine_substeps: int = Field(default=1, ge=1, le=100)
 
 

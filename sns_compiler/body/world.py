@@ -5,7 +5,7 @@ Settings (docs/closed-loop.md explains each choice):
 * CGS units (cm, g, s; gravity -981 cm/s²; :mod:`sns_compiler.body.units`).
 * A flat ground plane built with ``GEOM_PLANE`` (no data files needed), friction 1.
 * ``fixedTimeStep`` = dt (0.5 ms by default) with one substep (substeps divide reported contact
-  forces), 10 solver iterations by default (the mapping's ``time`` section sets both), default
+  forces), 30 solver iterations by default (the mapping's ``time`` section sets both), default
   ERP/CFM (large global CFM lets the body sink).
 * Inertias from the URDF (``URDF_USE_INERTIA_FROM_FILE``); link and joint damping forced to 0.
 * The default velocity motors are disabled (VELOCITY_CONTROL with force 0), then every step
@@ -40,7 +40,7 @@ from .urdf_model import URDFModel, load_urdf
 @dataclass
 class WorldSettings:
     dt: float = 5e-4  # s (physics step)
-    solver_iterations: int = 10
+    solver_iterations: int = 30
     # PyBullet substeps per physics step (torques held over the step); PyBullet reports contact
     # forces divided by their number (multiplied back here), constraint forces as they are
     engine_substeps: int = 1

@@ -1,24 +1,25 @@
 """Fidelity of the default closed-loop settings against a fine-step reference.
 
-Default: physics 0.5 ms (two PyBullet substeps), neural 0.1 ms, 10 solver iterations
+Default: physics 0.5 ms (two PyBullet substeps), neural 0.1 ms, 30 solver iterations
 (bodies/simroach2/simroach2.yaml). Reference: physics 0.1 ms (one substep), neural 0.05 ms,
 50 iterations: the loop as it was before the defaults changed.
 
 The scripted tripod (sns_compiler.body.scripted_gait: ThC1 ±0.2 rad, CTr levation 0.35 rad, the
 tuned PI controllers, feet stuck in stance) at 6 and 10 Hz, 5 s, compared over t ≥ 1 s.
-Measured with the gains tuned at the defaults (default vs reference):
+Measured (default vs reference):
 
 | | 6 Hz | 10 Hz |
 |---|---|---|
-| thorax height (mean) | 0.932 vs 0.894 cm (4.3 %) | 0.911 vs 0.929 cm (1.9 %) |
-| largest roll | 4.3 vs 3.3° | 1.8 vs 1.5° |
-| pitch range | −11.1…−2.5 vs −9.8…−4.1° | −8.5…−3.4 vs −7.5…−4.7° |
-| forward distance, 4 s | 1.27 vs 4.36 cm (29 %) | 4.69 vs 7.17 cm (65 %) |
+| thorax height (mean) | 0.898 vs 0.894 cm (0.5 %) | 0.910 vs 0.929 cm (2.1 %) |
+| largest roll | 4.0 vs 3.3° | 1.8 vs 1.5° |
+| pitch range | −11.1…−2.4 vs −9.8…−4.1° | −8.5…−3.5 vs −7.5…−4.7° |
+| forward distance, 4 s | 2.63 vs 4.36 cm (60 %) | 4.60 vs 7.17 cm (64 %) |
 
-Tolerances: height 5 %, largest |roll| 1.5°, pitch extremes 4°, distance 50–150 % of the
-reference. The distance is the weak point: at 6 Hz the default keeps only 29 % of the
-reference's, an expected failure held by a strict xfail (with one engine substep instead of two
-it keeps 0.2–7 %, which is why the default has two; docs/closed-loop.md, "Fidelity").
+Tolerances, set from these: height 3 %, largest |roll| 1.5°, pitch extremes 2.5°, distance
+50–150 % of the reference. The distance is the weak point of a 0.5 ms step: with one engine
+substep it falls to 0.2–7 % of the reference, with 10 solver iterations (at two substeps) to
+29 % at 6 Hz; hence the defaults' two substeps and 30 iterations (docs/closed-loop.md,
+"Fidelity").
 """
 
 from __future__ import annotations
@@ -86,16 +87,13 @@ def test_scripted_tripod_runs_5_s_without_a_flip(gaits, freq):
 @pytest.mark.parametrize("freq", [6.0, 10.0])
 def test_height_roll_pitch_match_the_reference(gaits, freq):
     new, ref = gaits[freq]
-    assert new["height"] == pytest.approx(ref["height"], rel=0.05)
+    assert new["height"] == pytest.approx(ref["height"], rel=0.03)
     assert abs(new["roll"] - ref["roll"]) < 1.5
-    assert abs(new["pitch_min"] - ref["pitch_min"]) < 4.0
-    assert abs(new["pitch_max"] - ref["pitch_max"]) < 4.0
+    assert abs(new["pitch_min"] - ref["pitch_min"]) < 2.5
+    assert abs(new["pitch_max"] - ref["pitch_max"]) < 2.5
 
 
-@pytest.mark.parametrize("freq", [
-    pytest.param(6.0, marks=pytest.mark.xfail(strict=True, reason="29 % of the reference's distance")),
-    10.0,
-])
+@pytest.mark.parametrize("freq", [6.0, 10.0])
 def test_distance_within_half_of_the_reference(gaits, freq):
     new, ref = gaits[freq]
     assert ref["distance"] > 1.0  # the reference gait does move the body forward

@@ -28,7 +28,7 @@ def test_simroach2_mapping(mapping):
     assert mapping.dt_physics == pytest.approx(5e-4)  # s
     assert mapping.dt_neural == pytest.approx(0.1)  # ms
     assert mapping.substeps == 5
-    assert mapping.solver_iterations == 10
+    assert mapping.solver_iterations == 30
     assert mapping.max_tilt == pytest.approx(math.pi / 3)  # 60 deg
     assert mapping.height_band == pytest.approx((0.3, 4.0))  # cm
     assert mapping.foot_max_force == pytest.approx(2000.0)  # 0.02 N in dyn

@@ -4,9 +4,9 @@ budget: 400
 refine: 30
 pi_params:
   C: 2 nF
-wall_time_s: 327.2
+wall_time_s: 290.1
 workers: 2
-pi_library_sha1: a2c650f928c22e223e0434990521638d7f4b3333
+pi_library_sha1: 1d1755a3cf2180d75adc972794bd8f5720ec3403
 joints:
   L1_ThC2:
     G_syn_P: 0.0846569 uS
@@ -71,8 +71,8 @@ joints:
       rise_max: 0.038655
       overshoot_max: 1.152952
       settling_max: 0.0645
-    seconds_tune: 13.6
-    seconds_pybullet: 20.61
+    seconds_tune: 15.2
+    seconds_pybullet: 21.39
     refine: 30
     pi_params:
       C: 2 nF
@@ -139,8 +139,8 @@ joints:
       rise_max: 0.038704
       overshoot_max: 2.19825
       settling_max: 0.057
-    seconds_tune: 13.69
-    seconds_pybullet: 19.13
+    seconds_tune: 15.32
+    seconds_pybullet: 20.85
     refine: 30
     pi_params:
       C: 2 nF
@@ -197,7 +197,7 @@ joints:
       overshoot: 2.6698
       settling: 0.027
     - rise: 0.028295
-      overshoot: 0.0038
+      overshoot: 0.0039
       settling: 0.041
     summary_1dof:
       rise_max: 0.021647
@@ -205,10 +205,10 @@ joints:
       settling_max: 0.177042
     summary_pybullet:
       rise_max: 0.028295
-      overshoot_max: 2.669812
+      overshoot_max: 2.669813
       settling_max: 0.043
-    seconds_tune: 2.72
-    seconds_pybullet: 18.75
+    seconds_tune: 2.68
+    seconds_pybullet: 20.08
     refine: 30
     pi_params:
       C: 2 nF
@@ -275,8 +275,8 @@ joints:
       rise_max: 0.026764
       overshoot_max: 2.680974
       settling_max: 0.042
-    seconds_tune: 2.44
-    seconds_pybullet: 17.95
+    seconds_tune: 2.64
+    seconds_pybullet: 17.91
     refine: 30
     pi_params:
       C: 2 nF
@@ -343,8 +343,8 @@ joints:
       rise_max: 0.01952
       overshoot_max: 3.708561
       settling_max: 0.047
-    seconds_tune: 3.39
-    seconds_pybullet: 19.39
+    seconds_tune: 2.75
+    seconds_pybullet: 12.64
     refine: 30
     pi_params:
       C: 2 nF
@@ -411,8 +411,8 @@ joints:
       rise_max: 0.034213
       overshoot_max: 2.079461
       settling_max: 0.062
-    seconds_tune: 3.32
-    seconds_pybullet: 19.5
+    seconds_tune: 4.11
+    seconds_pybullet: 11.4
     refine: 30
     pi_params:
       C: 2 nF
@@ -479,8 +479,8 @@ joints:
       rise_max: 0.04846
       overshoot_max: 0.499262
       settling_max: 0.0715
-    seconds_tune: 3.24
-    seconds_pybullet: 20.95
+    seconds_tune: 1.34
+    seconds_pybullet: 15.76
     refine: 30
     pi_params:
       C: 2 nF
@@ -505,7 +505,7 @@ joints:
       T_max_ext: 0.413287 N
       T_max_flx: 0.518158 N
       eq8_1dof: 378.361
-      eq8_pybullet: 7726.513
+      eq8_pybullet: 7726.514
     budget: 400
     refine_evaluations: 28
     evaluations: 401
@@ -547,8 +547,8 @@ joints:
       rise_max: 0.02723
       overshoot_max: 0.285287
       settling_max: 0.0455
-    seconds_tune: 3.41
-    seconds_pybullet: 18.38
+    seconds_tune: 1.91
+    seconds_pybullet: 17.41
     refine: 30
     pi_params:
       C: 2 nF
@@ -573,14 +573,14 @@ joints:
       T_max_ext: 0.281732 N
       T_max_flx: 0.0848701 N
       eq8_1dof: 1117.565
-      eq8_pybullet: 4559.468
+      eq8_pybullet: 4559.469
     budget: 400
     refine_evaluations: 27
     evaluations: 400
     eq8_start: 246687.543
     eq8_start_pybullet: 246246.389
     eq8_tuned: 32936.411
-    eq8_pybullet: 1292.873
+    eq8_pybullet: 1292.874
     steps_1dof:
     - rise: 0.013384
       overshoot: 8.0046
@@ -613,10 +613,10 @@ joints:
       settling_max: 0.180819
     summary_pybullet:
       rise_max: 0.030504
-      overshoot_max: 1.347368
+      overshoot_max: 1.347366
       settling_max: 0.0525
-    seconds_tune: 3.77
-    seconds_pybullet: 20.23
+    seconds_tune: 2.58
+    seconds_pybullet: 17.63
     refine: 30
     pi_params:
       C: 2 nF
@@ -683,8 +683,8 @@ joints:
       rise_max: 0.027792
       overshoot_max: 2.697958
       settling_max: 0.0455
-    seconds_tune: 3.06
-    seconds_pybullet: 21.57
+    seconds_tune: 2.55
+    seconds_pybullet: 17.81
     refine: 30
     pi_params:
       C: 2 nF
@@ -751,8 +751,8 @@ joints:
       rise_max: 0.022794
       overshoot_max: 1.746684
       settling_max: 0.0535
-    seconds_tune: 4.0
-    seconds_pybullet: 20.99
+    seconds_tune: 2.64
+    seconds_pybullet: 18.25
     refine: 30
     pi_params:
       C: 2 nF
@@ -784,7 +784,7 @@ joints:
     eq8_start: 277015.966
     eq8_start_pybullet: 275780.81
     eq8_tuned: 63463.664
-    eq8_pybullet: 5962.772
+    eq8_pybullet: 5962.773
     steps_1dof:
     - rise: 0.026248
       overshoot: 12.8274
@@ -817,10 +817,10 @@ joints:
       settling_max: 0.156455
     summary_pybullet:
       rise_max: 0.052978
-      overshoot_max: 1.466107
+      overshoot_max: 1.466106
       settling_max: 0.078
-    seconds_tune: 3.84
-    seconds_pybullet: 19.98
+    seconds_tune: 2.48
+    seconds_pybullet: 18.14
     refine: 30
     pi_params:
       C: 2 nF
@@ -885,10 +885,10 @@ joints:
       settling_max: 0.157491
     summary_pybullet:
       rise_max: 0.028219
-      overshoot_max: 1.121762
+      overshoot_max: 1.121761
       settling_max: 0.046
-    seconds_tune: 2.39
-    seconds_pybullet: 17.36
+    seconds_tune: 2.66
+    seconds_pybullet: 17.59
     refine: 30
     pi_params:
       C: 2 nF
@@ -955,8 +955,8 @@ joints:
       rise_max: 0.03062
       overshoot_max: 3.416937
       settling_max: 0.0535
-    seconds_tune: 2.55
-    seconds_pybullet: 16.97
+    seconds_tune: 2.64
+    seconds_pybullet: 17.88
     refine: 30
     pi_params:
       C: 2 nF
@@ -986,7 +986,7 @@ joints:
     refine_evaluations: 28
     evaluations: 400
     eq8_start: 273868.586
-    eq8_start_pybullet: 273106.085
+    eq8_start_pybullet: 273106.086
     eq8_tuned: 20305.129
     eq8_pybullet: 1206.132
     steps_1dof:
@@ -1023,8 +1023,8 @@ joints:
       rise_max: 0.031025
       overshoot_max: 2.983772
       settling_max: 0.053
-    seconds_tune: 2.33
-    seconds_pybullet: 16.53
+    seconds_tune: 2.5
+    seconds_pybullet: 17.82
     refine: 30
     pi_params:
       C: 2 nF
@@ -1091,8 +1091,8 @@ joints:
       rise_max: 0.038655
       overshoot_max: 1.152952
       settling_max: 0.0645
-    seconds_tune: 2.56
-    seconds_pybullet: 16.54
+    seconds_tune: 2.54
+    seconds_pybullet: 17.77
     refine: 30
     pi_params:
       C: 2 nF
@@ -1159,8 +1159,8 @@ joints:
       rise_max: 0.038704
       overshoot_max: 2.19825
       settling_max: 0.057
-    seconds_tune: 2.67
-    seconds_pybullet: 15.45
+    seconds_tune: 2.59
+    seconds_pybullet: 16.23
     refine: 30
     pi_params:
       C: 2 nF
@@ -1217,7 +1217,7 @@ joints:
       overshoot: 2.6698
       settling: 0.027
     - rise: 0.028295
-      overshoot: 0.0038
+      overshoot: 0.0039
       settling: 0.041
     summary_1dof:
       rise_max: 0.021647
@@ -1225,10 +1225,10 @@ joints:
       settling_max: 0.177042
     summary_pybullet:
       rise_max: 0.028295
-      overshoot_max: 2.669812
+      overshoot_max: 2.669813
       settling_max: 0.043
-    seconds_tune: 2.58
-    seconds_pybullet: 17.19
+    seconds_tune: 2.62
+    seconds_pybullet: 18.44
     refine: 30
     pi_params:
       C: 2 nF
@@ -1295,8 +1295,8 @@ joints:
       rise_max: 0.026764
       overshoot_max: 2.680974
       settling_max: 0.042
-    seconds_tune: 2.73
-    seconds_pybullet: 16.08
+    seconds_tune: 2.79
+    seconds_pybullet: 14.45
     refine: 30
     pi_params:
       C: 2 nF
@@ -1363,8 +1363,8 @@ joints:
       rise_max: 0.01952
       overshoot_max: 3.708561
       settling_max: 0.047
-    seconds_tune: 2.56
-    seconds_pybullet: 16.41
+    seconds_tune: 2.65
+    seconds_pybullet: 11.68
     refine: 30
     pi_params:
       C: 2 nF
@@ -1431,8 +1431,8 @@ joints:
       rise_max: 0.034213
       overshoot_max: 2.079461
       settling_max: 0.062
-    seconds_tune: 2.56
-    seconds_pybullet: 16.75
+    seconds_tune: 1.43
+    seconds_pybullet: 9.46
     refine: 30
     pi_params:
       C: 2 nF
@@ -1499,8 +1499,8 @@ joints:
       rise_max: 0.04846
       overshoot_max: 0.499262
       settling_max: 0.0715
-    seconds_tune: 2.58
-    seconds_pybullet: 16.32
+    seconds_tune: 1.43
+    seconds_pybullet: 14.46
     refine: 30
     pi_params:
       C: 2 nF
@@ -1525,7 +1525,7 @@ joints:
       T_max_ext: 0.413287 N
       T_max_flx: 0.518158 N
       eq8_1dof: 378.361
-      eq8_pybullet: 7726.513
+      eq8_pybullet: 7726.514
     budget: 400
     refine_evaluations: 28
     evaluations: 401
@@ -1567,8 +1567,8 @@ joints:
       rise_max: 0.02723
       overshoot_max: 0.285287
       settling_max: 0.0455
-    seconds_tune: 2.98
-    seconds_pybullet: 12.51
+    seconds_tune: 2.76
+    seconds_pybullet: 14.24
     refine: 30
     pi_params:
       C: 2 nF
@@ -1593,14 +1593,14 @@ joints:
       T_max_ext: 0.281732 N
       T_max_flx: 0.0848701 N
       eq8_1dof: 1117.565
-      eq8_pybullet: 4559.468
+      eq8_pybullet: 4559.469
     budget: 400
     refine_evaluations: 27
     evaluations: 400
     eq8_start: 246687.543
     eq8_start_pybullet: 246246.389
     eq8_tuned: 32936.411
-    eq8_pybullet: 1292.873
+    eq8_pybullet: 1292.874
     steps_1dof:
     - rise: 0.013384
       overshoot: 8.0046
@@ -1633,10 +1633,10 @@ joints:
       settling_max: 0.180819
     summary_pybullet:
       rise_max: 0.030504
-      overshoot_max: 1.347368
+      overshoot_max: 1.347366
       settling_max: 0.0525
-    seconds_tune: 1.82
-    seconds_pybullet: 14.23
+    seconds_tune: 2.51
+    seconds_pybullet: 9.45
     refine: 30
     pi_params:
       C: 2 nF
@@ -1703,8 +1703,8 @@ joints:
       rise_max: 0.027792
       overshoot_max: 2.697958
       settling_max: 0.0455
-    seconds_tune: 2.59
-    seconds_pybullet: 16.49
+    seconds_tune: 1.36
+    seconds_pybullet: 11.1
     refine: 30
     pi_params:
       C: 2 nF
@@ -1771,8 +1771,8 @@ joints:
       rise_max: 0.022794
       overshoot_max: 1.746684
       settling_max: 0.0535
-    seconds_tune: 2.84
-    seconds_pybullet: 16.29
+    seconds_tune: 1.44
+    seconds_pybullet: 13.59
     refine: 30
     pi_params:
       C: 2 nF
@@ -1804,7 +1804,7 @@ joints:
     eq8_start: 277015.966
     eq8_start_pybullet: 275780.81
     eq8_tuned: 63463.664
-    eq8_pybullet: 5962.772
+    eq8_pybullet: 5962.773
     steps_1dof:
     - rise: 0.026248
       overshoot: 12.8274
@@ -1837,10 +1837,10 @@ joints:
       settling_max: 0.156455
     summary_pybullet:
       rise_max: 0.052978
-      overshoot_max: 1.466107
+      overshoot_max: 1.466106
       settling_max: 0.078
-    seconds_tune: 2.51
-    seconds_pybullet: 17.26
+    seconds_tune: 2.38
+    seconds_pybullet: 9.28
     refine: 30
     pi_params:
       C: 2 nF
@@ -1905,10 +1905,10 @@ joints:
       settling_max: 0.157491
     summary_pybullet:
       rise_max: 0.028219
-      overshoot_max: 1.121762
+      overshoot_max: 1.121761
       settling_max: 0.046
-    seconds_tune: 2.61
-    seconds_pybullet: 17.35
+    seconds_tune: 1.32
+    seconds_pybullet: 10.71
     refine: 30
     pi_params:
       C: 2 nF
@@ -1975,8 +1975,8 @@ joints:
       rise_max: 0.03062
       overshoot_max: 3.416937
       settling_max: 0.0535
-    seconds_tune: 2.48
-    seconds_pybullet: 16.28
+    seconds_tune: 1.14
+    seconds_pybullet: 16.57
     refine: 30
     pi_params:
       C: 2 nF
@@ -2006,7 +2006,7 @@ joints:
     refine_evaluations: 28
     evaluations: 400
     eq8_start: 273868.586
-    eq8_start_pybullet: 273106.085
+    eq8_start_pybullet: 273106.086
     eq8_tuned: 20305.129
     eq8_pybullet: 1206.132
     steps_1dof:
@@ -2043,8 +2043,8 @@ joints:
       rise_max: 0.031025
       overshoot_max: 2.983772
       settling_max: 0.053
-    seconds_tune: 2.52
-    seconds_pybullet: 14.33
+    seconds_tune: 2.86
+    seconds_pybullet: 13.08
     refine: 30
     pi_params:
       C: 2 nF
