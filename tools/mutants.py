@@ -371,11 +371,26 @@ def _head() -> str:
     ).stdout.strip()
 
 
-def _relocate(m: Mutant, muts: list[Mutant]) -> Mutant | None:
-    """The same mutation in a (possibly edited) newer version of the file: same kind, text before
-    and after, nearest line; None when the code it mutated is gone."""
-    same = [x for x in muts if (x.kind, x.before, x.after) == (m.kind, m.before, m.after)]
+def _relocate(m: Mutant, muts: list[Mutant], old_src: str, new_src: str) -> Mutant | None:
+    """The same mutation in a (possibly edited) newer version of the file: same kind, same text
+    before and after, on a line that reads as the original line did, nearest to its old place;
+    None when the code it mutated is gone (a short token such as '2' must not move to another
+    line that happens to hold one)."""
+    old_lines, new_lines = old_src.splitlines(), new_src.splitlines()
+    text = old_lines[m.line - 1].strip() if m.line <= len(old_lines) else None
+    same = [
+        x
+        for x in muts
+        if (x.kind, x.before, x.after, x.col) == (m.kind, m.before, m.after, m.col)
+        and new_lines[x.line - 1].strip() == text
+    ]
     return min(same, key=lambda x: abs(x.line - m.line)) if same else None
+
+
+def _source_at(commit: str, rel: str) -> str:
+    return subprocess.run(
+        ["git", "-C", str(ROOT), "show", f"{commit}:sns_compiler/{rel}"], capture_output=True, text=True
+    ).stdout
 
 
 def _load(path: Path) -> dict:
@@ -412,8 +427,9 @@ def run(args: argparse.Namespace) -> int:
         all_muts = mutants_of(rel, original)
         if args.rerun:
             chosen = []
+            old_src = _source_at(data["files"][rel]["commit"], rel)
             for r in pending[rel]:
-                m = _relocate(Mutant(**r["mutant"]), all_muts)
+                m = _relocate(Mutant(**r["mutant"]), all_muts, old_src, original)
                 if m is None:
                     r["rerun"] = {"outcome": "gone", "detail": "the mutated code changed", "commit": head}
                 else:

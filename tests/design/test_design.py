@@ -189,6 +189,11 @@ def test_metrics_penalties_by_hand():
     # z never exceeds its start 0, rise = W·(1 + 0.9 − 0) = 0.285 s
     m = me.step_metrics(t, np.where(t > 0.01, -0.5, 0.0), 0.0, 0.0, 1.0, 0.15)
     assert (m.rise, m.overshoot, m.settling) == pytest.approx((0.285, 0.0, 0.3), rel=1e-9)
+    # still moving at the end: z = t/0.3 s on a 1 ms grid, its last sample in [0, 150 ms) is at
+    # 149 ms, z_end = 0.149/0.3, so settling = W·(1 + 1 − 0.149/0.3) (the last sample, not the one before)
+    t = np.arange(0, 300) * 1e-3
+    m = me.step_metrics(t, t / 0.3, 0.0, 0.0, 1.0, 0.15)
+    assert m.settling == pytest.approx(0.15 * (2 - 0.149 / 0.3), rel=1e-9)
 
 
 def test_metrics_do_not_depend_on_the_step_size():
