@@ -54,6 +54,7 @@ TARGETS: dict[str, list[str]] = {
         "tests/test_kernel_analytic.py",
         "tests/test_reference_crosscheck.py",
         "tests/test_compile.py",
+        "tests/lib/test_lib_addition.py",
     ],
     "compiler.py": [
         "tests/test_compile.py",
