@@ -10,7 +10,7 @@ import numpy as np
 
 from .metrics import StepMetrics
 from .muscles import y_off_for
-from .rig import G_INT, JointSpec, PINetwork, angle_gain, reference, score
+from .rig import G_INT, JointSpec, PINetwork, reference, score
 
 BASE_HEIGHT = 3.0  # cm
 
@@ -44,7 +44,7 @@ def run_pybullet(
         pi.net.syn_w[:] = pi.set_gains(G_P, G_I, g_int)
         sim = pi.sim
         sim.reset()
-        A = angle_gain(spec.lower, spec.upper)
+        A = pi.A
         cmd, _ = reference(spec)
         sub = mapping.substeps
         V = np.full(len(mapping.muscles), mapping.motor_rest)

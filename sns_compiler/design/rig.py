@@ -148,11 +148,13 @@ class PINetwork:
         self.i_int_pos, self.i_int_neg = ix("int_pos"), ix("int_neg")
         err = {ix("err_pos"), ix("err_neg")}
         intn = {self.i_int_pos, self.i_int_neg}
-        self.A = (
-            float(net.G_m[self.i_pp] * 20.0 / (upper - lower))
-            if hasattr(net, "G_m")
-            else 20.0 / (upper - lower)
-        )
+        # the perceived-position neuron's own G_m and the template's R (the angle map
+        # I = A·θ + B of pi_controller, A = G_m·R/(θmax − θmin))
+        from ..kernel import NRN_GM
+        from ..units import parse_quantity
+
+        R = parse_quantity(str((extra or {}).get("R", "20 mV")), "voltage").value
+        self.A = angle_gain(lower, upper, R=R, G_m=float(net.nrn[NRN_GM, self.i_pp]))
         self.P, self.I, self.INT = [], [], []
         targets = {self.i_pos, self.i_neg, ix("int.u1"), ix("int.u2")}
         for post in targets:
@@ -286,7 +288,7 @@ class Rig1DOF:
 
         self.spec = spec
         self.pi = PINetwork(spec.lower, spec.upper, spec.dt_neural, lib, spec.pi_params)
-        self.A = angle_gain(spec.lower, spec.upper)
+        self.A = self.pi.A
         self.cmd, self.steps = reference(spec)
         self.sub = int(round(spec.dt_physics * 1000.0 / spec.dt_neural))
         net = self.pi.net
