@@ -200,7 +200,12 @@ CASES = [
     # pair indices beyond int64 are reported at the first offending pair, not by an overflow
     case(
         "pairs_index_huge.yaml",
+        # one statement per bound (±2^62 for pre and post), each reported at its own pair; 2^63 too
         D(8, 59, "connection index out of range (groups have 2 and 2 neurons)", "pre in 0..1, post in 0..1"),
+        D(9, 59, "connection index out of range (groups have 2 and 2 neurons)", "pre in 0..1, post in 0..1"),
+        D(10, 51, "connection index out of range (groups have 2 and 2 neurons)", "pre in 0..1, post in 0..1"),
+        D(11, 51, "connection index out of range (groups have 2 and 2 neurons)", "pre in 0..1, post in 0..1"),
+        D(12, 51, "connection index out of range (groups have 2 and 2 neurons)", "pre in 0..1, post in 0..1"),
     ),
     # within one group without allow_self a neuron cannot be its own input: 3 - 1 = 2 available
     case("fan_in_self.yaml", D(7, 60, "fan_in 3 exceeds the 2 available presynaptic neurons", "fan_in ≤ 2")),
