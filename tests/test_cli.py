@@ -332,6 +332,8 @@ def test_stim_amounts_times_the_channel_scale():
 def test_stim_csv_file_and_column_keys():
     st = parse_cli_stimulus("drive:csv:file=s.csv,column=b", ["drive"], [1.0])
     assert (st["kind"], st["file"], st["column"]) == ("csv", "s.csv", "b")
+    # only the first '=' separates key and value: a file name may hold one
+    assert parse_cli_stimulus("drive:csv:file=a=b.csv", ["drive"], [1.0])["file"] == "a=b.csv"
 
 
 def test_stim_error_columns(capsys):
