@@ -16,7 +16,9 @@ KeyboardInterrupt the run stops and what was recorded is saved (``interrupted = 
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import shutil
 import subprocess
 import sys
@@ -559,7 +561,7 @@ def find_ffmpeg() -> str | None:
 class _VideoWriter:
     """Headless frames (TinyRenderer) with a camera following the body, piped to ffmpeg."""
 
-    def __init__(self, path, fps, size):
+    def __init__(self, path, fps, size, flag: str = "--video"):
         exe = find_ffmpeg()
         if exe is None:
             raise SNSError.at(
@@ -568,12 +570,15 @@ class _VideoWriter:
                 "ffmpeg on PATH or the imageio-ffmpeg package",
             )
         self.size = size
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        # written like every other output (sns_compiler.fileio): ffmpeg writes a temporary beside
+        # the target, which replaces the target only when the video is complete
+        self.path = fileio.check_output(path, flag)
+        fileio.clean_stale_temps(self.path)
+        self.tmp = self.path.parent / f".{self.path.name}{fileio.TEMP_TAG}{os.getpid()}{self.path.suffix}"
         if self.path.suffix.lower() == ".gif":
             codec = ["-f", "gif"]
         else:
-            codec = ["-pix_fmt", "yuv420p", "-vcodec", "mpeg4", "-q:v", "4"]
+            codec = ["-pix_fmt", "yuv420p", "-vcodec", "mpeg4", "-q:v", "4", "-f", "mp4"]
         self.proc = subprocess.Popen(
             [
                 exe,
@@ -592,7 +597,7 @@ class _VideoWriter:
                 "-",
                 "-an",
                 *codec,
-                str(self.path),
+                str(self.tmp),
             ],
             stdin=subprocess.PIPE,
         )
@@ -615,6 +620,14 @@ class _VideoWriter:
         self.proc.stdin.write(np.ascontiguousarray(rgba[:, :, :3]).tobytes())
 
     def close(self) -> None:
+        """Finish the video and put it in place (the temporary is removed if ffmpeg failed)."""
         if self.proc.stdin:
             self.proc.stdin.close()
-        self.proc.wait()
+        code = self.proc.wait()
+        if code == 0 and self.tmp.exists():
+            os.replace(self.tmp, self.path)
+        else:
+            with contextlib.suppress(OSError):
+                self.tmp.unlink()
+            raise SNSError.at(Loc(str(self.path)), f"ffmpeg failed (exit {code}) writing the video",
+                              "a writable video path")

@@ -186,3 +186,16 @@ def test_cli_stimulus_with_body_names_the_channel(tmp_path):
                               video=None, param=None, stim=["drive:step:value=2nA,start=1ms"])
     with pytest.raises(SNSError, match="unknown input 'drive'"):
         run_closed_loop_cli(args, 10.0, None)
+
+
+def test_video_is_written_atomically_and_refuses_devices(mapping, tmp_path):
+    from sns_compiler.body.closed_loop import find_ffmpeg
+
+    if find_ffmpeg() is None:
+        pytest.skip("no ffmpeg (install imageio-ffmpeg)")
+    sim = FakeSim(FakeNet(_names(mapping)), mapping.dt_neural, V=-40.0)
+    with pytest.raises(SNSError, match="--video"):
+        run_closed_loop(None, mapping, 20.0, video="/dev/null", simulator=sim, progress=False)
+    video = tmp_path / "v.mp4"
+    run_closed_loop(None, mapping, 50.0, video=video, simulator=sim, progress=False)
+    assert [p.name for p in tmp_path.iterdir()] == ["v.mp4"]  # no temporary left beside it
