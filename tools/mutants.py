@@ -524,7 +524,7 @@ def write_outputs(args: argparse.Namespace, data: dict) -> None:
         "mutants, with the reason, or listed as open. Regenerate with `python tools/mutants.py`.",
         "",
         "| file | commit | candidates | run | killed | timeout | survived | killed on re-run "
-        "| equivalent | open |",
+        "| equivalent | open or gone |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for rel in TARGETS:
@@ -547,7 +547,7 @@ def write_outputs(args: argparse.Namespace, data: dict) -> None:
         "",
         f"Total: {tot} mutants run, {ks} killed or timed out, {tot - ks} survived; of the survivors "
         f"{fates['killed']} were killed by later tests, {fates['equivalent']} are equivalent, "
-        f"{fates['open'] + fates['gone']} are open.",
+        f"{fates['open']} are open and {fates['gone']} gone (the code they mutated has changed since).",
         "",
         "Tests per file: " + "; ".join(f"{rel}: {', '.join(m['tests'])}" for rel, m in data["files"].items()),
         "",
@@ -577,6 +577,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--lines", type=int, nargs="*", help="only the mutants on these lines (of --files)")
     p.add_argument("--rerun", action="store_true", help="re-test the survivors recorded in --json")
     p.add_argument("--fresh", action="store_true", help="discard the results recorded in --json")
+    p.add_argument("--report-only", action="store_true", help="rewrite the report from --json and exit")
     p.add_argument("--json", default=str(ROOT / "tools" / "mutants_results.json"))
     p.add_argument("--report", default=str(ROOT / "tools" / "mutants_report.md"))
     p.add_argument("--workdir", help="where the copy of the tree goes (default: a new temporary directory)")
@@ -585,6 +586,9 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [f for f in args.files or [] if f not in TARGETS]
     if unknown:
         p.error(f"unknown target(s) {unknown}; known: {', '.join(TARGETS)}")
+    if args.report_only:
+        write_outputs(args, _load(Path(args.json)))
+        return 0
     if args.list:
         for rel in args.files or TARGETS:
             src = (ROOT / "sns_compiler" / rel).read_text(encoding="utf-8")
