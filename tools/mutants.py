@@ -563,7 +563,8 @@ def write_outputs(args: argparse.Namespace, data: dict) -> None:
         b = m["before"].replace("|", "\\|").replace("\n", " ")[:60]
         a = m["after"].replace("|", "\\|").replace("\n", " ")[:60]
         fate, text = _fate(r)
-        lines.append(f"| {m['file']}:{m['line']} | {m['kind']} | `{b}` | `{a}` | {fate}: {text} |")
+        shown = text if text.startswith(fate) else f"{fate}: {text}"
+        lines.append(f"| {m['file']}:{m['line']} | {m['kind']} | `{b}` | `{a}` | {shown} |")
     Path(args.report).write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
