@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast lint bench clean
+.PHONY: demo test test-fast lint bench mutants clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -21,17 +21,22 @@ demo: $(STAMP)
 	@echo "demo: SimRoach2 walked; out/walk/ holds walk.npz, walk.mp4, summary.json and the gait report (path, attitude, joints, gait .png)"
 
 test: $(STAMP)
-	$(BIN)/ruff check sns_compiler tests benchmarks
+	$(BIN)/ruff check sns_compiler tests benchmarks tools
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 test-fast: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -m "not slow"
 
 lint: $(STAMP)
-	$(BIN)/ruff check sns_compiler tests benchmarks
+	$(BIN)/ruff check sns_compiler tests benchmarks tools
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/kernel.py
+
+# mutation check of our own (tools/mutants.py; not part of CI: about an hour), report in
+# tools/mutants_report.md
+mutants: $(STAMP)
+	nice -n 15 $(BIN)/python tools/mutants.py
 
 clean:
 	rm -rf out build *.egg-info

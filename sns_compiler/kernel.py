@@ -101,7 +101,10 @@ def _steps(
             z = nap_par[NAP_KH, q] * np.exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
             hinf = 1.0 / (1.0 + z)
             tau = nap_par[NAP_TAU, q] * hinf * np.sqrt(z)
-            h[q] = hinf + (h[q] - hinf) * np.exp(-dt / tau)
+            if tau > 0.0:
+                h[q] = hinf + (h[q] - hinf) * np.exp(-dt / tau)
+            else:  # z underflowed (V far below E_h): τ_h → 0, h jumps to h∞ (= 1)
+                h[q] = hinf
         # membrane, in place: neuron i reads only its own V and the values computed above
         for i in prange(n):
             # four independent partial sums break the floating-point add dependency chain

@@ -32,6 +32,7 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 from test_fuzz_loader import GROUPS, LIB, TINY, WITH_IMPORTS
@@ -311,9 +312,6 @@ def _dump(doc: Any) -> str:
 #: reproduction below. Remove an entry when its bug is fixed (the reproduction then XPASSes).
 #: (exception type, message regex, a function name that must be on the traceback)
 KNOWN_BUGS: list[tuple[type[BaseException], str, str]] = [
-    # the NaP update divides by τ_h(V) = τ_h,max·h∞·sqrt(z), and z = K_h·exp(S_h(E_h − V))
-    # underflows to 0 once a neuron is driven below about E_h − 745/|S_h| (−15 V for S_h = −0.05)
-    (ZeroDivisionError, "division by zero", "_call"),
 ]
 
 
@@ -440,12 +438,14 @@ def test_the_mutator_is_seeded() -> None:
 
 
 # --- reproductions of the bugs the fuzzer found ----------------------------------------------------
-@pytest.mark.xfail(
-    strict=True, raises=ZeroDivisionError, reason="kernel: NaP τ_h underflows to 0 far below rest"
-)
 def test_nap_neuron_driven_far_below_rest_does_not_crash(tmp_path: Path) -> None:
+    # the NaP update divided by τ_h(V) = τ_h,max·h∞·sqrt(z), and z = K_h·exp(S_h(E_h − V))
+    # underflows to 0 once a neuron is driven below about E_h − 745/|S_h| (−15 V for S_h = −0.05):
+    # a ZeroDivisionError the fuzzer found; the kernel now sets h = h∞ there
     # found as: inline/with_imports, stimulus value 1 -> -1e9 (× scale 2 nA) into the NaP neuron p
     f = tmp_path / "deep.yaml"
     f.write_text('version: 1\nneurons:\n  p: {I_bias: "-1e9 nA", nap: {G_Na: "1 uS"}}\n')
-    rec = Simulator(compile_graph(elaborate(f))).run(1.0)
-    assert rec.V.shape[1] == 1
+    sim = Simulator(compile_graph(elaborate(f)))
+    rec = sim.run(1.0)
+    assert rec.V.shape[1] == 1 and np.isfinite(rec.V).all()
+    assert sim.h[0] == 1.0  # h∞ far below E_h
