@@ -15,6 +15,8 @@ instantaneous and h ← h∞ + (h − h∞)·exp(−dt/τ_h(V)). Units: mV, nA, 
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 from numba import njit, prange
 
@@ -178,7 +180,12 @@ def parallel_run_steps():
 
         if numba.config.THREADING_LAYER in ("default", "safe", "threadsafe", "forksafe"):
             numba.config.THREADING_LAYER = "omp"
-        _parallel_kernel = njit(parallel=True, nogil=True, cache=False)(_steps)
+        # a function object of its own (same code, its own name), so that numba's on-disk cache
+        # keeps the parallel compilation apart from the serial one: compiled once per machine,
+        # not in every process (about 2 s)
+        fn = types.FunctionType(_steps.__code__, _steps.__globals__, "_steps_parallel")
+        fn.__qualname__ = "_steps_parallel"
+        _parallel_kernel = njit(parallel=True, nogil=True, cache=True)(fn)
     return _parallel_kernel
 
 
