@@ -215,6 +215,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise SNSError.at(Loc("--dt"), f"--dt {args.dt!r} is not positive", "a time step > 0")
     from .fileio import check_output
 
+    suffix = Path(args.out).suffix.lower()
+    if suffix != ".npz":
+        found = suffix or "(none)"
+        raise SNSError.at(Loc("--out"), f"--out {args.out!r}: unknown recording format '{found}'",
+                          "a .npz file")
+    if args.record_every is not None and args.record_every < 1:
+        raise SNSError.at(Loc("--record-every"), f"--record-every {args.record_every} is not a positive "
+                          "number of steps", "an integer >= 1")
+    if getattr(args, "video", None) and not args.body:
+        raise SNSError.at(Loc("--video"), "--video applies to a closed-loop run only",
+                          "--video together with --body MAPPING")
     check_output(args.out, "--out")
     if args.body:
         try:
@@ -276,6 +287,14 @@ def cmd_plot(args: argparse.Namespace) -> int:
     figure_format(args.out, "--out")
     check_output(args.out, "--out")
     rec = Recording.load(args.run)
+    if args.names:
+        import fnmatch
+
+        for pat in args.names:
+            if not any(fnmatch.fnmatchcase(n, pat) for n in rec.names):
+                raise SNSError.at(Loc("--names"), f"--names {pat!r} matches no recorded trace",
+                                  "a pattern matching one of: " + ", ".join(rec.names[:8])
+                                  + (" ..." if len(rec.names) > 8 else ""))
     n = plot_recording(rec, args.out, args.names, title=args.title or Path(args.run).name, flag="--out")
     print(f"wrote {args.out} ({n} traces)")
     return 0
