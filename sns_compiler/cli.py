@@ -215,6 +215,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise SNSError.at(Loc("--dt"), f"--dt {args.dt!r} is not positive", "a time step > 0")
     from .fileio import check_output
 
+    check_output(args.out, "--out")  # a device, directory, special path: refused first
     suffix = Path(args.out).suffix.lower()
     if suffix != ".npz":
         found = suffix or "(none)"
@@ -226,7 +227,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     if getattr(args, "video", None) and not args.body:
         raise SNSError.at(Loc("--video"), "--video applies to a closed-loop run only",
                           "--video together with --body MAPPING")
-    check_output(args.out, "--out")
     if args.body:
         try:
             from .body.closed_loop import run_closed_loop_cli
