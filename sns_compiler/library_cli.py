@@ -181,7 +181,7 @@ def _fig_cpg(directory: Path, out: Path) -> dict[str, Any]:
     fig, axes = plt.subplots(3, 1, figsize=(10, 9))
     table = [(-1.0, None), (0.01, 1.62), (0.1, 1.11), (1.0, 0.62)]
     g_na = nap_rest_at_R(R=20, G_m=1, S_m=0.05, E_m=20, S_h=-0.05, E_h=0, dE_Na=110)
-    print("half-centre CPG (sns-equations.md §1.5b): delta, g_syn rule, period measured vs table")
+    print("half-centre CPG (docs/equations.md §1.5b): delta, g_syn rule, period measured vs table")
     hc_periods: dict[float, float] = {}
     for delta, period in table:
         h = Harness.template(directory / "cpg.yaml", "half_center", params={"delta": f"{delta} mV"})
@@ -217,7 +217,7 @@ def _fig_cpg(directory: Path, out: Path) -> dict[str, Any]:
         f"{latch['right']:.2f} mV; after pulse into left at 2.5 s, left = "
         f"{latch['left']:.2f} mV (R = 20)"
     )
-    print("course CPG (AnimatLab, sns-equations.md §1.5d): speed current, period measured vs AnimatLab")
+    print("course CPG (AnimatLab, docs/equations.md §1.5d): speed current, period measured vs AnimatLab")
     h = Harness.template(directory / "course_cpg.yaml", "course_cpg")
     course: dict[float, float] = {}
     for current, period in [(0, None), (2, None), (4, 1.73), (8, 1.35), (12, 1.17), (20, 0.96)]:

@@ -5,7 +5,7 @@ Every voltage is *relative to rest*: ``U = V − E_r`` and ``dE = E_syn − E_r,
 ``R`` is the operating range of the graded synapses (normally 20 mV): a pre-synaptic neuron at
 ``U_pre`` activates a synapse by ``a = clip(U_pre/R, 0, 1)``.
 
-Every rule is the post-synaptic steady state (§2.1 of ``sns-equations.md``)::
+Every rule is the post-synaptic steady state (§2.1 of ``docs/equations.md``)::
 
     U* = (I_app + Σ g_i a_i dE_i) / (G_m + Σ g_i a_i)
 

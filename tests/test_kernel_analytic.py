@@ -119,7 +119,7 @@ synapses:
 
 
 def test_transmission_rule_worked_numbers(write):
-    # sns-equations.md §2.2: k = 1, ΔE = 220 mV: U_pre = 5/10/15/20 → 5.37/10.48/15.35/20.00 mV
+    # docs/equations.md §2.2: k = 1, ΔE = 220 mV: U_pre = 5/10/15/20 → 5.37/10.48/15.35/20.00 mV
     for u_pre, u_post in ((5, 5.37), (10, 10.48), (15, 15.35), (20, 20.0)):
         net = _net(
             write,
@@ -187,7 +187,7 @@ def test_half_center_oscillates_with_tabulated_period():
     late = rec.t > 2000
     p = np.diff(crossings(rec.t[late], v[late], 0.5 * (v.max() + v.min())))
     assert len(p) >= 4
-    # sns-equations.md §1.5(b): delta = 0.1 mV -> 1.11 s
+    # docs/equations.md §1.5(b): delta = 0.1 mV -> 1.11 s
     assert np.mean(p) == pytest.approx(1110.0, rel=0.05)
 
 

@@ -1,4 +1,4 @@
-"""Tests for sns_compiler.rules: worked numbers from sns-equations.md, error paths, and direct
+"""Tests for sns_compiler.rules: worked numbers from docs/equations.md, error paths, and direct
 numerical checks of the steady states each rule is designed for."""
 
 from __future__ import annotations

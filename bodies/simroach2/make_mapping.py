@@ -6,7 +6,8 @@ Neuron naming (to match the SimRoach2 network): ``leg_<L1..R3>.<joint>.<role>`` 
 thc1, thc2, thc3, ctr, trf, fti and role ``mn_neg`` (the motor neuron that lowers θ, bound to
 the flexor) / ``mn_pos`` (raises θ, the extensor) and ``pp`` (perceived position): the names of
 the library PI controller (networks/lib/pi_controller.yaml) instantiated as the joint, whose
-gains ``sns design tune`` tuned with exactly this binding; per leg ``leg_<leg>.load`` (tarsus load), ``leg_<leg>.contact`` and
+gains ``sns design tune`` tuned with exactly this binding; per leg ``leg_<leg>.load`` (tarsus
+load), ``leg_<leg>.contact`` and
 ``leg_<leg>.stance`` (the neuron whose activity sticks the foot).
 """
 

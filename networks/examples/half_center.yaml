@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../../sns.schema.json
 # A half-centre oscillator: two persistent-sodium neurons that inhibit each other
-# (sns-equations.md §1.5). G_Na puts a free neuron at U = R; the inhibitory g_syn follows from
+# (docs/equations.md §1.5). G_Na puts a free neuron at U = R; the inhibitory g_syn follows from
 # the bifurcation parameter delta: delta > 0 oscillates, delta < 0 latches.
 version: 1
 doc: Half-centre CPG with persistent sodium, delta = 0.1 mV (period about 1.1 s).

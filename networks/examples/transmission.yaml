@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Two neurons and one signal-transmission synapse of gain k = 1 (sns-equations.md §2.2):
+# Two neurons and one signal-transmission synapse of gain k = 1 (docs/equations.md §2.2):
 # g = k·R·G_m/(ΔE − k·R) = 0.1 µS for R = 20 mV and ΔE = 220 mV.
 version: 1
 doc: "Signal transmission with gain 1: the postsynaptic neuron follows the presynaptic one."

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../../sns.schema.json
 # One template used twice: a gain stage (transmission of gain k) feeding an addition neuron.
-# Channel a has k = 1, channel b has k = 0.5; the sum neuron adds both (sns-equations.md §2.4).
+# Channel a has k = 1, channel b has k = 0.5; the sum neuron adds both (docs/equations.md §2.4).
 version: 1
 doc: A transmission template instantiated twice with different gains, summed by an addition neuron.
 neuron_types:

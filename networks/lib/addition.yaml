@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Addition (sns-equations.md §2.4): U_out ≈ k1·U_a + k2·U_b (sub-additive: shared denominator).
+# Addition (docs/equations.md §2.4): U_out ≈ k1·U_a + k2·U_b (sub-additive: shared denominator).
 version: 1
 doc: Functional-subnetwork library - addition.
 templates:

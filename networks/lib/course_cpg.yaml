@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../../sns.schema.json
 # The 2018 CWRU course CPG (AnimatLab file SimpleCPG_Standalone.asim), rebuilt in YAML from the
-# parameters listed in sns-equations.md §1.5(d). AnimatLab units translated: µS, mV, nF, ms.
+# parameters listed in docs/equations.md §1.5(d). AnimatLab units translated: µS, mV, nF, ms.
 version: 1
 doc: AnimatLab cross-check - the EMAE 477 course CPG with half-centres, interneurons and a speed neuron.
 templates:

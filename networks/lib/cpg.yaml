@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Half-centre CPG with persistent sodium (sns-equations.md §1.5) and a descending drive.
+# Half-centre CPG with persistent sodium (docs/equations.md §1.5) and a descending drive.
 version: 1
 doc: Functional-subnetwork library - half-centre CPG (oscillator for delta > 0, latch for delta < 0).
 templates:

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Cruse's inter-leg influences 1-3 (SimRoach2 paper Table 2 and Figure 6; sns-equations.md §4).
+# Cruse's inter-leg influences 1-3 (SimRoach2 paper Table 2 and Figure 6; docs/equations.md §4).
 # Each acts on the receiving leg's swing-trigger neuron, which also carries that leg's own PEP
 # signal ('pep'): swing starts when the trigger reaches its threshold, so an influence that raises
 # (lowers) the trigger moves the PEP anteriorly (posteriorly).

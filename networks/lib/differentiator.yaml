@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Fast-minus-slow differentiator (sns-equations.md §2.9).
+# Fast-minus-slow differentiator (docs/equations.md §2.9).
 version: 1
 doc: Functional-subnetwork library - differentiator.
 templates:

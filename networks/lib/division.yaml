@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Division (sns-equations.md §2.7).
+# Division (docs/equations.md §2.7).
 version: 1
 doc: Functional-subnetwork library - division.
 templates:

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Two-neuron mutual-inhibition integrator with a reset input (sns-equations.md §2.8).
+# Two-neuron mutual-inhibition integrator with a reset input (docs/equations.md §2.8).
 version: 1
 doc: Functional-subnetwork library - integrator.
 templates:

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Modulation (divisive, shunting) (sns-equations.md §2.3): U_out = c·U_in when U_mod = R.
+# Modulation (divisive, shunting) (docs/equations.md §2.3): U_out = c·U_in when U_mod = R.
 version: 1
 doc: Functional-subnetwork library - modulation.
 templates:

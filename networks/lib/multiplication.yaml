@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Multiplication by gating (sns-equations.md §2.6).
+# Multiplication by gating (docs/equations.md §2.6).
 version: 1
 doc: Functional-subnetwork library - multiplication (gating).
 templates:

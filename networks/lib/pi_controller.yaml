@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# The PI joint controller of SimRoach2 (paper §2.4.2, Figure 4; sns-equations.md §3).
+# The PI joint controller of SimRoach2 (paper §2.4.2, Figure 4; docs/equations.md §3).
 version: 1
 doc: Functional-subnetwork library - PI joint position controller.
 imports: [integrator.yaml]

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Subtraction (sns-equations.md §2.5): U_out ≈ [k·(U_plus − U_minus)]⁺; equal inputs cancel exactly.
+# Subtraction (docs/equations.md §2.5): U_out ≈ [k·(U_plus − U_minus)]⁺; equal inputs cancel exactly.
 version: 1
 doc: Functional-subnetwork library - subtraction.
 templates:

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../sns.schema.json
-# Signal transmission of gain k (sns-equations.md §2.2): U_out = k·U_in, exact at U_in = R.
+# Signal transmission of gain k (docs/equations.md §2.2): U_out = k·U_in, exact at U_in = R.
 version: 1
 doc: Functional-subnetwork library - signal transmission.
 templates:

@@ -14,7 +14,7 @@
   2012 Biol Cybern 106:559, Hooper et al. 2016): tension rises sigmoidally over the graded
   motor neuron's depolarisation and saturates. Those data are not available here, so the curve
   is placed on the motor neuron's 20 mV window (−60..−40 mV) with its midpoint at −50 mV and
-  1.8 % / 98.2 % of T_max at the ends (shared/reference/sns-equations.md §5.2 design note).
+  1.8 % / 98.2 % of T_max at the ends (docs/equations.md §5.2 design note).
 * y_off = −T_max/(1 + exp(S_m·(x_off − V_rest))): a motor neuron at rest (−60 mV) gives 0 N.
 """
 

@@ -19,7 +19,8 @@ Bounds (around the start values): G_syn,P and G_syn,I in [0.005, 20] µS (start 
 library's transmission(k = 1) for k_P; G_syn,I starts at the same value), T_max in
 [0.25, 40] × the start value T_max·r = k_j·1 rad (bodies/simroach2 rule), capped at T_MAX_CAP =
 2 N (about 80 × SimRoach2's weight): without a cap the optimiser trades P gain for tens of
-newtons of T_max that no insect muscle has (walking-feasibility.md §3.4 used 0.12–1.67 N).
+newtons of T_max that no insect muscle has (an earlier walking model of this body used
+0.12–1.67 N).
 """
 
 from __future__ import annotations

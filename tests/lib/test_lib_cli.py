@@ -67,7 +67,7 @@ def test_lib_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     for t in TEMPLATES:
         assert (tmp_path / f"diagram_{t}.svg").is_file()
     # the numbers it prints are measured: read them back and hold them to their references
-    # half-centre periods against the table of sns-equations.md §1.5(b) (docs/library.md), within 1 %
+    # half-centre periods against the table of docs/equations.md §1.5(b) (docs/library.md), within 1 %
     hc = {float(d): p for d, p in re.findall(r"delta = ([+-][\d.]+) mV .*? period +(\S+)", out)}
     assert set(hc) == {-1.0, 0.01, 0.1, 1.0}, out
     assert hc[-1.0] == "locked"

@@ -1,4 +1,4 @@
-"""Half-centre CPG: δ-period table of sns-equations.md §1.5(b), latch for δ < 0, phase switching,
+"""Half-centre CPG: δ-period table of docs/equations.md §1.5(b), latch for δ < 0, phase switching,
 descending drive; and the AnimatLab course CPG of §1.5(d) rebuilt in YAML."""
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def test_structure() -> None:
     # a free neuron at U = R = 20: G_m·R = G_Na·m∞(20)·h∞(20)·(dE_Na − R) with m∞(20) = 1/2 and
     # h∞(20) = 1/(1 + 0.5e) → G_Na = 20·(1 + 0.5e)/(0.5·90) = 1.04851 µS
     g_na = 20 * (1 + 0.5 * math.e) / (0.5 * 90)
-    assert g_na == pytest.approx(1.0485, abs=1e-4)  # the value sns-equations.md §1.5(a) lists
+    assert g_na == pytest.approx(1.0485, abs=1e-4)  # the value docs/equations.md §1.5(a) lists
     assert h.graph.nap["G_Na"][h.index("left")] == pytest.approx(g_na, rel=1e-9)
     # the inhibited neuron at U = δ = 0.1 with its partner fully on (a = 1, dE_syn = −40):
     # 0 = −G_m·δ + G_Na·m∞(δ)·h∞(δ)·(dE_Na − δ) + g_syn·(dE_syn − δ)
@@ -43,7 +43,7 @@ def test_structure() -> None:
     h.assert_connected()
 
 
-# sns-equations.md §1.5(b): (δ mV, g_syn µS, period s or None = locked), SNST sigmoids, τ_h,max 300 ms
+# docs/equations.md §1.5(b): (δ mV, g_syn µS, period s or None = locked), SNST sigmoids, τ_h,max 300 ms
 TABLE = [
     (-1.0, 0.5499, None),
     (-0.01, 0.5173, None),
@@ -115,7 +115,7 @@ def test_descending_drive_starts_and_speeds_up_a_latch() -> None:
 
 
 # ------------------------------------------------------------------ AnimatLab cross-check
-# sns-equations.md §1.5(d): speed-neuron current (nA) → period (s), None = locked
+# docs/equations.md §1.5(d): speed-neuron current (nA) → period (s), None = locked
 COURSE = [(0.0, None), (2.0, None), (4.0, 1.73), (8.0, 1.35), (12.0, 1.17), (20.0, 0.96)]
 
 

@@ -36,5 +36,5 @@ def test_modulation_midrange_follows_rule() -> None:
     h = Harness.template(lib("modulation"), "modulation", params={"c": 0.05})
     res = h.run("200 ms", drive={"in": ("constant", "20 nA"), "mod": ("constant", "10 nA")})
     pred = rules.steady_state(I_app=20, G_m=1, g=rules.modulation(c=0.05), a=0.5, dE=0)
-    res.assert_steady("out", pred, tol="0.02 mV")  # 1.90 mV (sns-equations.md §2.3)
+    res.assert_steady("out", pred, tol="0.02 mV")  # 1.90 mV (docs/equations.md §2.3)
     assert pred == pytest.approx(1.90, abs=0.01)
