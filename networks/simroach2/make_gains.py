@@ -25,7 +25,7 @@ ROOT = HERE.parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sns_compiler.body.mapping import load_mapping  # noqa: E402
-from sns_compiler.yamlio import load_yaml  # noqa: E402
+from sns_compiler.design.common import TuningFile, read_yaml  # noqa: E402
 
 MAPPING = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
 TUNING = ROOT / "bodies" / "simroach2" / "generated" / "tuning.yaml"
@@ -62,7 +62,7 @@ def stroke_angles(mp, leg: str) -> dict[str, tuple[float, float]]:
 
 def gains_yaml() -> str:
     mp = load_mapping(MAPPING)
-    data, _ = load_yaml(TUNING)
+    data = read_yaml(TUNING, "tuning.yaml", TuningFile)
     joints = data["joints"]
     pi = {str(k): str(v) for k, v in (data.get("pi_params") or {}).items()}
     lines = [

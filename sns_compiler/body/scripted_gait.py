@@ -26,16 +26,16 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ..yamlio import load_yaml
-
 LIB = Path(__file__).resolve().parents[2] / "networks" / "lib" / "pi_controller.yaml"
 TRIPOD = {"L1": 0.0, "R2": 0.0, "L3": 0.0, "R1": 0.5, "L2": 0.5, "R3": 0.5}  # phase (cycles)
 
 
 def tuned_gains(mapping) -> dict[str, dict]:
     """Per joint, the PI template parameters of the tuning (k_P, k_I, g_int, pi_params)."""
+    from ..design.common import TuningFile, read_yaml
+
     gen = Path(mapping.file).parent / "generated" / "tuning.yaml"
-    data, _ = load_yaml(gen)
+    data = read_yaml(gen, "tuning.yaml", TuningFile)
     out = {}
     for j in mapping.joints:
         d = data["joints"][j]

@@ -47,35 +47,19 @@ def register(sub: Any) -> None:
     p.set_defaults(func=cmd_walk)
 
 
-def _duration_ms(text: str) -> float:
-    from ..units import UnitError, parse_quantity
-
-    try:
-        q = parse_quantity(text, "time")
-    except UnitError as exc:
-        raise SNSError.at(Loc("--duration"), f"--duration {text!r}: {exc.message}",
-                          "a time such as 5s") from None
-    if not (q.value > 0 and math.isfinite(q.value)):
-        raise SNSError.at(Loc("--duration"), f"--duration {text!r} is not positive", "a duration > 0")
-    return q.value
-
-
 def cmd_walk(args: Any) -> int:
     import sns_compiler as sns
 
+    from .. import fileio
+    from ..cli import _params, _quantity
     from .closed_loop import EXIT_FAILED, find_ffmpeg, run_closed_loop
     from .mapping import load_mapping
 
-    duration = _duration_ms(args.duration)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise SNSError.at(Loc("--out"), f"--out {args.out!r} is not a directory",
-                          "a directory (created if missing)")
-    params = None
-    if args.param:
-        from ..cli import _params
-
-        params = _params(args.param)
+    duration = _quantity(args.duration, "time", "--duration")
+    if not (duration > 0 and math.isfinite(duration)):
+        raise SNSError.at(Loc("--duration"), f"--duration {args.duration!r} is not positive",
+                          "a duration > 0")
+    params = _params(args.param) if args.param else None
     mp = load_mapping(args.body)
     net = sns.compile_file(args.network, params)
     stimuli = list(net.meta.get("stimuli", []))
@@ -85,8 +69,8 @@ def cmd_walk(args: Any) -> int:
     elif args.speed != "fast":
         raise SNSError.at(Loc("--speed"), "the network has no 'slow' input",
                           "a network with a 'slow' input channel")
+    out = fileio.output_directory(args.out)  # created if missing, as --help says
     video = None if args.no_video or find_ffmpeg() is None else out / "walk.mp4"
-    out.mkdir(parents=True, exist_ok=True)
     res = run_closed_loop(net, mp, duration, out=out / "walk.npz", video=video, progress=True,
                           stimuli=stimuli)
     summary = report(res.data, mp, out, res)

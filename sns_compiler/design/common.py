@@ -129,6 +129,10 @@ class TunedJoint(Gains):
     budget: int | None = None
     refine: int | None = None
     pi_params: dict[str, str] | None = None
+    # the PI template's parameters the gains correspond to (what a network instantiates)
+    k_P: FiniteFloat | None = None
+    k_I: FiniteFloat | None = None
+    g_int: _finite_quantity("uS") | None = None
     seconds_tune: FiniteFloat | None = None
     seconds_pybullet: FiniteFloat | None = None
 
