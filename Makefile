@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast lint bench mutants clean
+.PHONY: demo test test-fast lint bench docs mutants clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -32,6 +32,11 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/kernel.py
+
+# HTML API reference (pdoc, the `docs` extra) in docs/api/; --strict: any pdoc warning fails
+docs: $(STAMP)
+	$(BIN)/python -c "import pdoc" 2>/dev/null || $(BIN)/pip install -q -e ".[docs]"
+	$(BIN)/python tools/api_docs.py --out docs/api --strict
 
 # mutation check of our own (tools/mutants.py; not part of CI: about an hour), report in
 # tools/mutants_report.md
