@@ -51,11 +51,24 @@ practical dt once joints are coupled (its limit is about 25 µs here).
 
 Units: whatever consistent set the caller uses; the body code uses CGS (cm, g, s, dyn) with V,
 x_off in mV and S_m in 1/mV.
+
+Array bundles
+-------------
+The kernels take their arrays in named bundles, :class:`MuscleParams`, :class:`MuscleState`,
+:class:`PassiveParams` and :class:`JointTorques`: ``typing.NamedTuple`` classes of arrays, one
+entry per muscle (or joint). A NamedTuple is chosen over a numba ``structref`` or ``jitclass``
+because numba passes it as a plain (heterogeneous) tuple: each field is an ordinary array
+argument, resolved by name at compile time (no boxing, no indirection in the loops); kernels
+that take it are cached on disk like any other (``cache=True``, which a jitclass cannot be);
+it needs no type registration or proxy class; and it is immutable: a field cannot be rebound
+to another array behind a compiled kernel's back, while the arrays themselves are updated in
+place. From Python a bundle is an ordinary tuple of numpy arrays.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -102,111 +115,137 @@ def muscle_lengths(q, joint, pr, cr0, axis, length, dldq):
         dldq[m] = s
 
 
-@njit(cache=True)
-def muscle_step(
-    q,
-    qd,
-    V,
-    dt,
-    joint,
-    pr,
-    cr0,
-    axis,
-    k_se,
-    k_pe,
-    b,
-    l_width,
-    T_max,
-    S_m,
-    x_off,
-    y_off,
-    L_rest,
-    T,
-    tension,
-    length,
-    speed,
-    dldq,
-    activation,
-    tau,
-):
-    """Advance all muscles by ``dt`` and add their joint torques into ``tau``.
+class MuscleParams(NamedTuple):
+    """Constants of n muscles, one entry per muscle, in body units (module docstring)."""
 
-    Inputs: joint angles ``q`` and speeds ``qd`` (per joint), motor-neuron voltage ``V`` (per
-    muscle). State: internal tension ``T`` (per muscle, updated in place). Outputs (per muscle):
-    ``tension`` (clipped >= 0, after the update), ``length``, ``speed`` (lengthening), ``dldq``,
-    ``activation`` (A of eq. 2). ``tau`` (per joint) is accumulated, not cleared.
+    joint: np.ndarray  # int64 (n,): index of the muscle's joint in the joint vector
+    pr: np.ndarray  # (n, 3) cm: parent attachment relative to the joint origin, parent frame
+    cr0: np.ndarray  # (n, 3) cm: child attachment at q = 0 relative to the joint origin
+    axis: np.ndarray  # (n, 3): unit joint axis, parent frame
+    k_se: np.ndarray  # dyn/cm: series-elastic stiffness
+    k_pe: np.ndarray  # dyn/cm: parallel-elastic stiffness
+    b: np.ndarray  # dyn·s/cm: damping
+    l_width: np.ndarray  # cm: width of the length-tension curve
+    T_max: np.ndarray  # dyn: largest stimulus tension
+    S_m: np.ndarray  # 1/mV: steepness of the stimulus-tension sigmoid
+    x_off: np.ndarray  # mV: its midpoint
+    y_off: np.ndarray  # dyn: its offset
+    L_rest: np.ndarray  # cm: rest length
+
+
+class MuscleState(NamedTuple):
+    """State and per-step outputs of n muscles (one entry per muscle)."""
+
+    T: np.ndarray  # dyn: internal tension (the state of eq. 1)
+    tension: np.ndarray  # dyn: output tension clip(T, 0, ∞)
+    length: np.ndarray  # cm
+    speed: np.ndarray  # cm/s: lengthening speed
+    dldq: np.ndarray  # cm/rad: dL/dq (minus the moment arm)
+    activation: np.ndarray  # dyn: A of eq. 2
+
+
+class PassiveParams(NamedTuple):
+    """Constants of n passive spring-dampers (eq. 4) on muscle lines, in body units."""
+
+    joint: np.ndarray  # int64 (n,): joint index
+    pr: np.ndarray  # (n, 3) cm, as MuscleParams
+    cr0: np.ndarray  # (n, 3) cm
+    axis: np.ndarray  # (n, 3)
+    k_pass: np.ndarray  # dyn/cm: spring stiffness
+    c_pass: np.ndarray  # dyn·s/cm: damping
+    x_rest: np.ndarray  # cm: spring rest length
+
+
+class JointTorques(NamedTuple):
+    """Per-joint arrays of the fused body step (n joints): outputs and the damper's inputs."""
+
+    muscle: np.ndarray  # dyn·cm: torques of the muscles
+    passive: np.ndarray  # dyn·cm: torques of the passive springs and the implicit damper
+    damp: np.ndarray  # dyn·cm: torques of the implicit damper alone
+    total: np.ndarray  # dyn·cm: muscle + passive, the torques sent to the engine
+    c_joint: np.ndarray  # dyn·cm·s: joint-space damping coefficients c_pass·(dL/dq)²
+    D: np.ndarray  # (n, n) dyn·cm·s: effective damping matrix (implicit_damper_matrix)
+
+
+MUSCLE_FIELDS = MuscleParams._fields[4:]  # the Hill parameters, after the geometry
+PASSIVE_FIELDS = PassiveParams._fields[4:]
+
+
+@njit(cache=True)
+def muscle_step(q, qd, V, dt, m, s, tau):
+    """Advance all muscles by ``dt`` (s) and add their joint torques (dyn·cm) into ``tau``.
+
+    Inputs: joint angles ``q`` (rad) and speeds ``qd`` (rad/s), per joint; motor-neuron voltage
+    ``V`` (mV, per muscle); ``m`` a :class:`MuscleParams`. ``s`` (:class:`MuscleState`) is
+    updated in place: internal tension ``T`` and the outputs ``tension`` (clipped >= 0, after
+    the update), ``length``, ``speed`` (lengthening), ``dldq`` and ``activation`` (A of eq. 2).
+    ``tau`` (per joint) is accumulated, not cleared.
     """
-    for m in range(joint.shape[0]):
-        j = joint[m]
-        L, s = _length_and_slope(q[j], pr[m], cr0[m], axis[m])
-        xdot = s * qd[j]
-        dx = L - L_rest[m]
-        tl = 1.0 - (dx * dx) / (l_width[m] * l_width[m])
+    for i in range(m.joint.shape[0]):
+        j = m.joint[i]
+        L, sl = _length_and_slope(q[j], m.pr[i], m.cr0[i], m.axis[i])
+        xdot = sl * qd[j]
+        dx = L - m.L_rest[i]
+        tl = 1.0 - (dx * dx) / (m.l_width[i] * m.l_width[i])
         if tl < 0.0:
             tl = 0.0
-        A = tl * stimulus_tension(V[m], T_max[m], S_m[m], x_off[m], y_off[m])
-        ks = k_se[m]
-        kp = k_pe[m]
-        T_ss = ks / (ks + kp) * (kp * dx + b[m] * xdot + A)
-        decay = math.exp(-dt * (ks + kp) / b[m])
-        Tn = T_ss + (T[m] - T_ss) * decay
-        T[m] = Tn
+        A = tl * stimulus_tension(V[i], m.T_max[i], m.S_m[i], m.x_off[i], m.y_off[i])
+        ks = m.k_se[i]
+        kp = m.k_pe[i]
+        T_ss = ks / (ks + kp) * (kp * dx + m.b[i] * xdot + A)
+        decay = math.exp(-dt * (ks + kp) / m.b[i])
+        Tn = T_ss + (s.T[i] - T_ss) * decay
+        s.T[i] = Tn
         out = Tn if Tn > 0.0 else 0.0
-        tension[m] = out
-        length[m] = L
-        speed[m] = xdot
-        dldq[m] = s
-        activation[m] = A
-        tau[j] -= out * s
+        s.tension[i] = out
+        s.length[i] = L
+        s.speed[i] = xdot
+        s.dldq[i] = sl
+        s.activation[i] = A
+        tau[j] -= out * sl
 
 
 @njit(cache=True)
-def passive_step(q, qd, joint, pr, cr0, axis, k_pass, c_pass, x_rest, tau, c_joint, t_pass):
-    """Passive spring (explicit, added into ``tau``) and damper (as joint-space coefficient
-    ``c_joint[joint] = c_pass·(dL/dq)²``, to be applied implicitly); ``t_pass`` gets the spring
-    tension k_pass·(L - x_rest) (the damper part is left to the implicit step)."""
-    for e in range(joint.shape[0]):
-        j = joint[e]
-        L, s = _length_and_slope(q[j], pr[e], cr0[e], axis[e])
-        f = k_pass[e] * (L - x_rest[e])
+def passive_step(q, qd, p, tau, c_joint, t_pass):
+    """Passive springs and dampers ``p`` (:class:`PassiveParams`) at joint angles ``q`` (rad).
+
+    The spring torque (dyn·cm) is added into ``tau`` (explicit); the damper is returned as the
+    joint-space coefficient ``c_joint[joint] = c_pass·(dL/dq)²`` (dyn·cm·s), to be applied
+    implicitly; ``t_pass`` (per element) gets the spring tension k_pass·(L - x_rest) (dyn).
+    """
+    for e in range(p.joint.shape[0]):
+        j = p.joint[e]
+        L, sl = _length_and_slope(q[j], p.pr[e], p.cr0[e], p.axis[e])
+        f = p.k_pass[e] * (L - p.x_rest[e])
         t_pass[e] = f
-        tau[j] -= f * s
-        c_joint[j] = c_pass[e] * s * s
+        tau[j] -= f * sl
+        c_joint[j] = p.c_pass[e] * sl * sl
 
 
 @njit(cache=True)
-def body_torques(
-    q, qd, V, dt,
-    m_joint, m_pr, m_cr0, m_axis, m_par, m_state,
-    p_joint, p_pr, p_cr0, p_axis, p_par, p_tension,
-    D, c_joint, tau_muscle, tau_passive, tau_damp, tau,
-):  # fmt: skip
+def body_torques(q, qd, V, dt, m, ms, p, p_tension, jt):
     """One physics step of every muscle, passive element and the implicit damper, fused.
 
-    ``m_par`` rows are :attr:`MuscleSet.FIELDS`; ``m_state`` rows are T, tension, length,
-    speed, dL/dq, activation (:attr:`MuscleSet.STATE`); ``p_par`` rows are k_pass, c_pass,
-    x_rest. Same arithmetic as :func:`muscle_step`, :func:`passive_step` and
-    :func:`apply_damper` called in that order: ``tau`` = muscle + spring + damper torques.
-    Returns the energy the damper removes over the step (erg).
+    ``m``/``ms``: :class:`MuscleParams`/:class:`MuscleState` (updated); ``p``:
+    :class:`PassiveParams` with spring tensions written to ``p_tension``; ``jt``:
+    :class:`JointTorques` (its ``D`` and the state are read, the torques written). Same
+    arithmetic as :func:`muscle_step`, :func:`passive_step` and :func:`apply_damper` called in
+    that order: ``jt.total`` = muscle + spring + damper torques (dyn·cm). Returns the energy
+    the damper removes over the step (erg).
     """
     n = q.shape[0]
     for j in range(n):
-        tau_muscle[j] = 0.0
-        tau_passive[j] = 0.0
-        tau_damp[j] = 0.0
-    muscle_step(
-        q, qd, V, dt, m_joint, m_pr, m_cr0, m_axis,
-        m_par[0], m_par[1], m_par[2], m_par[3], m_par[4], m_par[5], m_par[6], m_par[7], m_par[8],
-        m_state[0], m_state[1], m_state[2], m_state[3], m_state[4], m_state[5], tau_muscle,
-    )  # fmt: skip
-    passive_step(q, qd, p_joint, p_pr, p_cr0, p_axis, p_par[0], p_par[1], p_par[2], tau_passive,
-                 c_joint, p_tension)
-    apply_damper(D, qd, tau_damp)
+        jt.muscle[j] = 0.0
+        jt.passive[j] = 0.0
+        jt.damp[j] = 0.0
+    muscle_step(q, qd, V, dt, m, ms, jt.muscle)
+    passive_step(q, qd, p, jt.passive, jt.c_joint, p_tension)
+    apply_damper(jt.D, qd, jt.damp)
     power = 0.0
     for j in range(n):
-        power += tau_damp[j] * qd[j]
-        tau_passive[j] += tau_damp[j]
-        tau[j] = tau_muscle[j] + tau_passive[j]
+        power += jt.damp[j] * qd[j]
+        jt.passive[j] += jt.damp[j]
+        jt.total[j] = jt.muscle[j] + jt.passive[j]
     return -power * dt
 
 
@@ -242,73 +281,52 @@ def y_off_for_rest(T_max, S_m, x_off, V_rest):
     return -T_max / (1.0 + math.exp(S_m * (x_off - V_rest)))
 
 
+def _view(bundle: str, field: str) -> property:
+    """A read-only attribute for one array of a bundle (change values in place, never rebind)."""
+    return property(lambda self: getattr(getattr(self, bundle), field), doc=f"``{bundle}.{field}``")
+
+
 class MuscleSet:
     """Arrays of all muscles of a body (one row per muscle), in body units.
 
     ``joint`` indexes the actuated-joint vector. Attachment geometry is given as ``pr``, ``cr0``
     and ``axis`` (see the module docstring); use :func:`geometry_from_points` to build them from
-    attachment points in link frames.
+    attachment points in link frames. The arrays live in two bundles, :attr:`params`
+    (:class:`MuscleParams`) and :attr:`state` (:class:`MuscleState`); each field is also a
+    read-only attribute (``ms.T_max``, ``ms.tension``): change values in place
+    (``ms.T_max[:] = ...``).
     """
 
-    FIELDS = ("k_se", "k_pe", "b", "l_width", "T_max", "S_m", "x_off", "y_off", "L_rest")
-    STATE = ("T", "tension", "length", "speed", "dldq", "activation")
+    FIELDS = MUSCLE_FIELDS
+    STATE = MuscleState._fields
 
     def __init__(self, names, joint, pr, cr0, axis, **params):
         self.names = list(names)
         n = len(self.names)
-        self.joint = np.ascontiguousarray(joint, dtype=np.int64)
-        self.pr = np.ascontiguousarray(pr, dtype=np.float64).reshape(n, 3)
-        self.cr0 = np.ascontiguousarray(cr0, dtype=np.float64).reshape(n, 3)
-        self.axis = np.ascontiguousarray(axis, dtype=np.float64).reshape(n, 3)
-        # parameters and state live in two packed arrays (one row each) for the fused step;
-        # the named attributes are views of their rows: change values in place
-        # (``ms.T_max[:] = ...``), never rebind them
-        self.par = np.zeros((len(self.FIELDS), n))
-        for i, f in enumerate(self.FIELDS):
-            self.par[i] = np.asarray(params[f], dtype=np.float64).reshape(n)
-            setattr(self, f, self.par[i])
-        self.state = np.zeros((len(self.STATE), n))
-        for i, f in enumerate(self.STATE):
-            setattr(self, f, self.state[i])
-        self.length[:] = self.L_rest
+        self.params = MuscleParams(
+            np.ascontiguousarray(joint, dtype=np.int64),
+            np.ascontiguousarray(pr, dtype=np.float64).reshape(n, 3),
+            np.ascontiguousarray(cr0, dtype=np.float64).reshape(n, 3),
+            np.ascontiguousarray(axis, dtype=np.float64).reshape(n, 3),
+            *(np.array(params[f], dtype=np.float64).reshape(n) for f in self.FIELDS),
+        )
+        self.state = MuscleState(*(np.zeros(n) for _ in self.STATE))
+        self.state.length[:] = self.params.L_rest
 
     def __len__(self) -> int:
         return len(self.names)
 
     def rest_lengths(self, q) -> np.ndarray:
-        """Muscle lengths at joint angles ``q``."""
+        """Muscle lengths (cm) at joint angles ``q`` (rad)."""
         L = np.zeros(len(self))
         s = np.zeros(len(self))
-        muscle_lengths(np.asarray(q, dtype=np.float64), self.joint, self.pr, self.cr0, self.axis, L, s)
+        m = self.params
+        muscle_lengths(np.asarray(q, dtype=np.float64), m.joint, m.pr, m.cr0, m.axis, L, s)
         return L
 
-    def step(self, q, qd, V, dt, tau):
-        muscle_step(
-            q,
-            qd,
-            V,
-            dt,
-            self.joint,
-            self.pr,
-            self.cr0,
-            self.axis,
-            self.k_se,
-            self.k_pe,
-            self.b,
-            self.l_width,
-            self.T_max,
-            self.S_m,
-            self.x_off,
-            self.y_off,
-            self.L_rest,
-            self.T,
-            self.tension,
-            self.length,
-            self.speed,
-            self.dldq,
-            self.activation,
-            tau,
-        )
+    def step(self, q, qd, V, dt, tau) -> None:
+        """:func:`muscle_step` of these muscles: ``dt`` in s, torques added into ``tau``."""
+        muscle_step(q, qd, V, dt, self.params, self.state, tau)
 
     def elastic_energy(self) -> float:
         """Energy stored in the series and parallel springs: T²/2k_se + k_pe(Δx - T/k_se)²/2."""
@@ -319,42 +337,45 @@ class MuscleSet:
 
 
 class PassiveSet:
-    """Passive spring-dampers (eq. 4), one per actuated joint, on the flexor's line."""
+    """Passive spring-dampers (eq. 4), one per actuated joint, on the flexor's line.
+
+    The constants are the bundle :attr:`params` (:class:`PassiveParams`), each field also a
+    read-only attribute; ``tension`` holds the spring tensions (dyn) of the last step.
+    """
 
     def __init__(self, joint, pr, cr0, axis, k_pass, c_pass, x_rest):
         n = len(joint)
-        self.joint = np.ascontiguousarray(joint, dtype=np.int64)
-        self.pr = np.ascontiguousarray(pr, dtype=np.float64).reshape(n, 3)
-        self.cr0 = np.ascontiguousarray(cr0, dtype=np.float64).reshape(n, 3)
-        self.axis = np.ascontiguousarray(axis, dtype=np.float64).reshape(n, 3)
-        self.par = np.zeros((3, n))  # k_pass, c_pass, x_rest (views below)
-        self.par[0] = np.asarray(k_pass, dtype=np.float64).reshape(n)
-        self.par[1] = np.asarray(c_pass, dtype=np.float64).reshape(n)
-        self.par[2] = np.asarray(x_rest, dtype=np.float64).reshape(n)
-        self.k_pass, self.c_pass, self.x_rest = self.par[0], self.par[1], self.par[2]
+        self.params = PassiveParams(
+            np.ascontiguousarray(joint, dtype=np.int64),
+            np.ascontiguousarray(pr, dtype=np.float64).reshape(n, 3),
+            np.ascontiguousarray(cr0, dtype=np.float64).reshape(n, 3),
+            np.ascontiguousarray(axis, dtype=np.float64).reshape(n, 3),
+            np.array(k_pass, dtype=np.float64).reshape(n),
+            np.array(c_pass, dtype=np.float64).reshape(n),
+            np.array(x_rest, dtype=np.float64).reshape(n),
+        )
         self.tension = np.zeros(n)
 
-    def step(self, q, qd, tau, c_joint):
-        passive_step(
-            q,
-            qd,
-            self.joint,
-            self.pr,
-            self.cr0,
-            self.axis,
-            self.k_pass,
-            self.c_pass,
-            self.x_rest,
-            tau,
-            c_joint,
-            self.tension,
-        )
+    def step(self, q, qd, tau, c_joint) -> None:
+        """:func:`passive_step`: spring torques into ``tau``, damping coefficients into ``c_joint``."""
+        passive_step(q, qd, self.params, tau, c_joint, self.tension)
 
     def energy(self, q) -> float:
-        L = np.zeros(len(self.joint))
-        s = np.zeros(len(self.joint))
-        muscle_lengths(np.asarray(q, dtype=np.float64), self.joint, self.pr, self.cr0, self.axis, L, s)
-        return float(np.sum(0.5 * self.k_pass * (L - self.x_rest) ** 2))
+        """Energy stored in the passive springs at joint angles ``q`` (erg)."""
+        p = self.params
+        L = np.zeros(len(p.joint))
+        s = np.zeros(len(p.joint))
+        muscle_lengths(np.asarray(q, dtype=np.float64), p.joint, p.pr, p.cr0, p.axis, L, s)
+        return float(np.sum(0.5 * p.k_pass * (L - p.x_rest) ** 2))
+
+
+for _f in MuscleParams._fields:
+    setattr(MuscleSet, _f, _view("params", _f))
+for _f in MuscleState._fields:
+    setattr(MuscleSet, _f, _view("state", _f))
+for _f in PassiveParams._fields:
+    setattr(PassiveSet, _f, _view("params", _f))
+del _f
 
 
 def geometry_from_points(joint_xyz, joint_rot, joint_axis, parent_point, child_point):

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
-from .muscles import MuscleSet, PassiveSet, body_torques, implicit_damper_matrix, passive_step
+from .muscles import JointTorques, MuscleSet, PassiveSet, body_torques, implicit_damper_matrix, passive_step
 from .units import GRAVITY
 from .urdf_model import URDFModel, load_urdf
 
@@ -391,12 +391,12 @@ class MusculoskeletalBody:
         self.muscles = muscles
         self.passive = passive
         n = world.n
-        self.tau = np.zeros(n)
-        self.tau_muscle = np.zeros(n)
-        self.tau_passive = np.zeros(n)
-        self.c_joint = np.zeros(n)
-        self.tau_damp = np.zeros(n)
-        self.D = np.zeros((n, n))
+        # the fused step's per-joint arrays, one bundle; the attributes are the same arrays
+        self.torques = JointTorques(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
+                                    np.zeros((n, n)))
+        jt = self.torques
+        self.tau, self.tau_muscle, self.tau_passive, self.tau_damp = jt.total, jt.muscle, jt.passive, jt.damp
+        self.c_joint, self.D = jt.c_joint, jt.D
         self._since_refresh = 10**9
         self.dissipated = 0.0  # energy removed by the passive damper (erg), if tracked
         self.track_dissipation = False  # set True to account ``dissipated`` (costs ~2 µs/step)
@@ -407,7 +407,7 @@ class MusculoskeletalBody:
     def refresh_damper(self) -> None:
         w = self.world
         M = w.mass_matrix()
-        self.D = np.ascontiguousarray(implicit_damper_matrix(M, self.c_joint, w.settings.dt))
+        self.D[:] = implicit_damper_matrix(M, self.c_joint, w.settings.dt)  # in place: the bundle's
         self._since_refresh = 0
 
     def compute_torques(self, V) -> np.ndarray:
@@ -419,20 +419,14 @@ class MusculoskeletalBody:
         m, p = self.muscles, self.passive
         if self._since_refresh >= w.settings.damper_refresh:
             # the damping coefficients at this q, then M: as the unfused order computed them
-            passive_step(q, qd, p.joint, p.pr, p.cr0, p.axis, p.k_pass, p.c_pass, p.x_rest,
-                         self.tau_passive, self.c_joint, p.tension)
+            passive_step(q, qd, p.params, self.tau_passive, self.c_joint, p.tension)
             self.refresh_damper()
         self._since_refresh += 1
         if self.track_dissipation:
             # the damper torque of the previous step against that step's mean speed
             # (trapezoid): the speed changes within a step, most with engine substeps
             self.dissipated -= float(np.dot(self._tau_damp_prev, 0.5 * (self._qd_prev + qd))) * w.settings.dt
-        body_torques(
-            q, qd, V, w.settings.dt,
-            m.joint, m.pr, m.cr0, m.axis, m.par, m.state,
-            p.joint, p.pr, p.cr0, p.axis, p.par, p.tension,
-            self.D, self.c_joint, self.tau_muscle, self.tau_passive, self.tau_damp, self.tau,
-        )  # fmt: skip
+        body_torques(q, qd, V, w.settings.dt, m.params, m.state, p.params, p.tension, self.torques)
         if self.track_dissipation:
             self._tau_damp_prev[:] = self.tau_damp
             self._qd_prev[:] = qd

@@ -24,12 +24,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from .. import fileio
-from ..body.muscles import muscle_step, passive_step
+from ..body.muscles import MuscleParams, MuscleState, PassiveParams, muscle_step, passive_step
 from ..kernel import run_steps
 from .metrics import StepMetrics, step_metrics
 
@@ -184,100 +185,78 @@ def angle_gain(lower: float, upper: float, R: float = 20.0, G_m: float = 1.0) ->
     return G_m * R / (upper - lower)
 
 
+class RigControl(NamedTuple):
+    """The scalars of the rig's loop."""
+
+    sub: int  # neural steps per physics step
+    dt_n: float  # ms: neural step
+    dt_p: float  # s: physics step
+    A: float  # nA/rad: the angle map I = A·θ (+ the perceived-position neuron's bias)
+    i_cp: int  # commanded-position neuron
+    i_pp: int  # perceived-position neuron
+    i_pos: int  # motor neuron of the extensor
+    i_neg: int  # motor neuron of the flexor
+
+
+class RigJoint(NamedTuple):
+    """The held joint's rigid distal chain."""
+
+    inertia: float  # g·cm² about the joint axis
+    grav_q: np.ndarray  # rad: grid of joint angles
+    grav_tau: np.ndarray  # dyn·cm: gravity torque on the distal chain at grav_q
+    q0: float  # rad: start angle
+
+
+class RigTrace(NamedTuple):
+    """What the loop records per physics step (NaN from a blow-up on)."""
+
+    q: np.ndarray  # rad: joint angle
+    pos: np.ndarray  # mV: extensor motor neuron
+    neg: np.ndarray  # mV: flexor motor neuron
+
+
 @njit(cache=True)
-def _loop(
-    cmd, sub, dt_n, dt_p, A, i_cp, i_pp, i_pos, i_neg,
-    V, h, nrn, I_ext, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_par, work,
-    pr, cr0, ax, k_se, k_pe, b, l_width, T_max, S_m, x_off, y_off, L_rest,
-    ppr, pcr0, pax, k_pass, c_pass, x_rest, inertia, grav_q, grav_tau, q0,
-    out_q, out_pos, out_neg,
-):  # fmt: skip
+def _loop(cmd, c, V, h, nrn, I_ext, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_par, work,
+          mus, mst, pas, joint, out):  # fmt: skip
+    """Run the rig over the commanded angles ``cmd`` (rad, one per physics step): per step the
+    network's ``c.sub`` neural steps with the sensed and commanded angles held, then both
+    muscles (``mus``/``mst``: :class:`~sns_compiler.body.muscles.MuscleParams`/``MuscleState``,
+    flexor then extensor), the passive element ``pas``, gravity and the semi-implicit Euler step
+    of the joint (implicit damper); results into ``out`` (:class:`RigTrace`)."""
     ch_vals = np.zeros((1, 0))
     ch_ptr = np.zeros(1, dtype=np.int64)
     ch_idx = np.zeros(0, dtype=np.int64)
     rec_idx = np.zeros(0, dtype=np.int64)
     rec_out = np.zeros((0, 0))
-    qa = np.array([q0])
+    qa = np.array([joint.q0])
     qda = np.zeros(1)
-    joint = np.zeros(2, dtype=np.int64)
-    joint1 = np.zeros(1, dtype=np.int64)
     Vm = np.zeros(2)
-    T = np.zeros(2)
-    tension = np.zeros(2)
-    length = np.zeros(2)
-    speed = np.zeros(2)
-    dldq = np.zeros(2)
-    act = np.zeros(2)
     tau = np.zeros(1)
     cj = np.zeros(1)
     tp = np.zeros(1)
+    dt_p = c.dt_p
+    inertia = joint.inertia
     n = cmd.shape[0]
     for k in range(n):
-        I_ext[i_pp] = A * qa[0]
-        I_ext[i_cp] = A * cmd[k]
-        run_steps(
-            sub,
-            dt_n,
-            V,
-            h,
-            nrn,
-            I_ext,
-            cls_pre,
-            cls_par,
-            indptr,
-            syn_cls,
-            syn_w,
-            nap_idx,
-            nap_par,
-            ch_vals,
-            ch_ptr,
-            ch_idx,
-            rec_idx,
-            1,
-            rec_out,
-            0,
-            work,
-        )
-        Vm[0] = V[i_neg]
-        Vm[1] = V[i_pos]
+        I_ext[c.i_pp] = c.A * qa[0]
+        I_ext[c.i_cp] = c.A * cmd[k]
+        run_steps(c.sub, c.dt_n, V, h, nrn, I_ext, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_par,
+                  ch_vals, ch_ptr, ch_idx, rec_idx, 1, rec_out, 0, work)  # fmt: skip
+        Vm[0] = V[c.i_neg]
+        Vm[1] = V[c.i_pos]
         tau[0] = 0.0
-        muscle_step(
-            qa,
-            qda,
-            Vm,
-            dt_p,
-            joint,
-            pr,
-            cr0,
-            ax,
-            k_se,
-            k_pe,
-            b,
-            l_width,
-            T_max,
-            S_m,
-            x_off,
-            y_off,
-            L_rest,
-            T,
-            tension,
-            length,
-            speed,
-            dldq,
-            act,
-            tau,
-        )
-        passive_step(qa, qda, joint1, ppr, pcr0, pax, k_pass, c_pass, x_rest, tau, cj, tp)
-        tau[0] += np.interp(qa[0], grav_q, grav_tau)
+        muscle_step(qa, qda, Vm, dt_p, mus, mst, tau)
+        passive_step(qa, qda, pas, tau, cj, tp)
+        tau[0] += np.interp(qa[0], joint.grav_q, joint.grav_tau)
         qda[0] = (inertia * qda[0] + dt_p * tau[0]) / (inertia + dt_p * cj[0])
         qa[0] += dt_p * qda[0]
         if not (abs(qa[0]) < 50.0):
             for r in range(k, n):
-                out_q[r] = math.nan
+                out.q[r] = math.nan
             return
-        out_q[k] = qa[0]
-        out_pos[k] = Vm[1]
-        out_neg[k] = Vm[0]
+        out.q[k] = qa[0]
+        out.pos[k] = Vm[1]
+        out.neg[k] = Vm[0]
 
 
 class Rig1DOF:
@@ -313,17 +292,17 @@ class Rig1DOF:
         y_off = np.array([y_off_for(x, s.S_m, s.x_off) for x in T_max])
         two = np.ones(2)
         self.work[:] = 0.0
-        _loop(
-            self.cmd, self.sub, s.dt_neural, s.dt_physics, self.A, self.pi.i_cp, self.pi.i_pp,
-            self.pi.i_pos, self.pi.i_neg,
-            V, h, net.nrn, I_ext, net.cls_pre, net.cls_par, net.indptr, net.syn_cls, w, net.nap_idx,
-            net.nap_par, self.work,
-            s.pr, s.cr0, np.vstack([s.axis, s.axis]), two * s.k_se, two * s.k_pe, two * s.b, s.l_width, T_max,
-            two * s.S_m, two * s.x_off, y_off, s.L_rest,
-            s.pr[:1], s.cr0[:1], s.axis[None], np.array([s.k_pass]), np.array([s.c_pass]),
-            np.array([s.x_rest]), s.inertia, s.grav_q, s.grav_tau, s.rest,
-            out_q, out_pos, out_neg,
-        )  # fmt: skip
+        pi = self.pi
+        ctl = RigControl(self.sub, s.dt_neural, s.dt_physics, self.A, pi.i_cp, pi.i_pp, pi.i_pos, pi.i_neg)
+        mus = MuscleParams(np.zeros(2, dtype=np.int64), s.pr, s.cr0, np.vstack([s.axis, s.axis]),
+                           two * s.k_se, two * s.k_pe, two * s.b, s.l_width, T_max, two * s.S_m,
+                           two * s.x_off, y_off, s.L_rest)  # fmt: skip
+        mst = MuscleState(*(np.zeros(2) for _ in MuscleState._fields))
+        pas = PassiveParams(np.zeros(1, dtype=np.int64), s.pr[:1], s.cr0[:1], s.axis[None],
+                            np.array([s.k_pass]), np.array([s.c_pass]), np.array([s.x_rest]))  # fmt: skip
+        joint = RigJoint(float(s.inertia), s.grav_q, s.grav_tau, float(s.rest))
+        _loop(self.cmd, ctl, V, h, net.nrn, I_ext, net.cls_pre, net.cls_par, net.indptr, net.syn_cls, w,
+              net.nap_idx, net.nap_par, self.work, mus, mst, pas, joint, RigTrace(out_q, out_pos, out_neg))
         self.n_eval += 1
         return self.t, out_q, out_pos, out_neg
 

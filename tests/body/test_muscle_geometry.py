@@ -85,7 +85,16 @@ def test_body_torques_is_the_three_steps_in_order() -> None:
     """body_torques fuses muscle_step, passive_step and apply_damper (its docstring); called on the
     same inputs the three must give the same torques, states and damper energy. Every row and
     element differs, so a swapped index shows; the damper is checked against numpy's D @ qd."""
-    from sns_compiler.body.muscles import apply_damper, body_torques, muscle_step, passive_step
+    from sns_compiler.body.muscles import (
+        JointTorques,
+        MuscleParams,
+        MuscleState,
+        PassiveParams,
+        apply_damper,
+        body_torques,
+        muscle_step,
+        passive_step,
+    )
 
     rng = np.random.default_rng(15)
     n, nm, npas = 3, 4, 2
@@ -109,15 +118,15 @@ def test_body_torques_is_the_three_steps_in_order() -> None:
 
     st1, tens1, c1 = m_state.copy(), np.zeros(npas), np.zeros(n)
     tm, tp, td, tau = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-    energy = body_torques(
-        q, qd, V, dt, m_joint, m_pr, m_cr0, m_axis, m_par, st1,
-        p_joint, p_pr, p_cr0, p_axis, p_par, tens1, D, c1, tm, tp, td, tau,
-    )  # fmt: skip
+    mus = MuscleParams(m_joint, m_pr, m_cr0, m_axis, *m_par)
+    pas = PassiveParams(p_joint, p_pr, p_cr0, p_axis, *p_par)
+    jt = JointTorques(tm, tp, td, tau, c1, D)
+    energy = body_torques(q, qd, V, dt, mus, MuscleState(*st1), pas, tens1, jt)
 
     st2, tens2, c2 = m_state.copy(), np.zeros(npas), np.zeros(n)
     t_m, t_p, t_d = np.zeros(n), np.zeros(n), np.zeros(n)
-    muscle_step(q, qd, V, dt, m_joint, m_pr, m_cr0, m_axis, *m_par, *st2, t_m)
-    passive_step(q, qd, p_joint, p_pr, p_cr0, p_axis, p_par[0], p_par[1], p_par[2], t_p, c2, tens2)
+    muscle_step(q, qd, V, dt, mus, MuscleState(*st2), t_m)
+    passive_step(q, qd, pas, t_p, c2, tens2)
     apply_damper(D, qd, t_d)
     np.testing.assert_allclose(t_d, -(D @ qd), rtol=1e-12)
     np.testing.assert_allclose(tm, t_m, rtol=1e-12)
