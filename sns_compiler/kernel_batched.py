@@ -1,0 +1,457 @@
+"""A batched kernel: K variants of one network (same structure, other values) stepped together.
+
+The variants share the synapse structure (CSR ``indptr``, ``syn_cls``, ``cls_pre``, NaP and input
+channel indices); only values differ: neuron parameters, thresholds, weights, NaP parameters,
+initial states and stimuli. The state is laid out neuron-major with the variant fastest —
+``V[i, k]`` — so one pass over the synapse structure serves all K variants and the inner loop over
+k is contiguous. Each variant's arithmetic is the serial kernel's (:mod:`sns_compiler.kernel`)
+operation for operation (same partial sums, same order), so its trajectory is the one a
+:class:`~sns_compiler.simulator.Simulator` computes, bit for bit.
+
+:class:`BatchedSimulator` is the user-facing class: K compiled networks in, K
+:class:`~sns_compiler.simulator.Recording` out. Units: mV, nA, µS, nF, ms.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from . import fileio
+from . import kernel as _kernel
+from .compiler import CompiledNetwork
+from .errors import SNSError
+from .kernel import (
+    NAP_E,
+    NAP_EH,
+    NAP_EM,
+    NAP_G,
+    NAP_KH,
+    NAP_KM,
+    NAP_SH,
+    NAP_SM,
+    NAP_TAU,
+    NRN_C,
+    NRN_GM,
+    NRN_GMER,
+    NRN_IBIAS,
+)
+from .simulator import Recording, Simulator
+from .stimuli import channel_currents
+
+#: row of the NaP m-gate time constant τ_m (ms) in nap_par, -1 where the kernel has no m-gate
+TAUM_ROW = int(getattr(_kernel, "NAP_TAUM", -1))
+#: arrays that must be identical for two compiled networks to share one batch
+STRUCTURE_FIELDS = ("indptr", "syn_cls", "cls_pre", "nap_idx", "ch_ptr", "ch_idx")
+
+
+def structure_difference(a: CompiledNetwork, b: CompiledNetwork) -> str:
+    """'' if ``a`` and ``b`` can be batched together, else the first field that differs."""
+    if a.names != b.names:
+        return "names"
+    if a.input_names != b.input_names:
+        return "input_names"
+    if a.nap_par.shape[0] != b.nap_par.shape[0]:
+        return "nap_par rows"
+    for f in STRUCTURE_FIELDS:
+        x, y = getattr(a, f), getattr(b, f)
+        if x.shape != y.shape or not np.array_equal(x, y):
+            return f
+    return ""
+
+
+def _batched_steps(
+    n_steps: int,
+    dt: float,
+    V: np.ndarray,
+    h: np.ndarray,
+    m: np.ndarray,
+    taum_row: int,
+    nrn: np.ndarray,
+    I_ext: np.ndarray,
+    cls_pre: np.ndarray,
+    cls_par: np.ndarray,
+    indptr: np.ndarray,
+    syn_cls: np.ndarray,
+    syn_w: np.ndarray,
+    nap_idx: np.ndarray,
+    nap_par: np.ndarray,
+    ch_vals: np.ndarray,
+    ch_ptr: np.ndarray,
+    ch_idx: np.ndarray,
+    rec_idx: np.ndarray,
+    rec_every: int,
+    rec_out: np.ndarray,
+    rec_phase: int,
+    work: np.ndarray,
+    acc: np.ndarray,
+) -> int:
+    """Advance all K variants ``n_steps``; returns the number of rows written to ``rec_out``.
+
+    Shapes (K variants last): ``V`` (N, K) mV, ``h`` and ``m`` (n_nap, K) NaP gates (``m`` is
+    a state where τ_m = ``nap_par[taum_row]`` > 0, else m∞(V); ``taum_row`` -1: no m-gate),
+    ``nrn`` (4, N, K),
+    ``I_ext`` (N, K) nA, ``cls_par`` (2, n_cls, K), ``syn_w`` (2, S, K), ``nap_par``
+    (rows, n_nap, K), ``ch_vals`` (n_steps, n_ch, K) nA, ``rec_out`` (rows, n_rec, K).
+    ``work`` is (6, max(N, n_cls), K) from :func:`batched_work`, ``acc`` (8, K) scratch for the
+    partial sums. The arithmetic per variant is that of :func:`sns_compiler.kernel.run_steps`.
+    """
+    n = V.shape[0]
+    K = V.shape[1]
+    n_cls = cls_pre.shape[0]
+    n_ch = ch_ptr.shape[0] - 1
+    n_nap = nap_idx.shape[0]
+    n_rec = rec_idx.shape[0]
+    x_prev = work[0]
+    I_ch = work[1]
+    gna = work[2]
+    gnaE = work[3]
+    act = work[4]
+    decay = work[5]
+    g0 = acc[0]
+    g1 = acc[1]
+    g2 = acc[2]
+    g3 = acc[3]
+    e0 = acc[4]
+    e1 = acc[5]
+    e2 = acc[6]
+    e3 = acc[7]
+    syn_g = syn_w[0]
+    syn_gE = syn_w[1]
+    C = nrn[NRN_C]
+    G_m = nrn[NRN_GM]
+    GmEr = nrn[NRN_GMER]
+    I_bias = nrn[NRN_IBIAS]
+    lo = cls_par[0]
+    inv = cls_par[1]
+    rows = 0
+    for step in range(n_steps):
+        for c in range(n_cls):
+            p = cls_pre[c]
+            for k in range(K):
+                x = (V[p, k] - lo[c, k]) * inv[c, k]
+                if x < 0.0:
+                    x = 0.0
+                elif x > 1.0:
+                    x = 1.0
+                act[c, k] = x
+        if n_ch > 0:
+            for j in range(ch_ptr[n_ch]):
+                for k in range(K):
+                    I_ch[ch_idx[j], k] = 0.0
+            for c in range(n_ch):
+                for j in range(ch_ptr[c], ch_ptr[c + 1]):
+                    t = ch_idx[j]
+                    for k in range(K):
+                        I_ch[t, k] += ch_vals[step, c, k]
+        for q in range(n_nap):
+            i = nap_idx[q]
+            for k in range(K):
+                Vi = V[i, k]
+                minf = 1.0 / (
+                    1.0 + nap_par[NAP_KM, q, k] * np.exp(nap_par[NAP_SM, q, k] * (nap_par[NAP_EM, q, k] - Vi))
+                )
+                tau_m = nap_par[taum_row, q, k] if taum_row >= 0 else 0.0
+                mq = m[q, k] if tau_m > 0.0 else minf
+                g = nap_par[NAP_G, q, k] * mq * h[q, k]
+                gna[i, k] = g
+                gnaE[i, k] = g * nap_par[NAP_E, q, k]
+                z = nap_par[NAP_KH, q, k] * np.exp(nap_par[NAP_SH, q, k] * (nap_par[NAP_EH, q, k] - Vi))
+                hinf = 1.0 / (1.0 + z)
+                tau = nap_par[NAP_TAU, q, k] * hinf * np.sqrt(z)
+                if tau > 0.0:
+                    h[q, k] = hinf + (h[q, k] - hinf) * np.exp(-dt / tau)
+                else:
+                    h[q, k] = hinf
+                if tau_m > 0.0:
+                    m[q, k] = minf + (mq - minf) * np.exp(-dt / tau_m)
+                else:
+                    m[q, k] = minf
+        for i in range(n):
+            s = indptr[i]
+            end = indptr[i + 1]
+            for k in range(K):
+                g0[k] = 0.0
+                g1[k] = 0.0
+                g2[k] = 0.0
+                g3[k] = 0.0
+                e0[k] = 0.0
+                e1[k] = 0.0
+                e2[k] = 0.0
+                e3[k] = 0.0
+            while s + 4 <= end:
+                c0 = syn_cls[s]
+                c1 = syn_cls[s + 1]
+                c2 = syn_cls[s + 2]
+                c3 = syn_cls[s + 3]
+                for k in range(K):
+                    a0 = act[c0, k]
+                    a1 = act[c1, k]
+                    a2 = act[c2, k]
+                    a3 = act[c3, k]
+                    g0[k] += syn_g[s, k] * a0
+                    g1[k] += syn_g[s + 1, k] * a1
+                    g2[k] += syn_g[s + 2, k] * a2
+                    g3[k] += syn_g[s + 3, k] * a3
+                    e0[k] += syn_gE[s, k] * a0
+                    e1[k] += syn_gE[s + 1, k] * a1
+                    e2[k] += syn_gE[s + 2, k] * a2
+                    e3[k] += syn_gE[s + 3, k] * a3
+                s += 4
+            while s < end:
+                c0 = syn_cls[s]
+                for k in range(K):
+                    a0 = act[c0, k]
+                    g0[k] += syn_g[s, k] * a0
+                    e0[k] += syn_gE[s, k] * a0
+                s += 1
+            for k in range(K):
+                gs = (g0[k] + g1[k]) + (g2[k] + g3[k])
+                Is = (e0[k] + e1[k]) + (e2[k] + e3[k])
+                G = G_m[i, k] + gs + gna[i, k]
+                Itot = GmEr[i, k] + Is + gnaE[i, k] + ((I_ext[i, k] + I_bias[i, k]) + I_ch[i, k])
+                Vinf = Itot / G
+                x = -G * dt / C[i, k]
+                if x != x_prev[i, k]:
+                    x_prev[i, k] = x
+                    decay[i, k] = np.exp(x)
+                V[i, k] = Vinf + (V[i, k] - Vinf) * decay[i, k]
+        rec_phase += 1
+        if n_rec > 0 and rec_phase >= rec_every:
+            rec_phase = 0
+            for r in range(n_rec):
+                for k in range(K):
+                    rec_out[rows, r, k] = V[rec_idx[r], k]
+            rows += 1
+    return rows
+
+
+run_steps_batched = njit(cache=True, nogil=True)(_batched_steps)
+run_steps_batched.__doc__ = _batched_steps.__doc__
+
+
+def batched_work(n_neurons: int, n_classes: int, k: int) -> np.ndarray:
+    """Scratch for :func:`run_steps_batched`: zeroed but for the decay cache (NaN: empty)."""
+    w = np.zeros((6, max(n_neurons, n_classes, 1), k), dtype=np.float64)
+    w[0] = np.nan
+    return w
+
+
+def _stack(arrays: list[np.ndarray]) -> np.ndarray:
+    """K arrays of one shape -> one float64 array with K as the last (contiguous) axis."""
+    return np.ascontiguousarray(np.stack([np.asarray(a, dtype=np.float64) for a in arrays], axis=-1))
+
+
+class BatchedSimulator:
+    """K open-loop variants of one network structure, stepped as one (K, N) state.
+
+    ``nets`` must agree in structure (:func:`structure_difference`); their values may all differ.
+    :meth:`run` returns what K separate :meth:`Simulator.run` calls would, to the last bit.
+    Units: ms, mV, nA.
+    """
+
+    def __init__(self, nets: Sequence[CompiledNetwork], dt: float | None = None) -> None:
+        """``dt`` (ms) defaults to the first network's, else 0.1 ms."""
+        nets = list(nets)
+        if not nets:
+            raise SNSError.at(None, "a batch needs at least one network", "one or more compiled networks")
+        ref = nets[0]
+        for j, other in enumerate(nets[1:], start=1):
+            diff = structure_difference(ref, other)
+            if diff:
+                raise SNSError.at(
+                    None,
+                    f"variant {j} differs from variant 0 in structure ('{diff}')",
+                    "variants that differ only in parameter values",
+                )
+        self.nets = nets
+        self.K = len(nets)
+        self.dt = float(dt if dt is not None else (ref.dt or 0.1))
+        if not (self.dt > 0 and math.isfinite(self.dt)):
+            raise SNSError.at(None, f"time step {dt} ms is not positive", "dt > 0")
+        self.nrn = _stack([n.nrn for n in nets])
+        self.cls_par = _stack([n.cls_par for n in nets])
+        self.syn_w = _stack([n.syn_w for n in nets])
+        self.nap_par = _stack([n.nap_par for n in nets])
+        self.V0 = _stack([n.V0 for n in nets])
+        n = ref.n_neurons
+        self._V = np.zeros((n, self.K))
+        self.h = np.zeros((ref.nap_idx.shape[0], self.K))
+        self.m = np.zeros((ref.nap_idx.shape[0], self.K))
+        self._taum_row = TAUM_ROW if self.nap_par.shape[0] > TAUM_ROW >= 0 else -1
+        self.I_ext = np.zeros((n, self.K))
+        self._work = batched_work(n, ref.cls_pre.shape[0], self.K)
+        self._acc = np.zeros((8, self.K))
+        self.reset()
+
+    @property
+    def V(self) -> np.ndarray:
+        """Membrane potentials (mV) as a read-only (K, N) view."""
+        v = self._V.T.view()
+        v.flags.writeable = False
+        return v
+
+    def reset(self) -> None:
+        """Back to t = 0 for every variant: the state a fresh :class:`Simulator` of each variant
+        starts from (V = V0, NaP gates as the simulator sets them), external currents zero."""
+        self.t = 0.0
+        self.steps = 0
+        self._V[:] = self.V0
+        self.I_ext[:] = 0.0
+        if self.h.shape[0]:
+            for k, net in enumerate(self.nets):
+                sim = Simulator(net, self.dt)
+                self.h[:, k] = sim.h
+                m = getattr(sim, "m", None)
+                if m is not None:
+                    self.m[:, k] = m
+        self._work[:] = 0.0
+        self._work[0] = np.nan
+
+    def run(
+        self,
+        duration: float,
+        record: list[str] | None = None,
+        stimuli: Sequence[list[dict[str, Any]] | None] | None = None,
+        record_every: int = 1,
+        chunk_steps: int = 20000,
+    ) -> list[Recording]:
+        """Simulate ``duration`` ms from the current state; one :class:`Recording` per variant.
+
+        ``stimuli[k]`` are variant k's stimuli (None: those of its network file). A variant whose
+        state becomes non-finite is re-run alone with :class:`Simulator` from the same start, so
+        its recording stops where a separate run's would, with the same message.
+        """
+        ref = self.nets[0]
+        K = self.K
+        if not math.isfinite(duration) or duration < 0:
+            raise SNSError.at(None, f"duration {duration} ms is not valid", "a positive duration")
+        steps_f = duration / self.dt
+        if not steps_f <= fileio.limit("steps"):
+            raise fileio.limit_error(None, "steps", f"a run of {duration:g} ms at dt = {self.dt:g} ms")
+        n_steps = int(round(steps_f))
+        probe = Simulator(ref, self.dt)
+        rec_idx = probe.record_indices(record if record is not None else ref.meta.get("record") or None)
+        rec_every = max(1, min(int(record_every), n_steps + 1))
+        n_rows = n_steps // rec_every
+        need = (n_rows + 1) * (len(rec_idx) * K + 1) * 8
+        if need > fileio.limit("record_bytes"):
+            raise SNSError.at(
+                None,
+                f"recording {len(rec_idx)} neurons of {K} variants for {n_rows + 1:,} samples needs "
+                f"{fileio.human_bytes(need)}, more than the limit of "
+                f"{fileio.human_bytes(fileio.limit('record_bytes'))}",
+                "fewer variants per batch, fewer recorded neurons or a larger record interval "
+                "(or raise SNS_MAX_RECORD_BYTES)",
+            )
+        stims = [
+            list(self.nets[k].meta.get("stimuli", []))
+            if stimuli is None or stimuli[k] is None
+            else list(stimuli[k])
+            for k in range(K)
+        ]
+        start_V, start_h, start_m, start_steps = self._V.copy(), self.h.copy(), self.m.copy(), self.steps
+        channels = ref.input_names
+        n_ch = len(channels)
+        out = np.empty((n_rows + 1, len(rec_idx), K))
+        out[0] = self._V[rec_idx]
+        caches: list[dict[str, Any]] = [{} for _ in range(K)]
+        rows, done, phase = 1, 0, 0
+        complete = True
+        try:
+            while done < n_steps:
+                n = min(chunk_steps, n_steps - done)
+                t_steps = (self.steps + np.arange(n)) * self.dt
+                ch = np.zeros((n, n_ch, K))
+                if n_ch:
+                    for k in range(K):
+                        if stims[k]:
+                            ch[:, :, k] = channel_currents(stims[k], channels, t_steps, caches[k])
+                got = run_steps_batched(
+                    n,
+                    self.dt,
+                    self._V,
+                    self.h,
+                    self.m,
+                    self._taum_row,
+                    self.nrn,
+                    self.I_ext,
+                    ref.cls_pre,
+                    self.cls_par,
+                    ref.indptr,
+                    ref.syn_cls,
+                    self.syn_w,
+                    ref.nap_idx,
+                    self.nap_par,
+                    ch,
+                    ref.ch_ptr,
+                    ref.ch_idx,
+                    rec_idx,
+                    rec_every,
+                    out[rows:],
+                    phase,
+                    self._work,
+                    self._acc,
+                )
+                phase = (phase + n) % rec_every
+                rows += got
+                done += n
+                self.steps += n
+                self.t = self.steps * self.dt
+        except KeyboardInterrupt:
+            complete = False
+        t = self.t_of_rows(start_steps, rows, rec_every)
+        recs = []
+        names = [ref.names[i] for i in rec_idx]
+        for k in range(K):
+            net = self.nets[k]
+            finite = bool(
+                np.isfinite(self._V[:, k]).all()
+                and np.isfinite(self.h[:, k]).all()
+                and np.isfinite(self.m[:, k]).all()
+            )
+            if complete and not finite:
+                sim = Simulator(net, self.dt)
+                sim.set_state(V=start_V[:, k], h=start_h[:, k])
+                if hasattr(sim, "m"):
+                    sim.set_state(m=start_m[:, k])
+                sim.steps, sim.t = start_steps, start_steps * self.dt
+                recs.append(
+                    sim.run(
+                        duration,
+                        record=[_escape(n) for n in names],
+                        stimuli=stims[k],
+                        record_every=record_every,
+                        chunk_steps=chunk_steps,
+                    )
+                )
+                continue
+            recs.append(
+                Recording(
+                    t.copy(),
+                    list(names),
+                    out[:rows, :, k].copy(),
+                    {"E_r": net.E_r[rec_idx].copy(), "R": net.R[rec_idx].copy()},
+                    complete,
+                    "",
+                )
+            )
+        return recs
+
+    def t_of_rows(self, start_steps: int, rows: int, rec_every: int) -> np.ndarray:
+        """Times (ms) of ``rows`` recorded rows of a run that started at step ``start_steps``."""
+        t0 = start_steps * self.dt
+        t = np.empty(rows)
+        t[0] = t0
+        t[1:] = t0 + np.arange(1, rows) * rec_every * self.dt
+        return t
+
+
+def _escape(name: str) -> str:
+    import glob
+
+    return glob.escape(name)

@@ -1,0 +1,351 @@
+"""Running a sweep: build each variant, run it (batched when open loop), measure, and keep the table.
+
+A :class:`SweepJob` holds everything a worker needs (plain, picklable data); :func:`run_chunk`
+runs a list of variants in one process and returns their rows. Open-loop variants whose compiled
+structure agrees run together in the batched kernel (:mod:`sns_compiler.kernel_batched`);
+closed-loop variants run one by one. :func:`run_sweep` hands chunks to the current process, a
+process pool (``workers``) or a Dask scheduler, writes the table atomically after every chunk,
+shows progress with an ETA, and skips the variants a previous table already holds (``resume``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import sys
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import SNSError
+from .measures import Measure, Walk, evaluate, parse_measure, result_of
+from .spec import value_text, variant_key
+from .table import read_table, write_table
+
+
+@dataclass
+class SweepJob:
+    """What every variant of a sweep shares (times in ms)."""
+
+    network: str
+    measures: list[str]
+    duration: float
+    units: dict[str, str]  # swept parameter -> canonical unit of its values
+    net_params: list[str]  # swept parameters that are network parameters
+    stim_templates: list[str] = field(default_factory=list)  # --stim texts with {name} placeholders
+    fixed: dict[str, str] = field(default_factory=dict)  # network parameters fixed for the sweep
+    dt: float | None = None
+    record: list[str] | None = None
+    record_every: int = 1
+    body: str | None = None
+    allow_outside: bool = False
+    batch: int = 64
+
+    @property
+    def closed_loop(self) -> bool:
+        """Variants run on a body (one per task)."""
+        return self.body is not None
+
+
+def _message(exc: BaseException) -> str:
+    if isinstance(exc, SNSError):
+        return "; ".join(str(d) for d in exc.diagnostics)
+    return f"{type(exc).__name__}: {exc}"
+
+
+def stimuli_of(job: SweepJob, net: Any, values: dict[str, float]) -> list[dict[str, Any]]:
+    """The network file's stimuli plus the --stim templates with this variant's values filled in."""
+    from ..stimuli import parse_cli_stimulus
+
+    out = list(net.meta.get("stimuli", []))
+    for text in job.stim_templates:
+        for name, v in values.items():
+            text = text.replace("{" + name + "}", value_text(v, job.units.get(name, "")))
+        out.append(parse_cli_stimulus(text, net.input_names, list(net.ch_scale)))
+    return out
+
+
+def build(job: SweepJob, values: dict[str, float]) -> tuple[Any, list[dict[str, Any]]]:
+    """The compiled network and stimuli of one variant (elaborated with its parameter values)."""
+    from .. import compile_file
+
+    params = dict(job.fixed)
+    for name in job.net_params:
+        params[name] = value_text(values[name], job.units.get(name, ""))
+    net = compile_file(job.network, params)
+    return net, stimuli_of(job, net, values)
+
+
+def _row(index: int, values: dict[str, float], wall: float) -> dict[str, Any]:
+    return {
+        "variant": index,
+        **values,
+        "status": "ok",
+        "error": "",
+        "wall_s": wall,
+        "key": variant_key(values),
+    }
+
+
+def _fail(row: dict[str, Any], exc: BaseException | str) -> dict[str, Any]:
+    row["status"] = "failed"
+    row["error"] = exc if isinstance(exc, str) else _message(exc)
+    return row
+
+
+def _open_loop(
+    job: SweepJob, measures: list[Measure], built: list[tuple[int, dict[str, float], Any, list, float]]
+) -> list[dict[str, Any]]:
+    from ..kernel_batched import BatchedSimulator, structure_difference
+    from ..simulator import Simulator
+
+    rows: list[dict[str, Any]] = []
+    groups: list[list[tuple[int, dict[str, float], Any, list, float]]] = []
+    for item in built:
+        if groups and len(groups[-1]) < job.batch and not structure_difference(groups[-1][0][2], item[2]):
+            groups[-1].append(item)
+        else:
+            groups.append([item])
+    for grp in groups:
+        t0 = time.perf_counter()
+        try:
+            if len(grp) > 1:
+                recs = BatchedSimulator([g[2] for g in grp], job.dt).run(
+                    job.duration, job.record, [g[3] for g in grp], job.record_every
+                )
+            else:
+                recs = [
+                    Simulator(grp[0][2], job.dt).run(job.duration, job.record, grp[0][3], job.record_every)
+                ]
+        except SNSError as exc:
+            rows += [
+                _fail(_row(i, v, b + (time.perf_counter() - t0) / len(grp)), exc) for i, v, _, _, b in grp
+            ]
+            continue
+        share = (time.perf_counter() - t0) / len(grp)
+        for (i, v, net, _, b), rec in zip(grp, recs, strict=True):
+            if not rec.complete and not rec.nonfinite:
+                raise KeyboardInterrupt
+            m0 = time.perf_counter()
+            row = _row(i, v, 0.0)
+            try:
+                if rec.nonfinite:
+                    raise SNSError.at(None, rec.nonfinite)
+                row.update(evaluate(measures, result_of(net, rec), False))
+            except Exception as exc:  # noqa: BLE001 - a failing variant is a row, not the end of a sweep
+                _fail(row, exc)
+            row["wall_s"] = b + share + (time.perf_counter() - m0)
+            rows.append(row)
+    return rows
+
+
+def _closed_loop(
+    job: SweepJob, measures: list[Measure], item: tuple[int, dict[str, float], Any, list, float]
+) -> dict[str, Any]:
+    from ..body.closed_loop import run_closed_loop
+    from ..body.mapping import load_mapping
+
+    i, v, net, stims, b = item
+    t0 = time.perf_counter()
+    row = _row(i, v, 0.0)
+    try:
+        mp = load_mapping(job.body)  # type: ignore[arg-type]
+        res = run_closed_loop(net, mp, job.duration, progress=False, stimuli=stims)
+        if res.interrupted:
+            raise KeyboardInterrupt
+        if res.failure is not None:
+            raise SNSError.at(None, f"the closed-loop run failed: {res.failure}")
+        row.update(evaluate(measures, Walk(res.data, [f.name for f in mp.feet]), True))
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # noqa: BLE001
+        _fail(row, exc)
+    row["wall_s"] = b + time.perf_counter() - t0
+    return row
+
+
+def run_chunk(job: SweepJob, chunk: list[tuple[int, dict[str, float]]]) -> list[dict[str, Any]]:
+    """Build, run and measure ``chunk`` (variant index, values) in this process; one row each."""
+    from ..fileio import confined
+
+    measures = [parse_measure(t) for t in job.measures]
+    rows: list[dict[str, Any]] = []
+    built = []
+    with confined(job.allow_outside):
+        for i, values in chunk:
+            t0 = time.perf_counter()
+            try:
+                net, stims = build(job, values)
+            except Exception as exc:  # noqa: BLE001
+                rows.append(_fail(_row(i, values, time.perf_counter() - t0), exc))
+                continue
+            built.append((i, values, net, stims, time.perf_counter() - t0))
+        if job.closed_loop:
+            rows += [_closed_loop(job, measures, item) for item in built]
+        else:
+            rows += _open_loop(job, measures, built)
+    return sorted(rows, key=lambda r: r["variant"])
+
+
+# ---------------------------------------------------------------------------- progress
+class Progress:
+    """``done/total`` with failures, elapsed time and ETA on stderr (tqdm when installed)."""
+
+    def __init__(self, total: int, already: int = 0, stream: Any = None, enabled: bool = True) -> None:
+        self.total, self.done, self.failed = total, already, 0
+        self.start_done = already
+        self.t0 = time.perf_counter()
+        self.last = 0.0
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = enabled
+        self.bar = None
+        if enabled:
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(
+                    total=total, initial=already, unit="variant", file=self.stream, dynamic_ncols=True
+                )
+            except ImportError:
+                pass
+
+    def update(self, rows: list[dict[str, Any]]) -> None:
+        """Count finished rows and redraw (at most every 0.5 s, always at the end)."""
+        self.done += len(rows)
+        self.failed += sum(r["status"] != "ok" for r in rows)
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.update(len(rows))
+            self.bar.set_postfix(failed=self.failed)
+            return
+        now = time.perf_counter()
+        if now - self.last < 0.5 and self.done < self.total:
+            return
+        self.last = now
+        el = now - self.t0
+        new = self.done - self.start_done
+        eta = el / new * (self.total - self.done) if new else math.inf
+        end = "\r" if getattr(self.stream, "isatty", lambda: False)() and self.done < self.total else "\n"
+        self.stream.write(
+            f"sweep: {self.done}/{self.total} variants ({100 * self.done / max(self.total, 1):.0f} %),"
+            f" {self.failed} failed, {el:.1f} s elapsed, ETA {eta:.1f} s{end}"
+        )
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+# ---------------------------------------------------------------------------- driver
+def chunks(job: SweepJob, todo: list[tuple[int, dict[str, float]]], parallel: int) -> list[list[Any]]:
+    """Tasks: one variant each in closed loop; open loop up to ``batch``, spread over ``parallel``."""
+    if job.closed_loop:
+        return [[t] for t in todo]
+    size = max(1, min(job.batch, math.ceil(len(todo) / max(parallel, 1)) if parallel > 1 else job.batch))
+    return [todo[k : k + size] for k in range(0, len(todo), size)]
+
+
+@contextlib.contextmanager
+def _executor(workers: int, scheduler: str | None) -> Iterator[tuple[Any, str]]:
+    if scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise SNSError.at(
+                None,
+                "--scheduler needs dask.distributed, which is not installed",
+                "pip install 'sns-compiler[dask]' (or dask[distributed])",
+            ) from None
+        try:
+            client = Client(scheduler, timeout=10)
+        except Exception as exc:  # noqa: BLE001
+            raise SNSError.at(
+                None,
+                f"--scheduler {scheduler}: cannot connect ({exc})",
+                "the address of a running Dask scheduler, tcp://host:port",
+            ) from None
+        try:
+            yield client, "dask"
+        finally:
+            client.close()
+    elif workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        ex = ProcessPoolExecutor(max_workers=workers)
+        try:
+            yield ex, "pool"
+        finally:
+            ex.shutdown(wait=True, cancel_futures=True)
+    else:
+        yield None, "local"
+
+
+def run_sweep(
+    job: SweepJob,
+    variants: list[dict[str, float]],
+    out: str,
+    params: list[str],
+    resume: bool = False,
+    retry_failed: bool = False,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+) -> tuple[list[dict[str, Any]], bool]:
+    """Run every variant not already in ``out`` (with ``resume``); returns (rows, complete).
+
+    The table is rewritten atomically after every finished chunk, so an interruption (Ctrl-C,
+    SIGTERM) keeps every finished row; rerunning with ``resume`` skips them.
+    """
+    rows: list[dict[str, Any]] = []
+    if resume:
+        with contextlib.suppress(FileNotFoundError):
+            import os
+
+            if os.path.exists(out):
+                rows = read_table(out)
+        keys = {variant_key(v): i for i, v in enumerate(variants)}
+        kept = []
+        for r in rows:
+            if r["key"] in keys and (r["status"] == "ok" or not retry_failed):
+                r["variant"] = keys[r["key"]]
+                kept.append(r)
+        rows = kept
+        if rows:
+            log(f"resuming: {len(rows)} of {len(variants)} variants already in {out}")
+    done = {r["key"] for r in rows}
+    todo = [(i, v) for i, v in enumerate(variants) if variant_key(v) not in done]
+    bar = Progress(len(variants), len(rows), enabled=progress)
+    complete = True
+    try:
+        with _executor(workers, scheduler) as (ex, kind):
+            parallel = workers if kind == "pool" else 1
+            if kind == "dask":
+                parallel = max(1, len(ex.scheduler_info().get("workers", {})))
+            tasks = chunks(job, todo, parallel)
+            if kind == "local":
+                results: Iterator[list[dict[str, Any]]] = (run_chunk(job, c) for c in tasks)
+            elif kind == "pool":
+                from concurrent.futures import as_completed
+
+                futs = [ex.submit(run_chunk, job, c) for c in tasks]
+                results = (f.result() for f in as_completed(futs))
+            else:
+                from distributed import as_completed as das_completed
+
+                futs = [ex.submit(run_chunk, job, c, pure=False) for c in tasks]
+                results = (f.result() for f in das_completed(futs))
+            for got in results:
+                rows += got
+                write_table(out, params, rows)
+                bar.update(got)
+    except KeyboardInterrupt:
+        complete = False
+    finally:
+        bar.close()
+    if not todo and not rows:
+        write_table(out, params, rows)
+    return sorted(rows, key=lambda r: r["variant"]), complete
