@@ -396,7 +396,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _extra_commands(sub: Any) -> None:
     """Commands of later subsystems (library listing, design tools) register here if present."""
-    for modname in ("sns_compiler.library_cli", "sns_compiler.design.cli", "sns_compiler.body.walk"):
+    for modname in ("sns_compiler.library_cli", "sns_compiler.design.cli", "sns_compiler.body.walk",
+                    "sns_compiler.sweep.cli"):
         try:
             mod = __import__(modname, fromlist=["register"])
         except ImportError:
