@@ -75,6 +75,9 @@ class SNSError(Exception):
 
     @classmethod
     def at(cls, loc: Loc | None, message: str, expected: str = "", *notes: str) -> SNSError:
+        """An error of one diagnostic: ``SNSError.at(Loc("net.yaml", 3, 5), "unknown key 'x'",
+        "one of a, b")`` reads ``net.yaml:3:5: unknown key 'x'; expected one of a, b``.
+        ``loc`` None gives a message without a position; each note is one more indented line."""
         return cls(Diagnostic(loc, message, expected, tuple(notes)))
 
     def with_note(self, note: str) -> SNSError:
@@ -109,12 +112,14 @@ class ErrorCollector:
         self.diagnostics.append(Diagnostic(loc, message, expected, tuple(notes)))
 
     def extend(self, err: SNSError) -> None:
+        """Record every diagnostic of ``err`` (to keep collecting after a helper raised)."""
         self.diagnostics.extend(err.diagnostics)
 
     def __bool__(self) -> bool:
         return bool(self.diagnostics)
 
     def raise_if_any(self) -> None:
+        """Raise one SNSError with all the recorded diagnostics, in order; nothing if none."""
         if self.diagnostics:
             raise SNSError(self.diagnostics)
 

@@ -73,6 +73,9 @@ class CoreLoader(yaml.SafeLoader):
     sns_file: str = ""
 
     def compose_node(self, parent: Any, index: Any) -> Any:
+        """PyYAML's node composition, counting nodes: raises SNSError at the node's line and
+        column once more than ``sns_nodes_left`` nodes have been composed (the ``yaml_nodes`` limit;
+        an alias counts once)."""
         self.sns_nodes_left -= 1
         if self.sns_nodes_left < 0:
             mark = self.peek_event().start_mark

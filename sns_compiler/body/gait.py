@@ -55,6 +55,14 @@ def phase_distance(p: float, target: float) -> float:
 
 @dataclass
 class GaitSummary:
+    """Gait measures over one window of a closed-loop run (see :func:`summarize`).
+
+    Forward is the body's heading at the start of the window. ``frequency`` (Hz), ``duty``
+    (fraction of the window in stance) and ``phase`` (cycles, of the leg's touch-downs within
+    L1's step cycles; NaN when there are too few) are per leg; ``roll`` and ``pitch`` are the
+    (min, max) attitude over the window (deg).
+    """
+
     speed: float  # cm/s, forward (body x at the start of the window)
     lateral_drift: float  # cm, sideways over the window
     distance: float  # cm, forward over the window

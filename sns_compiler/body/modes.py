@@ -25,6 +25,9 @@ import numpy as np
 
 @dataclass
 class Mode:
+    """One joint-space mode: its angular frequency ``omega`` (rad/s) and the joints that carry the
+    largest shares of its kinetic energy (``shares``, fractions summing to at most 1)."""
+
     omega: float  # rad/s
     joints: list[str]  # the joints with the largest share of the mode, largest first
     shares: list[float]  # their share of the mode's kinetic energy

@@ -33,6 +33,16 @@ def save_figure(fig: Any, path: str | Path, **kw: Any) -> Path:
 
 
 def write_yaml(path: str | Path, data: Any, header: str = "") -> Path:
+    """Write ``data`` as block-style YAML (keys in their order, UTF-8), atomically.
+
+    Args:
+        path: the file to write; missing parent directories are created.
+        data: plain data (dicts, lists, strings, numbers) as :func:`yaml.safe_dump` takes it.
+        header: text put before the data as ``#`` comment lines (one per line of ``header``).
+
+    Returns:
+        The path written.
+    """
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=110)
     if header:
         text = "".join(f"# {ln}\n" if ln else "#\n" for ln in header.splitlines()) + text
@@ -75,6 +85,9 @@ class _Gen(BaseModel):
 
 
 class PostureJoint(_Gen):
+    """One joint of posture.yaml: ``x`` its rest angle relative to its limits (eq. 6: 0 at the
+    lower, 1 at the upper limit), ``theta`` the rest angle itself (``"0.52 rad"``)."""
+
     x: FiniteFloat
     theta: _finite_quantity("rad")
 
@@ -86,6 +99,9 @@ class PostureFile(_Gen):
 
 
 class PassiveJoint(_Gen):
+    """One joint of passive.yaml: stiffness ``k_joint`` (``"… N*m/rad"``) and damping ``c_joint``
+    (``"… N*m*s/rad"``); other keys of the file are kept but not checked."""
+
     k_joint: _finite_quantity("N*m/rad")
     c_joint: _finite_quantity("N*m*s/rad")
 
@@ -97,6 +113,10 @@ class PassiveFile(_Gen):
 
 
 class Gains(_Gen):
+    """The four tuned values of one joint: the P and I synapse conductances ``G_syn_P``,
+    ``G_syn_I`` (``"… uS"``) and the maximum tensions ``T_max_ext``, ``T_max_flx`` of its extensor
+    and flexor (``"… N"``)."""
+
     G_syn_P: _finite_quantity("uS")
     G_syn_I: _finite_quantity("uS")
     T_max_ext: _finite_quantity("N")
@@ -104,18 +124,28 @@ class Gains(_Gen):
 
 
 class StepMetrics(_Gen):
+    """Metrics of one reference step as tuning.yaml records them: ``rise`` and ``settling`` (s),
+    ``overshoot`` (% of the step); defined in :mod:`sns_compiler.design.metrics`."""
+
     rise: FiniteFloat
     overshoot: FiniteFloat
     settling: FiniteFloat
 
 
 class Summary(_Gen):
+    """The worst step of a joint: largest rise and settling time (s) and overshoot (%)."""
+
     rise_max: FiniteFloat
     overshoot_max: FiniteFloat
     settling_max: FiniteFloat
 
 
 class TunedJoint(Gains):
+    """One joint of tuning.yaml: the tuned :class:`Gains`, the start values, the metrics of every
+    step in the PyBullet rig and the worst ones in both rigs, eq. (8) before and after, and how
+    the run went (evaluation budget, wall times in s). ``k_P``, ``k_I`` and ``g_int`` are the
+    parameters of the library's PI template that give the tuned conductances."""
+
     start: Gains
     steps_pybullet: list[StepMetrics] = Field(min_length=1)
     summary_1dof: Summary
@@ -146,6 +176,8 @@ class TuningFile(_Gen):
 
 
 class FootRule(_Gen):
+    """A foot of the mapping's ``feet:`` table given as ``{link: <URDF link name>}``."""
+
     link: str
 
 
@@ -179,4 +211,5 @@ def q(value: float, unit: str) -> str:
 
 
 def leg_of(joint: str) -> str:
+    """The leg a joint belongs to, from its name: ``"L1_CTr"`` → ``"L1"``."""
     return joint.split("_", 1)[0]

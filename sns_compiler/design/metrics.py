@@ -30,11 +30,17 @@ BAND = 0.02
 
 @dataclass
 class StepMetrics:
+    """The response to one reference step: rise time (s), overshoot (% of the step) and settling
+    time (s), as defined in the module docstring (penalised values above the window when the
+    response never gets there)."""
+
     rise: float  # s
     overshoot: float  # %
     settling: float  # s
 
     def cost(self) -> float:
+        """This step's term of eq. (8): (overshoot − 0)² + (1000·(rise − 0.02))² +
+        (1000·(settling − 0.03))², with times in s (so 1 ms weighs as 1 % overshoot)."""
         return (
             (self.overshoot - DESIRED_OVERSHOOT) ** 2
             + (1000.0 * (self.rise - DESIRED_RISE)) ** 2
@@ -82,4 +88,6 @@ def step_metrics(
 
 
 def eq8(metrics: list[StepMetrics]) -> float:
+    """Eq. (8): the sum of :meth:`StepMetrics.cost` over the steps (dimensionless; 0 for an empty
+    list)."""
     return float(sum(m.cost() for m in metrics))

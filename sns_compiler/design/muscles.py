@@ -1,7 +1,7 @@
 """Muscle parameters (paper §2.5.3-2.5.4) and attachment geometry.
 
-* Attachment points (the body author's first-estimate rule, formerly estimate_params.py), reused so
-  that the body keeps its validated geometry): on the parent, 0.3 cm from the joint,
+* Attachment points (the body author's first-estimate rule, reused so that the body keeps its
+  validated geometry): on the parent, 0.3 cm from the joint,
   perpendicular to the child segment in the plane of motion (extensor on the side it pulls
   towards, flexor opposite); on the child, 0.06 cm from the joint along the child segment.
 * Rest lengths: the muscle lengths at the rest posture (``rest_length``); the passive element
@@ -39,15 +39,32 @@ WIDTH = 0.33  # of L_rest
 
 
 def l_width_for(rest_length: float, frac: float = WIDTH) -> float:
+    """Width l_width of the length-tension curve: ``frac`` of the rest length, in its unit (cm)."""
     return frac * rest_length
 
 
 def active_length_factor(length: float, rest_length: float, l_width: float) -> float:
+    """Eq. (2): the fraction 1 − Δx²/l_width² of T_ce the muscle develops at ``length``.
+
+    Δx = length − rest_length; the factor is 1 at rest length and clipped at 0 beyond
+    ±l_width. All three lengths in one unit (cm in the body).
+    """
     dx = length - rest_length
     return max(0.0, 1.0 - dx * dx / (l_width * l_width))
 
 
 def y_off_for(T_max: float, S_m: float = S_M, x_off: float = X_OFF, V_rest: float = V_REST) -> float:
+    """The offset y_off of eq. (3) that makes the tension zero at the motor neuron's rest.
+
+    Args:
+        T_max: maximum tension (any force unit; the result is in the same unit).
+        S_m: steepness of the stimulus-tension sigmoid (1/mV).
+        x_off: its midpoint (mV).
+        V_rest: the motor neuron's rest potential (mV), where T_ce = 0.
+
+    Returns:
+        −T_max/(1 + exp(S_m·(x_off − V_rest))), negative.
+    """
     return -T_max / (1.0 + math.exp(S_m * (x_off - V_rest)))
 
 

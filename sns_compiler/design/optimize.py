@@ -49,6 +49,14 @@ G_I0 = 0.1
 
 @dataclass
 class TuneResult:
+    """The outcome of :func:`tune_joint` for one joint.
+
+    ``start`` and ``best`` are parameter dicts as :func:`as_dict` makes them (G_P, G_I in µS;
+    T_ext, T_flx in dyn), ``cost_*`` their eq. (8) values (without the overshoot guard) and
+    ``metrics_*`` their step metrics in the 1-DOF rig; ``n_eval`` counts rig runs and ``seconds``
+    is the wall time of the tuning (s).
+    """
+
     joint: str
     start: dict
     best: dict
@@ -68,22 +76,44 @@ def _bounds(spec: JointSpec) -> np.ndarray:
 
 
 def start_params(spec: JointSpec) -> np.ndarray:
+    """The start point (G_P µS, G_I µS, T_ext dyn, T_flx dyn): 0.1 µS for both gains and the
+    rule's T_max of the joint's extensor and flexor (``spec.T_max0`` is (flexor, extensor))."""
     return np.array([G_P0, G_I0, spec.T_max0[1], spec.T_max0[0]])
 
 
 def to_u(p: np.ndarray, lb: np.ndarray) -> np.ndarray:
+    """Parameters ``p`` (> 0) in the normalised log space: 0 at the lower and 1 at the upper
+    bound, where ``lb`` is the (2, 4) array of log lower and log upper bounds. Not clipped."""
     return (np.log(p) - lb[0]) / (lb[1] - lb[0])
 
 
 def from_u(u: np.ndarray, lb: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`to_u`, with ``u`` clipped to [0, 1] first (so the result is always
+    inside the bounds)."""
     return np.exp(lb[0] + np.clip(u, 0.0, 1.0) * (lb[1] - lb[0]))
 
 
 def as_dict(p: np.ndarray) -> dict:
+    """A parameter vector as ``{"G_P": µS, "G_I": µS, "T_ext": dyn, "T_flx": dyn}``."""
     return {"G_P": float(p[0]), "G_I": float(p[1]), "T_ext": float(p[2]), "T_flx": float(p[3])}
 
 
 def tune_joint(spec: JointSpec, budget: int = 400, rig: Rig1DOF | None = None, lib=None) -> TuneResult:
+    """Minimise eq. (8) (plus the overshoot guard) for one joint in the 1-DOF rig.
+
+    The search is the one in the module docstring: the start point and a seeded Sobol set, then
+    Nelder-Mead from the three best points; deterministic for the same inputs.
+
+    Args:
+        spec: the joint, as :func:`sns_compiler.design.specs.joint_specs` builds it.
+        budget: the number of objective evaluations (rig runs) to spend, about.
+        rig: a rig to reuse; by default a new :class:`~.rig.Rig1DOF` of ``spec``.
+        lib: the library directory of the PI template, passed to the rig (default: the
+            project's library).
+
+    Returns:
+        A :class:`TuneResult` with the start and the best parameters found.
+    """
     t_start = time.perf_counter()
     rig = rig or Rig1DOF(spec, lib)
     lb = _bounds(spec)
@@ -156,6 +186,10 @@ def tune_joint(spec: JointSpec, budget: int = 400, rig: Rig1DOF | None = None, l
 
 
 def summary(m: list[StepMetrics]) -> dict:
+    """The worst step: ``rise_max`` and ``settling_max`` (s), ``overshoot_max`` (%).
+
+    Raises ValueError on an empty list.
+    """
     return {
         "rise_max": max(x.rise for x in m),
         "overshoot_max": max(x.overshoot for x in m),

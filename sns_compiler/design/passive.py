@@ -30,6 +30,11 @@ FLOOR = 0.2
 
 @dataclass
 class JointPassive:
+    """The passive parameters of one joint in body units: the weight torque it holds at rest
+    ``tau`` (dyn·cm), stiffness ``k`` (dyn·cm/rad), damping ``c`` (dyn·cm·s/rad), the inertia
+    ``inertia`` of the segments distal to it about its axis (g·cm²), and ``floored``: whether ``k``
+    was raised to the floor of the leg's largest stiffness."""
+
     joint: str
     tau: float  # dyn·cm, weight torque
     k: float  # dyn·cm/rad
@@ -39,18 +44,28 @@ class JointPassive:
 
     @property
     def zeta(self) -> float:
+        """The damping ratio c/(2·√(k·I)) these values give (dimensionless)."""
         return damping_ratio(self.k, self.c, self.inertia)
 
 
 def damping_ratio(k: float, c: float, inertia: float) -> float:
+    """ζ = c/(2·√(k·I)) of the oscillator I·θ̈ + c·θ̇ + k·θ = 0 (dimensionless; k, c and I in one
+    consistent unit system, e.g. dyn·cm/rad, dyn·cm·s/rad and g·cm²).
+
+    Raises ZeroDivisionError if k·I is 0 and ValueError (math domain) if it is negative.
+    """
     return c / (2.0 * math.sqrt(k * inertia))
 
 
 def stiffness_for(tau: float, deflection: float = DEFLECTION) -> float:
+    """The stiffness whose spring holds ``|tau|`` at ``deflection`` (rad): |τ|/deflection, in the
+    unit of ``tau`` per rad."""
     return abs(tau) / deflection
 
 
 def damping_for(k: float, inertia: float, zeta: float = ZETA) -> float:
+    """The damping 2·ζ·√(k·I) that gives the damping ratio ``zeta`` with stiffness ``k`` and
+    inertia ``inertia`` (consistent units, as :func:`damping_ratio`)."""
     return 2.0 * zeta * math.sqrt(k * inertia)
 
 

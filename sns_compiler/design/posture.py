@@ -32,6 +32,11 @@ from ..body.urdf_model import URDFModel
 
 @dataclass
 class LegPosture:
+    """The rest posture of one leg: its joints from the body outwards with their limits
+    ``lower``, ``upper`` and rest angles ``theta`` (rad), the normalised angles ``x`` (eq. 6),
+    the objective ``f`` (eq. 7) and the height ``g`` reached (cm), and how SLSQP ended
+    (``success`` also requires g = h_des within 1e-8 cm)."""
+
     leg: str
     foot: str
     joints: list[str]
@@ -53,6 +58,7 @@ def f_obj(x: np.ndarray) -> float:
 
 
 def leg_joints(model: URDFModel, foot: str) -> list[str]:
+    """The revolute and continuous joints on the chain from the base to link ``foot``, base first."""
     return [j.name for j in model.chain(foot) if j.type in ("revolute", "continuous")]
 
 

@@ -29,6 +29,10 @@ def _params(entry: dict, which: str = "tuned") -> dict:
 
 
 def table_rows(tuning: dict) -> list[dict]:
+    """One row per joint of a tuning.yaml (as read by :func:`~.common.read_yaml`): the worst rise
+    (s), overshoot (%) and settling (s) in the 1-DOF and the PyBullet rig, the median PyBullet
+    rise (s), eq. (8) before and after, and T_max and peak tensions as the file's strings
+    (``"… N"``)."""
     rows = []
     for n, e in tuning["joints"].items():
         s1, s2 = e["summary_1dof"], e["summary_pybullet"]
@@ -55,6 +59,27 @@ def table_rows(tuning: dict) -> list[dict]:
 
 
 def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
+    """Stage 5 (``sns design report``): the tuning table and Figures 9 and 5.
+
+    Reads tuning.yaml beside ``params_out``, writes ``tuning_table.md``, ``fig9_worst_joint.png``
+    (the joint with the largest eq. (8) in PyBullet, start against tuned values) and
+    ``fig5_p_vs_pi.png`` (that joint with the integral path off, and with it) into ``fig_dir``,
+    re-running the PyBullet leg rig three times.
+
+    Args:
+        body: the body, from :func:`~.stages.load_body`.
+        params_out: the generated params file the mapping imports.
+        fig_dir: the directory of the table and figures (created if missing).
+        log: where progress lines go.
+
+    Returns:
+        The summary: joint count, median rise (ms), largest overshoot (%), worst joint and its
+        eq. (8), tuning wall time (s), joints whose template gains exceed the template's bound,
+        and the final tracking errors (rad) with P only and with PI.
+
+    Raises:
+        SNSError: tuning.yaml or the params file is missing or invalid.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

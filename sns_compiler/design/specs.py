@@ -30,6 +30,23 @@ def gravity_torque(model, joint: str, q: dict[str, float]) -> float:
 def joint_specs(
     body: Body, params_out: Path, names: list[str] | None = None, pi_params: dict | None = None
 ) -> dict[str, JointSpec]:
+    """The rig description of each joint, in body units (cm, g, s, dyn) and mV/ms.
+
+    Each :class:`~.rig.JointSpec` holds the joint's limits and rest angle (rad), the inertia of
+    the segments distal to it about its axis at rest (g·cm²), both muscles' geometry and
+    parameters from the params file, the passive element, the start T_max of the rule (dyn),
+    the gravity torque on a grid of angles 0.3 rad beyond either limit (dyn·cm) and the physics
+    and neural time steps of the mapping.
+
+    Args:
+        body: the body, from :func:`~.stages.load_body`.
+        params_out: the generated params file (the muscles stage must have written it).
+        names: the joints to describe (default: every revolute joint of the body).
+        pi_params: parameters of the PI template to pass on to the rig.
+
+    Raises:
+        SNSError: posture.yaml, passive.yaml or the params file is missing or invalid.
+    """
     mp = check_params_load(body, params_out)
     q0 = rest_angles(params_out)
     model = body.model

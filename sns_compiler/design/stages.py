@@ -47,6 +47,9 @@ H_DES = 1.2  # cm (paper §2.5.1)
 
 @dataclass
 class Body:
+    """What the design stages need of a body: its mapping file, URDF and kinematic model, the
+    tarsus link of each leg, the foot contact radius (cm) and the revolute joints."""
+
     mapping_path: Path
     urdf: Path
     model: URDFModel
@@ -88,11 +91,30 @@ def load_body(mapping_path: str | Path) -> Body:
 
 
 def gen_dir(params_out: str | Path) -> Path:
+    """The directory of the generated files: the one that holds the params file."""
     return Path(params_out).parent
 
 
 # ---- 1. posture -------------------------------------------------------------------------------
 def run_posture(body: Body, params_out: Path, fig_dir: Path, h_des: float = H_DES, log=print) -> dict:
+    """Stage 1 (``sns design posture``): solve the rest posture of every leg (eqs. 6-7).
+
+    Writes ``posture.yaml`` beside ``params_out`` and ``posture_sliders.png`` (Fig. 7c) into
+    ``fig_dir``.
+
+    Args:
+        body: the body, from :func:`load_body`.
+        params_out: the generated params file; only its directory is used here.
+        fig_dir: the directory of the figure.
+        h_des: the height of the body frame above the ground contact of each foot (cm).
+        log: where progress lines go.
+
+    Returns:
+        The data written to posture.yaml.
+
+    Raises:
+        SNSError: a leg cannot reach ``h_des`` within its joint limits.
+    """
     results = []
     for leg, foot in body.feet.items():
         results.append(pos.solve_leg(body.model, foot, h_des, body.foot_radius, leg=leg))
@@ -129,6 +151,10 @@ def run_posture(body: Body, params_out: Path, fig_dir: Path, h_des: float = H_DE
 
 
 def rest_angles(params_out: Path) -> dict[str, float]:
+    """The rest angle of each joint (rad) from posture.yaml beside ``params_out``.
+
+    Raises SNSError if posture.yaml is missing or invalid.
+    """
     data = read_yaml(
         gen_dir(params_out) / "posture.yaml", "posture.yaml (run 'sns design posture')", PostureFile
     )
@@ -137,6 +163,12 @@ def rest_angles(params_out: Path) -> dict[str, float]:
 
 # ---- 2. passive -------------------------------------------------------------------------------
 def run_passive(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
+    """Stage 2 (``sns design passive``): stiffness and damping of every joint (§2.5.2).
+
+    Reads posture.yaml, writes ``passive.yaml`` (weight torque, k_j, c_j, I_eff, ζ per joint, in
+    SI strings) beside ``params_out`` and ``passive.png`` into ``fig_dir``; returns the data
+    written. Raises SNSError if posture.yaml is missing or invalid.
+    """
     q0 = rest_angles(params_out)
     res = pas.body_passive(body.model, body.feet, q0)
     data: dict[str, Any] = {
@@ -269,6 +301,14 @@ HEADER = (
 
 
 def run_muscles(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
+    """Stage 3 (``sns design muscles``): write the params file the body's mapping imports.
+
+    Attachment points, rest lengths, l_width, S_m, x_off, y_off and the passive element of every
+    muscle, with T_max from tuning.yaml when it exists and the start rule otherwise; the file is
+    loaded back through the mapping before returning, and ``muscle_curves.png`` is drawn into
+    ``fig_dir``. Returns the document written. Raises SNSError if an input file is missing or
+    invalid, or the written file does not load.
+    """
     table = muscle_table(body, params_out)
     tuned = tuned_T_max(params_out)
     by = "sns design muscles" + (" + tune" if tuned else "")
@@ -288,6 +328,8 @@ def run_muscles(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
 
 
 def tuned_T_max(params_out: Path) -> dict[str, tuple[float, float]] | None:
+    """The tuned (flexor, extensor) T_max of each joint (dyn) from tuning.yaml beside
+    ``params_out``; None if there is no tuning.yaml. Raises SNSError if it is invalid."""
     p = gen_dir(params_out) / "tuning.yaml"
     if not p.is_file():
         return None
@@ -341,6 +383,7 @@ def _plot_muscle_curves(path: Path) -> None:
 
 
 def mapping_with_params(body: Body, params_out: Path):
+    """The body's mapping loaded with ``params_out`` as its import (see :func:`check_params_load`)."""
     return check_params_load(body, params_out)
 
 
