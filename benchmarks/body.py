@@ -60,6 +60,8 @@ class _BaselineSim:
         self._p = np.zeros(1, dtype=np.int64)
         self._ch = np.zeros((64, 0))
         self._rec = np.zeros((0, 0))
+        self._work = np.zeros((6, max(sim.net.n_neurons, sim.net.cls_pre.shape[0], 1)))  # its own scratch
+        self._work[0] = np.nan
 
     @property
     def V(self):
@@ -72,7 +74,7 @@ class _BaselineSim:
         s, net = self.sim, self.net
         self.k(n, s.dt, s._V, s.h, net.nrn, s.I_ext, net.cls_pre, net.cls_par, net.indptr, net.syn_cls,
                net.syn_w, net.nap_idx, net.nap_par, self._ch[:n], self._p, self._e, self._e, 1, self._rec,
-               0, s._work)
+               0, self._work)
         s.t += n * s.dt
 
 

@@ -9,81 +9,160 @@ which is exact for conductances constant over the step (as AnimatLab computes it
 unconditionally stable. Each neuron's decay factor exp(−G·dt/C) is cached and recomputed only
 when G changes (exact). Synaptic activation a = clip((V_pre − E_lo)/(E_hi − E_lo), 0, 1) is computed
 once per *activation class* (distinct presynaptic neuron and thresholds), so each synapse streams
-only a class index and two numbers (g and g·E_syn): 20 bytes. NaP: g_Na = G_Na·m∞(V)·h with m
-instantaneous and h ← h∞ + (h − h∞)·exp(−dt/τ_h(V)). Units: mV, nA, µS, nF, ms.
+only a class index and two numbers (g and g·E_syn): 20 bytes.
+
+NaP: g_Na = G_Na·m·h with both gates from the previous step, then the gates' update:
+h ← h∞ + (h − h∞)·exp(−dt/τ_h(V)) and, with τ_m > 0, m ← m∞ + (m − m∞)·exp(−dt/τ_m)
+(τ_m = 0: m = m∞(V), instantaneous). Units: mV, nA, µS, nF, ms.
+
+The kernel takes its arrays in three named bundles (:class:`NetArrays`, :class:`StateArrays`,
+:class:`StepInputs`): numba unboxes a namedtuple of arrays field by field, so the bundles cost
+nothing per call and keep the argument list readable.
+
+Layout for speed (:func:`net_arrays`): a network's rows are mostly of one or two synapses, and a
+per-row loop of varying length mispredicts its branches on every neuron. The first synapse of
+every row is therefore stored apart (an empty row points to a class whose activation is always
+0), rows of two or three synapses add their others in a second pass, and rows of four or more
+are summed as before, with four partial sums; the sums are the same, in the same order, as one
+loop per row would form, so the results are bit-identical to it.
 """
 
 from __future__ import annotations
 
 import types
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
-# Row layout of the packed parameter arrays.
-NRN_C, NRN_GM, NRN_GMER, NRN_IBIAS = 0, 1, 2, 3
-NAP_G, NAP_E, NAP_SM, NAP_EM, NAP_KM, NAP_SH, NAP_EH, NAP_KH, NAP_TAU = range(9)
+# Row layout of the packed parameter arrays, declared once (with each field's dimension, default
+# and bounds) in sns_compiler.fields. NAP_TAUM: m-gate time constant (ms), 0: instantaneous;
+# NAP_ROWS: rows of the kernel's NaP parameter array.
+from .fields import (
+    NAP_E,
+    NAP_EH,
+    NAP_EM,
+    NAP_G,
+    NAP_KH,
+    NAP_KM,
+    NAP_ROWS,
+    NAP_SH,
+    NAP_SM,
+    NAP_TAU,
+    NAP_TAUM,
+    NRN_C,
+    NRN_GM,
+    NRN_GMER,
+    NRN_IBIAS,
+)
+
+#: rows of the float scratch array (see :func:`work_array`)
+WORK_ROWS = 9
+#: rows of at most this many synapses are summed in the short-row passes
+SHORT_ROW = 3
 
 
-def _steps(
-    n_steps: int,
-    dt: float,
-    V: np.ndarray,
-    h: np.ndarray,
-    nrn: np.ndarray,
-    I_ext: np.ndarray,
-    cls_pre: np.ndarray,
-    cls_par: np.ndarray,
-    indptr: np.ndarray,
-    syn_cls: np.ndarray,
-    syn_w: np.ndarray,
-    nap_idx: np.ndarray,
-    nap_par: np.ndarray,
-    ch_vals: np.ndarray,
-    ch_ptr: np.ndarray,
-    ch_idx: np.ndarray,
-    rec_idx: np.ndarray,
-    rec_every: int,
-    rec_out: np.ndarray,
-    rec_phase: int,
-    work: np.ndarray,
-) -> int:
-    """Advance ``n_steps``; returns the number of rows written to ``rec_out``.
+class NetArrays(NamedTuple):
+    """The network's constant arrays as the kernel reads them (see :func:`net_arrays`)."""
 
-    ``work`` is a (6, max(N, n_cls)) scratch array from :func:`work_array` (exponent of the
-    cached decay factor, channel currents, g_Na, g_Na·E_Na, activations, cached decay factor
-    exp(−G·dt/C)) so that nothing is allocated here. The cache is exact: the factor is reused
-    only when its exponent is bit-identical to the one it was computed from. ``ch_vals[k, c]``
-    is the current (nA) of input channel c during step k; ``rec_phase`` counts steps since the
-    last recorded row.
+    nrn: np.ndarray  # (4, N): C (nF), G_m (µS), G_m·E_r (nA), I_bias (nA)
+    cls_pre: np.ndarray  # int32[n_cls]: presynaptic neuron of each activation class
+    cls_par: np.ndarray  # (2, n_cls): E_lo (mV), 1/(E_hi − E_lo) (1/mV)
+    indptr: np.ndarray  # int64[N+1]: CSR row pointers (synapses by postsynaptic neuron)
+    syn_cls: np.ndarray  # int32[S]: activation class of each synapse
+    syn_w: np.ndarray  # (2, S): g_max (µS), g_max·E_syn (nA)
+    nap_idx: np.ndarray  # int64[n_nap]: neurons with a persistent sodium channel
+    nap_par: np.ndarray  # (NAP_ROWS, n_nap): G, E_Na, S_m, E_m, K_m, S_h, E_h, K_h, τ_h,max, τ_m
+    first_cls: np.ndarray  # int32[N]: class of each row's first synapse (n_cls if the row is empty)
+    first_w: np.ndarray  # (2, N): g_max and g_max·E_syn of that synapse (0 for an empty row)
+    short_rows: np.ndarray  # int64: rows of 2..SHORT_ROW synapses
+    long_rows: np.ndarray  # int64: rows of more than SHORT_ROW synapses
+
+
+class StateArrays(NamedTuple):
+    """What the kernel updates in place."""
+
+    V: np.ndarray  # (N,) membrane potentials (mV)
+    h: np.ndarray  # (n_nap,) NaP inactivation
+    m: np.ndarray  # (n_nap,) NaP activation (= m∞(V) where τ_m = 0)
+    I_ext: np.ndarray  # (N,) external current (nA), read only
+    work: np.ndarray  # (WORK_ROWS, N + n_cls + 1) float scratch, from work_array
+    iwork: np.ndarray  # int64[N] scratch
+    cache_dt: np.ndarray  # (1,) the step (ms) the cached decay factors were made for
+
+
+class StepInputs(NamedTuple):
+    """Input-channel currents and the recording target of one kernel call."""
+
+    ch_vals: np.ndarray  # (steps, n_ch): current (nA) of channel c during step k
+    ch_ptr: np.ndarray  # int64[n_ch+1]: CSR pointers into ch_idx
+    ch_idx: np.ndarray  # int64: target neurons of each channel
+    rec_idx: np.ndarray  # int64[n_rec]: recorded neurons
+    rec_out: np.ndarray  # (rows, n_rec): recorded V (mV), one row every rec_every steps
+
+
+def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepInputs,
+           rec_every: int, rec_phase: int) -> int:
+    """Advance ``n_steps`` of ``dt`` ms; returns the number of rows written to ``inp.rec_out``.
+
+    ``rec_phase`` counts the steps since the last recorded row. Nothing is allocated: the
+    scratch rows of ``st.work`` hold the conductance G of the cached decay factor (0; exact cache:
+    the factor is reused only when G is bit-identical and ``dt`` the same as it was made with),
+    channel currents (1), g_Na (2), g_Na·E_Na (3), synaptic activations (4, plus one always-zero
+    class for empty rows), the decay factor (5), the synaptic conductance and current sums (6, 7;
+    6 then holds V∞) and this step's G (8).
     """
-    n = V.shape[0]
-    n_cls = cls_pre.shape[0]
-    n_ch = ch_ptr.shape[0] - 1
-    n_nap = nap_idx.shape[0]
-    n_rec = rec_idx.shape[0]
-    x_prev = work[0]
-    decay = work[5]
+    n = st.V.shape[0]
+    n_cls = net.cls_pre.shape[0]
+    n_ch = inp.ch_ptr.shape[0] - 1
+    n_nap = net.nap_idx.shape[0]
+    n_rec = inp.rec_idx.shape[0]
+    V = st.V
+    h = st.h
+    m = st.m
+    I_ext = st.I_ext
+    work = st.work
+    changed = st.iwork
+    G_prev = work[0]
     I_ch = work[1]
     gna = work[2]
     gnaE = work[3]
     act = work[4]
+    decay = work[5]
+    gsum = work[6]
+    Isum = work[7]
+    G_new = work[8]
+    cls_pre = net.cls_pre
+    cls_lo = net.cls_par[0]
+    cls_inv = net.cls_par[1]
+    indptr = net.indptr
+    syn_cls = net.syn_cls
+    syn_g = net.syn_w[0]
+    syn_gE = net.syn_w[1]
+    first_cls = net.first_cls
+    first_g = net.first_w[0]
+    first_gE = net.first_w[1]
+    short_rows = net.short_rows
+    long_rows = net.long_rows
+    nap_idx = net.nap_idx
+    nap_par = net.nap_par
+    C = net.nrn[NRN_C]
+    G_m = net.nrn[NRN_GM]
+    GmEr = net.nrn[NRN_GMER]
+    I_bias = net.nrn[NRN_IBIAS]
+    ch_vals = inp.ch_vals
+    ch_ptr = inp.ch_ptr
+    ch_idx = inp.ch_idx
+    act[n_cls] = 0.0  # the class of empty rows
+    if st.cache_dt[0] != dt:  # the decay factors were made for another step: forget them
+        G_prev[:] = np.nan
+        st.cache_dt[0] = dt
     rows = 0
-    syn_g = syn_w[0]
-    syn_gE = syn_w[1]
-    C = nrn[NRN_C]
-    G_m = nrn[NRN_GM]
-    GmEr = nrn[NRN_GMER]
-    I_bias = nrn[NRN_IBIAS]
     for k in range(n_steps):
         # activations of the synapse classes, from the previous state
         for c in prange(n_cls):
-            x = (V[cls_pre[c]] - cls_par[0, c]) * cls_par[1, c]
-            if x < 0.0:
-                x = 0.0
-            elif x > 1.0:
-                x = 1.0
-            act[c] = x
+            x = (V[cls_pre[c]] - cls_lo[c]) * cls_inv[c]
+            act[c] = min(max(x, 0.0), 1.0)  # no branch; NaN stays NaN
         # input-channel currents (only their targets are touched; work[1] is zero elsewhere)
         if n_ch > 0:
             for j in range(ch_ptr[n_ch]):
@@ -92,12 +171,14 @@ def _steps(
                 v = ch_vals[k, c]
                 for j in range(ch_ptr[c], ch_ptr[c + 1]):
                     I_ch[ch_idx[j]] += v
-        # persistent sodium, all from the previous state: g_Na = G·m∞(V)·h, then h's update
+        # persistent sodium, all from the previous state: g_Na = G·m·h, then the gates' update
         for q in prange(n_nap):
             i = nap_idx[q]
             Vi = V[i]
-            m = 1.0 / (1.0 + nap_par[NAP_KM, q] * np.exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi)))
-            g = nap_par[NAP_G, q] * m * h[q]
+            minf = 1.0 / (1.0 + nap_par[NAP_KM, q] * np.exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi)))
+            tau_m = nap_par[NAP_TAUM, q]
+            mq = m[q] if tau_m > 0.0 else minf
+            g = nap_par[NAP_G, q] * mq * h[q]
             gna[i] = g
             gnaE[i] = g * nap_par[NAP_E, q]
             z = nap_par[NAP_KH, q] * np.exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
@@ -107,57 +188,81 @@ def _steps(
                 h[q] = hinf + (h[q] - hinf) * np.exp(-dt / tau)
             else:  # z underflowed (V far below E_h): τ_h → 0, h jumps to h∞ (= 1)
                 h[q] = hinf
-        # membrane, in place: neuron i reads only its own V and the values computed above
+            if tau_m > 0.0:
+                m[q] = minf + (mq - minf) * np.exp(-dt / tau_m)
+            else:
+                m[q] = minf
+        # synaptic sums: every row's first synapse (no branch), then the short rows' others in
+        # order, then the long rows with four partial sums (as a per-row loop would add them)
         for i in prange(n):
-            # four independent partial sums break the floating-point add dependency chain
-            # (a fixed order: results are bit-identical from run to run)
+            a0 = act[first_cls[i]]
+            gsum[i] = first_g[i] * a0
+            Isum[i] = first_gE[i] * a0
+        for r in prange(short_rows.shape[0]):
+            i = short_rows[r]
+            gs = gsum[i]
+            Is = Isum[i]
+            for s in range(indptr[i] + 1, indptr[i + 1]):
+                a0 = act[syn_cls[s]]
+                gs += syn_g[s] * a0
+                Is += syn_gE[s] * a0
+            gsum[i] = gs
+            Isum[i] = Is
+        for r in prange(long_rows.shape[0]):
+            i = long_rows[r]
             s = indptr[i]
             end = indptr[i + 1]
-            cnt = end - s
-            if cnt == 1:
-                # the commonest row of an SNS: one synapse (same sums as the general case)
+            # four independent partial sums break the floating-point add dependency chain
+            # (a fixed order: results are bit-identical from run to run)
+            g0 = g1 = g2 = g3 = 0.0
+            e0 = e1 = e2 = e3 = 0.0
+            while s + 4 <= end:
                 a0 = act[syn_cls[s]]
-                gs = syn_g[s] * a0
-                Is = syn_gE[s] * a0
-            else:
-                g0 = g1 = g2 = g3 = 0.0
-                e0 = e1 = e2 = e3 = 0.0
-                while s + 4 <= end:
-                    a0 = act[syn_cls[s]]
-                    a1 = act[syn_cls[s + 1]]
-                    a2 = act[syn_cls[s + 2]]
-                    a3 = act[syn_cls[s + 3]]
-                    g0 += syn_g[s] * a0
-                    g1 += syn_g[s + 1] * a1
-                    g2 += syn_g[s + 2] * a2
-                    g3 += syn_g[s + 3] * a3
-                    e0 += syn_gE[s] * a0
-                    e1 += syn_gE[s + 1] * a1
-                    e2 += syn_gE[s + 2] * a2
-                    e3 += syn_gE[s + 3] * a3
-                    s += 4
-                while s < end:
-                    a0 = act[syn_cls[s]]
-                    g0 += syn_g[s] * a0
-                    e0 += syn_gE[s] * a0
-                    s += 1
-                gs = (g0 + g1) + (g2 + g3)
-                Is = (e0 + e1) + (e2 + e3)
-            G = G_m[i] + gs + gna[i]
-            Itot = GmEr[i] + Is + gnaE[i] + ((I_ext[i] + I_bias[i]) + I_ch[i])
-            Vinf = Itot / G
-            # the decay factor only changes with G: most neurons sit below their synapses'
-            # thresholds or saturate them, so their G repeats and exp is not called again
-            x = -G * dt / C[i]
-            if x != x_prev[i]:
-                x_prev[i] = x
-                decay[i] = np.exp(x)
+                a1 = act[syn_cls[s + 1]]
+                a2 = act[syn_cls[s + 2]]
+                a3 = act[syn_cls[s + 3]]
+                g0 += syn_g[s] * a0
+                g1 += syn_g[s + 1] * a1
+                g2 += syn_g[s + 2] * a2
+                g3 += syn_g[s + 3] * a3
+                e0 += syn_gE[s] * a0
+                e1 += syn_gE[s + 1] * a1
+                e2 += syn_gE[s + 2] * a2
+                e3 += syn_gE[s + 3] * a3
+                s += 4
+            while s < end:
+                a0 = act[syn_cls[s]]
+                g0 += syn_g[s] * a0
+                e0 += syn_gE[s] * a0
+                s += 1
+            gsum[i] = (g0 + g1) + (g2 + g3)
+            Isum[i] = (e0 + e1) + (e2 + e3)
+        # membrane: V∞ and the total conductance of every neuron (no branch)
+        for i in prange(n):
+            G = G_m[i] + gsum[i] + gna[i]
+            Itot = GmEr[i] + Isum[i] + gnaE[i] + ((I_ext[i] + I_bias[i]) + I_ch[i])
+            gsum[i] = Itot / G  # V∞, in place of the sum it was made from
+            G_new[i] = G
+        # the decay factor exp(−G·dt/C) only changes with G: most neurons sit below their
+        # synapses' thresholds or saturate them, so their G repeats; the changed ones are listed
+        # without a branch and only they divide and call exp
+        n_changed = 0
+        for i in range(n):
+            changed[n_changed] = i
+            n_changed += G_new[i] != G_prev[i]
+        for j in prange(n_changed):
+            i = changed[j]
+            G = G_new[i]
+            G_prev[i] = G
+            decay[i] = np.exp(-G * dt / C[i])
+        for i in prange(n):
+            Vinf = gsum[i]
             V[i] = Vinf + (V[i] - Vinf) * decay[i]
         rec_phase += 1
         if n_rec > 0 and rec_phase >= rec_every:
             rec_phase = 0
             for r in range(n_rec):
-                rec_out[rows, r] = V[rec_idx[r]]
+                inp.rec_out[rows, r] = V[inp.rec_idx[r]]
             rows += 1
     return rows
 
@@ -189,9 +294,77 @@ def parallel_run_steps():
     return _parallel_kernel
 
 
+def compiled_entry(kernel, args: tuple):
+    """The compiled function of ``kernel`` (a numba dispatcher already called with ``args``) for
+    the types of ``args``, to be called without the dispatcher's per-call typing; the dispatcher
+    itself if numba does not expose it."""
+    import numba
+
+    try:
+        key = tuple(numba.typeof(a) for a in args)
+        return kernel.overloads[key].entry_point
+    except (AttributeError, KeyError, TypeError, ValueError):
+        return kernel
+
+
 def work_array(n_neurons: int, n_classes: int) -> np.ndarray:
-    """Scratch space for :func:`run_steps`: zeroed (g_Na of non-NaP neurons and channel
+    """Float scratch space for :func:`run_steps`: zeroed (g_Na of non-NaP neurons and channel
     currents of non-targets stay 0) but for the decay cache, which starts empty (NaN)."""
-    w = np.zeros((6, max(n_neurons, n_classes, 1)), dtype=np.float64)
+    w = np.zeros((WORK_ROWS, max(n_neurons, n_classes + 1, 1)), dtype=np.float64)
     w[0] = np.nan  # no decay factor cached yet
     return w
+
+
+def state_arrays(
+    V: np.ndarray, h: np.ndarray, m: np.ndarray, I_ext: np.ndarray, n_classes: int
+) -> StateArrays:
+    """A :class:`StateArrays` over the given state vectors, with fresh scratch space."""
+    n = V.shape[0]
+    return StateArrays(
+        V, h, m, I_ext, work_array(n, n_classes), np.zeros(max(n, 1), dtype=np.int64), np.full(1, np.nan)
+    )
+
+
+def nap_rows(nap_par: np.ndarray) -> np.ndarray:
+    """The NaP parameters with NAP_ROWS rows (a network packed without τ_m gets τ_m = 0)."""
+    if nap_par.shape[0] >= NAP_ROWS:
+        return np.ascontiguousarray(nap_par[:NAP_ROWS], dtype=np.float64)
+    out = np.zeros((NAP_ROWS, nap_par.shape[1]))
+    out[: nap_par.shape[0]] = nap_par
+    return out
+
+
+def net_arrays(
+    nrn: np.ndarray,
+    cls_pre: np.ndarray,
+    cls_par: np.ndarray,
+    indptr: np.ndarray,
+    syn_cls: np.ndarray,
+    syn_w: np.ndarray,
+    nap_idx: np.ndarray,
+    nap_par: np.ndarray,
+) -> NetArrays:
+    """The kernel's view of a compiled network: its arrays plus the row layout (first synapse
+    of each row apart; short and long rows listed), computed once."""
+    n = nrn.shape[1]
+    n_cls = cls_pre.shape[0]
+    indptr = np.ascontiguousarray(indptr, dtype=np.int64)
+    counts = np.diff(indptr)
+    has = counts > 0
+    first = indptr[:-1][has]
+    first_cls = np.full(n, n_cls, dtype=np.int32)
+    first_cls[has] = syn_cls[first]
+    first_w = np.zeros((2, n))
+    first_w[:, has] = syn_w[:, first]
+    short_rows = np.flatnonzero((counts >= 2) & (counts <= SHORT_ROW)).astype(np.int64)
+    long_rows = np.flatnonzero(counts > SHORT_ROW).astype(np.int64)
+    return NetArrays(
+        nrn, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_rows(nap_par),
+        first_cls, first_w, short_rows, long_rows,
+    )
+
+
+def compiled_net_arrays(net) -> NetArrays:
+    """:func:`net_arrays` of a :class:`~sns_compiler.compiler.CompiledNetwork`."""
+    return net_arrays(net.nrn, net.cls_pre, net.cls_par, net.indptr, net.syn_cls, net.syn_w,
+                      net.nap_idx, net.nap_par)

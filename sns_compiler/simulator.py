@@ -9,92 +9,30 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import fileio
-from .compiler import CompiledNetwork, atomic_savez
-from .errors import Loc, SNSError, did_you_mean
+from .compiler import CompiledNetwork
+from .errors import SNSError, did_you_mean
+from .gates import h_inf, m_inf
 from .graph import name_matcher
-from .kernel import NAP_EH, NAP_KH, NAP_SH, parallel_run_steps, run_steps, work_array
+from .kernel import (
+    StepInputs,
+    compiled_entry,
+    compiled_net_arrays,
+    parallel_run_steps,
+    run_steps,
+    state_arrays,
+)
+from .recording import Recording
 from .stimuli import channel_currents
 
 _EMPTY_F2 = np.zeros((0, 0))
 #: steps of stimulus currents evaluated at once by Simulator.advance
 STIMULUS_BLOCK = 2000
 _EMPTY_I = np.zeros(0, dtype=np.int64)
-
-
-@dataclass
-class Recording:
-    """Recorded membrane potentials (mV) at times ``t`` (ms), one column per neuron name."""
-
-    t: np.ndarray
-    names: list[str]
-    V: np.ndarray  # (len(t), len(names))
-    meta: dict[str, Any] = field(default_factory=dict)
-    complete: bool = True
-    nonfinite: str = ""  # why the run stopped early on a NaN or infinite state, if it did
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        try:
-            return self.V[:, self.names.index(name)]
-        except ValueError:
-            raise KeyError(f"'{name}' was not recorded{did_you_mean(name, self.names)}") from None
-
-    def U(self, name: str, E_r: float) -> np.ndarray:
-        return self[name] - E_r
-
-    def select(self, pattern: str) -> dict[str, np.ndarray]:
-        match = name_matcher(pattern)
-        return {n: self.V[:, i] for i, n in enumerate(self.names) if match(n)}
-
-    def save(self, path: str | Path, flag: str = "output") -> None:
-        """Atomic .npz (:mod:`sns_compiler.fileio`): 't' (ms), 'names', 'V' (mV), 'complete',
-        'nonfinite' (a message when the run stopped on a non-finite state, else absent), plus the
-        extra arrays in meta."""
-        arrays = {
-            "t": self.t,
-            "names": np.array(self.names, dtype=np.str_),
-            "V": self.V,
-            "complete": np.array(self.complete),
-        }
-        if self.nonfinite:
-            arrays["nonfinite"] = np.array(self.nonfinite, dtype=np.str_)
-        for k, v in self.meta.items():
-            if isinstance(v, np.ndarray):
-                arrays[k] = v
-        atomic_savez(path, arrays, flag)
-
-    @classmethod
-    def load(cls, path: str | Path) -> Recording:
-        """Read a recording; anything else (truncated, forged, another archive) is an SNSError."""
-        expected = "a .npz written by 'sns run'"
-        z = fileio.load_npz(path, "recording", expected, "record_bytes")
-        where = Loc(str(path))
-        for key in ("t", "names", "V"):
-            if key not in z:
-                raise SNSError.at(where, f"not a recording (no array '{key}')", expected)
-        t, names, V = z["t"], z["names"], z["V"]
-        if t.ndim != 1 or t.dtype.kind not in "fiu":
-            raise SNSError.at(where, f"not a recording ('t' has shape {t.shape}, dtype {t.dtype})", expected)
-        if names.ndim != 1 or names.dtype.kind != "U":
-            raise SNSError.at(where, f"not a recording ('names' has shape {names.shape})", expected)
-        if V.ndim != 2 or V.shape != (len(t), len(names)) or V.dtype.kind not in "fiu":
-            raise SNSError.at(
-                where,
-                f"not a recording ('V' has shape {V.shape}, expected ({len(t)}, {len(names)}))",
-                expected,
-            )
-        complete = z.get("complete", np.array(True))
-        nonfinite = z.get("nonfinite", np.array(""))
-        if complete.shape != () or complete.dtype.kind != "b" or nonfinite.shape != ():
-            raise SNSError.at(where, "not a recording ('complete' is not a boolean)", expected)
-        extra = {k: v for k, v in z.items() if k not in ("t", "names", "V", "complete", "nonfinite")}
-        return cls(t.astype(np.float64), [str(s) for s in names], V, extra, bool(complete), str(nonfinite))
 
 
 class Simulator:
@@ -119,7 +57,10 @@ class Simulator:
         self.I_ext = np.zeros(n)
         self._V = np.zeros(n)
         self.h = np.zeros(net.nap_idx.shape[0])
-        self._work = work_array(n, net.cls_pre.shape[0])
+        self.m = np.zeros(net.nap_idx.shape[0])
+        self._net_arrays = compiled_net_arrays(net)
+        self._state = state_arrays(self._V, self.h, self.m, self.I_ext, net.cls_pre.shape[0])
+        self._entries: dict[tuple, Any] = {}
         self._no_ch_ptr = np.zeros(1, dtype=np.int64)
         self._no_rec = np.zeros((0, 0))
         self._stimuli: list[dict[str, Any]] = []
@@ -133,7 +74,8 @@ class Simulator:
         return v
 
     def reset(self) -> None:
-        """Back to t = 0: V = V0, h = h∞(V0), external currents zero."""
+        """Back to t = 0: V = V0; the NaP gates at the file's m0, h0 where given, else at their
+        steady state at V0 (m∞(V0), h∞(V0)); external currents zero."""
         net = self.net
         self.t = 0.0
         self.steps = 0
@@ -141,14 +83,26 @@ class Simulator:
         self.I_ext[:] = 0.0
         if len(self.h):
             p = net.nap_par
-            z = p[NAP_KH] * np.exp(p[NAP_SH] * (p[NAP_EH] - net.V0[net.nap_idx]))
-            self.h[:] = 1.0 / (1.0 + z)
+            V0 = net.V0[net.nap_idx]
+            self.h[:] = h_inf(p, V0)
+            self.m[:] = m_inf(p, V0)
+            given_gates = ((getattr(net, "nap_h0", None), self.h), (getattr(net, "nap_m0", None), self.m))
+            for given, gate in given_gates:
+                if given is not None:
+                    set_ = ~np.isnan(given)
+                    gate[set_] = given[set_]
 
-    def set_state(self, V: np.ndarray | None = None, h: np.ndarray | None = None) -> None:
+    def set_state(
+        self, V: np.ndarray | None = None, h: np.ndarray | None = None, m: np.ndarray | None = None
+    ) -> None:
+        """Overwrite the state: membrane potentials ``V`` (mV, one per neuron) and the NaP gates
+        ``h`` and ``m`` (one per NaP neuron, in ``net.nap_idx`` order); ``None`` keeps a part."""
         if V is not None:
             self._V[:] = V
         if h is not None:
             self.h[:] = h
+        if m is not None:
+            self.m[:] = m
 
     def _call(
         self,
@@ -161,30 +115,18 @@ class Simulator:
         rec_out: np.ndarray,
         phase: int,
     ) -> int:
-        net = self.net
-        return self._kernel(
-            n_steps,
-            self.dt,
-            self._V,
-            self.h,
-            net.nrn,
-            self.I_ext,
-            net.cls_pre,
-            net.cls_par,
-            net.indptr,
-            net.syn_cls,
-            net.syn_w,
-            net.nap_idx,
-            net.nap_par,
-            ch_vals,
-            ch_ptr,
-            ch_idx,
-            rec_idx,
-            rec_every,
-            rec_out,
-            phase,
-            self._work,
-        )
+        inputs = StepInputs(ch_vals, ch_ptr, ch_idx, rec_idx, rec_out)
+        args = (n_steps, self.dt, self._net_arrays, self._state, inputs, rec_every, phase)
+        # the compiled entry point of these argument types, found once: numba's dispatcher
+        # types a namedtuple of arrays in Python (≈3 µs a call), which a closed loop calling a few
+        # steps per physics step would pay every time
+        key = (ch_vals.ndim, rec_out.ndim, ch_vals.flags.c_contiguous, rec_out.flags.c_contiguous)
+        entry = self._entries.get(key)
+        if entry is None:
+            rows = self._kernel(*args)
+            self._entries[key] = compiled_entry(self._kernel, args)
+            return rows
+        return entry(*args)
 
     def set_stimuli(self, stimuli: list[dict[str, Any]] | None) -> None:
         """Stimuli that :meth:`advance` applies on top of ``I_ext`` (closed loop with a body).
@@ -324,16 +266,18 @@ class Simulator:
                     if (stims and channels)
                     else np.zeros((k, len(channels)))
                 )
-                V0, h0, steps0, phase0, rows0 = self._V.copy(), self.h.copy(), self.steps, phase, rows
+                V0, h0, m0 = self._V.copy(), self.h.copy(), self.m.copy()
+                steps0, phase0, rows0 = self.steps, phase, rows
                 got = self._call(k, ch, net.ch_ptr, net.ch_idx, rec_idx, rec_every, out[rows:], phase)
                 phase = (phase + k) % rec_every
                 rows += got
                 done += k
                 self.steps += k
                 self.t = self.steps * self.dt
-                if not (np.isfinite(self._V).all() and np.isfinite(self.h).all()):
+                if not self._finite():
                     # replay the chunk one step at a time to find the first non-finite step
-                    self._V[:], self.h[:], self.steps, phase, rows = V0, h0, steps0, phase0, rows0
+                    self._V[:], self.h[:], self.m[:] = V0, h0, m0
+                    self.steps, phase, rows = steps0, phase0, rows0
                     done -= k
                     for j in range(k):
                         got = self._call(
@@ -368,16 +312,21 @@ class Simulator:
             t[:rows].copy(),
             [net.names[i] for i in rec_idx],
             out[:rows].copy(),
-            {"E_r": net.E_r[rec_idx].copy(), "R": net.R[rec_idx].copy()},
+            {"E_r": net.E_r[rec_idx].copy(), "R": net.R[rec_idx].copy(), "dt": np.array(self.dt),
+             "record_every": np.array(rec_every)},
             complete,
             nonfinite,
         )
 
+    def _finite(self) -> bool:
+        return bool(np.isfinite(self._V).all() and np.isfinite(self.h).all() and np.isfinite(self.m).all())
+
     def check_finite(self) -> str:
         """'' if the state is finite, else a message naming the first non-finite neuron and the
         time (for closed-loop callers of :meth:`advance`, which do not check by themselves)."""
-        if np.isfinite(self._V).all() and np.isfinite(self.h).all():
+        if self._finite():
             return ""
         bad = np.flatnonzero(~np.isfinite(self._V))
-        i = int(bad[0]) if len(bad) else int(self.net.nap_idx[np.flatnonzero(~np.isfinite(self.h))[0]])
+        gates = ~(np.isfinite(self.h) & np.isfinite(self.m))
+        i = int(bad[0]) if len(bad) else int(self.net.nap_idx[np.flatnonzero(gates)[0]])
         return f"the state of neuron '{self.net.names[i]}' is not finite at t = {self.t:g} ms"

@@ -1,0 +1,150 @@
+"""The kernel's NaP gates (m with its own τ_m, h with τ_h(V), initial states) against their
+closed-form solutions, and the row layout (first synapse apart, short and long rows) against
+the kernel it replaced on rows of every length."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sns_compiler as sns
+from sns_compiler.kernel import NAP_TAUM, compiled_net_arrays
+
+ROOT = Path(__file__).resolve().parents[1]
+
+ONE_NAP = """
+version: 1
+neurons:
+  n:
+    C: "5 nF"
+    G_m: "1 uS"
+    E_r: "-60 mV"
+    nap: {G_Na: "1.5 uS", dE_Na: "110 mV", S_m: "0.05 /mV", dE_m: "20 mV", K_m: 1,
+          S_h: "-0.05 /mV", dE_h: "0 mV", K_h: 0.5, tau_h_max: "300 ms"}
+"""
+
+
+def _one_nap(tmp_path: Path, tau_m: float, G_Na: float | None = None) -> sns.CompiledNetwork:
+    path = tmp_path / "one.yaml"
+    path.write_text(ONE_NAP)
+    net = sns.compile_file(path)
+    par = np.zeros((NAP_TAUM + 1, 1))
+    par[: net.nap_par.shape[0]] = net.nap_par[: NAP_TAUM + 1]
+    par[NAP_TAUM] = tau_m
+    if G_Na is not None:
+        par[0] = G_Na
+    net.nap_par = par
+    return net
+
+
+def _inf(K: float, S: float, E: float, V: float) -> float:
+    return 1.0 / (1.0 + K * math.exp(S * (E - V)))
+
+
+def test_gates_relax_exponentially_at_a_clamped_potential(tmp_path):
+    # G_Na = 0: V stays at E_r = −60 mV, so m and h relax with constant time constants
+    dt, tau_m = 0.1, 2.0
+    net = _one_nap(tmp_path, tau_m, G_Na=0.0)
+    sim = sns.Simulator(net, dt=dt)
+    sim.set_state(m=np.array([0.0]), h=np.array([0.0]))  # AnimatLab's start: M = H = 0
+    sim.advance(50)
+    V = -60.0
+    m_inf = _inf(1.0, 0.05, -40.0, V)  # E_m = E_r + 20 mV
+    z = 0.5 * math.exp(-0.05 * (-60.0 - V))  # E_h = E_r
+    h_inf = 1.0 / (1.0 + z)
+    tau_h = 300.0 * h_inf * math.sqrt(z)
+    assert sim.V[0] == pytest.approx(V, abs=1e-12)
+    assert sim.m[0] == pytest.approx(m_inf * (1 - math.exp(-50 * dt / tau_m)), abs=1e-12)
+    assert sim.h[0] == pytest.approx(h_inf * (1 - math.exp(-50 * dt / tau_h)), abs=1e-12)
+    # and τ_m = 0 keeps m at m∞(V) from the first step
+    sim0 = sns.Simulator(_one_nap(tmp_path, 0.0, G_Na=0.0), dt=dt)
+    sim0.set_state(m=np.array([0.0]))
+    sim0.advance(1)
+    assert sim0.m[0] == pytest.approx(m_inf, abs=1e-15)
+
+
+def test_one_step_uses_the_gates_of_the_previous_step(tmp_path):
+    dt, tau_m = 0.1, 5.0
+    net = _one_nap(tmp_path, tau_m)
+    sim = sns.Simulator(net, dt=dt)
+    m0, h0, V0 = 0.3, 0.6, -50.0
+    sim.set_state(V=np.array([V0]), m=np.array([m0]), h=np.array([h0]))
+    sim.advance(1)
+    G_Na, E_Na = 1.5, 50.0
+    g = G_Na * m0 * h0
+    G = 1.0 + g
+    V_inf = (1.0 * -60.0 + g * E_Na) / G
+    V1 = V_inf + (V0 - V_inf) * math.exp(-G * dt / 5.0)
+    assert sim.V[0] == pytest.approx(V1, abs=1e-12)
+    m_inf = _inf(1.0, 0.05, -40.0, V0)
+    assert sim.m[0] == pytest.approx(m_inf + (m0 - m_inf) * math.exp(-dt / tau_m), abs=1e-14)
+
+
+def test_reset_starts_the_gates_at_steady_state_unless_given(tmp_path):
+    net = _one_nap(tmp_path, 2.0)
+    sim = sns.Simulator(net, dt=0.1)
+    assert sim.m[0] == pytest.approx(_inf(1.0, 0.05, -40.0, -60.0), abs=1e-15)
+    net.nap_m0 = np.array([0.0])
+    net.nap_h0 = np.array([np.nan])  # NaN: steady state
+    sim = sns.Simulator(net, dt=0.1)
+    assert sim.m[0] == 0.0
+    assert sim.h[0] == pytest.approx(1.0 / (1.0 + 0.5), abs=1e-15)
+
+
+RANDOM_ROWS = """
+version: 1
+neuron_types:
+  nrn: {C: "5 nF", G_m: "1 uS", E_r: "-60 mV", R: "20 mV"}
+synapse_types:
+  exc: {dE: "100 mV", g_max: "0.05 uS"}
+  inh: {dE: "-40 mV", g_max: "0.08 uS"}
+neurons:
+  a: {type: nrn, count: 120}
+  b: {type: nrn, count: 40}
+  c: {type: nrn, count: 60}
+synapses:
+  - {from: a, to: c, type: exc, pattern: {random: {p: 0.012, seed: 6}}}
+  - {from: a, to: a, type: exc, pattern: {random: {p: 0.04, seed: 3}}}
+  - {from: a, to: b, type: inh, pattern: {random: {p: 0.1, seed: 4}}}
+  - {from: b, to: a, type: inh, pattern: {random: {p: 0.05, seed: 5}}}
+"""
+
+
+def _baseline():
+    path = ROOT / "benchmarks" / "kernel_baseline.py"
+    spec = importlib.util.spec_from_file_location("kernel_baseline", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["kernel_baseline"] = mod
+    spec.loader.exec_module(mod)
+    return mod.baseline_run_steps
+
+
+def test_rows_of_every_length_sum_as_one_loop_per_row(tmp_path):
+    path = tmp_path / "rows.yaml"
+    path.write_text(RANDOM_ROWS)
+    net = sns.compile_file(path)
+    counts = np.diff(net.indptr)
+    arrays = compiled_net_arrays(net)
+    # the layout really has every kind of row: empty, one, short (2..3) and long (≥ 4, ≥ 8)
+    assert (counts == 0).any() and (counts == 1).any() and len(arrays.short_rows) and (counts >= 8).any()
+    assert set(arrays.short_rows) == set(np.flatnonzero((counts >= 2) & (counts <= 3)))
+    rng = np.random.default_rng(11)
+    I_ext = rng.uniform(0.0, 25.0, net.n_neurons)
+    sim = sns.Simulator(net, dt=0.1)
+    sim.I_ext[:] = I_ext
+    V, w = net.V0.copy(), np.zeros((6, max(net.n_neurons, net.cls_pre.shape[0])))
+    w[0] = np.nan
+    e = np.zeros(0, dtype=np.int64)
+    old = _baseline()
+    for _ in range(20):
+        sim.advance(50)
+        old(50, 0.1, V, np.zeros(0), net.nrn, I_ext, net.cls_pre, net.cls_par, net.indptr, net.syn_cls,
+            net.syn_w, net.nap_idx, net.nap_par, np.zeros((50, 0)), np.zeros(1, dtype=np.int64), e, e, 1,
+            np.zeros((0, 0)), 0, w)
+        assert np.array_equal(sim.V, V)
+    assert np.ptp(V) > 5.0  # the synapses did something
