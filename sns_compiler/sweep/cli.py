@@ -328,6 +328,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             )
         if col is not None:
             logs = {a.name for a in axes if a.text.strip().split(":")[-1].startswith("log") or a.log}
-            n = plot_sweep(rows, params, col, args.plot, units, logs, f"{Path(args.network).name}: {col}")
+            from .measures import UNITS
+
+            m_unit = next((UNITS.get(m.name, "") for m in measures if col.startswith(m.label)), "")
+            n = plot_sweep(
+                rows,
+                params,
+                col,
+                args.plot,
+                units,
+                logs,
+                f"{Path(args.network).name}: {col}",
+                measure_unit=m_unit,
+            )
             print(f"wrote {args.plot} ({n} points of '{col}')")
     return 0 if complete else 130

@@ -28,6 +28,13 @@ from ..errors import Loc, SNSError
 OPEN_LOOP_EXTRA = ("frequency", "amplitude", "rise_time", "final")
 RESULT_METHODS = ("period", "steady", "value_at", "slope", "peak", "bounds", "phase", "rising")
 CLOSED_LOOP = ("speed", "tripod_phase", "distance", "lateral_drift", "duty", "step_frequency", "leg_phase")
+#: units of the built-in measures (for plot labels and docs)
+UNITS = {
+    "period": "ms", "frequency": "Hz", "steady": "mV", "value_at": "mV", "slope": "mV/ms", "peak": "mV",
+    "bounds": "mV", "phase": "cycles", "rising": "crossings", "rise_time": "ms", "amplitude": "mV",
+    "final": "mV", "speed": "cm/s", "tripod_phase": "cycles", "distance": "cm", "lateral_drift": "cm",
+    "duty": "", "step_frequency": "Hz", "leg_phase": "cycles",
+}  # fmt: skip
 _CALL = re.compile(
     r"^\s*(?:([A-Za-z_][\w.]*)\s*=\s*)?([A-Za-z_][\w.]*(?::[A-Za-z_]\w*)?)\s*(?:\((.*)\))?\s*$"
 )

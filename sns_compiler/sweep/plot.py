@@ -23,6 +23,7 @@ def plot_sweep(
     log_axes: set[str] | None = None,
     title: str = "",
     flag: str = "--plot",
+    measure_unit: str = "",
 ) -> int:
     """Write the figure to ``out``; returns the number of points drawn."""
     figure_format(out, flag)
@@ -71,7 +72,7 @@ def plot_sweep(
         if x_name in log_axes:
             ax.set_xscale("log")
         ax.set_xlabel(f"{x_name} ({units[x_name]})" if units.get(x_name) else x_name)
-        ax.set_ylabel(measure)
+        ax.set_ylabel(f"{measure} ({measure_unit})" if measure_unit else measure)
         ax.grid(True, alpha=0.3)
         if rest:
             ax.set_title(", ".join(f"{p} = {v:.4g}" for p, v in zip(rest, key, strict=True)), fontsize=9)
