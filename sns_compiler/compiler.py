@@ -18,11 +18,28 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from . import fileio
 from .errors import Loc, SNSError, did_you_mean
+from .fields import (
+    NAP,
+    NAP_KH,
+    NAP_KM,
+    NAP_ROWS,
+    NAP_ROWS_V2,
+    NAP_STATE,
+    NAP_TAU,
+    NAP_TAUM,
+    NRN_C,
+    NRN_GM,
+    NRN_GMER,
+    NRN_IBIAS,
+    NRN_ROWS,
+)
 from .graph import NetworkGraph, name_matcher
-from .kernel import NRN_C, NRN_GM, NRN_GMER, NRN_IBIAS
 from .stimuli import REQUIRED_KEYS, stimulus_problem
 
-FORMAT_VERSION = 2  # 2: checksum in the metadata, every array validated on load
+#: 2: checksum in the metadata, every array validated on load; 3: nap_par gains row 9 (τ_m) and
+#: the initial gate states nap_m0, nap_h0 are stored. Format-2 files still load (τ_m = 0, NaN).
+FORMAT_VERSION = 3
+READABLE_VERSIONS = (2, 3)
 
 
 @dataclass
@@ -41,11 +58,14 @@ class CompiledNetwork:
     syn_w: np.ndarray  # (2, S): g_max, g_max·E_syn
     syn_pre: np.ndarray  # int32[S] (for inspection; not used by the kernel)
     nap_idx: np.ndarray  # int64[n_nap]
-    nap_par: np.ndarray  # (9, n_nap)
+    nap_par: np.ndarray  # (10, n_nap): rows as sns_compiler.fields.NAP_ROWS (row 9: τ_m in ms)
     input_names: list[str]
     ch_ptr: np.ndarray  # int64[n_ch+1]
     ch_idx: np.ndarray  # int64
     ch_scale: np.ndarray  # float64[n_ch] nA per unit
+    #: initial NaP gate states, float64[n_nap]; NaN: the steady state at V0
+    nap_m0: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    nap_h0: np.ndarray = field(default_factory=lambda: np.zeros(0))
     meta: dict[str, Any] = field(default_factory=dict)
     _index: dict[str, int] | None = field(default=None, repr=False)
 
@@ -93,7 +113,7 @@ class CompiledNetwork:
     def save(self, path: str | Path, flag: str = "output") -> None:
         """Write atomically to ``path`` (.snsc): arrays plus JSON metadata (with the format version
         and a SHA-256 checksum of everything else), no pickle."""
-        arrays = {k: np.ascontiguousarray(getattr(self, k)) for k in _ARRAYS}
+        arrays = {k: np.ascontiguousarray(getattr(self, k)) for k in (*_ARRAYS, *_GATE_ARRAYS)}
         arrays["names"] = np.array(self.names, dtype=np.str_)
         arrays["input_names"] = np.array(self.input_names, dtype=np.str_)
         meta = {k: v for k, v in self.meta.items() if k not in ("format_version", "checksum")}
@@ -109,10 +129,12 @@ class CompiledNetwork:
         where = Loc(str(path))
         expected = "a .snsc file written by 'sns compile'"
         data = fileio.load_npz(path, "compiled network", expected)
-        missing = [k for k in (*_ARRAYS, "names", "input_names", "meta") if k not in data]
+        version = _peek_version(data)
+        arrays = (*_ARRAYS, *(_GATE_ARRAYS if version != 2 else ()))
+        missing = [k for k in (*arrays, "names", "input_names", "meta") if k not in data]
         if missing:
             raise SNSError.at(where, f"not a compiled network (missing {', '.join(missing)})", expected)
-        extra = sorted(set(data) - {*_ARRAYS, "names", "input_names", "meta"})
+        extra = sorted(set(data) - {*arrays, "names", "input_names", "meta"})
         if extra:
             raise SNSError.at(where, f"not a compiled network (unknown array {extra[0]!r})", expected)
         raw = data.pop("meta")
@@ -127,7 +149,7 @@ class CompiledNetwork:
         if not isinstance(meta, dict):
             raise SNSError.at(where, "corrupted compiled network (metadata is not a mapping)", expected)
         version = meta.get("format_version")
-        if type(version) is not int or version != FORMAT_VERSION:
+        if type(version) is not int or version not in READABLE_VERSIONS:
             raise SNSError.at(
                 where,
                 f"compiled with format {str(version)[:20]}",
@@ -141,14 +163,43 @@ class CompiledNetwork:
                 "an unmodified .snsc; recompile it",
             )
         meta = validate_meta(meta, where)
+        if version == 2:
+            data = upgrade_v2(data)
         validate_arrays(data, meta, where)
-        kw = {k: data[k] for k in _ARRAYS}
+        meta["format_version"] = FORMAT_VERSION
+        kw = {k: data[k] for k in (*_ARRAYS, *_GATE_ARRAYS)}
         return cls(
             names=[str(s) for s in data["names"]],
             input_names=[str(s) for s in data["input_names"]],
             meta=meta,
             **kw,
         )
+
+
+def _peek_version(data: dict[str, np.ndarray]) -> Any:
+    """The format version in the metadata, or None when it cannot be read (checked later)."""
+    raw = data.get("meta")
+    if raw is None or raw.dtype != np.uint8 or raw.ndim != 1:
+        return None
+    try:
+        meta = json.loads(raw.tobytes().decode("utf-8"), parse_constant=_no_constant)
+    except (ValueError, UnicodeDecodeError, RecursionError):
+        return None
+    return meta.get("format_version") if isinstance(meta, dict) else None
+
+
+def upgrade_v2(data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Format-2 arrays as format 3: nap_par gains the τ_m row (0 ms: m = m∞(V), as format 2
+    computed it) and the initial gates are NaN (steady state at V0). Shapes are left to
+    :func:`validate_arrays` when nap_par is not (9, n)."""
+    out = dict(data)
+    par = out["nap_par"]
+    if par.ndim == 2 and par.shape[0] == NAP_ROWS_V2 and par.dtype == np.float64:
+        out["nap_par"] = np.vstack([par, np.zeros((1, par.shape[1]))])
+    n = par.shape[1] if par.ndim == 2 else 0
+    out["nap_m0"] = np.full(n, np.nan)
+    out["nap_h0"] = np.full(n, np.nan)
+    return out
 
 
 def _no_constant(name: str) -> Any:
@@ -243,7 +294,7 @@ def validate_arrays(d: dict[str, np.ndarray], meta: dict[str, Any], where: Loc) 
         raise bad("no neurons")
     if len(set(names.tolist())) != n:
         raise bad("duplicate neuron names")
-    nrn = need("nrn", ("float64",), (4, n))
+    nrn = need("nrn", ("float64",), (NRN_ROWS, n))
     finite("nrn", nrn)
     if not (nrn[NRN_C] > 0).all():
         raise bad("a capacitance C is not positive")
@@ -269,10 +320,19 @@ def validate_arrays(d: dict[str, np.ndarray], meta: dict[str, Any], where: Loc) 
     in_range("nap_idx", nap_idx, n)
     if len(np.unique(nap_idx)) != len(nap_idx):
         raise bad("'nap_idx' names a neuron twice")
-    nap_par = need("nap_par", ("float64",), (9, len(nap_idx)))
+    nap_par = need("nap_par", ("float64",), (NAP_ROWS, len(nap_idx)))
     finite("nap_par", nap_par)
-    if len(nap_idx) and not ((nap_par[8] > 0).all() and (nap_par[4] > 0).all() and (nap_par[7] > 0).all()):
+    if len(nap_idx) and not (
+        (nap_par[NAP_TAU] > 0).all() and (nap_par[NAP_KM] > 0).all() and (nap_par[NAP_KH] > 0).all()
+    ):
         raise bad("a NaP tau_h_max, K_m or K_h is not positive")
+    if len(nap_idx) and not (nap_par[NAP_TAUM] >= 0).all():
+        raise bad("a NaP tau_m is negative")
+    for key, decl in zip(_GATE_ARRAYS, NAP_STATE.values(), strict=True):
+        gate = need(key, ("float64",), (len(nap_idx),))
+        given = gate[~np.isnan(gate)]
+        if given.size and not ((given >= decl.lower) & (given <= decl.upper)).all():
+            raise bad(f"'{key}' holds a value outside [0, 1] (NaN means the steady state)")
     inputs = d["input_names"]
     if inputs.ndim != 1 or (inputs.size and inputs.dtype.kind != "U"):
         raise bad("'input_names' is not a list of names")
@@ -313,6 +373,8 @@ _ARRAYS = (
     "ch_idx",
     "ch_scale",
 )
+#: arrays added by format 3 (initial NaP gate states; NaN: steady state at V0)
+_GATE_ARRAYS = ("nap_m0", "nap_h0")
 
 
 def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray], flag: str = "output") -> None:
@@ -329,7 +391,7 @@ def compile_graph(g: NetworkGraph, compact: bool = False) -> CompiledNetwork:
     """
     n = g.n_neurons
     nb = g.neurons
-    nrn = np.empty((4, n))
+    nrn = np.empty((NRN_ROWS, n))
     nrn[NRN_C] = nb["C"]
     nrn[NRN_GM] = nb["G_m"]
     nrn[NRN_GMER] = nb["G_m"] * nb["E_r"]
@@ -368,8 +430,10 @@ def compile_graph(g: NetworkGraph, compact: bool = False) -> CompiledNetwork:
     # NaP
     has = g.has_nap
     nap_idx = np.nonzero(has)[0].astype(np.int64)
-    fields = ("G_Na", "E_Na", "S_m", "E_m", "K_m", "S_h", "E_h", "K_h", "tau_h_max")
-    nap_par = np.vstack([g.nap[f][has] for f in fields]) if len(nap_idx) else np.zeros((9, 0))
+    nap_par = np.vstack([g.nap[f][has] for f in NAP]) if len(nap_idx) else np.zeros((NAP_ROWS, 0))
+    nap_m0, nap_h0 = (
+        g.nap[f][has].copy() if f in g.nap else np.full(len(nap_idx), np.nan) for f in NAP_STATE
+    )
     # inputs
     input_names = list(g.inputs)
     ch_ptr = np.zeros(len(input_names) + 1, dtype=np.int64)
@@ -406,6 +470,8 @@ def compile_graph(g: NetworkGraph, compact: bool = False) -> CompiledNetwork:
         syn_pre=syn_pre,
         nap_idx=nap_idx,
         nap_par=nap_par,
+        nap_m0=nap_m0,
+        nap_h0=nap_h0,
         input_names=input_names,
         ch_ptr=ch_ptr,
         ch_idx=ch_idx,

@@ -22,6 +22,7 @@ from . import fileio
 from . import rules as rules_mod
 from .errors import ErrorCollector, Loc, SNSError, did_you_mean
 from .expr import ExprError, evaluate, names_in
+from .fields import NAP, NAP_STATE, NEURON, SYNAPSE_KEYS, bound_problem, nap_dims
 from .graph import NAP_FIELDS, NEURON_FIELDS, InputChannel, InstanceInfo, NetworkGraph, name_matcher
 from .loader import Def, Loader, Source
 from .models import Body, InstanceSpec, NeuronSpec, ParamSpec, PortSpec, SynapseSpec, Template
@@ -38,48 +39,15 @@ from .stimuli import (
 from .units import DIMENSIONS, Quantity, UnitError, dim_name, parse_quantity, resolve_dim
 from .yamlio import Marks
 
-NEURON_DEFAULTS = {"C": "5 nF", "G_m": "1 uS", "E_r": "-60 mV", "I_bias": "0 nA", "R": "20 mV"}
-NEURON_DIMS = {
-    "C": "capacitance",
-    "G_m": "conductance",
-    "E_r": "voltage",
-    "I_bias": "current",
-    "R": "voltage",
-    "V0": "voltage",
-}
-NAP_DIMS = {
-    "G_Na": "conductance",
-    "E_Na": "voltage",
-    "dE_Na": "voltage",
-    "S_m": "per_voltage",
-    "E_m": "voltage",
-    "dE_m": "voltage",
-    "K_m": "dimensionless",
-    "S_h": "per_voltage",
-    "E_h": "voltage",
-    "dE_h": "voltage",
-    "K_h": "dimensionless",
-    "tau_h_max": "time",
-}
+# defaults and dimensions of every field, from the one table in sns_compiler.fields
+NEURON_DEFAULTS = {f.name: f.default for f in NEURON.values() if f.default is not None}
+NEURON_DIMS = {f.name: f.dim for f in NEURON.values()}
+NAP_DIMS = nap_dims()
 NAP_DEFAULTS = {
-    "S_m": "0.05 /mV",
-    "K_m": 1.0,
-    "S_h": "-0.05 /mV",
-    "K_h": 0.5,
-    "tau_h_max": "300 ms",
-    "dE_Na": "110 mV",
-    "dE_m": "20 mV",
-    "dE_h": "0 mV",
+    **{f.name: f.default for f in NAP.values() if f.default is not None},
+    **{f.relative: f.relative_default for f in NAP.values() if f.relative},
 }
-SYN_DIMS = {
-    "g_max": "conductance",
-    "E_syn": "voltage",
-    "dE": "voltage",
-    "E_lo": "voltage",
-    "E_hi": "voltage",
-    "lo": "voltage",
-    "R": "voltage",
-}
+SYN_DIMS = SYNAPSE_KEYS
 STIM_DIMS = KEY_DIMS
 BUILTIN_NEURON = "nonspiking"
 _CALL = re.compile(r"\b(?:" + "|".join(rules_mod.RULES) + r")\s*\(")
@@ -135,20 +103,15 @@ class _RuleContext:
 
 
 def _rule_functions(ctx: _RuleContext) -> dict[str, Callable[..., Quantity]]:
-    fns: dict[str, Callable[..., Quantity]] = {}
-    for name, fn in rules_mod.RULES.items():
-        fns[name] = _wrap_rule(name, fn, ctx)
-    return fns
+    return {name: _wrap_rule(sig, ctx) for name, sig in rules_mod.SIGNATURES.items()}
 
 
-def _wrap_rule(name: str, fn: Callable[..., Any], ctx: _RuleContext) -> Callable[..., Quantity]:
-    sig = inspect.signature(fn)
-    params = sig.parameters
-    result_dim = (
-        resolve_dim(rules_mod.RESULT_DIMS.get(name, "dimensionless"))
-        if rules_mod.RESULT_DIMS.get(name, "dimensionless") in DIMENSIONS
-        else None
-    )
+def _wrap_rule(signature: rules_mod.Signature, ctx: _RuleContext) -> Callable[..., Quantity]:
+    """The rule as an expression function: keyword Quantities checked against the rule's declared
+    argument dimensions, omitted arguments filled from ``ctx``, the result in its dimension."""
+    name, fn = signature.name, signature.fn
+    params = inspect.signature(fn).parameters
+    result_dim = resolve_dim(signature.result) if signature.result in DIMENSIONS else None
 
     def call(*args: Any, **kwargs: Any) -> Quantity:
         if args:
@@ -161,7 +124,7 @@ def _wrap_rule(name: str, fn: Callable[..., Any], ctx: _RuleContext) -> Callable
                     f"{name}() has no argument '{key}'{did_you_mean(key, params)}; "
                     f"its arguments are {', '.join(params)}",
                 )
-            want = rules_mod.ARG_DIMS.get(key, "dimensionless")
+            want = signature.args.get(key, "dimensionless")
             q = q if isinstance(q, Quantity) else Quantity(float(q))
             if want in DIMENSIONS and q.dim != DIMENSIONS[want]:
                 raise RuleError(
@@ -599,18 +562,35 @@ class Elaborator:
         loc = frame.src.loc(path, key=True)
         ok = all(v is not None for v in vals.values())
         if ok:
-            for f, bad in (("C", vals["C"] <= 0), ("G_m", vals["G_m"] <= 0), ("R", vals["R"] <= 0)):
-                if bad:
+            for f, decl in NEURON.items():
+                problem = bound_problem(decl, vals[f])  # type: ignore[arg-type]
+                if problem:
                     raw = fields.get(f) or Raw(None, frame.src, path)
-                    self.errors.add(
-                        raw.loc,
-                        f"'{f}' must be > 0, found {vals[f]:g} {_unit(f)}",
-                        f"a positive {NEURON_DIMS[f]}",
-                    )
+                    self.errors.add(raw.loc, problem, decl.expected)
                     ok = False
         nap = self._nap(fields, envs, type_env, vals, chain, path, frame) if "nap" in fields else None
         if nap is False:
             ok = False
+        for f, decl in NAP_STATE.items():
+            if f not in fields:
+                continue
+            if "nap" not in fields:
+                self.errors.add(
+                    fields[f].loc,
+                    f"'{f}' is an initial NaP gate state, but this neuron has no NaP channel",
+                    f"a 'nap' entry on the neuron or its type, or no '{f}'",
+                    chain,
+                )
+                ok = False
+                continue
+            v = self.quantity(fields[f], decl.dim, envs[f], chain, f)
+            problem = None if v is None else bound_problem(decl, v)
+            if problem:
+                self.errors.add(fields[f].loc, problem, decl.expected, chain)
+            if v is None or problem:
+                ok = False
+            elif nap:
+                nap[f] = v
         if not ok:
             return
         count = spec.count
@@ -625,7 +605,7 @@ class Elaborator:
         for f in NEURON_FIELDS:
             self.cols[f].extend([float(vals[f])] * n)  # type: ignore[arg-type]
         for f in NAP_FIELDS:
-            self.napcols[f].extend([float(nap[f]) if nap else np.nan] * n)
+            self.napcols[f].extend([float(nap.get(f, np.nan)) if nap else np.nan] * n)
         self.ntype.extend([tname] * n)
         inst = frame.prefix[:-1] if frame.prefix else ""
         self.ninst.extend([inst] * n)
@@ -672,24 +652,17 @@ class Elaborator:
             else:
                 v = get(reln, "voltage", NAP_DEFAULTS[reln])
                 out[absn] = E_r + v if v is not None else np.nan
-        for key in ("S_m", "K_m", "S_h", "K_h", "tau_h_max"):
-            v = get(key, NAP_DIMS[key], NAP_DEFAULTS[key])
-            out[key] = v if v is not None else np.nan
+        plain = [f for f in NAP.values() if f.default is not None]  # S_m, K_m, S_h, K_h, tau_h_max, tau_m
+        for decl in plain:
+            v = get(decl.name, decl.dim, decl.default)
+            out[decl.name] = v if v is not None else np.nan
         if any(np.isnan(v) for v in out.values()):
             return False
-        if out["tau_h_max"] <= 0:
-            self.errors.add(
-                fields.get("nap.tau_h_max", Raw(0, frame.src, path)).loc,
-                "'tau_h_max' must be > 0",
-                "a positive time such as '300 ms'",
-            )
-            ok = False
-        for key in ("K_m", "K_h"):
-            if out[key] <= 0:
+        for decl in sorted(plain, key=lambda d: d.name != "tau_h_max"):  # tau_h_max reported first
+            problem = bound_problem(decl, out[decl.name])
+            if problem:
                 self.errors.add(
-                    fields.get(f"nap.{key}", Raw(0, frame.src, path)).loc,
-                    f"'{key}' must be > 0",
-                    "a positive number",
+                    fields.get(f"nap.{decl.name}", Raw(0, frame.src, path)).loc, problem, decl.expected
                 )
                 ok = False
         # the rule context: a neuron's own parameters, relative to its rest
@@ -710,8 +683,9 @@ class Elaborator:
         self.rule_ctx.values = {}
         if g is None:
             return False
-        if g < 0:
-            self.errors.add(fields["nap.G_Na"].loc, "'G_Na' must be ≥ 0", "a non-negative conductance")
+        problem = bound_problem(NAP["G_Na"], g)
+        if problem:
+            self.errors.add(fields["nap.G_Na"].loc, problem, NAP["G_Na"].expected)
             ok = False
         out["G_Na"] = g
         return out if ok else False
@@ -1595,10 +1569,6 @@ def _free_names(value: Any) -> set[str]:
 def _tidy(msg: str) -> str:
     """Collapse 'rule(): rule: ...' from nested error wrapping."""
     return re.sub(r"\b(\w+)\(\): \1: ", r"\1: ", msg)
-
-
-def _unit(field: str) -> str:
-    return {"C": "nF", "G_m": "µS", "R": "mV"}.get(field, "")
 
 
 def _example(dim: str) -> str:

@@ -16,30 +16,12 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-NEURON_FIELDS = ("C", "G_m", "E_r", "I_bias", "R", "V0")
-NAP_FIELDS = ("G_Na", "E_Na", "S_m", "E_m", "K_m", "S_h", "E_h", "K_h", "tau_h_max")
-SYN_FIELDS = ("g_max", "E_syn", "E_lo", "E_hi")
-UNITS = {
-    "C": "nF",
-    "G_m": "uS",
-    "E_r": "mV",
-    "I_bias": "nA",
-    "R": "mV",
-    "V0": "mV",
-    "G_Na": "uS",
-    "E_Na": "mV",
-    "S_m": "1/mV",
-    "E_m": "mV",
-    "K_m": "",
-    "S_h": "1/mV",
-    "E_h": "mV",
-    "K_h": "",
-    "tau_h_max": "ms",
-    "g_max": "uS",
-    "E_syn": "mV",
-    "E_lo": "mV",
-    "E_hi": "mV",
-}
+from .fields import NAP, NAP_STATE, NEURON, SYNAPSE, UNITS
+
+#: graph columns, declared in sns_compiler.fields (NaP: its parameters, then the initial gates)
+NEURON_FIELDS = tuple(NEURON)
+NAP_FIELDS = tuple(NAP) + tuple(NAP_STATE)
+SYN_FIELDS = tuple(SYNAPSE)
 
 
 def name_matcher(pattern: str):
@@ -75,7 +57,8 @@ class NetworkGraph:
 
     names: list[str]
     neurons: dict[str, np.ndarray]  # NEURON_FIELDS -> float64[N]
-    nap: dict[str, np.ndarray]  # NAP_FIELDS -> float64[N] (NaN where the neuron has no NaP)
+    nap: dict[str, np.ndarray]  # NAP_FIELDS -> float64[N] (NaN where the neuron has no NaP;
+    #                             m0, h0 also NaN where they default to the steady state at V0)
     neuron_type: list[str]
     neuron_instance: list[str]
     neuron_loc: list[str]
@@ -150,8 +133,11 @@ class NetworkGraph:
         idx = {n: i for i, n in enumerate(names)}
         nd = g.nodes
         neurons = {f: np.array([float(nd[n][f]) for n in names]) for f in NEURON_FIELDS}
+        missing = {f: 0.0 if f == "tau_m" else np.nan for f in NAP_FIELDS}  # older graphs
         nap = {
-            f: np.array([float(nd[n]["nap"][f]) if nd[n].get("nap") else np.nan for n in names])
+            f: np.array(
+                [float(nd[n]["nap"].get(f, missing[f])) if nd[n].get("nap") else np.nan for n in names]
+            )
             for f in NAP_FIELDS
         }
         edges = list(g.edges(data=True))

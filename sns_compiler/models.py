@@ -12,6 +12,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt, field_validator
 
+from .fields import NAP, NAP_STATE, NEURON
+from .fields import Field as FieldDecl
+
 Q = Annotated[
     str | float | int,
     Field(
@@ -37,37 +40,45 @@ class ImportSpec(Strict):
     params: bool = False
 
 
-class NaP(Strict):
-    """Persistent sodium channel: G_Na·m∞(V)·h·(E_Na − V), m instantaneous, h with τ_h(V).
+def _field(f: FieldDecl, default: Any = None, relative: bool = False) -> Any:
+    """A pydantic field declared by the table in :mod:`.fields` (its default and description)."""
+    desc = f.doc if not relative else f"{f.name} relative to the neuron's rest ({f.dim})."
+    return Field(default=default, description=desc)
 
-    z∞(U) = 1/(1 + K_z·exp(S_z·(E_z − U))), τ_h = τ_h,max·h∞·sqrt(K_h·exp(S_h·(E_h − U))).
-    Give the reversal and half-activation points either absolute (E_Na, E_m, E_h) or relative to
-    the neuron's rest (dE_Na, dE_m, dE_h). Defaults are SNS-Toolbox's.
+
+class NaP(Strict):
+    """Persistent sodium channel: G_Na·m·h·(E_Na − V), h with τ_h(V), m with τ_m (0: m = m∞(V)).
+
+    z∞(U) = 1/(1 + K_z·exp(S_z·(E_z − U))), τ_h = τ_h,max·h∞·sqrt(K_h·exp(S_h·(E_h − U))),
+    m ← m∞ + (m − m∞)·exp(−dt/τ_m). Give the reversal and half-activation points either absolute
+    (E_Na, E_m, E_h) or relative to the neuron's rest (dE_Na, dE_m, dE_h). Defaults are
+    SNS-Toolbox's; every field is declared in :data:`sns_compiler.fields.NAP`.
     """
 
-    G_Na: Q = Field(description="Maximal conductance (µS), or a rule such as 'nap_rest_at_R()'.")
-    E_Na: Q | None = None
-    dE_Na: Q | None = None
-    S_m: Q = "0.05 /mV"
-    E_m: Q | None = None
-    dE_m: Q | None = None
-    K_m: Q = 1.0
-    S_h: Q = "-0.05 /mV"
-    E_h: Q | None = None
-    dE_h: Q | None = None
-    K_h: Q = 0.5
-    tau_h_max: Q = "300 ms"
+    G_Na: Q = Field(description=NAP["G_Na"].doc)
+    E_Na: Q | None = _field(NAP["E_Na"])
+    dE_Na: Q | None = _field(NAP["E_Na"], relative=True)
+    S_m: Q = _field(NAP["S_m"], NAP["S_m"].default)
+    E_m: Q | None = _field(NAP["E_m"])
+    dE_m: Q | None = _field(NAP["E_m"], relative=True)
+    K_m: Q = _field(NAP["K_m"], NAP["K_m"].default)
+    S_h: Q = _field(NAP["S_h"], NAP["S_h"].default)
+    E_h: Q | None = _field(NAP["E_h"])
+    dE_h: Q | None = _field(NAP["E_h"], relative=True)
+    K_h: Q = _field(NAP["K_h"], NAP["K_h"].default)
+    tau_h_max: Q = _field(NAP["tau_h_max"], NAP["tau_h_max"].default)
+    tau_m: Q = _field(NAP["tau_m"], NAP["tau_m"].default)
 
 
 class NeuronType(Strict):
     """A non-spiking leaky integrator: C dV/dt = G_m (E_r − V) + I_syn + I_NaP + I_bias + I_ext."""
 
     extends: str | None = Field(default=None, description="A neuron type whose fields this one starts from.")
-    C: Q | None = Field(default=None, description="Membrane capacitance (nF); default 5 nF.")
-    G_m: Q | None = Field(default=None, description="Leak conductance (µS); default 1 uS.")
-    E_r: Q | None = Field(default=None, description="Resting potential (mV); default -60 mV.")
-    I_bias: Q | None = Field(default=None, description="Tonic current (nA); default 0 nA.")
-    R: Q | None = Field(default=None, description="Operating range above rest (mV); default 20 mV.")
+    C: Q | None = _field(NEURON["C"])
+    G_m: Q | None = _field(NEURON["G_m"])
+    E_r: Q | None = _field(NEURON["E_r"])
+    I_bias: Q | None = _field(NEURON["I_bias"])
+    R: Q | None = _field(NEURON["R"])
     nap: NaP | None = None
     doc: str | None = None
 
@@ -101,15 +112,26 @@ class NeuronSpec(Strict):
     E_r: Q | None = None
     I_bias: Q | None = None
     R: Q | None = None
-    V0: Q | None = Field(default=None, description="Initial potential (mV); default E_r.")
+    V0: Q | None = _field(NEURON["V0"])
+    m0: Q | None = _field(NAP_STATE["m0"])
+    h0: Q | None = _field(NAP_STATE["h0"])
     nap: NaP | None = None
     doc: str | None = None
 
 
 class RandomPattern(Strict):
+    """Random wiring: ``fan_in`` presynaptic neurons per postsynaptic one, or each pair with
+    probability ``p``. Without ``seed``, the seed derives from the network's root seed and the
+    instance path (every instance of a template is wired differently, and reproducibly); an
+    explicit seed (an integer, or an expression over template parameters) is used as given."""
+
     fan_in: StrictInt | None = Field(default=None, ge=1, le=10_000_000)
     p: StrictFloat | None = Field(default=None, ge=0.0, le=1.0)
-    seed: StrictInt = Field(default=0, ge=0, lt=2**64)
+    seed: Annotated[StrictInt, Field(ge=0, lt=2**64)] | str | None = Field(
+        default=None,
+        description="A seed (0 ≤ seed < 2^64) or an expression over parameters, e.g. 'seed'; "
+        "default: derived from the root seed and the instance path.",
+    )
     allow_self: StrictBool = False
 
 
@@ -226,6 +248,12 @@ class NetworkFile(Body):
 
     version: Literal[1] = Field(description="File-format version; must be 1.")
     doc: str | None = None
+    seed: StrictInt = Field(
+        default=0,
+        ge=0,
+        lt=2**64,
+        description="Root seed of the random patterns that give no seed of their own.",
+    )
     imports: list[str | ImportSpec] = Field(default_factory=list)
     params: dict[Name, ParamSpec | str | float | int] = Field(default_factory=dict)
     templates: dict[Name, Template] = Field(default_factory=dict)

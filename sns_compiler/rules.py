@@ -15,15 +15,18 @@ The rules are exact there and only approximate in between.
 Each rule takes keyword-only floats, checks its validity range and raises :class:`RuleError`
 (a ``ValueError``) naming the offending parameter and the violated constraint.
 
-``RULES`` lists the rules callable from YAML, ``ARG_DIMS`` gives the physical dimension of every
-argument name they use and ``RESULT_DIMS`` the dimension of each rule's result; ``DIMENSIONS``
-maps each dimension name to its canonical unit.
+Each rule callable from YAML carries a :func:`rule` decorator stating its result and argument
+dimensions; ``RULES``, ``ARG_DIMS`` (the dimension of every argument name) and ``RESULT_DIMS``
+are built from those, ``SIGNATURES`` holds them per rule; ``DIMENSIONS`` maps each dimension name
+to its canonical unit.
 """
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -33,7 +36,9 @@ __all__ = [
     "DIMENSIONS",
     "RESULT_DIMS",
     "RULES",
+    "SIGNATURES",
     "RuleError",
+    "Signature",
     "addition",
     "angle_to_current",
     "angle_to_current_A",
@@ -51,6 +56,7 @@ __all__ = [
     "m_inf",
     "modulation",
     "nap_rest_at_R",
+    "rule",
     "shunt",
     "steady_state",
     "subtraction",
@@ -74,6 +80,71 @@ class RuleError(ValueError):
 
     def __str__(self) -> str:
         return self.message
+
+
+# ---------------------------------------------------------------------------------------------
+# registry for the YAML compiler: each rule states its result and argument dimensions with
+# @rule next to its definition
+
+#: dimension name → canonical unit. ``voltage_rate`` (mV/ms) is needed by ``max_slope`` and by
+#: ``integrator_rate``'s result; radians count as dimensionless.
+DIMENSIONS: dict[str, str] = {
+    "dimensionless": "1",
+    "voltage": "mV",
+    "current": "nA",
+    "time": "ms",
+    "conductance": "uS",
+    "capacitance": "nF",
+    "per_voltage": "1/mV",
+    "rate": "1/ms",
+    "voltage_rate": "mV/ms",
+}
+
+
+@dataclass(frozen=True)
+class Signature:
+    """A rule callable from YAML: its function, result dimension and argument dimensions."""
+
+    name: str
+    fn: Callable[..., float]
+    result: str
+    args: dict[str, str]
+
+
+#: rule name → signature, in definition order
+SIGNATURES: dict[str, Signature] = {}
+#: rule name → function (the rules callable from YAML)
+RULES: dict[str, Callable[..., float]] = {}
+#: argument name → dimension, over all rules (an argument name has one dimension everywhere)
+ARG_DIMS: dict[str, str] = {}
+#: rule name → dimension of its result
+RESULT_DIMS: dict[str, str] = {}
+
+
+def rule(result: str, **args: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Register a design rule for YAML: ``@rule("conductance", k="dimensionless", R="voltage")``.
+
+    Every argument of the function must be given a dimension (a name of :data:`DIMENSIONS`), and
+    an argument name keeps one dimension across all rules (so that the elaborator can fill it from
+    the synapse and neurons a rule applies to).
+    """
+
+    def register(fn: Callable[..., Any]) -> Callable[..., Any]:
+        params = list(inspect.signature(fn).parameters)
+        if set(params) != set(args):
+            raise TypeError(f"@rule for {fn.__name__}: dimensions for {sorted(args)}, arguments {params}")
+        for name, dim in (("result", result), *args.items()):
+            if dim not in DIMENSIONS:
+                raise TypeError(f"@rule for {fn.__name__}: unknown dimension {dim!r} of {name}")
+        for name, dim in args.items():
+            if ARG_DIMS.setdefault(name, dim) != dim:
+                raise TypeError(f"@rule for {fn.__name__}: {name} is {ARG_DIMS[name]} in other rules")
+        SIGNATURES[fn.__name__] = Signature(fn.__name__, fn, result, {p: args[p] for p in params})
+        RULES[fn.__name__] = fn
+        RESULT_DIMS[fn.__name__] = result
+        return fn
+
+    return register
 
 
 # ---------------------------------------------------------------------------------------------
@@ -198,6 +269,7 @@ def _transmission(rule: str, k: Any, R: Any, dE: Any, G_m: Any, I_bias: Any) -> 
     return g
 
 
+@rule("conductance", k="dimensionless", R="voltage", dE="voltage", G_m="conductance", I_bias="current")
 def transmission(*, k: float, R: float, dE: float, G_m: float = 1.0, I_bias: float = 0.0) -> float:
     """Signal-transmission synapse conductance g [µS] (§2.2).
 
@@ -212,6 +284,7 @@ def transmission(*, k: float, R: float, dE: float, G_m: float = 1.0, I_bias: flo
     return _transmission("transmission", k, R, dE, G_m, I_bias)
 
 
+@rule("conductance", k="dimensionless", R="voltage", dE="voltage", G_m="conductance")
 def addition(*, k: float, R: float, dE: float, G_m: float = 1.0) -> float:
     """Conductance g [µS] of one input of an addition network (§2.4).
 
@@ -224,6 +297,7 @@ def addition(*, k: float, R: float, dE: float, G_m: float = 1.0) -> float:
     return _transmission("addition", k, R, dE, G_m, 0.0)
 
 
+@rule("conductance", c="dimensionless", G_m="conductance")
 def modulation(*, c: float, G_m: float = 1.0) -> float:
     """Modulation (divisive, shunting) synapse conductance g [µS] (§2.3).
 
@@ -241,6 +315,7 @@ def modulation(*, c: float, G_m: float = 1.0) -> float:
     return G_m * (1.0 / c - 1.0)
 
 
+@rule("conductance", g_exc="conductance", dE_exc="voltage", dE="voltage", I_bias="current")
 def subtraction(*, g_exc: float, dE_exc: float, dE: float, I_bias: float = 0.0) -> float:
     """Inhibitory conductance g_inh [µS] of a subtraction network (§2.5).
 
@@ -274,6 +349,7 @@ def subtraction(*, g_exc: float, dE_exc: float, dE: float, I_bias: float = 0.0) 
     return g
 
 
+@rule("conductance", R="voltage", G_m="conductance", dE="voltage")
 def shunt(*, R: float, G_m: float = 1.0, dE: float = -1.0) -> float:
     """Shunting synapse conductance g [µS] used by the multiplication (gating) network (§2.6).
 
@@ -300,6 +376,7 @@ def shunt(*, R: float, G_m: float = 1.0, dE: float = -1.0) -> float:
     return R * G_m / abs(dE)
 
 
+@rule("conductance", k="dimensionless", R="voltage", dE="voltage", G_m="conductance", I_bias="current")
 def division_numerator(*, k: float, R: float, dE: float, G_m: float = 1.0, I_bias: float = 0.0) -> float:
     """Numerator synapse g [µS] of a division network (§2.7): the transmission rule.
 
@@ -309,6 +386,7 @@ def division_numerator(*, k: float, R: float, dE: float, G_m: float = 1.0, I_bia
     return _transmission("division_numerator", k, R, dE, G_m, I_bias)
 
 
+@rule("conductance", c="dimensionless", G_m="conductance", g_num="conductance")
 def division_denominator(*, c: float, G_m: float = 1.0, g_num: float = 0.0) -> float:
     """Denominator (modulation, dE = 0) synapse g [µS] of a division network (§2.7).
 
@@ -336,6 +414,7 @@ def division_denominator(*, c: float, G_m: float = 1.0, g_num: float = 0.0) -> f
 # dynamic subnetworks
 
 
+@rule("conductance", R="voltage", dE="voltage", G_m="conductance")
 def integrator(*, R: float, dE: float, G_m: float = 1.0) -> float:
     """Mutual-inhibition conductance g [µS] of the two-neuron integrator (§2.8).
 
@@ -359,6 +438,7 @@ def integrator(*, R: float, dE: float, G_m: float = 1.0) -> float:
     return -R * G_m / dE
 
 
+@rule("voltage", R="voltage", dE="voltage")
 def integrator_mid(*, R: float, dE: float) -> float:
     """The integrator's centre U_mid (mV): both sides equal on the line attractor, so D = 0.
 
@@ -374,6 +454,7 @@ def integrator_mid(*, R: float, dE: float) -> float:
     return dE + math.sqrt(dE * dE - dE * R)
 
 
+@rule("capacitance", k_i="rate", G_m="conductance")
 def integrator_capacitance(*, k_i: float, G_m: float = 1.0) -> float:
     """Membrane capacitance C [nF] of each integrator neuron (§2.8): ``C = G_m/(2 k_i)``.
 
@@ -390,6 +471,7 @@ def integrator_capacitance(*, k_i: float, G_m: float = 1.0) -> float:
     return G_m / (2.0 * k_i)
 
 
+@rule("voltage_rate", I="current", C="capacitance")
 def integrator_rate(*, I: float, C: float) -> float:
     """Rate of the integrator difference D = U1 − U2: ``dD/dt = I/C`` [mV/ms].
 
@@ -415,6 +497,7 @@ def _diff_taus(rule: str, tau_fast: Any, tau_slow: Any) -> tuple[float, float]:
     return tf, ts
 
 
+@rule("time", tau_fast="time", R="voltage", max_slope="voltage_rate")
 def differentiator_tau_slow(*, tau_fast: float, R: float, max_slope: float) -> float:
     """Slow time constant τ_s [ms] of the fast-minus-slow differentiator (§2.9).
 
@@ -433,6 +516,7 @@ def differentiator_tau_slow(*, tau_fast: float, R: float, max_slope: float) -> f
     return tau_fast + R / max_slope
 
 
+@rule("time", tau_fast="time", tau_slow="time")
 def differentiator_peak_time(*, tau_fast: float, tau_slow: float) -> float:
     """Time t* [ms] of the peak of the step response ``e^(−t/τ_s) − e^(−t/τ_f)`` (§2.9).
 
@@ -442,6 +526,7 @@ def differentiator_peak_time(*, tau_fast: float, tau_slow: float) -> float:
     return tf * ts * math.log(ts / tf) / (ts - tf)
 
 
+@rule("voltage", k="dimensionless", dU="voltage", tau_fast="time", tau_slow="time")
 def differentiator_peak(*, k: float, dU: float, tau_fast: float, tau_slow: float) -> float:
     """Peak value [mV] of the step response ``k·dU·(e^(−t/τ_s) − e^(−t/τ_f))`` (§2.9).
 
@@ -460,6 +545,7 @@ def differentiator_peak(*, k: float, dU: float, tau_fast: float, tau_slow: float
 # persistent-sodium (NaP) neuron and the half-centre CPG
 
 
+@rule("dimensionless", U="voltage", S_m="per_voltage", E_m="voltage", K_m="dimensionless")
 def m_inf(U: Any, *, S_m: float, E_m: float, K_m: float = 1.0) -> Any:
     """NaP activation m∞(U) = 1/(1 + K_m exp(S_m (E_m − U))) (dimensionless, §1.2).
 
@@ -472,6 +558,7 @@ def m_inf(U: Any, *, S_m: float, E_m: float, K_m: float = 1.0) -> Any:
     return _sigmoid(U, S_m, E_m, K_m)
 
 
+@rule("dimensionless", U="voltage", S_h="per_voltage", E_h="voltage", K_h="dimensionless")
 def h_inf(U: Any, *, S_h: float, E_h: float, K_h: float = 0.5) -> Any:
     """NaP inactivation h∞(U) = 1/(1 + K_h exp(S_h (E_h − U))) (dimensionless, §1.2).
 
@@ -484,6 +571,7 @@ def h_inf(U: Any, *, S_h: float, E_h: float, K_h: float = 0.5) -> Any:
     return _sigmoid(U, S_h, E_h, K_h)
 
 
+@rule("time", U="voltage", tau_h_max="time", S_h="per_voltage", E_h="voltage", K_h="dimensionless")
 def tau_h(U: Any, *, tau_h_max: float, S_h: float, E_h: float, K_h: float = 0.5) -> Any:
     """NaP inactivation time constant τ_h(U) [ms] (§1.2).
 
@@ -525,6 +613,18 @@ def _mh(v: dict[str, float], U: float) -> float:
     return _sigmoid(U, v["S_m"], v["E_m"], v["K_m"]) * _sigmoid(U, v["S_h"], v["E_h"], v["K_h"])
 
 
+@rule(
+    "conductance",
+    R="voltage",
+    G_m="conductance",
+    S_m="per_voltage",
+    E_m="voltage",
+    S_h="per_voltage",
+    E_h="voltage",
+    dE_Na="voltage",
+    K_m="dimensionless",
+    K_h="dimensionless",
+)
 def nap_rest_at_R(
     *,
     R: float,
@@ -562,6 +662,20 @@ def nap_rest_at_R(
     return v["G_m"] * v["R"] / (mh * (v["dE_Na"] - v["R"]))
 
 
+@rule(
+    "conductance",
+    delta="voltage",
+    G_m="conductance",
+    G_Na="conductance",
+    S_m="per_voltage",
+    E_m="voltage",
+    S_h="per_voltage",
+    E_h="voltage",
+    dE_Na="voltage",
+    dE_syn="voltage",
+    K_m="dimensionless",
+    K_h="dimensionless",
+)
 def cpg_g_syn(
     *,
     delta: float,
@@ -659,16 +773,19 @@ def angle_to_current(
     return _angle("angle_to_current", theta_min, theta_max, R, G_m)
 
 
+@rule("current", theta_min="dimensionless", theta_max="dimensionless", R="voltage", G_m="conductance")
 def angle_to_current_A(*, theta_min: float, theta_max: float, R: float, G_m: float = 1.0) -> float:
     """Slope A [nA/rad] of :func:`angle_to_current` (radians are dimensionless)."""
     return _angle("angle_to_current_A", theta_min, theta_max, R, G_m)[0]
 
 
+@rule("current", theta_min="dimensionless", theta_max="dimensionless", R="voltage", G_m="conductance")
 def angle_to_current_B(*, theta_min: float, theta_max: float, R: float, G_m: float = 1.0) -> float:
     """Offset B [nA] of :func:`angle_to_current`."""
     return _angle("angle_to_current_B", theta_min, theta_max, R, G_m)[1]
 
 
+@rule("conductance", dU="voltage", U0="voltage", dE="voltage", G_m="conductance")
 def level_shift(*, dU: float, U0: float, dE: float, G_m: float = 1.0) -> float:
     """Conductance g [µS] that moves a neuron held at U0 (by its bias) to U0 + dU while the
     presynaptic neuron is at R (a = 1), through a synapse of reversal dE (relative to rest).
@@ -697,105 +814,3 @@ def level_shift(*, dU: float, U0: float, dE: float, G_m: float = 1.0) -> float:
             f"by dU = {_fmt(dU)} mV (the target lies beyond its reversal)",
         )
     return G_m * dU / room
-
-
-# ---------------------------------------------------------------------------------------------
-# registry for the YAML compiler
-
-RULES: dict[str, Callable[..., float]] = {
-    "transmission": transmission,
-    "modulation": modulation,
-    "addition": addition,
-    "subtraction": subtraction,
-    "shunt": shunt,
-    "division_numerator": division_numerator,
-    "division_denominator": division_denominator,
-    "integrator": integrator,
-    "integrator_mid": integrator_mid,
-    "integrator_capacitance": integrator_capacitance,
-    "integrator_rate": integrator_rate,
-    "differentiator_tau_slow": differentiator_tau_slow,
-    "differentiator_peak_time": differentiator_peak_time,
-    "differentiator_peak": differentiator_peak,
-    "m_inf": m_inf,
-    "h_inf": h_inf,
-    "tau_h": tau_h,
-    "nap_rest_at_R": nap_rest_at_R,
-    "cpg_g_syn": cpg_g_syn,
-    "angle_to_current_A": angle_to_current_A,
-    "angle_to_current_B": angle_to_current_B,
-    "level_shift": level_shift,
-}
-
-#: dimension name → canonical unit. ``voltage_rate`` (mV/ms) is needed by ``max_slope`` and by
-#: ``integrator_rate``'s result; radians count as dimensionless.
-DIMENSIONS: dict[str, str] = {
-    "dimensionless": "1",
-    "voltage": "mV",
-    "current": "nA",
-    "time": "ms",
-    "conductance": "uS",
-    "capacitance": "nF",
-    "per_voltage": "1/mV",
-    "rate": "1/ms",
-    "voltage_rate": "mV/ms",
-}
-
-ARG_DIMS: dict[str, str] = {
-    "k": "dimensionless",
-    "c": "dimensionless",
-    "R": "voltage",
-    "dE": "voltage",
-    "dE_exc": "voltage",
-    "dE_Na": "voltage",
-    "dE_syn": "voltage",
-    "delta": "voltage",
-    "dU": "voltage",
-    "U": "voltage",
-    "U0": "voltage",
-    "E_m": "voltage",
-    "E_h": "voltage",
-    "G_m": "conductance",
-    "G_Na": "conductance",
-    "g_exc": "conductance",
-    "g_num": "conductance",
-    "I_bias": "current",
-    "I": "current",
-    "C": "capacitance",
-    "k_i": "rate",
-    "tau_fast": "time",
-    "tau_slow": "time",
-    "tau_h_max": "time",
-    "max_slope": "voltage_rate",
-    "S_m": "per_voltage",
-    "S_h": "per_voltage",
-    "K_m": "dimensionless",
-    "K_h": "dimensionless",
-    "theta_min": "dimensionless",
-    "theta_max": "dimensionless",
-}
-
-RESULT_DIMS: dict[str, str] = {
-    "transmission": "conductance",
-    "modulation": "conductance",
-    "addition": "conductance",
-    "subtraction": "conductance",
-    "shunt": "conductance",
-    "division_numerator": "conductance",
-    "division_denominator": "conductance",
-    "integrator": "conductance",
-    "integrator_mid": "voltage",
-    "integrator_capacitance": "capacitance",
-    "integrator_rate": "voltage_rate",
-    "differentiator_tau_slow": "time",
-    "differentiator_peak_time": "time",
-    "differentiator_peak": "voltage",
-    "m_inf": "dimensionless",
-    "h_inf": "dimensionless",
-    "tau_h": "time",
-    "nap_rest_at_R": "conductance",
-    "cpg_g_syn": "conductance",
-    "angle_to_current_A": "current",
-    "angle_to_current_B": "current",
-    "level_shift": "conductance",
-}

@@ -46,8 +46,8 @@ import numpy as np
 
 from .compiler import CompiledNetwork, compile_graph
 from .elaborate import elaborate
+from .gates import h_inf
 from .graph import NetworkGraph
-from .kernel import NAP_EH, NAP_KH, NAP_SH
 from .simulator import Simulator
 from .stimuli import KEY_DIMS, channel_currents
 from .units import parse_quantity
@@ -463,9 +463,7 @@ class Harness:
                 V[i] = self.net.E_r[i] + quantity(u, "voltage")
             h = None
             if len(self.net.nap_idx):
-                par = self.net.nap_par
-                z = par[NAP_KH] * np.exp(par[NAP_SH] * (par[NAP_EH] - V[self.net.nap_idx]))
-                h = 1.0 / (1.0 + z)
+                h = h_inf(self.net.nap_par, V[self.net.nap_idx])
             sim.set_state(V=V, h=h)
         stims = _stimuli(drive, self.net.input_names)
         rec_idx = (
