@@ -45,7 +45,7 @@ SECTIONS = ("engine", "glue", "neural", "recording")
 
 def old_settings(mp):
     """The mapping with the settings of the loop before the 0.5 ms defaults."""
-    return dataclasses.replace(mp, dt_physics=1e-4, dt_neural=0.05, substeps=2, solver_iterations=50)
+    return dataclasses.replace(mp, dt_physics_ms=0.1, dt_neural=0.05, substeps=2, solver_iterations=50)
 
 
 class _BaselineSim:
@@ -101,7 +101,7 @@ def _make_loop(mp, net, stuck_contact, baseline):
 
 def run_case(mp, net, n, stuck_contact=False, baseline=False):
     """(µs per physics step of each section, CPU real-time factor, wall real-time factor)."""
-    every = max(1, int(round(1e-3 / mp.dt_physics)))
+    every = max(1, int(round(1.0 / mp.dt_physics_ms)))
     if net is None:
         loop = _body_only(mp, stuck_contact)
     else:
@@ -121,7 +121,7 @@ def run_case(mp, net, n, stuck_contact=False, baseline=False):
     loop.world.close()
     per = dict(zip(("glue", "neural", "engine"), acc / n * 1e6, strict=True))
     per["recording"] = t_rec / n * 1e6
-    sim_s = n * mp.dt_physics
+    sim_s = n * mp.dt_physics_ms * 1e-3
     return per, sim_s / cpu, sim_s / wall
 
 
@@ -182,9 +182,9 @@ def main(argv=None):
     nets = {"body alone": None} | {k: sns.compile_file(v) for k, v in NETWORKS.items()}
     print(f"SimRoach2: {len(mp_new.joints)} joints, {len(mp_new.muscles)} muscles, 6 feet stuck; "
           f"{args.seconds:g} s simulated per run, best of {args.repeat} by CPU time")
-    print(f"  old:     physics {mp_old.dt_physics * 1e3:g} ms, neural {mp_old.dt_neural:g} ms, "
+    print(f"  old:     physics {mp_old.dt_physics_ms:g} ms, neural {mp_old.dt_neural:g} ms, "
           f"{mp_old.solver_iterations} iterations, stuck feet in contact, previous kernel")
-    print(f"  default: physics {mp_new.dt_physics * 1e3:g} ms, neural {mp_new.dt_neural:g} ms, "
+    print(f"  default: physics {mp_new.dt_physics_ms:g} ms, neural {mp_new.dt_neural:g} ms, "
           f"{mp_new.solver_iterations} iterations, stuck feet without contact")
     head = (f"{'case':28s} {'settings':8s} " + " ".join(f"{s:>9s}" for s in SECTIONS)
             + f" {'µs/step':>8s} {'s/sim s':>8s} {'RTF cpu':>8s} {'RTF wall':>8s}")
@@ -194,7 +194,7 @@ def main(argv=None):
         res = {}
         for label, mp, kw in (("old", mp_old, {"stuck_contact": True, "baseline": True}),
                               ("default", mp_new, {})):
-            n = int(round(args.seconds / mp.dt_physics))
+            n = int(round(args.seconds * 1e3 / mp.dt_physics_ms))
             runs = [run_case(mp, net, n, **kw) for _ in range(args.repeat)]
             per, rtf_cpu, rtf_wall = max(runs, key=lambda r: r[1])
             res[label] = rtf_cpu

@@ -336,7 +336,7 @@ class BodyRecorder:
                 "t s; base_pos cm; q rad; qd rad/s; torque dyn*cm; tension dyn; "
                 "activation dyn; V_mn mV; foot_load dyn; foot_contact dyn"
             ),
-            "dt_physics": np.array(mp.dt_physics),
+            "dt_physics": np.array(mp.dt_physics_ms * 1e-3),
             "dt_neural_ms": np.array(mp.dt_neural),
         }
 
@@ -411,7 +411,7 @@ def run_closed_loop(
     if stick_at_start:
         for f in w.foot_names:
             w.stick(f)
-    dt = mp.dt_physics
+    dt = mp.dt_physics_ms * 1e-3  # s
     n_steps = int(round(duration_ms * 1e-3 / dt))
     every = max(1, int(round(record_every_ms * 1e-3 / dt)))
     n_rec = n_steps // every + 1

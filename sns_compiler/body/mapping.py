@@ -28,7 +28,11 @@ own entry (generated file or mapping; giving a computed parameter again in the m
 error, so nobody edits computed numbers by hand), else ``muscle_defaults``; a parameter found
 nowhere is an error.
 
-Every problem is an :class:`~sns_compiler.errors.SNSError` at file:line:col.
+Every problem is an :class:`~sns_compiler.errors.SNSError` at file:line:col. The loader has one
+resolver per section (time, stop, world, joints, muscles, passive elements, feet, sensors); they
+share one :class:`~sns_compiler.errors.ErrorCollector`, so a file's problems are reported
+together, each once (a value that fails is not reported again by the checks that use it).
+Inside, every time is in ms.
 """
 
 from __future__ import annotations
@@ -233,11 +237,15 @@ class ResolvedFoot:
 
 @dataclass
 class Mapping:
+    """A resolved mapping: the body, its muscles, sensors and feet, in body units (cm, g, s,
+    dyn) and mV, nA; every time step in ms (``dt_physics_ms``, ``dt_neural``; PyBullet's step
+    in s is formed where the world is built, :meth:`world_settings`)."""
+
     file: str
     urdf: Path
     model: URDFModel
-    dt_physics: float  # s
-    dt_neural: float  # ms
+    dt_physics_ms: float  # ms: physics step
+    dt_neural: float  # ms: neural step
     substeps: int  # neural steps per physics step
     friction: float
     solver_iterations: int
@@ -291,7 +299,7 @@ class Mapping:
         from .world import WorldSettings
 
         return WorldSettings(
-            dt=self.dt_physics,
+            dt=self.dt_physics_ms * 1e-3,  # PyBullet's time unit: s (CGS)
             solver_iterations=self.solver_iterations,
             engine_substeps=self.engine_substeps,
             friction=self.friction,
@@ -319,13 +327,46 @@ class Mapping:
 
 
 # ---- loading ---------------------------------------------------------------------------------
-def _quantity(text: Any, dim: str, loc: Loc, what: str) -> float:
-    """Parse a quantity and return it in canonical units; SNSError at ``loc`` if bad."""
-    try:
-        q = parse_quantity(text, dim)
-    except UnitError as exc:
-        raise SNSError.at(loc, f"'{what}': {exc.message}", f"a {dim.replace('_', ' ')} quantity") from None
-    return q.value
+@dataclass
+class _Load:
+    """What the section resolvers share while one mapping file is loaded: the validated models
+    and positions of the mapping and of its imported file, the body, and one error collector.
+    Each resolver records every problem of its section in ``err`` and returns what it could
+    resolve (None for a value that failed); :func:`load_mapping` raises once, at the end."""
+
+    file: str
+    mf: MappingFile
+    marks: Marks
+    data: dict
+    err: ErrorCollector
+    model: URDFModel
+    actuated: list[str]
+    gen: GeneratedParams | None = None
+    gmarks: Marks | None = None
+    neuron_locs: dict[str, Loc] = field(default_factory=dict)
+
+    def quantity(self, text: Any, dim: str, loc: Loc, what: str) -> float | None:
+        """``text`` in canonical units (mV, nA, µS, nF, ms, rad, m, N, ...); None, with the
+        error recorded at ``loc``, if it is not a ``dim`` quantity."""
+        try:
+            return parse_quantity(text, dim).value
+        except UnitError as exc:
+            noun = dim.replace("_", " ")
+            self.err.add(loc, f"'{what}': {exc.message}", f"{_article(noun)} {noun} quantity")
+            return None
+
+    def body_quantity(self, text: Any, dim: str, loc: Loc, what: str) -> float | None:
+        """As :meth:`quantity`, converted to body units (cm, g, s, dyn) unless neural."""
+        v = self.quantity(text, dim, loc, what)
+        return None if v is None else _to_body(v, dim)
+
+    @property
+    def gen_joints(self) -> dict[str, GenJoint]:
+        return self.gen.joints if self.gen is not None else {}
+
+
+def _article(noun: str) -> str:
+    return "an" if noun[:1] in "aeiou" else "a"
 
 
 def _to_body(value: float, dim: str) -> float:
@@ -334,8 +375,21 @@ def _to_body(value: float, dim: str) -> float:
     return canonical_to_body(value, dim)
 
 
+@dataclass
+class _Time:
+    """The resolved ``time`` section."""
+
+    physics_ms: float
+    neural_ms: float
+    substeps: int
+
+
 def load_mapping(path: str | Path) -> Mapping:
-    """Load, validate and resolve a mapping file and its imported parameter file."""
+    """Load, validate and resolve a mapping file and its imported parameter file.
+
+    Every problem of every section is reported at once (one :class:`SNSError`); only a missing
+    URDF or imported file, or a file that is not a valid mapping, stops the load at once.
+    """
     path = Path(path)
     data, marks = load_yaml(path)
     if not isinstance(data, dict):
@@ -345,11 +399,7 @@ def load_mapping(path: str | Path) -> Mapping:
             "keys body, import, time, joints, sensors, feet",
         )
     mf = validate(MappingFile, data, marks)
-    file = str(path)
-    base = path.parent
-    err = ErrorCollector()
-
-    urdf_path = base / mf.body
+    urdf_path = path.parent / mf.body
     if not urdf_path.is_file():
         raise SNSError.at(
             marks.loc(("body",)),
@@ -358,241 +408,296 @@ def load_mapping(path: str | Path) -> Mapping:
         )
     model = load_urdf(urdf_path)
     actuated = [n for n in model.movable_joints if model.joints[n].type == "revolute"]
+    cx = _Load(str(path), mf, marks, data, ErrorCollector(), model, actuated)
+    _resolve_import(cx, path.parent)
 
-    gen: GeneratedParams | None = None
-    gmarks: Marks | None = None
-    if mf.import_ is not None:
-        gpath = base / mf.import_
-        if not gpath.is_file():
-            raise SNSError.at(
-                marks.loc(("import",)),
-                f"imported file '{mf.import_}' not found",
-                "a parameter file relative to the mapping file",
-            )
-        gdata, gmarks = load_yaml(gpath)
-        gen = validate(GeneratedParams, gdata, gmarks)
+    time = _resolve_time(cx)
+    stop = _resolve_stop(cx)
+    world = _resolve_world(cx)
+    motor_rest = cx.quantity(mf.motor_rest, "voltage", marks.loc(("motor_rest",)), "motor_rest")
+    _check_joint_names(cx)
+    muscles = _resolve_muscles(cx)
+    passive = _resolve_passive(cx)
+    feet = _resolve_feet(cx)
+    sensors = _resolve_sensors(cx)
+    cx.err.raise_if_any()
 
-    # time steps
-    tm = mf.time
-    dtp = _quantity(tm.physics, "time", marks.loc(("time", "physics")), "time.physics")
-    dtn = _quantity(tm.neural, "time", marks.loc(("time", "neural")), "time.neural")
-    if not (0 < dtp <= MAX_PHYSICS_STEP_MS):
-        raise SNSError.at(marks.loc(("time", "physics")), f"physics step {tm.physics} is out of range",
-                          f"0 < physics <= {MAX_PHYSICS_STEP_MS:g} ms")
-    if not dtn > 0:
-        raise SNSError.at(marks.loc(("time", "neural")), f"neural step {tm.neural} is not positive",
-                          "neural > 0")
+    return Mapping(
+        file=cx.file,
+        urdf=urdf_path,
+        model=model,
+        dt_physics_ms=time.physics_ms,
+        dt_neural=time.neural_ms,
+        substeps=time.substeps,
+        friction=mf.world.friction,
+        solver_iterations=mf.time.solver_iterations,
+        engine_substeps=mf.time.engine_substeps,
+        max_tilt=stop[0],
+        height_band=stop[1],
+        foot_max_force=world[0],
+        gravity=world[1],
+        motor_rest=motor_rest,
+        joints=actuated,
+        muscles=muscles,
+        passive=passive,
+        sensors=sensors,
+        feet=feet,
+        neuron_locs=cx.neuron_locs,
+    )
+
+
+def _resolve_import(cx: _Load, base: Path) -> None:
+    """The imported parameter file (``import``), validated; a missing file stops the load."""
+    mf = cx.mf
+    if mf.import_ is None:
+        return
+    gpath = base / mf.import_
+    if not gpath.is_file():
+        raise SNSError.at(
+            cx.marks.loc(("import",)),
+            f"imported file '{mf.import_}' not found",
+            "a parameter file relative to the mapping file",
+        )
+    gdata, cx.gmarks = load_yaml(gpath)
+    cx.gen = validate(GeneratedParams, gdata, cx.gmarks)
+
+
+def _resolve_time(cx: _Load) -> _Time | None:
+    """``time``: the physics and neural steps (ms) and the neural steps per physics step."""
+    tm, marks = cx.mf.time, cx.marks
+    lp, ln = marks.loc(("time", "physics")), marks.loc(("time", "neural"))
+    dtp = cx.quantity(tm.physics, "time", lp, "time.physics")
+    dtn = cx.quantity(tm.neural, "time", ln, "time.neural")
+    ok = dtp is not None and dtn is not None
+    if dtp is not None and not (0 < dtp <= MAX_PHYSICS_STEP_MS):
+        cx.err.add(lp, f"physics step {tm.physics} is out of range",
+                   f"0 < physics <= {MAX_PHYSICS_STEP_MS:g} ms")
+        ok = False
+    if dtn is not None and not dtn > 0:
+        cx.err.add(ln, f"neural step {tm.neural} is not positive", "neural > 0")
+        ok = False
+    if not ok:
+        return None
     ratio = dtp / dtn
     k = int(round(ratio)) if ratio < 1e12 else 0
     if k < 1 or abs(ratio - k) > 1e-9 * max(1.0, ratio):
-        raise SNSError.at(
-            marks.loc(("time", "neural")),
-            f"neural step {tm.neural} does not divide the physics step "
-            f"{tm.physics} (ratio {ratio:g})",
+        cx.err.add(
+            ln,
+            f"neural step {tm.neural} does not divide the physics step {tm.physics} (ratio {ratio:g})",
             "physics = k·neural with k an integer >= 1",
         )
+        return None
     if k > MAX_SUBSTEPS:
-        raise SNSError.at(
-            marks.loc(("time", "neural")),
-            f"neural step {tm.neural} gives {k} neural steps per physics step",
-            f"at most {MAX_SUBSTEPS}",
-        )
+        cx.err.add(ln, f"neural step {tm.neural} gives {k} neural steps per physics step",
+                   f"at most {MAX_SUBSTEPS}")
+        return None
+    return _Time(dtp, dtn, k)
 
-    stop = mf.stop
-    max_tilt = _quantity(stop.max_tilt, "angle", marks.loc(("stop", "max_tilt")), "stop.max_tilt")
-    h_lo, h_hi = (
-        _quantity(v, "length", marks.loc(("stop", "height", i)), "stop.height")
-        for i, v in enumerate(stop.height)
-    )
-    if not (0 < max_tilt <= math.pi):
-        err.add(marks.loc(("stop", "max_tilt")), f"max_tilt {stop.max_tilt} is out of range",
-                "0 < max_tilt <= 180 deg")
-    if not (h_lo < h_hi):
-        err.add(marks.loc(("stop", "height")), f"height band {stop.height} is empty",
-                "[lower, upper] with lower < upper")
 
-    w = mf.world
-    foot_cap = _to_body(
-        _quantity(w.foot_max_force, "force", marks.loc(("world", "foot_max_force")), "world.foot_max_force"),
-        "force",
-    )
-    if not foot_cap > 0:
-        err.add(marks.loc(("world", "foot_max_force")), f"foot_max_force {w.foot_max_force} is not positive",
-                "a force > 0 (the stick constraint's cap per axis)")
-    gravity = _to_body(
-        _quantity(w.gravity, "acceleration", marks.loc(("world", "gravity")), "world.gravity"), "acceleration"
-    )
-    motor_rest = _quantity(mf.motor_rest, "voltage", marks.loc(("motor_rest",)), "motor_rest")
+def _resolve_stop(cx: _Load) -> tuple[float | None, tuple[float, float] | None]:
+    """``stop``: the largest tilt (rad) and the thorax height band (cm) of a run."""
+    stop, marks = cx.mf.stop, cx.marks
+    max_tilt = cx.quantity(stop.max_tilt, "angle", marks.loc(("stop", "max_tilt")), "stop.max_tilt")
+    h = [cx.quantity(v, "length", marks.loc(("stop", "height", i)), "stop.height")
+         for i, v in enumerate(stop.height)]
+    if max_tilt is not None and not (0 < max_tilt <= math.pi):
+        cx.err.add(marks.loc(("stop", "max_tilt")), f"max_tilt {stop.max_tilt} is out of range",
+                   "0 < max_tilt <= 180 deg")
+    band = None
+    if None not in h:
+        if not (h[0] < h[1]):
+            cx.err.add(marks.loc(("stop", "height")), f"height band {stop.height} is empty",
+                       "[lower, upper] with lower < upper")
+        band = (_to_body(h[0], "length"), _to_body(h[1], "length"))
+    return max_tilt, band
 
-    # joints
+
+def _resolve_world(cx: _Load) -> tuple[float | None, float | None]:
+    """``world``: the sticky-foot force cap (dyn) and gravity (cm/s²)."""
+    w, marks = cx.mf.world, cx.marks
+    cap_loc = marks.loc(("world", "foot_max_force"))
+    cap = cx.body_quantity(w.foot_max_force, "force", cap_loc, "world.foot_max_force")
+    if cap is not None and not cap > 0:
+        cx.err.add(cap_loc, f"foot_max_force {w.foot_max_force} is not positive",
+                   "a force > 0 (the stick constraint's cap per axis)")
+    gravity = cx.body_quantity(w.gravity, "acceleration", marks.loc(("world", "gravity")), "world.gravity")
+    return cap, gravity
+
+
+def _check_joint_names(cx: _Load) -> None:
+    """Joint names of the mapping and the imported file are actuated joints of the body, and the
+    imported file has an entry for every actuated joint."""
+    mf, marks, actuated = cx.mf, cx.marks, cx.actuated
     for name in mf.joints:
-        if name not in model.joints or name not in actuated:
-            err.add(
+        if name not in cx.model.joints or name not in actuated:
+            cx.err.add(
                 marks.loc(("joints", name), key=True),
                 f"unknown actuated joint '{name}'{did_you_mean(name, actuated)}",
                 f"a revolute joint of {mf.body}",
             )
-    gen_joints = gen.joints if gen is not None else {}
-    if gen is not None:
-        for name in gen_joints:
-            if name not in actuated:
-                err.add(
-                    gmarks.loc(("joints", name), key=True),
-                    f"unknown actuated joint '{name}'{did_you_mean(name, actuated)}",
-                    f"a revolute joint of {mf.body}",
-                )
-    missing = [j for j in actuated if j not in gen_joints]
+    for name in cx.gen_joints:
+        if name not in actuated:
+            cx.err.add(
+                cx.gmarks.loc(("joints", name), key=True),
+                f"unknown actuated joint '{name}'{did_you_mean(name, actuated)}",
+                f"a revolute joint of {mf.body}",
+            )
+    missing = [j for j in actuated if j not in cx.gen_joints]
     if missing:
         where = marks.loc(("import",)) if mf.import_ else marks.loc((), key=False)
-        err.add(
+        cx.err.add(
             where,
             f"no attachment points and passive parameters for {len(missing)} "
             f"joint(s): {', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}",
             "an entry per actuated joint in the imported parameter file",
         )
-    err.raise_if_any()
 
-    muscles: list[ResolvedMuscle] = []
-    passive: dict[str, dict[str, float]] = {}
-    neuron_locs: dict[str, Loc] = {}
-    defaults = mf.muscle_defaults
-    default_vals: dict[str, float | None] = {}
+
+def _resolve_muscles(cx: _Load) -> list[ResolvedMuscle]:
+    """``muscle_defaults``, ``joints`` and the imported file's muscles: each Hill parameter from
+    the muscle's own entry, else the defaults; attachment points from the imported file."""
+    mf, marks, gmarks, err = cx.mf, cx.marks, cx.gmarks, cx.err
+    default_vals: dict[str, float] = {}
+    bad_default: set[str] = set()  # reported once at the default, not again per muscle
     for f in HILL:
-        dv = getattr(defaults, f)
-        if dv is None:
-            default_vals[f] = None
-            continue
-        try:
-            default_vals[f] = _to_body(
-                _quantity(dv, HILL_DIM[f], marks.loc(("muscle_defaults", f)), f), HILL_DIM[f]
-            )
-        except SNSError as exc:
-            err.extend(exc)
-            default_vals[f] = math.nan
+        dv = getattr(mf.muscle_defaults, f)
+        if dv is not None:
+            v = cx.body_quantity(dv, HILL_DIM[f], marks.loc(("muscle_defaults", f)), f)
+            if v is None:
+                bad_default.add(f)
+                continue
+            default_vals[f] = v
+            bad = _hill_range(f, v)
+            if bad is not None:  # once here, not for every muscle that takes it
+                err.add(marks.loc(("muscle_defaults", f)), f"'{f}' in muscle_defaults is {v:g} (body units)"
+                        + bad[0], bad[1])
+    muscles: list[ResolvedMuscle] = []
     nowhere: dict[str, list[str]] = {}
-    for j in actuated:
-        gj = gen_joints[j]
+    for j in cx.actuated:
+        gj = cx.gen_joints.get(j)
+        if gj is None:  # reported by _check_joint_names
+            continue
         mj = mf.joints.get(j, MapJoint())
         for role in ("flexor", "extensor"):
             gm: GenMuscle = getattr(gj, role)
             mm: MapMuscle = getattr(mj, role)
+            here = ("joints", j, role)
             params: dict[str, float] = {}
             for f in HILL:
                 gv, mv = getattr(gm, f), getattr(mm, f)
                 if gv is not None and mv is not None:
-                    g_loc = gmarks.loc(("joints", j, role, f))
                     err.add(
-                        marks.loc(("joints", j, role, f), key=True),
+                        marks.loc(here + (f,), key=True),
                         f"'{f}' of {j}.{role} is a computed parameter (given in "
-                        f"{g_loc}); it must not be set by hand",
+                        f"{gmarks.loc(here + (f,))}); it must not be set by hand",
                         "the value only in the generated file",
                     )
                     continue
                 if gv is not None:
-                    text, loc = gv, gmarks.loc(("joints", j, role, f))
+                    v = cx.body_quantity(gv, HILL_DIM[f], gmarks.loc(here + (f,)), f)
                 elif mv is not None:
-                    text, loc = mv, marks.loc(("joints", j, role, f))
-                elif default_vals[f] is not None:
-                    params[f] = default_vals[f]
+                    v = cx.body_quantity(mv, HILL_DIM[f], marks.loc(here + (f,)), f)
+                elif f in default_vals:
+                    params[f] = default_vals[f]  # checked once, above
                     continue
-                elif f == "rest_length":
+                elif f in bad_default or f == "rest_length":
                     continue
                 else:
                     nowhere.setdefault(f, []).append(f"{j}.{role}")
                     continue
-                try:
-                    params[f] = _to_body(_quantity(text, HILL_DIM[f], loc, f), HILL_DIM[f])
-                except SNSError as exc:
-                    err.extend(exc)
-            pts = []
-            for key in ("parent_point", "child_point"):
-                vals = []
-                for i, t in enumerate(getattr(gm, key)):
-                    loc = gmarks.loc(("joints", j, role, key, i))
-                    try:
-                        vals.append(_to_body(_quantity(t, "length", loc, key), "length"))
-                    except SNSError as exc:
-                        err.extend(exc)
-                        vals.append(0.0)
-                pts.append(np.array(vals))
-            for f in ("k_se", "k_pe", "b", "l_width", "rest_length"):
-                if f in params and not params[f] > 0:
-                    err.add(
-                        _param_loc(f, j, role, gm, mm, gmarks, marks),
-                        f"'{f}' of {j}.{role} is {params[f]:g} (body units)",
-                        "> 0",
-                    )
-            for f in ("T_max", "S_m"):
-                if f in params and not params[f] >= 0:
-                    err.add(
-                        _param_loc(f, j, role, gm, mm, gmarks, marks),
-                        f"'{f}' of {j}.{role} is {params[f]:g} (body units): negative",
-                        ">= 0 (a muscle pulls; its tension rises with the motor-neuron voltage)",
-                    )
-            if len(pts) == 2 and np.all(np.isfinite(pts[0])) and j in model.joints:
-                J = model.joints[j]
+                if v is None:
+                    continue
+                params[f] = v
+                bad = _hill_range(f, v)
+                if bad is not None:
+                    err.add(_param_loc(f, j, role, gm, mm, gmarks, marks),
+                            f"'{f}' of {j}.{role} is {v:g} (body units)" + bad[0], bad[1])
+            pts = [
+                np.array([
+                    _nan_if_none(cx.body_quantity(t, "length", gmarks.loc(here + (key, i)), key))
+                    for i, t in enumerate(getattr(gm, key))
+                ])
+                for key in ("parent_point", "child_point")
+            ]
+            if np.all(np.isfinite(pts[0])) and np.all(np.isfinite(pts[1])):
+                J = cx.model.joints[j]
                 pr, cr0, _ = geometry_from_points(J.xyz, J.rot, J.axis, pts[0], pts[1])
                 if float(np.linalg.norm(cr0 - pr)) < 1e-9:
-                    err.add(gmarks.loc(("joints", j, role, "child_point")),
+                    err.add(gmarks.loc(here + ("child_point",)),
                             f"{j}.{role}: the attachment points coincide (a muscle of length 0)",
                             "distinct parent and child attachment points")
             if mm.motor_neuron is not None:
-                neuron_locs.setdefault(mm.motor_neuron, marks.loc(("joints", j, role, "motor_neuron")))
+                cx.neuron_locs.setdefault(mm.motor_neuron, marks.loc(here + ("motor_neuron",)))
+            loc = marks.loc(here) if j in mf.joints else gmarks.loc(here)
             muscles.append(
-                ResolvedMuscle(
-                    f"{j}.{role}",
-                    j,
-                    role,
-                    pts[0],
-                    pts[1],
-                    params,
-                    mm.motor_neuron,
-                    marks.loc(("joints", j, role)) if j in mf.joints else gmarks.loc(("joints", j, role)),
-                )
+                ResolvedMuscle(f"{j}.{role}", j, role, pts[0], pts[1], params, mm.motor_neuron, loc)
             )
-        gp = gj.passive
-        pv = {}
-        for f, dim in (("k_pass", "stiffness"), ("c_pass", "damping"), ("x_rest", "length")):
-            loc = gmarks.loc(("joints", j, "passive", f))
-            try:
-                pv[f] = _to_body(_quantity(getattr(gp, f), dim, loc, f), dim)
-                if f != "x_rest" and not pv[f] >= 0:
-                    err.add(loc, f"'{f}' of {j} is negative", ">= 0")
-                if f == "x_rest" and not pv[f] > 0:
-                    err.add(loc, f"'x_rest' of {j} is {pv[f]:g} cm", "a rest length > 0")
-            except SNSError as exc:
-                err.extend(exc)
-        passive[j] = pv
     for f, names in nowhere.items():
         err.add(
-            marks.loc(("muscle_defaults",)) if "muscle_defaults" in data else marks.loc(()),
+            marks.loc(("muscle_defaults",)) if "muscle_defaults" in cx.data else marks.loc(()),
             f"Hill parameter '{f}' is given nowhere for {len(names)} muscle(s) "
             f"({', '.join(names[:3])}{' ...' if len(names) > 3 else ''})",
             f"'{f}' in muscle_defaults, the muscle's entry or the generated file",
         )
-    err.raise_if_any()
+    return muscles
 
-    # feet
+
+def _hill_range(f: str, v: float) -> tuple[str, str] | None:
+    """(message suffix, expected) if a Hill parameter's value is out of its range, else None."""
+    if f in ("k_se", "k_pe", "b", "l_width", "rest_length") and not v > 0:
+        return "", "> 0"
+    if f in ("T_max", "S_m") and not v >= 0:
+        return ": negative", ">= 0 (a muscle pulls; its tension rises with the motor-neuron voltage)"
+    return None
+
+
+def _nan_if_none(v: float | None) -> float:
+    return math.nan if v is None else v
+
+
+def _resolve_passive(cx: _Load) -> dict[str, dict[str, float]]:
+    """The imported file's passive elements: per joint k_pass, c_pass (body units), x_rest (cm)."""
+    passive: dict[str, dict[str, float]] = {}
+    for j in cx.actuated:
+        gj = cx.gen_joints.get(j)
+        if gj is None:
+            continue
+        pv = {}
+        for f, dim in (("k_pass", "stiffness"), ("c_pass", "damping"), ("x_rest", "length")):
+            loc = cx.gmarks.loc(("joints", j, "passive", f))
+            v = cx.body_quantity(getattr(gj.passive, f), dim, loc, f)
+            if v is None:
+                continue
+            if f != "x_rest" and not v >= 0:
+                cx.err.add(loc, f"'{f}' of {j} is negative", ">= 0")
+            if f == "x_rest" and not v > 0:
+                cx.err.add(loc, f"'x_rest' of {j} is {v:g} cm", "a rest length > 0")
+            pv[f] = v
+        passive[j] = pv
+    return passive
+
+
+def _resolve_feet(cx: _Load) -> list[ResolvedFoot]:
+    """``feet``: each foot's link (a distal link, one foot per link) and its stick rule (mV)."""
+    mf, marks, model, err = cx.mf, cx.marks, cx.model, cx.err
     feet: list[ResolvedFoot] = []
     foot_of_link: dict[str, str] = {}
     for name, fr in mf.feet.items():
+        here = ("feet", name)
         if fr.link not in model.links:
-            err.add(
-                marks.loc(("feet", name, "link")),
-                f"unknown link '{fr.link}'{did_you_mean(fr.link, model.links)}",
-                f"a link of {mf.body}",
-            )
+            err.add(marks.loc(here + ("link",)),
+                    f"unknown link '{fr.link}'{did_you_mean(fr.link, model.links)}", f"a link of {mf.body}")
             continue
         if fr.link == model.root:
             err.add(
-                marks.loc(("feet", name, "link")),
+                marks.loc(here + ("link",)),
                 f"foot '{name}' names the base link '{fr.link}'",
                 "a leg's distal link (a foot is a link below the base, e.g. '<leg>_tarsus')",
             )
             continue
         if fr.link in foot_of_link:
             err.add(
-                marks.loc(("feet", name, "link")),
+                marks.loc(here + ("link",)),
                 f"feet '{foot_of_link[fr.link]}' and '{name}' name the same link '{fr.link}'",
                 "one foot per link",
             )
@@ -601,121 +706,93 @@ def load_mapping(path: str | Path) -> Mapping:
         sa = rb = None
         if fr.neuron is not None:
             if fr.stick_above is None or fr.release_below is None:
-                err.add(
-                    marks.loc(("feet", name)),
-                    f"foot '{name}' has a neuron but not both 'stick_above' and 'release_below'",
-                    "both thresholds",
-                )
+                err.add(marks.loc(here), f"foot '{name}' has a neuron but not both 'stick_above' and "
+                        "'release_below'", "both thresholds")
                 continue
-            sa = _quantity(fr.stick_above, "voltage", marks.loc(("feet", name, "stick_above")), "stick_above")
-            rb = _quantity(
-                fr.release_below, "voltage", marks.loc(("feet", name, "release_below")), "release_below"
-            )
+            sa = cx.quantity(fr.stick_above, "voltage", marks.loc(here + ("stick_above",)), "stick_above")
+            rb = cx.quantity(fr.release_below, "voltage", marks.loc(here + ("release_below",)),
+                             "release_below")
+            if sa is None or rb is None:
+                continue
             if rb > sa:
                 err.add(
-                    marks.loc(("feet", name, "release_below")),
+                    marks.loc(here + ("release_below",)),
                     f"release_below {fr.release_below} is above stick_above {fr.stick_above}",
                     "release_below <= stick_above",
                 )
-            neuron_locs.setdefault(fr.neuron, marks.loc(("feet", name, "neuron")))
-        feet.append(ResolvedFoot(name, fr.link, fr.neuron, sa, rb, fr.contact, marks.loc(("feet", name))))
-    foot_names = [f.name for f in feet]
+            cx.neuron_locs.setdefault(fr.neuron, marks.loc(here + ("neuron",)))
+        feet.append(ResolvedFoot(name, fr.link, fr.neuron, sa, rb, fr.contact, marks.loc(here)))
+    return feet
 
+
+def _resolve_sensors(cx: _Load) -> list[ResolvedSensor]:
+    """``sensors``: joint-angle, foot-load and contact currents (nA; A per rad or per dyn)."""
     sensors: list[ResolvedSensor] = []
-    for i, s in enumerate(mf.sensors):
-        base_path = ("sensors", i)
-        loc = marks.loc(base_path)
-        neuron_locs.setdefault(s.neuron, marks.loc(base_path + ("neuron",)))
-        try:
-            if s.joint_angle is not None:
-                if s.joint_angle not in actuated:
-                    raise SNSError.at(
-                        marks.loc(base_path + ("joint_angle",)),
-                        f"unknown joint '{s.joint_angle}'{did_you_mean(s.joint_angle, actuated)}",
-                        f"an actuated joint of {mf.body}",
-                    )
-                if s.gain is not None:
-                    A = _quantity(s.gain, "current", marks.loc(base_path + ("gain",)), "gain")
-                    B = (
-                        0.0
-                        if s.offset is None
-                        else _quantity(s.offset, "current", marks.loc(base_path + ("offset",)), "offset")
-                    )
-                    sensors.append(ResolvedSensor("joint_angle", s.neuron, s.joint_angle, A, B, loc=loc))
-                else:
-                    lo = _quantity(s.range[0], "angle", marks.loc(base_path + ("range", 0)), "range")
-                    hi = _quantity(s.range[1], "angle", marks.loc(base_path + ("range", 1)), "range")
-                    if not hi > lo:
-                        raise SNSError.at(
-                            marks.loc(base_path + ("range",)),
-                            f"empty angle range {s.range}",
-                            "[low, high], low < high",
-                        )
-                    R = _quantity(s.current, "current", marks.loc(base_path + ("current",)), "current")
-                    A = R / (hi - lo)
-                    sensors.append(
-                        ResolvedSensor("joint_angle", s.neuron, s.joint_angle, A, -A * lo, lo, hi, loc=loc)
-                    )
-            else:
-                foot = s.load if s.load is not None else s.contact
-                key = "load" if s.load is not None else "contact"
-                if foot not in foot_names:
-                    raise SNSError.at(
-                        marks.loc(base_path + (key,)),
-                        f"unknown foot '{foot}'{did_you_mean(foot, foot_names)}",
-                        "a foot named under 'feet'",
-                    )
-                if key == "load":
-                    gloc = marks.loc(base_path + ("gain",))
-                    try:
-                        q = parse_quantity(s.gain)
-                    except UnitError as exc:
-                        raise SNSError.at(
-                            gloc, f"'gain': {exc.message}", "a current per force, e.g. '1 nA/mN'"
-                        ) from None
-                    want = parse_quantity("1 nA/N").dim
-                    if q.dim != want:
-                        raise SNSError.at(
-                            gloc,
-                            f"'gain': '{s.gain}' is not a current per force",
-                            "a current per force, e.g. '1 nA/mN'",
-                        )
-                    A = q.value / canonical_to_body(1.0, "force")  # nA per dyn
-                    B = (
-                        0.0
-                        if s.offset is None
-                        else _quantity(s.offset, "current", marks.loc(base_path + ("offset",)), "offset")
-                    )
-                    sensors.append(ResolvedSensor("load", s.neuron, foot, A, B, loc=loc))
-                else:
-                    c = _quantity(s.current, "current", marks.loc(base_path + ("current",)), "current")
-                    sensors.append(ResolvedSensor("contact", s.neuron, foot, current=c, loc=loc))
-        except SNSError as exc:
-            err.extend(exc)
-    err.raise_if_any()
+    for i, s in enumerate(cx.mf.sensors):
+        cx.neuron_locs.setdefault(s.neuron, cx.marks.loc(("sensors", i, "neuron")))
+        n_err = len(cx.err.diagnostics)
+        r = _resolve_sensor(cx, i, s)
+        if len(cx.err.diagnostics) == n_err:  # a sensor with any error is not built
+            sensors.append(r)
+    return sensors
 
-    return Mapping(
-        file=file,
-        urdf=urdf_path,
-        model=model,
-        dt_physics=dtp * 1e-3,
-        dt_neural=dtn,
-        substeps=k,
-        friction=w.friction,
-        solver_iterations=tm.solver_iterations,
-        engine_substeps=tm.engine_substeps,
-        max_tilt=max_tilt,
-        height_band=(_to_body(h_lo, "length"), _to_body(h_hi, "length")),
-        foot_max_force=foot_cap,
-        gravity=gravity,
-        motor_rest=motor_rest,
-        joints=actuated,
-        muscles=muscles,
-        passive=passive,
-        sensors=sensors,
-        feet=feet,
-        neuron_locs=neuron_locs,
-    )
+
+def _resolve_sensor(cx: _Load, i: int, s: Sensor) -> ResolvedSensor | None:
+    """One sensor; every problem recorded (None where a value is missing)."""
+    marks, err = cx.marks, cx.err
+    here = ("sensors", i)
+    loc = marks.loc(here)
+
+    def q(key: str, dim: str, index: int | None = None) -> float | None:
+        text = getattr(s, key) if index is None else getattr(s, key)[index]
+        path = here + ((key,) if index is None else (key, index))
+        return cx.quantity(text, dim, marks.loc(path), key)
+
+    def offset() -> float | None:
+        return 0.0 if s.offset is None else q("offset", "current")
+
+    if s.joint_angle is not None:
+        if s.joint_angle not in cx.actuated:
+            err.add(
+                marks.loc(here + ("joint_angle",)),
+                f"unknown joint '{s.joint_angle}'{did_you_mean(s.joint_angle, cx.actuated)}",
+                f"an actuated joint of {cx.mf.body}",
+            )
+        if s.gain is not None:
+            A = q("gain", "current")
+            return ResolvedSensor("joint_angle", s.neuron, s.joint_angle, A, offset(), loc=loc)
+        lo, hi = q("range", "angle", 0), q("range", "angle", 1)
+        R = q("current", "current")
+        if lo is None or hi is None or R is None:
+            return None
+        if not hi > lo:
+            err.add(marks.loc(here + ("range",)), f"empty angle range {s.range}", "[low, high], low < high")
+            return None
+        A = R / (hi - lo)
+        return ResolvedSensor("joint_angle", s.neuron, s.joint_angle, A, -A * lo, lo, hi, loc=loc)
+    foot = s.load if s.load is not None else s.contact
+    key = "load" if s.load is not None else "contact"
+    declared = list(cx.mf.feet)  # a foot with an error of its own is not reported again here
+    if foot not in declared:
+        err.add(marks.loc(here + (key,)), f"unknown foot '{foot}'{did_you_mean(foot, declared)}",
+                "a foot named under 'feet'")
+    if key == "load":
+        A = _load_gain(cx, s.gain, marks.loc(here + ("gain",)))
+        return ResolvedSensor("load", s.neuron, foot, A, offset(), loc=loc)
+    return ResolvedSensor("contact", s.neuron, foot, current=q("current", "current"), loc=loc)
+
+
+def _load_gain(cx: _Load, text: str, loc: Loc) -> float | None:
+    """A load sensor's gain: a current per force, in nA per dyn."""
+    try:
+        q = parse_quantity(text)
+    except UnitError as exc:
+        cx.err.add(loc, f"'gain': {exc.message}", "a current per force, e.g. '1 nA/mN'")
+        return None
+    if q.dim != parse_quantity("1 nA/N").dim:
+        cx.err.add(loc, f"'gain': '{text}' is not a current per force", "a current per force, e.g. '1 nA/mN'")
+        return None
+    return q.value / canonical_to_body(1.0, "force")
 
 
 def _param_loc(f, j, role, gm, mm, gmarks, marks) -> Loc:

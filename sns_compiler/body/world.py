@@ -30,8 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 
+from .engine import pb
 from .muscles import JointTorques, MuscleSet, PassiveSet, body_torques, implicit_damper_matrix, passive_step
 from .units import GRAVITY
 from .urdf_model import URDFModel, load_urdf

@@ -89,7 +89,7 @@ def joint_specs(
             T_max0=np.array(table[n]["T_max"], dtype=float),
             grav_q=grid,
             grav_tau=np.array(gt),
-            dt_physics=mp.dt_physics,
+            dt_physics=mp.dt_physics_ms * 1e-3,  # s
             dt_neural=mp.dt_neural,
             pi_params=dict(pi_params or {}),
         )

@@ -46,7 +46,7 @@ def mapping():
 
 
 def reference(mp):
-    return dataclasses.replace(mp, dt_physics=1e-4, dt_neural=0.05, substeps=2, solver_iterations=50,
+    return dataclasses.replace(mp, dt_physics_ms=0.1, dt_neural=0.05, substeps=2, solver_iterations=50,
                                engine_substeps=1)
 
 

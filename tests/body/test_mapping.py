@@ -25,7 +25,7 @@ def mapping():
 
 def test_simroach2_mapping(mapping):
     assert len(mapping.joints) == 30 and len(mapping.muscles) == 60
-    assert mapping.dt_physics == pytest.approx(5e-4)  # s
+    assert mapping.dt_physics_ms == pytest.approx(0.5)  # ms
     assert mapping.dt_neural == pytest.approx(0.1)  # ms
     assert mapping.substeps == 5
     assert mapping.solver_iterations == 30
@@ -207,3 +207,51 @@ def test_zero_length_muscle_is_refused(tmp_path):
                  'muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m"}\n')
     with pytest.raises(SNSError, match="attachment points coincide"):
         load_mapping(f)
+
+
+
+def test_every_section_reports_its_errors_in_one_load(tmp_path):
+    """The section resolvers share one error collector: one error in each of six sections (stop,
+    world, joints, muscle_defaults, feet, sensors) gives exactly six diagnostics, in section
+    order, each at its own value; none stops the others, and none is reported twice (the bad
+    k_se default is not reported again for each of the 60 muscles that would take it)."""
+    f = _write(tmp_path, 'time: {physics: "0.5 ms", neural: "0.1 ms"}\n'  # line 3
+               'stop: {max_tilt: "3 cm"}\n'  # 4
+               'world: {foot_max_force: "-1 N"}\n'  # 5
+               'muscle_defaults: {k_se: "45 N", k_pe: "11.24 N/m", b: "0.1 N*s/m", '
+               'S_m: "0.4 /mV", x_off: "-50 mV"}\n'  # 6
+               'joints:\n  L2_CTR: {flexor: {motor_neuron: a}}\n'  # 7, 8
+               'feet:\n  L1: {link: L1_tarsus, neuron: s, stick_above: "1 nA", release_below: "-50 mV"}\n'
+               'sensors:\n  - {neuron: b, load: L4, gain: "1 nA/mN"}\n')  # 9-10, 11-12
+    with pytest.raises(SNSError) as ei:
+        load_mapping(f)
+    got = [(d.loc.line, d.loc.col, d.message) for d in ei.value.diagnostics]
+    assert [(line, col) for line, col, _ in got] == [(4, 18), (5, 25), (8, 3), (6, 25), (10, 49), (12, 23)]
+    want = ["'stop.max_tilt': expected an angle", "foot_max_force -1 N is not positive",
+            "unknown actuated joint 'L2_CTR'", "'k_se': expected a stiffness",
+            "'stick_above': expected a voltage", "unknown foot 'L4'"]
+    assert all(m.startswith(w) for (_, _, m), w in zip(got, want, strict=True)), got
+
+
+def test_bad_default_out_of_range_is_reported_once(tmp_path):
+    """A negative k_pe in muscle_defaults is one error at the default (not one per muscle)."""
+    f = _write(tmp_path, 'time: {physics: "0.5 ms", neural: "0.1 ms"}\n'
+               'muscle_defaults: {k_se: "45 N/m", k_pe: "-11.24 N/m", b: "0.1 N*s/m", '
+               'S_m: "0.4 /mV", x_off: "-50 mV"}\n')
+    with pytest.raises(SNSError) as ei:
+        load_mapping(f)
+    (d,) = ei.value.diagnostics
+    # -11.24 N/m = -11.24e3 dyn / 1e2 cm = -1.124e4 dyn/cm
+    assert (d.loc.line, d.loc.col) == (4, 41)
+    assert d.message == "'k_pe' in muscle_defaults is -11240 (body units)" and d.expected == "> 0"
+
+
+def test_times_inside_are_ms(tmp_path):
+    """physics "0.2 ms" and neural "50 us": dt_physics_ms 0.2, dt_neural 0.05, 4 substeps; the
+    PyBullet world gets its step in s (2e-4)."""
+    f = _write(tmp_path, 'time: {physics: "0.2 ms", neural: "50 us"}\n'
+               'muscle_defaults: {k_se: "45 N/m", k_pe: "11.24 N/m", b: "0.1 N*s/m", '
+               'S_m: "0.4 /mV", x_off: "-50 mV"}\n')
+    m = load_mapping(f)
+    assert (m.dt_physics_ms, m.dt_neural, m.substeps) == (pytest.approx(0.2), pytest.approx(0.05), 4)
+    assert m.world_settings().dt == pytest.approx(2e-4)

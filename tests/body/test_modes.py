@@ -30,8 +30,8 @@ def mapping():
 def test_default_step_keeps_a_factor_two_margin(mapping):
     mode = fastest_mode(mapping)
     print(f"fastest mode {mode.omega:.0f} rad/s in {mode.joints} ({mode.shares}); "
-          f"2/omega = {mode.dt_limit * 1e3:.3f} ms, dt = {mapping.dt_physics * 1e3:g} ms")
-    assert mode.dt_limit >= 2 * mapping.dt_physics
+          f"2/omega = {mode.dt_limit * 1e3:.3f} ms, dt = {mapping.dt_physics_ms:g} ms")
+    assert mode.dt_limit >= 2 * mapping.dt_physics_ms * 1e-3
     # the front leg's ThC joints (axes 20 deg apart, light linking bodies) carry it
     assert mode.joints[0].endswith(("ThC1", "ThC3")) and mode.joints[0][1] == "1"
 
@@ -52,7 +52,7 @@ def test_without_the_armature_the_margin_is_lost(mapping, tmp_path):
     light = dataclasses.replace(mapping, urdf=urdf, model=load_urdf(urdf))
     mode = fastest_mode(light)
     assert mode.omega > 1.5 * fastest_mode(mapping).omega
-    assert mode.dt_limit < 2 * mapping.dt_physics
+    assert mode.dt_limit < 2 * mapping.dt_physics_ms * 1e-3
 
 
 def test_stiffness_is_series_and_passive_springs(mapping):
