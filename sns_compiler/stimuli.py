@@ -47,6 +47,14 @@ def to_current(q: Quantity, key: str, scale: float) -> float:
     """A stimulus amount in nA: a current as given, a plain number times the channel scale.
 
     For ``slope``: a current per time as given, a rate times the scale (nA/ms).
+
+    Args:
+        q: the parsed amount.
+        key: the stimulus key it is for (``value``, ``amplitude``, ``offset`` or ``slope``).
+        scale: the input channel's scale (nA per unit of a plain number).
+
+    Raises:
+        UnitError: ``q`` has another dimension.
     """
     if key == "slope":
         if tuple(q.dim) == _CURRENT_RATE:
@@ -84,7 +92,16 @@ def _window(t: np.ndarray, st: dict[str, Any], default_start: float = 0.0) -> np
 
 
 def evaluate_stimulus(st: dict[str, Any], t: np.ndarray, cache: dict[str, Any] | None = None) -> np.ndarray:
-    """Current (nA) of one stimulus at times ``t`` (ms)."""
+    """Current (nA) of one stimulus at times ``t`` (ms).
+
+    ``st`` is a stimulus dict in canonical units (times and periods in ms, frequency in 1/ms,
+    phase in rad, amounts in nA, slope in nA/ms), as the loader or :func:`parse_cli_stimulus`
+    makes it; outside its ``start``..``stop`` window the current is 0 (a csv stimulus has no
+    window). A sine is
+    offset + amplitude·sin(2π·f·(t − start) + phase); a csv stimulus is interpolated linearly
+    and held at its first and last value outside its times. ``cache`` (a dict kept by the
+    caller) avoids reading a CSV file again. Raises SNSError if a CSV file cannot be read.
+    """
     kind = st["kind"]
     out = np.zeros_like(t, dtype=np.float64)
     if kind == "constant":
@@ -117,7 +134,19 @@ def evaluate_stimulus(st: dict[str, Any], t: np.ndarray, cache: dict[str, Any] |
 
 
 def load_csv(st: dict[str, Any], cache: dict[str, Any] | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Read a stimulus CSV: a header row, a time column ('t_ms' or 't_s'), a value column."""
+    """Read a stimulus CSV: a header row, a time column ('t_ms' or 't_s'), a value column.
+
+    The time column is the first named ``t_ms``, ``time_ms``, ``t`` (all ms), ``t_s`` or
+    ``time_s`` (s); the value column is ``st["column"]``, or the first other column. Blank rows
+    are skipped.
+
+    Returns:
+        (times in ms, values as written in the file), both float arrays.
+
+    Raises:
+        SNSError: the file cannot be read, is not CSV, has no data rows, no time column or no
+            such value column, a non-numeric cell, or times that decrease (at its row).
+    """
     key = f"{st['file']}::{st.get('column')}"
     if cache is not None and key in cache:
         return cache[key]
@@ -172,7 +201,11 @@ def load_csv(st: dict[str, Any], cache: dict[str, Any] | None = None) -> tuple[n
 def channel_currents(
     stimuli: list[dict[str, Any]], channels: list[str], t: np.ndarray, cache: dict[str, Any] | None = None
 ) -> np.ndarray:
-    """Summed current (nA) per channel at times ``t``: array of shape (len(t), len(channels))."""
+    """Summed current (nA) per channel at times ``t`` (ms): array of shape (len(t), len(channels)).
+
+    Every stimulus adds to the column of its ``input``; raises ValueError if that is not one of
+    ``channels`` (the loader has checked it for stimuli from a file).
+    """
     out = np.zeros((len(t), len(channels)))
     for st in stimuli:
         c = channels.index(st["input"])
@@ -181,7 +214,27 @@ def channel_currents(
 
 
 def parse_cli_stimulus(text: str, channels: list[str], scales: list[float]) -> dict[str, Any]:
-    """``INPUT:KIND[:key=value,...]``, e.g. ``drive:step:value=2nA,start=1s``."""
+    """A stimulus dict from ``sns run --stim INPUT:KIND[:key=value,...]``.
+
+    E.g. ``drive:step:value=2nA,start=1s``. Times, frequency and phase are parsed with their
+    units; amounts are currents, or plain numbers times the channel's scale
+    (:func:`to_current`).
+
+    Args:
+        text: the option's value.
+        channels: the network's input channel names.
+        scales: each channel's scale (nA per unit of a plain number), in the order of
+            ``channels``.
+
+    Returns:
+        The stimulus dict in canonical units (ms, 1/ms, rad, nA, nA/ms), as
+        :func:`evaluate_stimulus` takes it.
+
+    Raises:
+        SNSError: at ``--stim`` and the column of the problem: an unknown input, kind or key, a
+            value of the wrong dimension, a missing required key or an impossible value
+            (:func:`stimulus_problem`).
+    """
     where = Loc("--stim", 1, 1)
     parts = text.split(":", 2)
     if len(parts) < 2:

@@ -254,7 +254,11 @@ def canonical_unit(dim: Dim) -> str:
 
 
 def resolve_dim(expected: Dim | str) -> Dim:
-    """A dimension from a Dim tuple or a name in :data:`DIMENSIONS`."""
+    """A dimension from a Dim tuple or a name in :data:`DIMENSIONS`.
+
+    Raises UnitError for an unknown name (with close names suggested) or a tuple that does not
+    have 5 exponents.
+    """
     if isinstance(expected, str):
         try:
             return DIMENSIONS[expected]
@@ -289,7 +293,10 @@ class Quantity:
 
     @classmethod
     def of(cls, value: float, unit: str = "") -> Quantity:
-        """``Quantity.of(5, "nF")``: a value given in an arbitrary unit."""
+        """A value given in an arbitrary unit: ``Quantity.of(2, "s").value`` is 2000.0 (ms).
+
+        Raises UnitError if ``unit`` does not parse (:func:`parse_unit`).
+        """
         if unit in ("", "1"):
             return cls(float(value), DIMENSIONLESS)
         factor, dim = parse_unit(unit)
@@ -301,7 +308,10 @@ class Quantity:
         return self.dim == DIMENSIONLESS
 
     def to(self, unit: str) -> float:
-        """The value expressed in ``unit`` (which must have the same dimension)."""
+        """The value expressed in ``unit``: ``parse_quantity("2 s").to("ms")`` is 2000.0.
+
+        Raises UnitError if ``unit`` does not parse or has another dimension.
+        """
         if unit in ("", "1"):
             factor, dim = 1.0, DIMENSIONLESS
         else:
@@ -544,6 +554,12 @@ def parse_unit(text: str) -> tuple[float, Dim]:
     Unit names are joined by ``*``, ``·`` or ``/`` and may carry integer exponents (``^2``
     or ``**2``); a leading ``1/`` or ``/`` inverts the first unit. Evaluation is strictly
     left to right, so ``N/m*s`` means ``(N/m)*s`` and ``N/m/s`` means ``N/(m*s)``.
+    ``parse_unit("uS")`` is ``(1.0, DIMENSIONS["conductance"])``: 1 µS is 1 nA/mV;
+    ``parse_unit("s")`` is ``(1000.0, DIMENSIONS["time"])``.
+
+    Raises:
+        UnitError: an unknown unit name (with close names suggested), a stray character or a
+            dangling operator (``offset`` at it), an exponent beyond ±12, or a non-string.
     """
     if not isinstance(text, str):
         raise UnitError(f"a unit must be a string, got {type(text).__name__}")
@@ -566,7 +582,15 @@ def parse_quantity(text: Any, expected: Dim | str | None = None) -> Quantity:
     """Parse ``"5 nF"``, ``"-60 mV"``, ``"0.05 /mV"``, ``"45 N/m"``, ``"0.5"`` or a number.
 
     Python ints/floats are dimensionless. With ``expected`` (a Dim or a name in
-    :data:`DIMENSIONS`) the dimension is checked.
+    :data:`DIMENSIONS`) the dimension is checked. The result is in canonical units:
+    ``parse_quantity("1 s").value`` is 1000.0 (ms), ``parse_quantity("5 pF").value`` is 0.005 (nF).
+    A :class:`Quantity` is accepted as it is.
+
+    Raises:
+        UnitError: an empty or malformed text, a bare unit without a number, a non-finite value,
+            an unknown unit, or a dimension other than ``expected`` (the message names the
+            dimension found and gives an example of the one expected; ``offset`` points at the
+            unit).
     """
     exp_dim = resolve_dim(expected) if expected is not None else None
     unit_at = 0

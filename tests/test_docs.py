@@ -181,7 +181,8 @@ def test_api_reference_builds(built) -> None:
     out, run = built
     assert run.returncode == 0, run.stderr
     assert (out / "index.html").is_file() and (out / "search.js").is_file()
-    assert re.search(r"api_docs: \d+ modules, \d+ pages", run.stdout)
+    m = re.search(r"api_docs: (\d+) modules.*, (\d+) module pages", run.stdout)
+    assert m and m[1] == m[2], run.stdout  # one page per module
     import sns_compiler.units as units
 
     page = (out / "sns_compiler" / "units.html").read_text(encoding="utf-8")

@@ -3,10 +3,10 @@
 Run: ``.venv/bin/python tools/api_docs.py [--out DIR] [--strict]`` from the project root (pdoc
 comes with the ``docs`` extra: ``pip install -e ".[docs]"``). Writes ``DIR/index.html`` (default
 ``docs/api/``, not tracked by git), one page per module (``DIR/sns_compiler/units.html``, ...) and
-a search index. The package and each of its direct submodules are named to pdoc explicitly,
-because the package's ``__all__`` lists the main classes only and pdoc would otherwise hide its
-submodules; pdoc walks into ``body`` and ``design`` itself. A public module left without a page
-is reported as a warning.
+a search index. pdoc documents only the submodules a package's ``__all__`` lists (all of them
+when it has none), and ``sns_compiler.__all__`` lists the main classes only; so the package and
+every module hidden that way are named to pdoc explicitly, and pdoc walks into the others
+(``body``, ``design``) itself. A public module left without a page is reported as a warning.
 
 Docstrings are read as Google style with reStructuredText roles (``:class:`Quantity``` becomes
 a link). Modules are imported to be documented, so importing must work: a module that fails to
@@ -21,6 +21,7 @@ output directory not usable.
 from __future__ import annotations
 
 import argparse
+import ast
 import os
 import re
 import shutil
@@ -72,7 +73,7 @@ def build(out: Path) -> tuple[list[str], list[str]]:
     names = modules()  # once: files added while pdoc runs are not expected to have a page
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        pdoc.pdoc(*(m for m in names if m.count(".") <= 1), output_directory=out)
+        pdoc.pdoc(*(m for m in names if _must_name(m)), output_directory=out)
     found = [str(w.message) for w in caught if not _namedtuple_init_note(str(w.message))]
     found = list(dict.fromkeys(found))  # pdoc repeats a warning once per field or page
     found += [f"module {m} has no page ({page_of(m, out)} not written)"
@@ -96,6 +97,33 @@ def _namedtuple_init_note(message: str) -> bool:
     module, _, cls = m["cls"].rpartition(".")
     obj = getattr(sys.modules.get(module), cls, None)
     return isinstance(obj, type) and issubclass(obj, tuple) and hasattr(obj, "_fields")
+
+
+def _must_name(module: str) -> bool:
+    """Whether ``module`` must be named to pdoc: the package itself, and every module whose
+    package has an ``__all__`` that does not list it (pdoc walks only the submodules that
+    ``__all__`` lists, or all of them when there is none)."""
+    parts = module.split(".")
+    if len(parts) == 1:
+        return True
+    init = PACKAGE.joinpath(*parts[1:-1]) / "__init__.py"
+    exported = _dunder_all(init)
+    return exported is not None and parts[-1] not in exported
+
+
+def _dunder_all(init: Path) -> list[str] | None:
+    """The names in a package's literal ``__all__``, or None if it has none."""
+    if not init.is_file():
+        return None
+    for node in ast.parse(init.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.Assign) and any(
+            isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets
+        ):
+            try:
+                return [str(x) for x in ast.literal_eval(node.value)]
+            except ValueError:
+                return []
+    return None
 
 
 def _in_regular_package(module: str) -> bool:
@@ -124,8 +152,12 @@ def main(argv: list[str] | None = None) -> int:
     names, found = build(out)
     for message in found:
         print(f"api_docs: warning: {message}", file=sys.stderr)
-    n_pages = sum(1 for _ in out.rglob("*.html"))
-    print(f"api_docs: {len(names)} modules, {n_pages} pages in {out}; open {out / 'index.html'}")
+    regular = [m for m in names if _in_regular_package(m)]
+    n_pages = sum(1 for m in regular if page_of(m, out).is_file())
+    skipped = len(names) - len(regular)
+    note = f" ({skipped} in directories without __init__.py not documented)" if skipped else ""
+    print(f"api_docs: {len(regular)} modules{note}, {n_pages} module pages in {out}; "
+          f"open {out / 'index.html'}")
     if found and args.strict:
         print(f"api_docs: {len(found)} warnings (--strict)", file=sys.stderr)
         return 1

@@ -10,5 +10,12 @@ Modules:
 * :mod:`.world` -- PyBullet setup (units, plane, solver, torque control, sticky feet) and
   :class:`~.world.MusculoskeletalBody`;
 * :mod:`.mapping` -- the mapping file (pydantic models, loader with imports, positions);
-* :mod:`.closed_loop` -- stepping a network and a body together, recording, video.
+* :mod:`.closed_loop` -- stepping a network and a body together, recording, video;
+* :mod:`.walk` -- ``sns walk``: the SimRoach2 walking run with its gait report;
+* :mod:`.gait` -- gait measures of a recording (stance, frequency, duty factor, phase, speed);
+* :mod:`.modes` -- the body's fastest joint-space mode and the physics step it allows;
+* :mod:`.scripted_gait` -- a scripted tripod gait through the tuned joint controllers.
+
+How a body is bound to a network and stepped is described in ``docs/closed-loop.md``; walking
+in ``docs/walking.md``.
 """

@@ -31,7 +31,15 @@ TRIPOD = {"L1": 0.0, "R2": 0.0, "L3": 0.0, "R1": 0.5, "L2": 0.5, "R3": 0.5}  # p
 
 
 def tuned_gains(mapping) -> dict[str, dict]:
-    """Per joint, the PI template parameters of the tuning (k_P, k_I, g_int, pi_params)."""
+    """Per joint, the PI template parameters of the tuning (k_P, k_I, g_int, pi_params).
+
+    Read from ``generated/tuning.yaml`` beside the mapping file: ``k_P`` and ``k_I`` as floats,
+    ``g_int`` and every extra template parameter as quantity strings (``"0.5 uS"``).
+
+    Raises:
+        SNSError: tuning.yaml is missing or invalid (run ``sns design tune``).
+        KeyError: a joint of the mapping has no entry in it.
+    """
     from ..design.common import TuningFile, read_yaml
 
     gen = Path(mapping.file).parent / "generated" / "tuning.yaml"
@@ -48,7 +56,19 @@ def tripod_network(mapping, frequency_hz: float, amplitude: float = 0.25, lift: 
                    duration_ms: float = 5000.0) -> str:
     """YAML text of the scripted tripod network for the body of ``mapping``.
 
-    ``amplitude`` (rad): ThC1 half-stroke; ``lift`` (rad): CTr levation in swing.
+    Args:
+        mapping: the body's loaded mapping (:func:`sns_compiler.body.mapping.load_mapping`).
+        frequency_hz: stepping frequency (Hz).
+        amplitude: ThC1 half-stroke (rad).
+        lift: CTr levation in swing (rad).
+        duration_ms: the network's ``simulation.duration`` (ms); its ``dt`` is the mapping's
+            neural step.
+
+    Returns:
+        The network file's text, to be written and loaded like any network.
+
+    Raises:
+        SNSError, KeyError: as :func:`tuned_gains`.
     """
     gains = tuned_gains(mapping)
     period = 1000.0 / frequency_hz  # ms

@@ -7,4 +7,10 @@ Stages, each a function here and a ``sns design`` subcommand (see ``docs/design.
 * :mod:`.muscles` — attachment geometry, rest lengths, l_width, S_m, x_off, y_off;
 * :mod:`.tune` — per-joint PI tuning (G_syn,P, G_syn,I, T_max,ext, T_max,flx) on eq. (8);
 * :mod:`.report` — the table and figures.
+
+Under them: :mod:`.stages` (the stage functions and the generated files), :mod:`.common`
+(validated reading and atomic writing of those files), :mod:`.metrics` (step-response metrics
+and eq. 8), :mod:`.optimize` (the per-joint search), :mod:`.rig` and :mod:`.pybullet_rig` (the
+1-DOF tuning rig and the PyBullet leg rig that validates it), :mod:`.specs` (what a rig needs of
+a joint) and :mod:`.cli` (the subcommands).
 """
