@@ -24,44 +24,8 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_INPUT)
 
 
-def _quantity(text: str, dim: str, flag: str) -> float:
-    from .units import UnitError, parse_quantity
-
-    try:
-        return parse_quantity(text, dim).value
-    except UnitError as exc:
-        raise SNSError.at(
-            Loc(flag, 1, exc.offset + 1),
-            f"{flag} {text!r}: {exc.message}",
-            f"a {dim} such as " + {"time": "'5 s' or '200 ms'"}.get(dim, "a quantity"),
-        ) from None
-
-
-def _params(items: list[str] | None) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for item in items or []:
-        if "=" not in item:
-            raise SNSError.at(Loc("--param"), f"'{item}' is not NAME=VALUE", "e.g. --param delta='0.1 mV'")
-        k, v = item.split("=", 1)
-        out[k.strip()] = v.strip()
-    return out
-
-
-def _progress(label: str) -> Any:
-    state = {"last": 0.0, "t0": time.perf_counter()}
-
-    def report(done: float, total: float) -> None:
-        now = time.perf_counter()
-        if now - state["last"] < 1.0 and done < total:
-            return
-        state["last"] = now
-        frac = done / total if total else 1.0
-        sys.stderr.write(f"\r{label}: {done / 1000:.2f}/{total / 1000:.2f} s simulated ({100 * frac:.0f} %)")
-        if done >= total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-    return report
+from .cliargs import parse_params as _params  # noqa: E402 - kept as names for old callers
+from .cliargs import parse_quantity as _quantity  # noqa: E402
 
 
 def _is_mapping_file(path: str) -> bool:
@@ -107,12 +71,17 @@ def cmd_validate(args: argparse.Namespace) -> int:
     if args.body is None and _is_mapping_file(args.network):
         print(_validate_mapping(args.network, None))
         return 0
+    body = None
+    if args.body:
+        from .resources import resolve_body
+
+        body = str(resolve_body(args.body, "--body"))
     g = elaborate(args.network, _params(args.param))
     print(
         f"{args.network}: ok ({g.n_neurons} neurons, {g.n_synapses} synapses, {len(g.instances)} instances)"
     )
-    if args.body:
-        print(_validate_mapping(args.body, g))
+    if body:
+        print(_validate_mapping(body, g))
     return 0
 
 
@@ -130,6 +99,23 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             }
             for p, i in g.instances.items()
         }
+        if args.neurons:
+            nb = g.neurons
+            s["neuron_list"] = [
+                {"name": n, "type": g.neuron_type[i], "C_nF": float(nb["C"][i]),
+                 "G_m_uS": float(nb["G_m"][i]), "E_r_mV": float(nb["E_r"][i]),
+                 "I_bias_nA": float(nb["I_bias"][i]), "R_mV": float(nb["R"][i]),
+                 **({"G_Na_uS": float(g.nap["G_Na"][i])} if g.has_nap[i] else {})}
+                for i, n in enumerate(g.names)
+            ]
+        if args.synapses:
+            s["synapse_list"] = [
+                {"pre": g.names[g.pre[k]], "post": g.names[g.post[k]],
+                 "type": g.syn_type_names[g.syn_type[k]], "g_max_uS": float(g.syn["g_max"][k]),
+                 "E_syn_mV": float(g.syn["E_syn"][k]), "E_lo_mV": float(g.syn["E_lo"][k]),
+                 "E_hi_mV": float(g.syn["E_hi"][k])}
+                for k in range(g.n_synapses)
+            ]
         print(json.dumps(s, indent=2))
         return 0
     print(f"network {args.network}")
@@ -200,33 +186,64 @@ def cmd_compile(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_time(text: str, flag: str, what: str) -> float:
+    value = _quantity(text, "time", flag)
+    if not value > 0:
+        raise SNSError.at(Loc(flag), f"{flag} {text!r} is not positive", f"{what} > 0")
+    return value
+
+
+def check_samples(duration: float, dt: float, args: argparse.Namespace) -> None:
+    """A run shorter than one time step would record only its initial state: refused at the flag
+    that made it so (--dt when given, else --duration)."""
+    if round(duration / dt) >= 1:
+        return
+    given_dt = getattr(args, "dt", None)
+    flag = "--dt" if given_dt else "--duration"
+    raise SNSError.at(
+        Loc(flag),
+        f"the time step {dt:g} ms is longer than the run ({duration:g} ms): it would hold no step, "
+        "only its initial sample",
+        "a duration of at least one time step" if flag == "--duration" else "a time step no longer than "
+        "the duration",
+    )
+
+
+def run_out(args: argparse.Namespace) -> str:
+    """--out, or the default ``<network name>.npz`` in the current directory."""
+    return args.out if args.out is not None else Path(args.network).stem + ".npz"
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from . import compile_file
+    from .fileio import check_output
+    from .names import split_patterns
+    from .recording import output_format
     from .simulator import Simulator
     from .stimuli import parse_cli_stimulus
 
-    duration = _quantity(args.duration, "time", "--duration")
-    if duration <= 0:
-        raise SNSError.at(
-            Loc("--duration"), f"--duration {args.duration!r} is not positive", "a duration > 0"
-        )
-    dt = _quantity(args.dt, "time", "--dt") if args.dt else None
-    if dt is not None and dt <= 0:
-        raise SNSError.at(Loc("--dt"), f"--dt {args.dt!r} is not positive", "a time step > 0")
-    from .fileio import check_output
-
-    check_output(args.out, "--out")  # a device, directory, special path: refused first
-    suffix = Path(args.out).suffix.lower()
-    if suffix != ".npz":
-        found = suffix or "(none)"
-        raise SNSError.at(Loc("--out"), f"--out {args.out!r}: unknown recording format '{found}'",
-                          "a .npz file")
+    # every flag is checked before the network is compiled and the run starts
+    duration = _positive_time(args.duration, "--duration", "a duration") if args.duration else None
+    dt = _positive_time(args.dt, "--dt", "a time step") if args.dt else None
+    out = run_out(args)
+    check_output(out, "--out")  # a device, directory, special path: refused first
+    output_format(out, "--out")
     if args.record_every is not None and args.record_every < 1:
         raise SNSError.at(Loc("--record-every"), f"--record-every {args.record_every} is not a positive "
                           "number of steps", "an integer >= 1")
-    if getattr(args, "video", None) and not args.body:
-        raise SNSError.at(Loc("--video"), "--video applies to a closed-loop run only",
-                          "--video together with --body MAPPING")
+    if args.threads < 1:
+        raise SNSError.at(Loc("--threads"), f"--threads {args.threads} is not a positive number",
+                          "an integer >= 1")
+    for flag, value in (("--video", args.video), ("--video-size", args.video_size),
+                        ("--video-fps", args.video_fps), ("--video-codec", args.video_codec),
+                        ("--no-time-overlay", args.no_time_overlay or None)):
+        if value is not None and not args.body:
+            raise SNSError.at(Loc(flag), f"{flag} applies to a closed-loop run only",
+                              f"{flag} together with --body MAPPING")
+        if value is not None and flag != "--video" and not args.video:
+            raise SNSError.at(Loc(flag), f"{flag} applies to a video only",
+                              f"{flag} together with --video FILE")
+    patterns = split_patterns(args.record)
     if args.body:
         try:
             from .body.closed_loop import run_closed_loop_cli
@@ -234,22 +251,32 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise SNSError.at(
                 Loc("--body"), f"the body runner is not available ({exc})", "an installed sns_compiler.body"
             ) from None
+        args.out = out
         return run_closed_loop_cli(args, duration, dt)
     net = compile_file(args.network, _params(args.param))
+    if duration is None:
+        duration = net.meta.get("duration")
+        if duration is None:
+            raise SNSError.at(Loc("--duration"), f"{args.network} sets no simulation.duration",
+                              "--duration, e.g. 5s or 200ms, or 'simulation: {duration: 5 s}' in the file")
     sim = Simulator(net, dt, threads=args.threads)
+    check_samples(duration, sim.dt, args)
+    record = record_names(net.names, patterns)
     stimuli = list(net.meta.get("stimuli", []))
     scales = list(net.ch_scale)
     for text in args.stim or []:
         stimuli.append(parse_cli_stimulus(text, net.input_names, scales))
-    record = args.record or None
     t0 = time.perf_counter()
+    from .progress import Progress
+
+    bar = Progress(duration / 1000.0, "run", "s simulated", enabled=sys.stderr.isatty() and duration >= 2000)
     try:
         rec = sim.run(
             duration,
             record=record,
             stimuli=stimuli,
-            record_every=args.record_every,
-            progress=_progress("run") if duration >= 2000 and sys.stderr.isatty() else None,
+            record_every=args.record_every or 1,
+            progress=(lambda done, total: bar.update(done / 1000.0)) if bar.enabled else None,
         )
     except SNSError as exc:  # at the flag that caused it: --record, --dt or --duration
         text = str(exc)
@@ -263,14 +290,16 @@ def cmd_run(args: argparse.Namespace) -> int:
             Diagnostic(Loc(flag), d.message, d.expected, d.notes) if d.loc is None else d
             for d in exc.diagnostics
         ) from None
+    finally:
+        bar.close()
     wall = time.perf_counter() - t0
-    rec.save(args.out, "--out")
+    rec.save(out, "--out")
     simulated = (rec.t[-1] - rec.t[0]) / 1000.0 if len(rec.t) else 0.0
     state = ""
     if not rec.complete:
         state = " (stopped: non-finite state)" if rec.nonfinite else " (interrupted: partial recording saved)"
     print(
-        f"wrote {args.out}: {len(rec.names)} traces × {len(rec.t)} samples, {simulated:.3f} s simulated "
+        f"wrote {out}: {len(rec.names)} traces × {len(rec.t)} samples, {simulated:.3f} s simulated "
         f"in {wall:.3f} s (real-time factor {simulated / wall if wall else float('inf'):.1f}){state}"
     )
     if rec.nonfinite:
@@ -279,24 +308,32 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if rec.complete else EXIT_INTERRUPTED
 
 
+def record_names(names: list[str], patterns: list[str]) -> list[str] | None:
+    """The neuron names ``--record`` patterns select (:mod:`sns_compiler.names`), in pattern
+    order; ``None`` (the network file's ``record``, else every neuron) without patterns."""
+    if not patterns:
+        return None
+    from .names import select
+
+    idx = select(names, patterns, "--record", "neuron", label="record pattern")
+    if len(idx) == len(names) and idx == list(range(len(names))):
+        return None  # every neuron, in network order: the simulator's own default
+    return [names[i] for i in idx]
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     from .fileio import check_output, figure_format
+    from .names import select, split_patterns
     from .plotting import plot_recording
-    from .simulator import Recording
+    from .recording import Recording
 
     figure_format(args.out, "--out")
     check_output(args.out, "--out")
     rec = Recording.load(args.run)
-    if args.names:
-        import fnmatch
-
-        for pat in args.names:
-            if not any(fnmatch.fnmatchcase(n, pat) for n in rec.names):
-                raise SNSError.at(Loc("--names"), f"--names {pat!r} matches no recorded trace",
-                                  "a pattern matching one of: " + ", ".join(rec.names[:8])
-                                  + (" ..." if len(rec.names) > 8 else ""))
-    n = plot_recording(rec, args.out, args.names, title=args.title or Path(args.run).name, flag="--out")
-    print(f"wrote {args.out} ({n} traces)")
+    patterns = split_patterns(args.names)
+    idx = select(rec.names, patterns, "--names", "recorded trace") if patterns else None
+    n = plot_recording(rec, args.out, idx, title=args.title or Path(args.run).name, flag="--out")
+    print(f"wrote {args.out} ({n} traces" + (", body state" if rec.has_body else "") + ")")
     return 0
 
 
@@ -313,6 +350,21 @@ def cmd_schema(args: argparse.Namespace) -> int:
     return 0
 
 
+NAMES_HELP = ("name patterns, comma-separated or repeated: '*' and '?' wildcards, 'layer[3]' a group "
+              "member, 'layer[1:3]' members 1-2, 'layer' the whole group (docs/cli.md, 'Names')")
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("sns-compiler")
+    except Exception:  # noqa: BLE001 - not installed as a distribution (plain PYTHONPATH)
+        from . import __version__
+
+        return __version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="sns",
@@ -322,6 +374,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(SIGINT or SIGTERM), the partial recording saved. Limits on input sizes: environment "
         "variables SNS_MAX_* (docs/language.md, 'Limits').",
     )
+    p.add_argument("--version", action="version", version=f"sns-compiler {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def net_cmd(name: str, help_: str) -> argparse.ArgumentParser:
@@ -331,17 +384,18 @@ def build_parser() -> argparse.ArgumentParser:
         c.add_argument(
             "--allow-outside",
             action="store_true",
-            help="allow imports and data files outside the network's directory tree and networks/lib",
+            help="allow imports and data files outside the network's directory tree and the shipped library",
         )
         return c
 
     c = net_cmd("validate", "check a network file and its imports (or a body mapping file)")
-    c.add_argument("--body", help="also check a body mapping file and that its neuron names bind")
+    c.add_argument("--body", help="also check a body mapping file (a path, or a shipped body's name such as "
+                   "'simroach2') and that its neuron names bind")
     c.set_defaults(func=cmd_validate)
     c = net_cmd("inspect", "summarise neurons, synapses, instances and ports")
     c.add_argument("--neurons", action="store_true", help="list every neuron with its parameters")
     c.add_argument("--synapses", action="store_true", help="list every synapse")
-    c.add_argument("--json", action="store_true", help="machine-readable summary")
+    c.add_argument("--json", action="store_true", help="machine-readable summary (with the lists asked for)")
     c.set_defaults(func=cmd_inspect)
     c = net_cmd("graph", "draw the network")
     c.add_argument("--out", required=True, help="output file: .svg, .png, .pdf or .dot")
@@ -358,51 +412,128 @@ def build_parser() -> argparse.ArgumentParser:
     c = net_cmd("run", "simulate a network (optionally closed loop with a body)")
     c.epilog = (
         "exit codes: 0 ok; 2 bad input; 3 the state became NaN or infinite (the message names the "
-        "first such neuron and the time; the recording up to the step before is saved); 130 "
-        "interrupted by SIGINT or SIGTERM (the partial recording is saved)"
+        "first such neuron and the time; the recording up to the step before is saved), or with "
+        "--body the run was stopped as failed; 130 interrupted by SIGINT or SIGTERM (the partial "
+        "recording is saved). Recording format: docs/recording.md."
     )
-    c.add_argument("--duration", required=True, help="e.g. 5s or 200ms")
-    c.add_argument("--dt", help="neural time step, e.g. 0.1ms (default: the file's, else 0.1 ms)")
-    c.add_argument("--record", action="append", metavar="GLOB", help="neuron names to record (repeatable)")
-    c.add_argument("--record-every", type=int, default=1, help="record every N steps")
+    c.add_argument("--duration", help="e.g. 5s or 200ms (default: the file's simulation.duration)")
+    c.add_argument("--dt", help="neural time step, e.g. 0.1ms (default: the file's, else 0.1 ms; with "
+                   "--body the mapping's)")
+    c.add_argument("--record", action="append", metavar="PATTERNS",
+                   help="neurons to record (default: the file's 'record', else all): " + NAMES_HELP)
+    c.add_argument("--record-every", type=int, default=None,
+                   help="record every N neural steps (default 1; with --body the number of steps in 1 ms, "
+                   "and N must be a multiple of the steps per physics step)")
     c.add_argument(
         "--stim",
         action="append",
         metavar="INPUT:KIND:k=v,...",
         help="add a stimulus, e.g. drive:step:value=2nA,start=1s",
     )
-    c.add_argument("--out", required=True, help="output .npz")
+    c.add_argument("--out", help="recording: .npz (read by 'sns plot') or .csv (a table); default "
+                   "NETWORK-NAME.npz in the current directory")
     c.add_argument(
         "--threads",
         type=int,
         default=1,
         help="threads for the neural kernel (default 1; pays only for large networks on idle cores)",
     )
-    c.add_argument("--body", help="body mapping YAML (closed loop with PyBullet)")
+    c.add_argument("--body", help="closed loop with PyBullet: a body mapping YAML or a shipped body's "
+                   "name (e.g. simroach2)")
     c.add_argument("--video", help="with --body: render an .mp4 (or .gif) headless")
+    c.add_argument("--video-size", metavar="WxH", help="with --video: frame size in pixels (default 320x240)")
+    c.add_argument("--video-fps", type=float, help="with --video: frames per second (default 30)")
+    c.add_argument("--video-codec", choices=("auto", "h264", "mpeg4"),
+                   help="with --video (.mp4): H.264 when ffmpeg has an encoder for it (auto, the default), "
+                   "else MPEG-4 part 2")
+    c.add_argument("--no-time-overlay", action="store_true",
+                   help="with --video: no simulated-time label in the frames")
     c.set_defaults(func=cmd_run)
-    c = sub.add_parser("plot", help="plot a recording")
-    c.add_argument("run", help=".npz from 'sns run'")
-    c.add_argument("--out", required=True)
-    c.add_argument("--names", action="append", metavar="GLOB")
+    c = sub.add_parser("plot", help="plot a recording (open loop: traces; closed loop: traces, joint "
+                       "angles, body pose, stance)")
+    c.add_argument("run", help=".npz from 'sns run' or 'sns walk'")
+    c.add_argument("--out", required=True, help="figure: .png, .svg or .pdf")
+    c.add_argument("--names", action="append", metavar="PATTERNS",
+                   help="traces to draw (default: up to 24): " + NAMES_HELP)
     c.add_argument("--title")
     c.set_defaults(func=cmd_plot)
     c = sub.add_parser("schema", help="print the JSON Schema of network files")
     c.add_argument("--out")
     c.set_defaults(func=cmd_schema)
-    _extra_commands(sub)
+    _extra_commands(sub, p)
     return p
 
 
-def _extra_commands(sub: Any) -> None:
-    """Commands of later subsystems (library listing, design tools) register here if present."""
-    for modname in ("sns_compiler.library_cli", "sns_compiler.design.cli", "sns_compiler.body.walk",
-                    "sns_compiler.sweep.cli"):
+#: subcommand modules registered by :func:`_extra_commands`, one a line
+EXTRA_COMMAND_MODULES = (
+    "sns_compiler.library_cli",
+    "sns_compiler.design.cli",
+    "sns_compiler.body.walk",
+    "sns_compiler.sweep.cli",
+    "sns_compiler.importers.animatlab.cli",
+)
+
+
+def _extra_commands(sub: Any, parser: argparse.ArgumentParser | None = None) -> None:
+    """Commands of later subsystems (library listing, design tools, walking) register here.
+
+    A module that cannot be imported because an optional third-party package is missing is left
+    out and named in ``sns --help`` (with the package); any other failure (a broken module, an
+    import error inside sns_compiler, no ``register``) is reported on stderr at every call, so it
+    is never silently dropped.
+    """
+    unavailable: list[str] = []
+    for modname in EXTRA_COMMAND_MODULES:
         try:
             mod = __import__(modname, fromlist=["register"])
-        except ImportError:
+            mod.register(sub)
+        except ModuleNotFoundError as exc:
+            missing = exc.name or ""
+            if missing and not missing.startswith("sns_compiler"):
+                unavailable.append(f"{modname.rsplit('.', 1)[-1]} (needs the package '{missing}')")
+                continue
+            sys.stderr.write(f"sns: warning: commands of {modname} are unavailable: {exc}\n")
+        except Exception as exc:  # noqa: BLE001 - reported, never fatal for the other commands
+            sys.stderr.write(
+                f"sns: warning: commands of {modname} are unavailable: {type(exc).__name__}: {exc}\n"
+            )
+    if unavailable and parser is not None:
+        parser.epilog = (parser.epilog or "") + " Unavailable here: " + "; ".join(unavailable) + "."
+
+
+def _join_negative_values(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
+    """``--duration -1s`` as ``--duration=-1s``: argparse takes a value starting with '-' for an
+    option unless it is a plain number; a flag that takes a value followed by ``-<digit>...`` or
+    ``-.<digit>...`` gets it joined (so that the value's own check reports it)."""
+    import re
+
+    takes_value: set[str] = set()
+
+    def walk(p: argparse.ArgumentParser) -> None:
+        for act in p._actions:
+            if isinstance(act, argparse._SubParsersAction):
+                for sp in act.choices.values():
+                    walk(sp)
+            elif act.option_strings and act.nargs is None and not isinstance(
+                act, argparse._StoreConstAction | argparse._StoreTrueAction | argparse._StoreFalseAction
+                | argparse._HelpAction | argparse._VersionAction | argparse._CountAction
+            ):
+                takes_value.update(act.option_strings)
+            elif act.option_strings and act.nargs is None and type(act).__name__ == "_AppendAction":
+                takes_value.update(act.option_strings)
+
+    walk(parser)
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in takes_value and i + 1 < len(argv) and re.match(r"-\.?\d", argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
             continue
-        mod.register(sub)
+        out.append(a)
+        i += 1
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -411,7 +542,7 @@ def main(argv: list[str] | None = None) -> int:
     from .fileio import confined, sigterm_as_interrupt
 
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_values(parser, list(sys.argv[1:] if argv is None else argv)))
     previous = signal.getsignal(signal.SIGTERM)
     sigterm_as_interrupt()
     try:

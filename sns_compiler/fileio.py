@@ -50,9 +50,11 @@ from pathlib import Path
 from typing import Any, BinaryIO
 
 from .errors import Loc, SNSError
+from .resources import library_dir
 
 TEMP_TAG = ".sns-tmp-"
-LIBRARY_DIR = Path(__file__).resolve().parents[1] / "networks" / "lib"
+#: the shipped subnetwork library (the checkout's networks/lib, or the installed copy)
+LIBRARY_DIR = library_dir()
 _SPECIAL_ROOTS = ("/proc", "/sys", "/dev")
 
 # name -> (environment variable, default, description)

@@ -8,7 +8,7 @@
                                  without the integral path, integrator saturation; prints the
                                  measured and predicted numbers
 
-The library directory is ``networks/lib`` of the source tree (or ``--dir``).
+The library directory is the shipped ``networks/lib`` (:mod:`sns_compiler.resources`), or ``--dir``.
 """
 
 from __future__ import annotations
@@ -24,8 +24,10 @@ from .errors import Loc, SNSError
 
 
 def default_dir() -> Path:
-    here = Path(__file__).resolve().parents[1] / "networks" / "lib"
-    return here if here.is_dir() else Path.cwd() / "networks" / "lib"
+    """The shipped library (:func:`sns_compiler.resources.library_dir`), wherever installed."""
+    from .resources import library_dir
+
+    return library_dir()
 
 
 def catalogue(directory: Path) -> dict[str, tuple[Path, Any]]:
@@ -101,10 +103,18 @@ def cmd_lib(args: argparse.Namespace) -> int:
     if not directory.is_dir():
         raise SNSError.at(Loc("--dir"), f"library directory '{directory}' not found", "networks/lib")
     if args.name == "figures":
+        if args.wrap:
+            raise SNSError.at(Loc("--wrap"), "--wrap applies to a template, not to 'figures'",
+                              "sns lib NAME --wrap")
         if not args.out:
             raise SNSError.at(Loc("--out"), "sns lib figures needs --out DIR", "e.g. --out build/figures")
         return figures(directory, Path(args.out))
+    if args.out and not args.wrap:
+        raise SNSError.at(Loc("--out"), "--out applies to 'sns lib figures --out DIR' and to "
+                          "'sns lib NAME --wrap --out FILE.yaml' only", "no --out, or one of those")
     if args.name is None:
+        if args.wrap:
+            raise SNSError.at(Loc("--wrap"), "--wrap needs a template name", "sns lib NAME --wrap")
         return _list(directory)
     if args.wrap:
         from .testing import wrapper_yaml
@@ -112,7 +122,15 @@ def cmd_lib(args: argparse.Namespace) -> int:
         cat = catalogue(directory)
         if args.name not in cat:
             return _show(directory, args.name)  # raises with a suggestion
-        print(wrapper_yaml(cat[args.name][0], args.name), end="")
+        text = wrapper_yaml(cat[args.name][0], args.name)
+        if args.out:
+            if Path(args.out).suffix.lower() not in (".yaml", ".yml"):
+                raise SNSError.at(Loc("--out"), f"--out {args.out!r}: a network file is written as YAML",
+                                  "a .yaml file")
+            fileio.atomic_write_text(args.out, text, "--out")
+            print(f"wrote {args.out} (a network instantiating {args.name})")
+        else:
+            print(text, end="")
         return 0
     return _show(directory, args.name)
 
@@ -121,7 +139,8 @@ def register(sub: Any) -> None:
     c = sub.add_parser("lib", help="list the functional-subnetwork library; 'sns lib figures --out DIR'")
     c.add_argument("name", nargs="?", help="a template name, or 'figures'")
     c.add_argument("--dir", help="library directory (default: networks/lib)")
-    c.add_argument("--out", help="with 'figures': output directory (created if missing)")
+    c.add_argument("--out", help="with 'figures': output directory (created if missing); with --wrap: "
+                   "the network file to write (default: printed)")
     c.add_argument("--wrap", action="store_true", help="print a network file instantiating the template")
     c.set_defaults(func=cmd_lib)
 

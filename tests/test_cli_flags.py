@@ -26,9 +26,10 @@ def test_run_flags(tmp_path, capsys, extra, flag, text):
 
 
 def test_run_refuses_an_unknown_recording_format(tmp_path, capsys):
-    assert main(["run", HC, "--duration", "0.1s", "--out", str(tmp_path / "a.csv")]) == 2
+    # .csv is a recording format since docs/recording.md (format 2); .txt is not
+    assert main(["run", HC, "--duration", "0.1s", "--out", str(tmp_path / "a.txt")]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("--out:") and "unknown recording format '.csv'" in err
+    assert err.startswith("--out:") and "unknown recording format '.txt'" in err
     assert list(tmp_path.iterdir()) == []
 
 

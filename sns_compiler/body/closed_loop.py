@@ -10,8 +10,10 @@ One physics step (dt_physics, from the mapping) is:
 
 Every ``record_every`` physics steps the state is written into preallocated arrays: time, base
 position and orientation, joint angles and speeds, commanded torques, muscle tensions,
-activations and motor-neuron voltages, foot loads, contact forces and stick states. On
-KeyboardInterrupt the run stops and what was recorded is saved (``interrupted = True``).
+activations and motor-neuron voltages, foot loads, contact forces and stick states, and the
+membrane potentials of the recorded neurons. The file is a :class:`sns_compiler.recording.Recording`
+(docs/recording.md: one format for open and closed loop, time in ms). On KeyboardInterrupt the
+run stops and what was recorded is saved (``interrupted = True``).
 """
 
 from __future__ import annotations
@@ -120,6 +122,8 @@ class RunResult:
     failure: str | None = None  # why the run was stopped as failed, or None
     cpu_time: float = math.nan  # s, thread CPU time of the loop
     saturations: int = 0  # foot-steps with a stick constraint at its force cap
+    #: the run in the recording format (t in ms; neuron traces and body state), as written to ``out``
+    recording: Any = None
 
     @property
     def real_time_factor(self) -> float:
@@ -308,12 +312,16 @@ class BodyRecorder:
     speeds (rad/s), commanded torques (dyn·cm), muscle tensions and activations (dyn),
     motor-neuron voltages (mV), foot loads and ground contact forces (dyn), stick states."""
 
-    def __init__(self, loop: ClosedLoop, n_rec: int):
+    def __init__(self, loop: ClosedLoop, n_rec: int, neurons: np.ndarray | None = None):
+        """``neurons``: indices of the neurons whose membrane potentials (mV) are recorded too
+        (``self.V``, one column each; none by default)."""
         self.loop = loop
         w, mp = loop.world, loop.mapping
         nj, nm, nf = w.n, len(mp.muscles), len(w.foot_names)
         self.n_rec = n_rec
         self.rows = 0
+        self.neurons = np.zeros(0, dtype=np.int64) if neurons is None else np.asarray(neurons, dtype=np.int64)
+        self.V = np.zeros((n_rec, len(self.neurons)))
         self.data = {
             "t": np.zeros(n_rec),
             "base_pos": np.zeros((n_rec, 3)),
@@ -332,12 +340,6 @@ class BodyRecorder:
             "joint_names": np.array(mp.joints),
             "muscle_names": np.array([m.name for m in mp.muscles]),
             "foot_names": np.array(w.foot_names),
-            "units": np.array(
-                "t s; base_pos cm; q rad; qd rad/s; torque dyn*cm; tension dyn; "
-                "activation dyn; V_mn mV; foot_load dyn; foot_contact dyn"
-            ),
-            "dt_physics": np.array(mp.dt_physics_ms * 1e-3),
-            "dt_neural_ms": np.array(mp.dt_neural),
         }
 
     def record(self) -> None:
@@ -359,11 +361,17 @@ class BodyRecorder:
         d["foot_load"][r] = loop.loads
         d["foot_contact"][r] = loop.contact
         d["stuck"][r] = w.stuck_mask
+        if len(self.neurons):
+            np.take(loop.sim.V, self.neurons, out=self.V[r])
         self.rows = r + 1
 
     def trimmed(self) -> dict[str, np.ndarray]:
         """The recorded rows only."""
         return {k: v[: self.rows] for k, v in self.data.items()}
+
+    def labels(self) -> dict[str, np.ndarray]:
+        """Joint, muscle and foot names (the columns of the per-sample arrays)."""
+        return {k: self.meta[k] for k in ("joint_names", "muscle_names", "foot_names")}
 
 
 def run_closed_loop(
@@ -384,51 +392,87 @@ def run_closed_loop(
     playback_speed: float = 1.0,
     simulator: Any = None,
     stimuli: list[dict] | None = None,
+    record: list[str] | None = None,
+    record_every: int | None = None,
+    threads: int = 1,
+    video_codec: str = "auto",
+    time_overlay: bool = True,
 ) -> RunResult:
     """Run ``network`` (a YAML/.snsc path or a CompiledNetwork) on the body of ``mapping`` for
-    ``duration_ms`` ms; save an .npz to ``out`` (atomically) and an mp4 to ``video``.
+    ``duration_ms`` ms; save the recording to ``out`` (atomically; .npz or .csv by the
+    extension, docs/recording.md) and a video to ``video``.
 
-    Prints progress and the real-time factor to ``stream`` (stderr by default) when
-    ``progress``. ``stick_at_start`` glues every touching foot before the first step. A
-    pre-built ``simulator`` (with ``.net``, ``.dt``, ``.I_ext``, ``.V``, ``.advance``) may be
-    passed instead of building one from ``network``. ``stimuli`` (dicts as in a network file's
-    ``stimuli``, canonical units) drive the network's input channels on top of the sensors; by
-    default the network file's own stimuli apply.
+    Samples every ``record_every`` neural steps (a multiple of the mapping's steps per physics
+    step), else every ``record_every_ms`` ms (rounded to physics steps). ``record``: names of the
+    neurons whose membrane potentials are recorded (default: the network file's ``record``, else
+    every neuron). Prints progress with an ETA and the real-time factor to ``stream`` (stderr by
+    default) when ``progress``. ``stick_at_start`` glues every touching foot before the first
+    step. A pre-built ``simulator`` (with ``.net``, ``.dt``, ``.I_ext``, ``.V``, ``.advance``)
+    may be passed instead of building one from ``network`` (with ``threads`` kernel threads).
+    ``stimuli`` (dicts as in a network file's ``stimuli``, canonical units) drive the network's
+    input channels on top of the sensors; by default the network file's own stimuli apply. Video:
+    ``video_fps``, ``video_size`` (pixels), ``video_codec`` ("auto": H.264 when ffmpeg has it,
+    else MPEG-4 part 2; "h264"; "mpeg4") and a simulated-time label (``time_overlay``).
     """
+    from ..progress import Progress
+    from ..recording import body_recording, output_format
+
     stream = stream if stream is not None else sys.stderr
+    if out is not None:
+        output_format(out, "--out")
     mp = mapping if isinstance(mapping, Mapping) else load_mapping(mapping)
     if simulator is None:
         import sns_compiler as sns
 
         net = network if not isinstance(network, str | Path) else sns.compile_file(network)
-        simulator = sns.Simulator(net, dt=mp.dt_neural)
+        simulator = sns.Simulator(net, dt=mp.dt_neural, threads=threads)
     if hasattr(simulator, "set_stimuli"):
         net_stimuli = list(getattr(simulator.net, "meta", {}).get("stimuli", []))
         simulator.set_stimuli(net_stimuli if stimuli is None else stimuli)
-    writer = _VideoWriter(video, video_fps, video_size) if video is not None else None
+    dt = mp.dt_physics_ms * 1e-3  # s
+    n_steps = int(round(duration_ms * 1e-3 / dt))
+    if record_every is not None:
+        if record_every < 1 or record_every % mp.substeps:
+            raise SNSError.at(
+                Loc("--record-every"),
+                f"--record-every {record_every} is not a multiple of the {mp.substeps} neural steps of "
+                f"one physics step ({mp.dt_physics_ms:g} ms / {mp.dt_neural:g} ms)",
+                f"a multiple of {mp.substeps}",
+            )
+        every = record_every // mp.substeps
+    else:
+        every = max(1, int(round(record_every_ms * 1e-3 / dt)))
+    n_rec = n_steps // every + 1
+    neurons = _recorded_neurons(simulator, record)
+    need = n_rec * (len(neurons) + 1) * 8
+    if need > fileio.limit("record_bytes"):
+        raise SNSError.at(
+            Loc("--record"),
+            f"recording {len(neurons)} neurons for {n_rec:,} samples needs {fileio.human_bytes(need)} of "
+            f"memory, more than the limit of {fileio.human_bytes(fileio.limit('record_bytes'))}",
+            "fewer --record patterns, a larger --record-every, or a higher limit (SNS_MAX_RECORD_BYTES)",
+        )
+    writer = (_VideoWriter(video, video_fps, video_size, codec=video_codec, overlay=time_overlay)
+              if video is not None else None)
     loop = ClosedLoop(mp, simulator, fixed_base=fixed_base, base_height=base_height)
     w = loop.world
     if stick_at_start:
         for f in w.foot_names:
             w.stick(f)
-    dt = mp.dt_physics_ms * 1e-3  # s
-    n_steps = int(round(duration_ms * 1e-3 / dt))
-    every = max(1, int(round(record_every_ms * 1e-3 / dt)))
-    n_rec = n_steps // every + 1
-    recorder = BodyRecorder(loop, n_rec)
-    data, meta, record = recorder.data, recorder.meta, recorder.record
+    recorder = BodyRecorder(loop, n_rec, neurons)
+    record_row = recorder.record
 
     interrupted = False
     failure: str | None = None
     failed_at = math.nan
     frame_every = max(1, int(round(playback_speed / (video_fps * dt)))) if writer else 0
     check_every = max(1, min(every, int(round(CHECK_EVERY_S / dt))))
+    bar = Progress(n_steps * dt, "closed loop", "s simulated", stream=stream, enabled=progress)
     t0 = time.perf_counter()
     c0 = time.thread_time()
-    last = t0
     steps = 0
     loop.sense()
-    record()
+    record_row()
     try:
         for k in range(1, n_steps + 1):
             loop.step()
@@ -437,26 +481,19 @@ def run_closed_loop(
                 failure = loop.check()
                 if failure is not None:
                     failed_at = w.t
-                    record()
+                    record_row()
                     break
             if k % every == 0:
-                record()
+                record_row()
             if writer is not None and k % frame_every == 0:
                 writer.frame(w)
             if progress and k % 100 == 0:
-                now = time.perf_counter()
-                if now - last >= 2.0:
-                    last = now
-                    rtf = w.t / (now - t0)
-                    eta = (n_steps - k) * dt / rtf if rtf > 0 else math.inf
-                    print(
-                        f"  t = {w.t:.3f} / {n_steps * dt:.3f} s simulated, real-time factor {rtf:.2f}, "
-                        f"ETA {eta:.0f} s",
-                        file=stream,
-                        flush=True,
-                    )
+                el = time.perf_counter() - t0
+                bar.update(w.t, f"real-time factor {w.t / el:.2f}" if el > 0 else "")
     except KeyboardInterrupt:
         interrupted = True
+    finally:
+        bar.close()
     wall = time.perf_counter() - t0
     cpu = time.thread_time() - c0
     data = recorder.trimmed()
@@ -465,21 +502,22 @@ def run_closed_loop(
     result.cpu_time = cpu
     result.saturations = loop.saturations
     result.info = {"n_neurons": int(len(simulator.V)), "substeps": mp.substeps}
+    net_obj = getattr(simulator, "net", None)
+    all_names = list(getattr(net_obj, "names", None) or [str(i) for i in range(len(simulator.V))])
+    info: dict[str, Any] = {
+        "dt": float(simulator.dt), "dt_physics": mp.dt_physics_ms * 1e-3, "record_every": every * mp.substeps,
+        "interrupted": interrupted, "failure": failure, "failed_at": failed_at,
+        "foot_cap_saturations": loop.saturations, "real_time_factor": result.real_time_factor,
+        "cpu_real_time_factor": result.cpu_real_time_factor,
+    }
+    for key in ("E_r", "R"):
+        arr = getattr(net_obj, key, None)
+        if isinstance(arr, np.ndarray) and arr.shape == (len(all_names),):
+            info[key] = arr[neurons]
+    result.recording = body_recording(data, recorder.labels(), [all_names[i] for i in neurons],
+                                      recorder.V[: recorder.rows].copy(), info)
     if out is not None:
-        fileio.atomic_savez(
-            out,
-            {
-                **data,
-                **meta,
-                "interrupted": np.array(interrupted),
-                "failure": np.array(failure or ""),
-                "failed_at_s": np.array(failed_at),
-                "foot_cap_saturations": np.array(loop.saturations),
-                "real_time_factor": np.array(result.real_time_factor),
-                "cpu_real_time_factor": np.array(result.cpu_real_time_factor),
-            },
-            flag="--out",
-        )
+        result.recording.save(out, "--out")
         result.out = Path(out)
     if writer is not None:
         writer.close()
@@ -502,48 +540,112 @@ def run_closed_loop(
     return result
 
 
-def run_closed_loop_cli(args: Any, duration_ms: float, dt_ms: float | None) -> int:
-    """``sns run NETWORK --body MAPPING --duration 5s --out run.npz [--video run.mp4]``.
+def physics_step_s(mp: Mapping) -> float:
+    """The mapping's physics step in s (the body's time unit)."""
+    ms = getattr(mp, "dt_physics_ms", None)
+    return float(ms) * 1e-3 if ms is not None else float(mp.dt_physics)
 
-    ``args`` is the CLI namespace (network, body, out, video, param, stim); returns the exit code:
-    0, 130 when interrupted, :data:`EXIT_FAILED` (3) when the run was stopped as failed (the body
-    flipped, the thorax left the mapping's ``stop.height`` band, or a state became non-finite);
-    the recording up to the stop is saved in every case.
+
+def _recorded_neurons(simulator: Any, record: list[str] | None) -> np.ndarray:
+    """Indices of the neurons to record: exact ``record`` names, else the network file's
+    ``record`` patterns, else every neuron."""
+    net = getattr(simulator, "net", None)
+    names = list(getattr(net, "names", None) or [])
+    n = len(simulator.V)
+    if record is None:
+        patterns = list(getattr(net, "meta", {}).get("record") or [])
+        if not patterns or not names:
+            return np.arange(n, dtype=np.int64)
+        from ..names import select
+
+        return np.asarray(select(names, patterns, "record", "neuron", label="record pattern"), dtype=np.int64)
+    pos = {nm: i for i, nm in enumerate(names)}
+    missing = [r for r in record if r not in pos]
+    if missing:
+        from ..errors import did_you_mean
+
+        raise SNSError.at(Loc("--record"), f"'{missing[0]}' is not a neuron of the network"
+                          + did_you_mean(missing[0], names[:5000]), "a neuron name")
+    return np.asarray([pos[r] for r in record], dtype=np.int64)
+
+
+def _video_size(text: str | None) -> tuple[int, int]:
+    import re
+
+    if text is None:
+        return (320, 240)
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m or not (16 <= int(m.group(1)) <= 4096 and 16 <= int(m.group(2)) <= 4096):
+        raise SNSError.at(Loc("--video-size"), f"--video-size {text!r} is not WIDTHxHEIGHT",
+                          "e.g. 640x480 (16 to 4096 pixels each)")
+    w, h = int(m.group(1)), int(m.group(2))
+    return (w + w % 2, h + h % 2)  # yuv420p needs even sizes
+
+
+def run_closed_loop_cli(args: Any, duration_ms: float | None, dt_ms: float | None) -> int:
+    """``sns run NETWORK --body MAPPING [--duration 5s] [--out run.npz] [--video run.mp4]``.
+
+    ``args`` is the CLI namespace (network, body, out, video, param, stim; optional: record,
+    record_every, threads, video_size, video_fps, video_codec, no_time_overlay). ``duration_ms``
+    None takes the network file's ``simulation.duration``. Returns the exit code: 0, 130 when
+    interrupted, :data:`EXIT_FAILED` (3) when the run was stopped as failed (the body flipped,
+    the thorax left the mapping's ``stop.height`` band, or a state became non-finite); the
+    recording up to the stop is saved in every case.
     """
     import sns_compiler as sns
 
-    mp = load_mapping(args.body)
+    from ..cliargs import parse_params
+    from ..names import split_patterns
+    from ..resources import resolve_body
+
+    mp = load_mapping(resolve_body(args.body, "--body"))
     if dt_ms is not None and abs(dt_ms - mp.dt_neural) > 1e-9 * mp.dt_neural:
         raise SNSError.at(Loc("--dt"), f"--dt {dt_ms:g} ms differs from the mapping's neural "
                           f"step {mp.dt_neural:g} ms", "no --dt, or the mapping's neural step")
-    params = None
-    if getattr(args, "param", None):
-        from ..cli import _params
-
-        params = _params(args.param)
+    fps = getattr(args, "video_fps", None)
+    if fps is not None and not (0 < fps <= 240 and math.isfinite(fps)):
+        raise SNSError.at(Loc("--video-fps"), f"--video-fps {fps:g} is out of range", "1 to 240 frames per s")
+    size = _video_size(getattr(args, "video_size", None))
+    params = parse_params(args.param) if getattr(args, "param", None) else None
     net = sns.compile_file(args.network, params)
+    if duration_ms is None:
+        duration_ms = net.meta.get("duration")
+        if duration_ms is None:
+            raise SNSError.at(Loc("--duration"), f"{args.network} sets no simulation.duration",
+                              "--duration, e.g. 5s or 200ms")
+    if round(duration_ms * 1e-3 / (mp.dt_physics_ms * 1e-3)) < 1:
+        raise SNSError.at(Loc("--duration"), f"the run ({duration_ms:g} ms) is shorter than one physics step "
+                          f"({mp.dt_physics_ms:g} ms)", "a duration of at least one physics step")
+    record = None
+    patterns = split_patterns(getattr(args, "record", None))
+    if patterns:
+        from ..names import select
+
+        record = [net.names[i] for i in select(net.names, patterns, "--record", "neuron",
+                                               label="record pattern")]
     from ..stimuli import parse_cli_stimulus
 
     stimuli = list(net.meta.get("stimuli", []))
     for text in getattr(args, "stim", None) or []:
         stimuli.append(parse_cli_stimulus(text, net.input_names, list(net.ch_scale)))
     res = run_closed_loop(net, mp, duration_ms, out=args.out, video=getattr(args, "video", None),
-                          progress=True, stimuli=stimuli)
+                          progress=True, stimuli=stimuli, record=record,
+                          record_every=getattr(args, "record_every", None),
+                          threads=getattr(args, "threads", 1) or 1,
+                          video_fps=fps or 30.0, video_size=size,
+                          video_codec=getattr(args, "video_codec", None) or "auto",
+                          time_overlay=not getattr(args, "no_time_overlay", False))
     state = " (interrupted: partial recording saved)" if res.interrupted else ""
     if res.failure is not None:
         state = f" (FAILED: {res.failure}; recording up to there saved)"
-    print(f"wrote {args.out}: {len(res.data['t'])} samples of body state, "
+    rec = res.recording
+    print(f"wrote {args.out}: {len(rec.t)} samples of body state and {len(rec.names)} neuron traces, "
           f"{res.sim_time:.3f} s simulated in {res.wall_time:.3f} s "
           f"(real-time factor {res.real_time_factor:.3f}){state}"
           + (f"; video {res.video}" if res.video else ""))
     if res.failure is not None:
         return EXIT_FAILED
     return 130 if res.interrupted else 0
-
-
-def save_npz(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
-    """Write an .npz atomically (through :mod:`sns_compiler.fileio`)."""
-    fileio.atomic_savez(path, arrays)
 
 
 def find_ffmpeg() -> str | None:
@@ -558,10 +660,66 @@ def find_ffmpeg() -> str | None:
         return None
 
 
-class _VideoWriter:
-    """Headless frames (TinyRenderer) with a camera following the body, piped to ffmpeg."""
+_H264: dict[str, bool] = {}
 
-    def __init__(self, path, fps, size, flag: str = "--video"):
+
+def has_h264(exe: str) -> bool:
+    """Whether this ffmpeg has an H.264 encoder (libx264 or libopenh264); asked once per binary."""
+    if exe not in _H264:
+        try:
+            res = subprocess.run([exe, "-hide_banner", "-encoders"], capture_output=True, text=True,
+                                 timeout=20)
+            _H264[exe] = any(f" {enc} " in res.stdout for enc in ("libx264", "libopenh264"))
+        except (OSError, subprocess.SubprocessError):
+            _H264[exe] = False
+    return _H264[exe]
+
+
+class _TimeLabel:
+    """White-on-black text "t = 1.234 s" stamped into frames; glyphs rendered once by matplotlib."""
+
+    CHARS = "0123456789.-ts= "
+
+    def __init__(self, height: int):
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        self.h = max(10, height)
+        self.glyphs: dict[str, np.ndarray] = {}
+        for c in self.CHARS:
+            fig = Figure(figsize=(self.h * 0.62 / 100, self.h / 100), dpi=100)
+            fig.patch.set_facecolor("black")
+            fig.text(0.5, 0.5, c, color="white", ha="center", va="center",
+                     fontsize=self.h * 0.8 * 72 / 100, family="monospace")  # points at 100 dpi
+            canvas = FigureCanvasAgg(fig)
+            canvas.draw()
+            rgba = np.asarray(canvas.buffer_rgba())
+            self.glyphs[c] = rgba[:, :, :3].copy()
+
+    def stamp(self, frame: np.ndarray, t_s: float) -> None:
+        """Write the label at the top-left corner of ``frame`` (H×W×3 uint8, in place)."""
+        x = 2
+        for c in f"t = {t_s:.3f} s":
+            g = self.glyphs.get(c)
+            if g is None:
+                continue
+            gh, gw = g.shape[:2]
+            if x + gw > frame.shape[1] or 2 + gh > frame.shape[0]:
+                break
+            frame[2 : 2 + gh, x : x + gw] = g
+            x += gw
+
+
+class _VideoWriter:
+    """Headless frames (TinyRenderer) with a camera following the body, piped to ffmpeg.
+
+    ``codec``: "auto" (H.264 when the ffmpeg found has an encoder for it, else MPEG-4 part 2),
+    "h264" (an error if unavailable) or "mpeg4"; ``overlay`` stamps the simulated time."""
+
+    def __init__(self, path, fps, size, flag: str = "--video", codec: str = "auto", overlay: bool = True):
         exe = find_ffmpeg()
         if exe is None:
             raise SNSError.at(
@@ -575,10 +733,22 @@ class _VideoWriter:
         self.path = fileio.check_output(path, flag)
         fileio.clean_stale_temps(self.path)
         self.tmp = self.path.parent / f".{self.path.name}{fileio.TEMP_TAG}{os.getpid()}{self.path.suffix}"
+        self.label = _TimeLabel(max(10, size[1] // 16)) if overlay else None
         if self.path.suffix.lower() == ".gif":
-            codec = ["-f", "gif"]
+            args = ["-f", "gif"]
+            self.codec = "gif"
         else:
-            codec = ["-pix_fmt", "yuv420p", "-vcodec", "mpeg4", "-q:v", "4", "-f", "mp4"]
+            h264 = has_h264(exe)
+            if codec == "h264" and not h264:
+                raise SNSError.at(Loc("--video-codec"), f"the ffmpeg found ({exe}) has no H.264 encoder",
+                                  "--video-codec auto or mpeg4, or an ffmpeg built with libx264")
+            if codec != "mpeg4" and h264:
+                self.codec = "h264"
+                args = ["-pix_fmt", "yuv420p", "-vcodec", "libx264", "-preset", "veryfast", "-crf", "23",
+                        "-movflags", "+faststart", "-f", "mp4"]
+            else:
+                self.codec = "mpeg4"
+                args = ["-pix_fmt", "yuv420p", "-vcodec", "mpeg4", "-q:v", "4", "-f", "mp4"]
         self.proc = subprocess.Popen(
             [
                 exe,
@@ -596,7 +766,7 @@ class _VideoWriter:
                 "-i",
                 "-",
                 "-an",
-                *codec,
+                *args,
                 str(self.tmp),
             ],
             stdin=subprocess.PIPE,
@@ -617,7 +787,10 @@ class _VideoWriter:
             self.size[0], self.size[1], view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=world.client
         )
         rgba = np.asarray(img[2], dtype=np.uint8).reshape(self.size[1], self.size[0], 4)
-        self.proc.stdin.write(np.ascontiguousarray(rgba[:, :, :3]).tobytes())
+        rgb = np.ascontiguousarray(rgba[:, :, :3])
+        if self.label is not None:
+            self.label.stamp(rgb, float(world.t))
+        self.proc.stdin.write(rgb.tobytes())
 
     def close(self) -> None:
         """Finish the video and put it in place (the temporary is removed if ffmpeg failed)."""

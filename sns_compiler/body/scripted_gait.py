@@ -26,7 +26,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-LIB = Path(__file__).resolve().parents[2] / "networks" / "lib" / "pi_controller.yaml"
+from ..resources import library_dir as _library_dir
+
+LIB = _library_dir() / "pi_controller.yaml"
 TRIPOD = {"L1": 0.0, "R2": 0.0, "L3": 0.0, "R1": 0.5, "L2": 0.5, "R3": 0.5}  # phase (cycles)
 
 

@@ -1,7 +1,10 @@
 """``sns walk``: SimRoach2 walking closed loop, with its recording, video and gait report.
 
-    sns walk [NETWORK] [--body MAPPING] [--duration 5s] [--speed fast|slow] [--out DIR]
-             [--no-video] [--param NAME=VALUE ...]
+    sns walk [NETWORK] [--body MAPPING|NAME] [--duration 5s] [--speed fast|slow] [--out DIR]
+             [--no-video] [--param NAME=VALUE ...] [--record PATTERNS] [--record-every N]
+
+The network and the body default to the shipped ones (:mod:`sns_compiler.resources`), so the
+command works from any directory after a normal install.
 
 Writes ``DIR/walk.npz`` (the closed-loop recording), ``DIR/walk.mp4`` (a camera following the
 body), ``DIR/summary.json`` and the figures of the SimRoach2 paper's results: ``path.png`` (path
@@ -23,9 +26,7 @@ import numpy as np
 from ..errors import Loc, SNSError
 from .gait import TRIPODS, joint_extremes, summarize
 
-ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_NETWORK = ROOT / "networks" / "simroach2" / "simroach2.yaml"
-DEFAULT_BODY = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
+DEFAULT_BODY = "simroach2"  # a shipped body's name (sns_compiler.resources.resolve_body)
 SPEEDS = {"fast": 0.0, "slow": 1.0}  # the network's 'slow' input (short stride)
 TRANSIENT_S = 1.0  # the summary leaves out the first second (start-up)
 
@@ -33,10 +34,10 @@ TRANSIENT_S = 1.0  # the summary leaves out the first second (start-up)
 def register(sub: Any) -> None:
     p = sub.add_parser("walk", help="walk SimRoach2 closed loop; write the recording, a video and the "
                        "gait report")
-    p.add_argument("network", nargs="?", default=str(DEFAULT_NETWORK),
-                   help="walking network (default networks/simroach2/simroach2.yaml)")
-    p.add_argument("--body", default=str(DEFAULT_BODY),
-                   help="mapping file (default bodies/simroach2/simroach2.yaml)")
+    p.add_argument("network", nargs="?", default=None,
+                   help="walking network (default: the shipped networks/simroach2/simroach2.yaml)")
+    p.add_argument("--body", default=DEFAULT_BODY,
+                   help="mapping file or a shipped body's name (default simroach2)")
     p.add_argument("--duration", default="5s", help="simulated time (default 5s)")
     p.add_argument("--speed", choices=sorted(SPEEDS), default="fast",
                    help="descending speed command: fast (full stride) or slow (short stride)")
@@ -44,6 +45,11 @@ def register(sub: Any) -> None:
     p.add_argument("--no-video", action="store_true", help="skip the mp4")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="network parameter override (repeatable)")
+    p.add_argument("--record", action="append", metavar="PATTERNS",
+                   help="neurons recorded in walk.npz (default: all): name patterns as for 'sns run'")
+    p.add_argument("--record-every", type=int, default=None,
+                   help="sample every N neural steps (default: 1 ms; a multiple of the steps per "
+                   "physics step)")
     p.set_defaults(func=cmd_walk)
 
 
@@ -51,17 +57,26 @@ def cmd_walk(args: Any) -> int:
     import sns_compiler as sns
 
     from .. import fileio
-    from ..cli import _params, _quantity
+    from ..cliargs import parse_params, parse_quantity
+    from ..names import select, split_patterns
+    from ..resources import resolve_body, walking_network
     from .closed_loop import EXIT_FAILED, find_ffmpeg, run_closed_loop
     from .mapping import load_mapping
 
-    duration = _quantity(args.duration, "time", "--duration")
+    duration = parse_quantity(args.duration, "time", "--duration")
     if not (duration > 0 and math.isfinite(duration)):
         raise SNSError.at(Loc("--duration"), f"--duration {args.duration!r} is not positive",
                           "a duration > 0")
-    params = _params(args.param) if args.param else None
-    mp = load_mapping(args.body)
-    net = sns.compile_file(args.network, params)
+    if args.record_every is not None and args.record_every < 1:
+        raise SNSError.at(Loc("--record-every"), f"--record-every {args.record_every} is not a positive "
+                          "number of steps", "an integer >= 1")
+    params = parse_params(args.param) if args.param else None
+    mp = load_mapping(resolve_body(args.body, "--body"))
+    network = args.network if args.network is not None else walking_network()
+    net = sns.compile_file(network, params)
+    patterns = split_patterns(args.record)
+    record = [net.names[i] for i in select(net.names, patterns, "--record", "neuron",
+                                           label="record pattern")] if patterns else None
     stimuli = list(net.meta.get("stimuli", []))
     if "slow" in net.input_names:
         value = SPEEDS[args.speed] * _scale(net, "slow")
@@ -71,8 +86,10 @@ def cmd_walk(args: Any) -> int:
                           "a network with a 'slow' input channel")
     out = fileio.output_directory(args.out)  # created if missing, as --help says
     video = None if args.no_video or find_ffmpeg() is None else out / "walk.mp4"
+    if not args.no_video and video is None:
+        print("walk: no video (ffmpeg not found: install the 'video' extra, imageio-ffmpeg)", file=sys.stderr)
     res = run_closed_loop(net, mp, duration, out=out / "walk.npz", video=video, progress=True,
-                          stimuli=stimuli)
+                          stimuli=stimuli, record=record, record_every=args.record_every)
     summary = report(res.data, mp, out, res)
     _print_summary(summary)
     if res.failure is not None:

@@ -201,9 +201,10 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
 
 def _template_gain_max() -> float:
     """The upper bound of k_P and k_I declared in networks/lib/pi_controller.yaml (10 if absent)."""
+    from ..resources import library_dir as _library_dir
     from ..yamlio import load_yaml
 
-    lib = Path(__file__).resolve().parents[2] / "networks" / "lib" / "pi_controller.yaml"
+    lib = _library_dir() / "pi_controller.yaml"
     try:
         data, _ = load_yaml(lib)
         params = data["templates"]["pi_controller"]["params"]

@@ -50,7 +50,7 @@ def test_flip_stops_the_run_and_keeps_the_recording(mapping, tmp_path):
     assert res.saturations > 0  # the stick constraints hit their cap before the flip
     with np.load(tmp_path / "r.npz") as d:
         assert str(d["failure"]) == res.failure
-        assert d["t"][-1] == pytest.approx(float(d["failed_at_s"]))
+        assert d["t"][-1] == pytest.approx(float(d["failed_at"]))  # both in ms (recording format 2)
         assert int(d["foot_cap_saturations"]) == res.saturations
         assert len(d["t"]) > 100  # what was computed before the flip is kept
 
