@@ -206,3 +206,28 @@ def test_api_reference_has_no_warnings(built) -> None:
     _, run = built
     warnings = [line for line in run.stderr.splitlines() if line.startswith("api_docs: warning:")]
     assert not warnings, "\n".join(warnings)
+
+
+# -- docs/index.md -------------------------------------------------------------------------------
+
+DOCS = ROOT / "docs"
+
+
+def _index_links() -> list[str]:
+    text = (DOCS / "index.md").read_text(encoding="utf-8")
+    return re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text)
+
+
+def test_index_lists_every_page() -> None:
+    """A page added to docs/ without a line in the map would be found by nobody."""
+    linked = {Path(link).name for link in _index_links() if not link.startswith("..")}
+    pages = {p.name for p in DOCS.glob("*.md")} - {"index.md"}
+    assert pages, "docs/ has no pages"
+    assert not pages - linked, f"docs/index.md does not list {sorted(pages - linked)}"
+
+
+def test_index_links_resolve() -> None:
+    links = _index_links()
+    assert "language.md" in links  # the parser finds the links at all
+    missing = [link for link in links if not (DOCS / link).exists()]
+    assert not missing, f"docs/index.md links to missing files: {missing}"
