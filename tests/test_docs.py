@@ -55,6 +55,10 @@ def _private() -> None:
     pass
 
 
+def load_all() -> None:
+    """Load all."""
+
+
 @overload
 def over(x: int) -> int: ...
 @overload
@@ -72,7 +76,7 @@ def outer() -> None:
 
 
 class Thing:
-    """A thing."""
+    """Something with a size."""
 
     def method(self) -> None:
         pass
@@ -119,15 +123,31 @@ def test_coverage_counts_a_package_known_by_hand(sample: Path) -> None:
     files = {f.module: f for f in cov.coverage(sample, sample.parent)}
     assert sorted(files) == ["pkg", "pkg.alpha", "pkg.beta"]  # _private_mod.py is not public
     assert (files["pkg"].total, files["pkg"].missing) == (1, [])
-    # alpha: module, documented, undocumented, blank, over (once), outer, Thing, Thing.method,
-    # Thing.size (once), Thing.Inner, Thing.Inner.deep = 11; _private, inner, _helper, __len__,
-    # the setter, the overload stubs and everything in _Hidden are not counted.
+    # alpha: module, documented, undocumented, blank, load_all, over (once), outer, Thing,
+    # Thing.method, Thing.size (once), Thing.Inner, Thing.Inner.deep = 12; _private, inner,
+    # _helper, __len__, the setter, the overload stubs and everything in _Hidden are not counted.
+    # "Load all." only repeats the name of load_all: missing.
     alpha = files["pkg.alpha"]
-    assert alpha.total == 11
-    assert alpha.missing == ["<module>", "undocumented", "blank", "Thing.method", "Thing.Inner"]
+    assert alpha.total == 12
+    assert alpha.missing == ["<module>", "undocumented", "blank", "load_all", "Thing.method", "Thing.Inner"]
     assert alpha.documented == 6
     assert (files["pkg.beta"].total, files["pkg.beta"].missing) == (1, ["<module>"])
-    assert cov.summary(list(files.values())) == {"files": 3, "total": 13, "documented": 7, "missing": 6}
+    assert cov.summary(list(files.values())) == {"files": 3, "total": 14, "documented": 7, "missing": 7}
+
+
+@pytest.mark.parametrize(
+    ("name", "doc", "repeats"),
+    [
+        ("load", "Load.", True),
+        ("GaitSummary", "A gait summary.", True),
+        ("to_u", "To u", True),
+        ("load", "Load a network file.", False),
+        ("GaitSummary", "Gait measures over one window.", False),
+        ("load", None, False),
+    ],
+)
+def test_repeats_name(name: str, doc: str | None, repeats: bool) -> None:
+    assert cov.repeats_name(name, doc) is repeats
 
 
 def test_coverage_cli_reports_and_checks() -> None:

@@ -14,9 +14,10 @@ source sees:
   deleter, and ``typing.overload`` stubs, are not counted. Functions nested in functions are not
   API and are not counted.
 
-A docstring that is empty or only whitespace counts as missing. A method that overrides a
-documented one of a base class is still counted as missing: the source does not say what it
-does.
+A docstring that is empty or only whitespace counts as missing, and so does one that only
+repeats the name (a function ``load`` documented as "Load.", see :func:`repeats_name`). A method
+that overrides a documented one of a base class is still counted as missing: the source does not
+say what it does.
 
 Prints, per file with something missing, the qualified names without a docstring, then one line
 of totals. ``--all`` also lists the files with nothing missing; ``--json`` prints the same as
@@ -28,6 +29,7 @@ from __future__ import annotations
 import argparse
 import ast
 import json
+import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,6 +58,26 @@ def _has_doc(node: ast.AST) -> bool:
     return doc is not None and doc.strip() != ""
 
 
+def _words(text: str) -> list[str]:
+    """Lower-case words of an identifier or a sentence: ``GaitSummary``, ``gait_summary`` and
+    "Gait summary." all give ``["gait", "summary"]``."""
+    text = re.sub(r"([a-z0-9])([A-Z])", r"\1 \2", text)
+    return [w for w in re.split(r"[^0-9A-Za-z]+", text.lower()) if w]
+
+
+def repeats_name(name: str, doc: str | None) -> bool:
+    """True if the docstring says nothing but the name: its words are the name's words, in order,
+    perhaps after "the", "a" or "an" (a function ``load`` documented as "Load." is not documented)."""
+    if not doc:
+        return False
+    words = [w for w in _words(doc) if w not in ("the", "a", "an")]
+    return words == _words(name)
+
+
+def _documented(node: ast.AST, name: str) -> bool:
+    return _has_doc(node) and not repeats_name(name, ast.get_docstring(node))  # type: ignore[arg-type]
+
+
 def _decorator_names(node: ast.FunctionDef | ast.AsyncFunctionDef) -> list[str]:
     names = []
     for dec in node.decorator_list:
@@ -79,14 +101,14 @@ def _visit_body(body: list[ast.stmt], prefix: str, cov: FileCoverage) -> None:
             if node.name.startswith("_"):
                 continue
             cov.total += 1
-            if not _has_doc(node):
+            if not _documented(node, node.name):
                 cov.missing.append(prefix + node.name)
             _visit_body(node.body, prefix + node.name + ".", cov)
         elif isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
             if node.name.startswith("_") or _skip_function(node):
                 continue
             cov.total += 1
-            if not _has_doc(node):
+            if not _documented(node, node.name):
                 cov.missing.append(prefix + node.name)
         elif isinstance(node, ast.If | ast.Try):
             # definitions under ``if TYPE_CHECKING:`` / ``try: ... except ImportError:``
