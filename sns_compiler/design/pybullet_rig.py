@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..simulator import Simulator
 from .metrics import StepMetrics
 from .muscles import y_off_for
 from .rig import G_INT, JointSpec, PINetwork, reference, score
@@ -42,8 +43,9 @@ def run_pybullet(
         i_e = next(i for i, m in enumerate(mapping.muscles) if m.joint == spec.name and m.role == "extensor")
         pi = PINetwork(spec.lower, spec.upper, mapping.dt_neural, lib, spec.pi_params)
         pi.net.syn_w[:] = pi.set_gains(G_P, G_I, g_int)
-        sim = pi.sim
-        sim.reset()
+        # a simulator made after the gains are set: it derives the kernel's arrays (the first
+        # synapse of each row apart) from syn_w when it is made, not at every step
+        sim = Simulator(pi.net, pi.sim.dt)
         A = pi.A
         cmd, _ = reference(spec)
         sub = mapping.substeps

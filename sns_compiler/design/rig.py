@@ -31,11 +31,10 @@ from numba import njit
 
 from .. import fileio
 from ..body.muscles import MuscleParams, MuscleState, PassiveParams, muscle_step, passive_step
-from ..kernel import run_steps
-from ..resources import library_dir as _library_dir
+from ..kernel import StepInputs, net_arrays, run_steps, state_arrays
 from .metrics import StepMetrics, step_metrics
 
-LIB = _library_dir() / "pi_controller.yaml"
+LIB = Path(__file__).resolve().parents[2] / "networks" / "lib" / "pi_controller.yaml"
 LEVELS = (0.25, 0.75, 0.40, 0.60)
 HOLD = 0.05  # s
 STEP = 0.15  # s
@@ -217,32 +216,27 @@ class RigTrace(NamedTuple):
 
 
 @njit(cache=True)
-def _loop(cmd, c, V, h, nrn, I_ext, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_par, work,
-          mus, mst, pas, joint, out):  # fmt: skip
+def _loop(cmd, c, net, st, inp, mus, mst, pas, joint, out):
     """Run the rig over the commanded angles ``cmd`` (rad, one per physics step): per step the
-    network's ``c.sub`` neural steps with the sensed and commanded angles held, then both
+    network's ``c.sub`` neural steps (``net``, ``st``, ``inp``: the kernel's bundles, see
+    :func:`~sns_compiler.kernel.run_steps`) with the sensed and commanded angles held, then both
     muscles (``mus``/``mst``: :class:`~sns_compiler.body.muscles.MuscleParams`/``MuscleState``,
     flexor then extensor), the passive element ``pas``, gravity and the semi-implicit Euler step
     of the joint (implicit damper); results into ``out`` (:class:`RigTrace`)."""
-    ch_vals = np.zeros((1, 0))
-    ch_ptr = np.zeros(1, dtype=np.int64)
-    ch_idx = np.zeros(0, dtype=np.int64)
-    rec_idx = np.zeros(0, dtype=np.int64)
-    rec_out = np.zeros((0, 0))
     qa = np.array([joint.q0])
     qda = np.zeros(1)
     Vm = np.zeros(2)
     tau = np.zeros(1)
     cj = np.zeros(1)
     tp = np.zeros(1)
+    V, I_ext = st.V, st.I_ext
     dt_p = c.dt_p
     inertia = joint.inertia
     n = cmd.shape[0]
     for k in range(n):
         I_ext[c.i_pp] = c.A * qa[0]
         I_ext[c.i_cp] = c.A * cmd[k]
-        run_steps(c.sub, c.dt_n, V, h, nrn, I_ext, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_par,
-                  ch_vals, ch_ptr, ch_idx, rec_idx, 1, rec_out, 0, work)  # fmt: skip
+        run_steps(c.sub, c.dt_n, net, st, inp, 1, 0)
         Vm[0] = V[c.i_neg]
         Vm[1] = V[c.i_pos]
         tau[0] = 0.0
@@ -264,36 +258,37 @@ class Rig1DOF:
     """Evaluate parameter sets on one joint (1-DOF model)."""
 
     def __init__(self, spec: JointSpec, lib: Path | None = None):
-        from ..kernel import work_array
-
         self.spec = spec
         self.pi = PINetwork(spec.lower, spec.upper, spec.dt_neural, lib, spec.pi_params)
         self.A = self.pi.A
         self.cmd, self.steps = reference(spec)
         self.sub = int(round(spec.dt_physics * 1000.0 / spec.dt_neural))
-        net = self.pi.net
-        self.work = work_array(net.n_neurons, net.cls_pre.shape[0])
         self.t = np.arange(len(self.cmd)) * spec.dt_physics
         self.n_eval = 0
+        # no input channels, no recording: the loop senses and commands through I_ext
+        self._inputs = StepInputs(np.zeros((1, 0)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64),
+                                  np.zeros(0, dtype=np.int64), np.zeros((0, 0)))  # fmt: skip
 
     def run(self, G_P: float, G_I: float, T_ext: float, T_flx: float, g_int: float = G_INT):
+        """(t (s), θ (rad), V_ext, V_flx (mV)) per physics step for the gains G_P, G_I (µS),
+        g_int (µS) and the muscles' T_max T_ext, T_flx (dyn); θ is NaN from a blow-up on."""
         from .muscles import y_off_for
 
         s = self.spec
-        net = self.pi.net
-        sim = self.pi.sim
+        pi = self.pi
+        net = pi.net
+        sim = pi.sim
         sim.reset()
-        V = sim._V.copy()
-        h = sim.h.copy()
         I_ext = np.zeros(net.n_neurons)
-        w = self.pi.set_gains(G_P, G_I, g_int)
+        st = state_arrays(sim._V.copy(), sim.h.copy(), sim.m.copy(), I_ext, net.cls_pre.shape[0])
+        w = pi.set_gains(G_P, G_I, g_int)
+        arrays = net_arrays(net.nrn, net.cls_pre, net.cls_par, net.indptr, net.syn_cls, w, net.nap_idx,
+                            net.nap_par)  # fmt: skip
         n = len(self.cmd)
-        out_q, out_pos, out_neg = np.zeros(n), np.zeros(n), np.zeros(n)
+        out = RigTrace(np.zeros(n), np.zeros(n), np.zeros(n))
         T_max = np.array([T_flx, T_ext], dtype=float)
         y_off = np.array([y_off_for(x, s.S_m, s.x_off) for x in T_max])
         two = np.ones(2)
-        self.work[:] = 0.0
-        pi = self.pi
         ctl = RigControl(self.sub, s.dt_neural, s.dt_physics, self.A, pi.i_cp, pi.i_pp, pi.i_pos, pi.i_neg)
         mus = MuscleParams(np.zeros(2, dtype=np.int64), s.pr, s.cr0, np.vstack([s.axis, s.axis]),
                            two * s.k_se, two * s.k_pe, two * s.b, s.l_width, T_max, two * s.S_m,
@@ -302,10 +297,9 @@ class Rig1DOF:
         pas = PassiveParams(np.zeros(1, dtype=np.int64), s.pr[:1], s.cr0[:1], s.axis[None],
                             np.array([s.k_pass]), np.array([s.c_pass]), np.array([s.x_rest]))  # fmt: skip
         joint = RigJoint(float(s.inertia), s.grav_q, s.grav_tau, float(s.rest))
-        _loop(self.cmd, ctl, V, h, net.nrn, I_ext, net.cls_pre, net.cls_par, net.indptr, net.syn_cls, w,
-              net.nap_idx, net.nap_par, self.work, mus, mst, pas, joint, RigTrace(out_q, out_pos, out_neg))
+        _loop(self.cmd, ctl, arrays, st, self._inputs, mus, mst, pas, joint, out)
         self.n_eval += 1
-        return self.t, out_q, out_pos, out_neg
+        return self.t, out.q, out.pos, out.neg
 
     def metrics(self, q: np.ndarray) -> list[StepMetrics]:
         return score(self.t, q, self.steps)
