@@ -98,7 +98,7 @@ class Thing:
 
     class Inner:
         def deep(self) -> None:
-            """Deep."""
+            """Goes one level further down."""
 
 
 class _Hidden:
