@@ -107,10 +107,15 @@ def _walk_subsystem(
 
 def _module(node: XNode, f: str, organism: str) -> NeuralModule:
     cls = _cls(node)
-    mtype = "IntegrateFireSimModule" if cls == _IF + "DataObjects.Behavior.NeuralModule" else cls
+    if cls == _IF + "DataObjects.Behavior.NeuralModule":
+        mtype, name = "IntegrateFireSimModule", "IntegrateFireSim"
+    elif cls.endswith("Behavior.PhysicsModule"):
+        mtype, name = "PhysicsNeuralModule", "PhysicsModule"
+    else:
+        mtype, name = cls, cls.split(".", 1)[0] or "module"
     mod = NeuralModule(
         "neural module",
-        cls.split(".", 1)[0] or "module",
+        name,
         _id(node),
         loc_of(node, f),
         module_type=mtype,

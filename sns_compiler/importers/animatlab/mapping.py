@@ -24,7 +24,7 @@ from typing import Any
 from ...errors import Diagnostic, Loc, SNSError
 from .coverage import Coverage
 from .equation import EquationError, linear
-from .model import ChartColumn, Connection, NeuralModule, Neuron, Project, Stimulus
+from .model import Connection, NeuralModule, Neuron, Project, Stimulus
 from .stimseries import express, series
 
 #: K_h of AnimatLab's inactivation gate (z_H = 0.5·exp(−S_H·(V − V_H))), K_m = 1

@@ -90,6 +90,41 @@ def _segments(v: np.ndarray) -> list[tuple[int, int, float]]:
     return out
 
 
+def _periodic(
+    segs: list[tuple[int, int, float]], n: int, t: np.ndarray, dt_ms: float
+) -> list[dict[str, Any]] | None:
+    """A pulse train (on a constant base, if the off value is not 0) for runs that alternate
+    between two values with a fixed width and period; None otherwise (the check decides)."""
+    vals = {s[2] for s in segs}
+    if len(vals) > 2:
+        return None
+    hi = max(vals, key=abs)
+    on = [s for s in segs if s[2] == hi]
+    base = [s for s in segs if s[2] != hi]
+    if len(on) < 2:
+        return None
+    width, period = on[0][1] - on[0][0], on[1][0] - on[0][0]
+    first, last_end = on[0][0], on[-1][1]
+    lo = base[0][2] if base else 0.0
+    pulse: dict[str, Any] = {
+        "kind": "pulse",
+        "value": hi - lo,
+        "start": t[first],
+        "width": width * dt_ms,
+        "period": period * dt_ms,
+    }
+    if last_end < n:
+        pulse["stop"] = t[last_end]
+    out = [pulse]
+    if base:
+        b0, b1 = min(base[0][0], first), max(base[-1][1], last_end)
+        c: dict[str, Any] = {"kind": "constant", "value": lo, "start": t[b0]}
+        if b1 < n:
+            c["stop"] = t[b1]
+        out.append(c)
+    return out
+
+
 def _matches(cands: list[dict[str, Any]], v: np.ndarray, t: np.ndarray) -> bool:
     total = np.zeros_like(v)
     for c in cands:
@@ -119,6 +154,9 @@ def express(st: Stimulus, v: np.ndarray, dt_ms: float) -> tuple[list[dict[str, A
             "slope": lin[0] / 1000.0,
         }
         tries.append([ramp])
+    periodic = _periodic(segs, n, t, dt_ms)
+    if periodic is not None:
+        tries.append(periodic)
     if len(segs) <= MAX_SEGMENTS:
         cands = []
         for a, b, val in segs:
@@ -127,43 +165,6 @@ def express(st: Stimulus, v: np.ndarray, dt_ms: float) -> tuple[list[dict[str, A
                 c["stop"] = t[b]
             cands.append(c)
         tries.append(cands)
-    else:
-        vals = sorted({s[2] for s in segs})
-        if len(vals) <= 2:
-            hi = max(vals, key=abs)
-            base = [s for s in segs if s[2] != hi]
-            on = [s for s in segs if s[2] == hi]
-            width = on[0][1] - on[0][0]
-            period = on[1][0] - on[0][0]
-            first, last_end = on[0][0], on[-1][1]
-            pulse: dict[str, Any] = {
-                "kind": "pulse",
-                "value": hi,
-                "start": t[first],
-                "width": width * dt_ms,
-                "period": period * dt_ms,
-            }
-            if last_end < n:
-                pulse["stop"] = t[last_end]
-            cands = [pulse]
-            if base:
-                lo = base[0][2]
-                cands = [
-                    {
-                        "kind": "pulse",
-                        "value": hi - lo,
-                        "start": t[first],
-                        "width": width * dt_ms,
-                        "period": period * dt_ms,
-                        **({"stop": pulse["stop"]} if "stop" in pulse else {}),
-                    }
-                ]
-                b0, b1 = base[0][0], base[-1][1]
-                c = {"kind": "constant", "value": lo, "start": t[min(b0, first)]}
-                if max(b1, last_end) < n:
-                    c["stop"] = t[max(b1, last_end)]
-                cands.append(c)
-            tries.append(cands)
     for cands in tries:
         cleaned = [{k: (_clean(x) if isinstance(x, float) else x) for k, x in c.items()} for c in cands]
         for version in (cleaned, cands):
