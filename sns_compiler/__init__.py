@@ -13,11 +13,13 @@ Quantities carry units in files (``"5 nF"``, :mod:`.units`) and are plain floats
 units inside: mV, nA, µS, nF, ms. Every problem with an input is an :class:`SNSError` that names
 the file, line and column (:mod:`.errors`); files are read and written through :mod:`.fileio`.
 
-The functions here are the shortest path from a file to a run::
+The functions here are the shortest path from a file to a run:
 
-    import sns_compiler as sns
-    rec = sns.run_file("networks/examples/half_center.yaml", duration=500.0)  # ms
-    rec.V  # membrane potentials (mV), one column per recorded neuron
+```python
+import sns_compiler as sns
+rec = sns.run_file("networks/examples/half_center.yaml", duration=500.0)  # ms
+rec.V  # membrane potentials (mV), one column per recorded neuron
+```
 
 Beyond the open-loop pipeline: :mod:`.body` binds a network to a PyBullet body (closed loop),
 :mod:`.design` derives a body's muscle and controller parameters, :mod:`.testing` is a harness

@@ -8,7 +8,7 @@ Modules:
 * :mod:`.muscles` -- numba kernels of the linear Hill muscle (eqs. 1-3) and the passive
   element (eq. 4), the implicit damper;
 * :mod:`.world` -- PyBullet setup (units, plane, solver, torque control, sticky feet) and
-  :class:`~.world.MusculoskeletalBody`;
+  :class:`.world.MusculoskeletalBody`;
 * :mod:`.mapping` -- the mapping file (pydantic models, loader with imports, positions);
 * :mod:`.closed_loop` -- stepping a network and a body together, recording, video;
 * :mod:`.walk` -- ``sns walk``: the SimRoach2 walking run with its gait report;

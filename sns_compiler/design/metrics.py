@@ -9,7 +9,7 @@ window of length W, the response is normalised as z(t) = (θ(t) − r_prev)/(r �
 * settling time: from t0 until z stays inside the 2 % band |z − 1| ≤ 0.02 for the rest of the
   window. If z is outside the band at the end of the window, settling = W·(1 + min(1, |z_end − 1|)).
 
-eq. (8), summed over the steps::
+eq. (8), summed over the steps:
 
     f = Σ (overshoot − 0)² + (1000·(rise − 0.02 s))² + (1000·(settling − 0.03 s))²
 

@@ -107,7 +107,7 @@ def tune_joint(spec: JointSpec, budget: int = 400, rig: Rig1DOF | None = None, l
     Args:
         spec: the joint, as :func:`sns_compiler.design.specs.joint_specs` builds it.
         budget: the number of objective evaluations (rig runs) to spend, about.
-        rig: a rig to reuse; by default a new :class:`~.rig.Rig1DOF` of ``spec``.
+        rig: a rig to reuse; by default a new :class:`.rig.Rig1DOF` of ``spec``.
         lib: the library directory of the PI template, passed to the rig (default: the
             project's library).
 

@@ -1,6 +1,6 @@
 """Rest posture (paper §2.5.1, eqs. 6-7).
 
-Per leg, with x_i = (θ_i − θ_i^lb)/(θ_i^ub − θ_i^lb) (eq. 6)::
+Per leg, with x_i = (θ_i − θ_i^lb)/(θ_i^ub − θ_i^lb) (eq. 6):
 
     minimise  f(x) = (4/n)·xᵀ(x − 1)           (eq. 7; f = −1 at x = ½, every joint centred)
     s.t.      g(x) = h_des,  0 ≤ x ≤ 1

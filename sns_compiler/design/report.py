@@ -29,7 +29,7 @@ def _params(entry: dict, which: str = "tuned") -> dict:
 
 
 def table_rows(tuning: dict) -> list[dict]:
-    """One row per joint of a tuning.yaml (as read by :func:`~.common.read_yaml`): the worst rise
+    """One row per joint of a tuning.yaml (as read by :func:`.common.read_yaml`): the worst rise
     (s), overshoot (%) and settling (s) in the 1-DOF and the PyBullet rig, the median PyBullet
     rise (s), eq. (8) before and after, and T_max and peak tensions as the file's strings
     (``"… N"``)."""
@@ -67,7 +67,7 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     re-running the PyBullet leg rig three times.
 
     Args:
-        body: the body, from :func:`~.stages.load_body`.
+        body: the body, from :func:`.stages.load_body`.
         params_out: the generated params file the mapping imports.
         fig_dir: the directory of the table and figures (created if missing).
         log: where progress lines go.

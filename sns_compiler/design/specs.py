@@ -1,4 +1,4 @@
-"""Build the per-joint rig descriptions (:class:`~.rig.JointSpec`) from the body and the
+"""Build the per-joint rig descriptions (:class:`.rig.JointSpec`) from the body and the
 generated files (rest posture, the params file the mapping imports)."""
 
 from __future__ import annotations
@@ -32,14 +32,14 @@ def joint_specs(
 ) -> dict[str, JointSpec]:
     """The rig description of each joint, in body units (cm, g, s, dyn) and mV/ms.
 
-    Each :class:`~.rig.JointSpec` holds the joint's limits and rest angle (rad), the inertia of
+    Each :class:`.rig.JointSpec` holds the joint's limits and rest angle (rad), the inertia of
     the segments distal to it about its axis at rest (g·cm²), both muscles' geometry and
     parameters from the params file, the passive element, the start T_max of the rule (dyn),
     the gravity torque on a grid of angles 0.3 rad beyond either limit (dyn·cm) and the physics
     and neural time steps of the mapping.
 
     Args:
-        body: the body, from :func:`~.stages.load_body`.
+        body: the body, from :func:`.stages.load_body`.
         params_out: the generated params file (the muscles stage must have written it).
         names: the joints to describe (default: every revolute joint of the body).
         pi_params: parameters of the PI template to pass on to the rig.
