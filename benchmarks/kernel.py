@@ -203,12 +203,106 @@ def bench_parallel(g: NetworkGraph, steps: int, threads: int = 2) -> tuple[float
     return steps / best_of(lambda: ser.advance(steps)), steps / best_of(lambda: par.advance(steps))
 
 
+def _variants(net, k: int, seed: int = 7, weights: bool = True) -> list:
+    """``k`` value-only variants of a compiled network (same structure): bias, G_Na and (with
+    ``weights``) the synaptic weights."""
+    import dataclasses
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for j in range(k):
+        nrn = net.nrn.copy()
+        nrn[3] = nrn[3] * rng.uniform(0.9, 1.1, net.n_neurons) + (0.01 * j if j else 0.0)
+        nap = net.nap_par.copy()
+        if nap.shape[1]:
+            nap[0] *= rng.uniform(0.98, 1.02, nap.shape[1])
+        w = net.syn_w * rng.uniform(0.9, 1.1) if weights else net.syn_w
+        out.append(dataclasses.replace(net, nrn=nrn, nap_par=nap, syn_w=w))
+    return out
+
+
+def bench_batched(
+    net, label: str, ks: tuple[int, ...], duration: float, record: list[str], weights: bool = True
+) -> list[str]:
+    """Variants per second (CPU time): K separate ``Simulator.run`` against one ``BatchedSimulator``
+    run of the K variants (the results compared, bit for bit)."""
+    from sns_compiler.kernel_batched import BatchedSimulator
+
+    lines = []
+    warm = _variants(net, 2)
+    BatchedSimulator(warm).run(2 * DT, record=record)
+    sns.Simulator(warm[0], DT).run(2 * DT, record=record)
+    for k in ks:
+        nets = _variants(net, k, weights=weights)
+        c0 = time.process_time()
+        sep = [sns.Simulator(n, DT).run(duration, record=record) for n in nets]
+        c1 = time.process_time()
+        bat = BatchedSimulator(nets, DT).run(duration, record=record)
+        c2 = time.process_time()
+        diff = max(float(np.max(np.abs(a.V - b.V))) for a, b in zip(sep, bat, strict=True))
+        vs, vb = k / (c1 - c0), k / (c2 - c1)
+        lines.append(
+            f"{label:>26} {k:>4} {duration:>7.0f} {vs:12.1f} {vb:12.1f} {vb / vs:7.2f}x   {diff:.1e}"
+        )
+        print(lines[-1], flush=True)
+    return lines
+
+
+def bench_sweep_pipeline(path: str, k: int, duration: float) -> tuple[float, float]:
+    """Variants per second of the whole open-loop sweep path (elaborate + compile each variant,
+    run, measure a period): one Simulator per variant against the batched kernel, CPU time."""
+    from sns_compiler.kernel_batched import BatchedSimulator
+    from sns_compiler.sweep.measures import result_of
+
+    deltas = np.geomspace(0.05, 1.0, k)
+    c0 = time.process_time()
+    for d in deltas:
+        net = sns.compile_file(path, {"delta": f"{float(d)!r} mV"})
+        result_of(net, sns.Simulator(net, DT).run(duration)).period("hc.left")
+    c1 = time.process_time()
+    nets = [sns.compile_file(path, {"delta": f"{float(d)!r} mV"}) for d in deltas]
+    for net, rec in zip(nets, BatchedSimulator(nets, DT).run(duration), strict=True):
+        result_of(net, rec).period("hc.left")
+    c2 = time.process_time()
+    return k / (c1 - c0), k / (c2 - c1)
+
+
+def batched_section(quick: bool = False) -> None:
+    """The batched kernel against K separate Simulator runs: the CPG and a 1e5-synapse network."""
+    root = Path(__file__).resolve().parents[1]
+    hc = str(root / "networks" / "examples" / "half_center.yaml")
+    print(
+        "batched kernel (sns_compiler.kernel_batched): variants per second of CPU time, "
+        "K separate Simulator.run vs one BatchedSimulator.run; max |ΔV| between them"
+    )
+    print(
+        f"{'network':>26} {'K':>4} {'ms':>7} {'separate/s':>12} {'batched/s':>12} {'ratio':>8}   max|ΔV| mV"
+    )
+    cpg = sns.compile_file(hc)
+    for duration in (100.0, 1000.0) if not quick else (100.0,):
+        bench_batched(cpg, "CPG (2 NaP, 2 syn)", (1, 8, 64), duration, ["*"])
+    big = compile_graph(random_graph(1000, 100, seed=5))
+    ks = (1, 8, 64) if not quick else (1, 8)
+    bench_batched(big, "1e5 syn, weights vary", ks, 20.0 if not quick else 5.0, ["n0", "n1"])
+    bench_batched(big, "1e5 syn, weights shared", ks, 20.0 if not quick else 5.0, ["n0", "n1"], weights=False)
+    k = 64 if not quick else 8
+    sep, bat = bench_sweep_pipeline(hc, k, 1000.0)
+    print(
+        f"whole open-loop sweep path, CPG, K = {k}, 1 s each (elaborate + compile + run + period): "
+        f"{sep:.1f} variants/s separate, {bat:.1f} batched ({bat / sep:.2f}x)"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--sizes", default="100,1000,10000,100000")
     ap.add_argument("--fan-in", type=int, default=100)
     ap.add_argument("--quick", action="store_true", help="fewer steps (for CI smoke runs)")
+    ap.add_argument("--batched", action="store_true", help="only the batched-kernel section")
     args = ap.parse_args()
+    if args.batched:
+        batched_section(args.quick)
+        return
     sizes = [int(s) for s in args.sizes.split(",")]
     print(f"kernel benchmark: {args.fan_in} synapses per neuron, dt = {DT} ms, float64, 1 thread")
     print(
@@ -252,6 +346,7 @@ def main() -> None:
         f"compile a {S:.0e}-synapse network from its YAML + .npy file: {total:.2f} s "
         f"(reload of the compiled file {reload:.2f} s; SNS-Toolbox reported 102 s for 1e4 synapses)"
     )
+    batched_section(args.quick)
 
 
 if __name__ == "__main__":

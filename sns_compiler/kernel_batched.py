@@ -95,7 +95,8 @@ def _batched_steps(
     Shapes (K variants last): ``V`` (N, K) mV, ``h`` and ``m`` (n_nap, K) NaP gates (``m`` is
     a state where τ_m = ``nap_par[taum_row]`` > 0, else m∞(V); ``taum_row`` -1: no m-gate),
     ``nrn`` (4, N, K),
-    ``I_ext`` (N, K) nA, ``cls_par`` (2, n_cls, K), ``syn_w`` (2, S, K), ``nap_par``
+    ``I_ext`` (N, K) nA, ``cls_par`` (2, n_cls, K), ``syn_w`` (2, S, K) or (2, S, 1) when all
+    variants share their weights (then read once per synapse), ``nap_par``
     (rows, n_nap, K), ``ch_vals`` (n_steps, n_ch, K) nA, ``rec_out`` (rows, n_rec, K).
     ``work`` is (6, max(N, n_cls), K) from :func:`batched_work`, ``acc`` (8, K) scratch for the
     partial sums. The arithmetic per variant is that of :func:`sns_compiler.kernel.run_steps`.
@@ -122,6 +123,7 @@ def _batched_steps(
     e3 = acc[7]
     syn_g = syn_w[0]
     syn_gE = syn_w[1]
+    shared = syn_w.shape[2] == 1
     C = nrn[NRN_C]
     G_m = nrn[NRN_GM]
     GmEr = nrn[NRN_GMER]
@@ -148,29 +150,43 @@ def _batched_steps(
                     t = ch_idx[j]
                     for k in range(K):
                         I_ch[t, k] += ch_vals[step, c, k]
+        # persistent sodium: the loops over k are split so that the exponentials (libm calls,
+        # the same as the serial kernel's) stand apart and the rest vectorises
         for q in range(n_nap):
             i = nap_idx[q]
             for k in range(K):
                 Vi = V[i, k]
-                minf = 1.0 / (
-                    1.0 + nap_par[NAP_KM, q, k] * np.exp(nap_par[NAP_SM, q, k] * (nap_par[NAP_EM, q, k] - Vi))
-                )
+                e0[k] = nap_par[NAP_SM, q, k] * (nap_par[NAP_EM, q, k] - Vi)
+                e1[k] = nap_par[NAP_SH, q, k] * (nap_par[NAP_EH, q, k] - Vi)
+            for k in range(K):
+                e0[k] = np.exp(e0[k])
+                e1[k] = np.exp(e1[k])
+            for k in range(K):
+                minf = 1.0 / (1.0 + nap_par[NAP_KM, q, k] * e0[k])
                 tau_m = nap_par[taum_row, q, k] if taum_row >= 0 else 0.0
                 mq = m[q, k] if tau_m > 0.0 else minf
                 g = nap_par[NAP_G, q, k] * mq * h[q, k]
                 gna[i, k] = g
                 gnaE[i, k] = g * nap_par[NAP_E, q, k]
-                z = nap_par[NAP_KH, q, k] * np.exp(nap_par[NAP_SH, q, k] * (nap_par[NAP_EH, q, k] - Vi))
+                z = nap_par[NAP_KH, q, k] * e1[k]
                 hinf = 1.0 / (1.0 + z)
                 tau = nap_par[NAP_TAU, q, k] * hinf * np.sqrt(z)
+                g0[k] = minf
+                g1[k] = mq
+                g2[k] = hinf
+                g3[k] = tau
+                e2[k] = tau_m
+            for k in range(K):
+                tau = g3[k]
                 if tau > 0.0:
-                    h[q, k] = hinf + (h[q, k] - hinf) * np.exp(-dt / tau)
-                else:
-                    h[q, k] = hinf
+                    h[q, k] = g2[k] + (h[q, k] - g2[k]) * np.exp(-dt / tau)
+                else:  # z underflowed (V far below E_h): h jumps to h∞
+                    h[q, k] = g2[k]
+                tau_m = e2[k]
                 if tau_m > 0.0:
-                    m[q, k] = minf + (mq - minf) * np.exp(-dt / tau_m)
+                    m[q, k] = g0[k] + (g1[k] - g0[k]) * np.exp(-dt / tau_m)
                 else:
-                    m[q, k] = minf
+                    m[q, k] = g0[k]
         for i in range(n):
             s = indptr[i]
             end = indptr[i + 1]
@@ -188,37 +204,67 @@ def _batched_steps(
                 c1 = syn_cls[s + 1]
                 c2 = syn_cls[s + 2]
                 c3 = syn_cls[s + 3]
-                for k in range(K):
-                    a0 = act[c0, k]
-                    a1 = act[c1, k]
-                    a2 = act[c2, k]
-                    a3 = act[c3, k]
-                    g0[k] += syn_g[s, k] * a0
-                    g1[k] += syn_g[s + 1, k] * a1
-                    g2[k] += syn_g[s + 2, k] * a2
-                    g3[k] += syn_g[s + 3, k] * a3
-                    e0[k] += syn_gE[s, k] * a0
-                    e1[k] += syn_gE[s + 1, k] * a1
-                    e2[k] += syn_gE[s + 2, k] * a2
-                    e3[k] += syn_gE[s + 3, k] * a3
+                if shared:  # one weight for all variants: read once per synapse
+                    w0 = syn_g[s, 0]
+                    w1 = syn_g[s + 1, 0]
+                    w2 = syn_g[s + 2, 0]
+                    w3 = syn_g[s + 3, 0]
+                    f0 = syn_gE[s, 0]
+                    f1 = syn_gE[s + 1, 0]
+                    f2 = syn_gE[s + 2, 0]
+                    f3 = syn_gE[s + 3, 0]
+                    for k in range(K):
+                        a0 = act[c0, k]
+                        a1 = act[c1, k]
+                        a2 = act[c2, k]
+                        a3 = act[c3, k]
+                        g0[k] += w0 * a0
+                        g1[k] += w1 * a1
+                        g2[k] += w2 * a2
+                        g3[k] += w3 * a3
+                        e0[k] += f0 * a0
+                        e1[k] += f1 * a1
+                        e2[k] += f2 * a2
+                        e3[k] += f3 * a3
+                else:
+                    for k in range(K):
+                        a0 = act[c0, k]
+                        a1 = act[c1, k]
+                        a2 = act[c2, k]
+                        a3 = act[c3, k]
+                        g0[k] += syn_g[s, k] * a0
+                        g1[k] += syn_g[s + 1, k] * a1
+                        g2[k] += syn_g[s + 2, k] * a2
+                        g3[k] += syn_g[s + 3, k] * a3
+                        e0[k] += syn_gE[s, k] * a0
+                        e1[k] += syn_gE[s + 1, k] * a1
+                        e2[k] += syn_gE[s + 2, k] * a2
+                        e3[k] += syn_gE[s + 3, k] * a3
                 s += 4
             while s < end:
                 c0 = syn_cls[s]
+                kw = 0 if shared else 1
                 for k in range(K):
                     a0 = act[c0, k]
-                    g0[k] += syn_g[s, k] * a0
-                    e0[k] += syn_gE[s, k] * a0
+                    g0[k] += syn_g[s, k * kw] * a0
+                    e0[k] += syn_gE[s, k * kw] * a0
                 s += 1
+            # membrane: V∞ and the exponent (vectorised), the decay factor where G changed
+            # (libm exp, as the serial kernel), then V
             for k in range(K):
                 gs = (g0[k] + g1[k]) + (g2[k] + g3[k])
                 Is = (e0[k] + e1[k]) + (e2[k] + e3[k])
                 G = G_m[i, k] + gs + gna[i, k]
                 Itot = GmEr[i, k] + Is + gnaE[i, k] + ((I_ext[i, k] + I_bias[i, k]) + I_ch[i, k])
-                Vinf = Itot / G
-                x = -G * dt / C[i, k]
+                g0[k] = Itot / G
+                g1[k] = -G * dt / C[i, k]
+            for k in range(K):
+                x = g1[k]
                 if x != x_prev[i, k]:
                     x_prev[i, k] = x
                     decay[i, k] = np.exp(x)
+            for k in range(K):
+                Vinf = g0[k]
                 V[i, k] = Vinf + (V[i, k] - Vinf) * decay[i, k]
         rec_phase += 1
         if n_rec > 0 and rec_phase >= rec_every:
@@ -275,7 +321,9 @@ class BatchedSimulator:
             raise SNSError.at(None, f"time step {dt} ms is not positive", "dt > 0")
         self.nrn = _stack([n.nrn for n in nets])
         self.cls_par = _stack([n.cls_par for n in nets])
-        self.syn_w = _stack([n.syn_w for n in nets])
+        # weights that all variants share are kept once (streamed once per step for all K)
+        same_w = all(n.syn_w is ref.syn_w or np.array_equal(n.syn_w, ref.syn_w) for n in nets[1:])
+        self.syn_w = _stack([n.syn_w for n in (nets[:1] if same_w else nets)])
         self.nap_par = _stack([n.nap_par for n in nets])
         self.V0 = _stack([n.V0 for n in nets])
         n = ref.n_neurons

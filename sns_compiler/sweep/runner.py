@@ -18,10 +18,16 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from ..errors import SNSError
 from .measures import Measure, Walk, evaluate, parse_measure, result_of
 from .spec import value_text, variant_key
 from .table import read_table, write_table
+
+#: weight bytes of one batch (K variants × 16 B per synapse) above which variants whose weights
+#: differ are not batched together (cache size of the machine the benchmark ran on)
+WEIGHT_BYTES = 2 * 2**20
 
 
 @dataclass
@@ -103,10 +109,18 @@ def _open_loop(
     rows: list[dict[str, Any]] = []
     groups: list[list[tuple[int, dict[str, float], Any, list, float]]] = []
     for item in built:
-        if groups and len(groups[-1]) < job.batch and not structure_difference(groups[-1][0][2], item[2]):
-            groups[-1].append(item)
-        else:
-            groups.append([item])
+        grp = groups[-1] if groups else None
+        if grp and len(grp) < job.batch and not structure_difference(grp[0][2], item[2]):
+            # variants with weights of their own stream K·16 bytes per synapse: beyond the cache
+            # that is slower than separate runs (benchmarks/kernel.py), so such batches stay small
+            ref_w, w = grp[0][2].syn_w, item[2].syn_w
+            varies = any(not np.array_equal(g[2].syn_w, ref_w) for g in grp[1:]) or not np.array_equal(
+                w, ref_w
+            )
+            if not varies or (len(grp) + 1) * 16 * ref_w.shape[1] <= WEIGHT_BYTES:
+                grp.append(item)
+                continue
+        groups.append([item])
     for grp in groups:
         t0 = time.perf_counter()
         try:

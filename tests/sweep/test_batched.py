@@ -144,3 +144,17 @@ def test_structure_must_agree(tmp_path):
         BatchedSimulator([a, other])
     swapped = dataclasses.replace(a, indptr=np.array([0, 0, 2]))
     assert structure_difference(a, swapped) == "indptr"
+
+
+def test_shared_weights_are_stored_once_and_give_the_same_runs(tmp_path):
+    net = compile_file(_dense_network(tmp_path))
+    nets = []
+    for j in range(5):
+        nrn = net.nrn.copy()
+        nrn[3] += 0.5 * j  # I_bias differs, the weights do not
+        nets.append(dataclasses.replace(net, nrn=nrn, V0=net.V0 + j))
+    b = BatchedSimulator(nets)
+    assert b.syn_w.shape == (2, net.n_synapses, 1)
+    batched = b.run(800.0, record=["*"])
+    _assert_equal(batched, [Simulator(n).run(800.0, record=["*"]) for n in nets])
+    assert np.max(np.abs(batched[0].V - batched[4].V)) > 0.5
