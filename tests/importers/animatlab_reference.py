@@ -98,10 +98,18 @@ def stimulus_series(st: Stimulus, slice_s: float, n_slices: int) -> np.ndarray:
 
 
 def run(
-    proj: Project, mod: NeuralModule, duration_s: float, tonic_override: dict[str, float] | None = None
+    proj: Project,
+    mod: NeuralModule,
+    duration_s: float,
+    tonic_override: dict[str, float] | None = None,
+    m_tau_constant: float | None = None,
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Simulate ``mod`` for ``duration_s``; returns (t in ms at the start of each step,
     {neuron name: V in mV at the end of each step}). ``tonic_override``: name → TonicStimulus (nA).
+
+    ``m_tau_constant``: None for AnimatLab's τ_M = T·M∞·√z; a factor c for the constant
+    τ_M = c·T instead (the network language's constant tau_m, to check the project's kernel on
+    exactly the model the importer wrote).
     """
     slice_s, ratio = module_step_s(proj, mod)
     dt = slice_s * ratio * 1000.0  # ms, in double from the single-precision step
@@ -155,7 +163,7 @@ def run(
         with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
             z = np.exp(-SM * (V - VM))
             Minf = 1 / (1 + z)
-            tm = Minf * np.sqrt(z) * TM
+            tm = Minf * np.sqrt(z) * TM if m_tau_constant is None else m_tau_constant * TM + 0.0 * V
             dM = (Minf - M) * (1 - np.exp(-dt / tm))
             z = np.exp(-SH * (V - VH)) * 0.5
             Hinf = 1 / (1 + z)

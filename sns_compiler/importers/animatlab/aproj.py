@@ -12,7 +12,7 @@ from __future__ import annotations
 from ...errors import SNSError
 from .asim import body_elements
 from .model import Connection, Element, NeuralModule, Neuron, Project, Stimulus, SynapseType
-from .values import boolean, loc_of, scaled
+from .values import boolean, field_locs, loc_of, scaled
 from .xmlread import XNode
 
 MV, MS, US, NA, SI = -3, -3, -6, -9, 0
@@ -97,6 +97,9 @@ def _walk_subsystem(
                     type_id=(link.text_of("SynapticTypeID") or "").lower(),
                     delay_ms=scaled(link.child("ConductionDelay"), f, MS, 0.0),
                     subsystem=path,
+                    field_locs=field_locs(
+                        link, f, source="OriginID", target="DestinationID", type="SynapticTypeID"
+                    ),
                 )
             )
         else:
@@ -177,6 +180,7 @@ def _stimulus(s: XNode, f: str) -> Stimulus:
         current_burst_off_A=q("CurrentBurstOff"),
         equation=eq if eq else None,
         equation_form="infix",
+        field_locs=field_locs(s, f, target="NodeID"),
     )
 
 

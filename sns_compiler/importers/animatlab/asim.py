@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from ...errors import SNSError
 from .model import ChartColumn, Connection, Element, NeuralModule, Neuron, Project, Stimulus, SynapseType
-from .values import boolean, integer, loc_of, plain
+from .values import boolean, field_locs, integer, loc_of, plain
 from .xmlread import XNode
 
 _SYN_KINDS = {"nonspikingchemical": "nonspiking", "spikingchemical": "spiking", "electrical": "electrical"}
@@ -100,6 +100,7 @@ def read_module(m: XNode, f: str, organism: str) -> NeuralModule:
                 type_id=(c.text_of("SynapseTypeID") or "").lower(),
                 type_code=integer(c.child("Type"), f, None),
                 delay_ms=plain(c.child("Delay"), f, 0.0),
+                field_locs=field_locs(c, f, source="SourceID", target="TargetID", type="SynapseTypeID"),
             )
         )
     return mod
@@ -133,6 +134,7 @@ def read_stimulus(s: XNode, f: str) -> Stimulus:
         current_burst_off_A=num("CurrentBurstOff"),
         equation=eq if eq else None,
         equation_form="postfix",
+        field_locs=field_locs(s, f, target="TargetNodeID"),
     )
 
 
@@ -198,6 +200,7 @@ def read_asim(root: XNode, f: str) -> Project:
                     chart=cname,
                     data_type=c.text_of("DataType") or "",
                     target_id=(c.text_of("TargetID") or "").lower(),
+                    field_locs=field_locs(c, f, target="TargetID"),
                 )
             )
     proj.known_ids = {n.text.strip().lower() for n in root.iter("ID") if n.text}

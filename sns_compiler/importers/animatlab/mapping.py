@@ -152,7 +152,7 @@ def _dangling(c: Connection, end: str, nid: str, mod: NeuralModule, proj: Projec
         else "no element of the file"
     )
     return SNSError.at(
-        c.loc,
+        c.at(end),
         f"synapse '{c.name}' (ID {c.id}): its {end} ID '{nid}' names {known}",
         f"the ID of a neuron of neural module '{mod.name}'",
     )
@@ -205,20 +205,21 @@ def map_module(proj: Project, mod: NeuralModule, cov: Coverage, end_ms: float | 
         if t is None:
             errors.append(
                 Diagnostic(
-                    c.loc,
+                    c.at("type"),
                     f"synapse '{c.name}' (ID {c.id}): its synapse type ID '{c.type_id}' "
                     "names no synapse type of the module",
                     f"the ID of a synapse type of neural module '{mod.name}'",
                 )
             )
             continue
+        if c.name in ("", "connexion", "synapse"):
+            c.name = t.name  # a .asim connexion has no name: call it by its type
         for end, nid in (("source", c.source_id), ("target", c.target_id)):
             if nid not in all_ids:
                 errors.extend(_dangling(c, end, nid, mod, proj).diagnostics)
         if c.source_id not in all_ids or c.target_id not in all_ids:
             continue
         used_types.add(t.id)
-        c.name = c.name if c.name not in ("", "connexion", "synapse") else f"{t.name}"
         label_kind = {
             "spiking": "spiking chemical synapse (spikes are not modelled)",
             "electrical": "electrical synapse (gap junction)",
@@ -280,9 +281,7 @@ def map_module(proj: Project, mod: NeuralModule, cov: Coverage, end_ms: float | 
                 f"{m['_n']} AnimatLab synapses {key[0]} -> {key[1]} of type '{key[2]}' are one "
                 f"statement with their summed conductance {q(m['_g'], 'uS')}"
             )
-    for tid, t in mod.synapse_types.items():
-        if tid in syn_types:
-            cov.ok("synapse type")
+    cov.ok("synapse type", len(syn_types))
     unused = [t.name for tid, t in mod.synapse_types.items() if tid not in used_types]
     if unused:
         cov.notes.append(
@@ -498,7 +497,7 @@ def map_project(proj: Project) -> tuple[list[ModuleOutput], Coverage]:
             continue
         if st.target_id not in proj.known_ids:
             raise SNSError.at(
-                st.loc,
+                st.at("target"),
                 f"stimulus {st.label()}: its target ID '{st.target_id}' names no element of the file",
                 "the ID of a neuron or body part",
             )
@@ -508,7 +507,7 @@ def map_project(proj: Project) -> tuple[list[ModuleOutput], Coverage]:
             continue
         if col.target_id not in proj.known_ids:
             raise SNSError.at(
-                col.loc,
+                col.at("target"),
                 f"chart column {col.label()}: its target ID '{col.target_id}' names no element of the file",
                 "the ID of a neuron or body part",
             )

@@ -21,6 +21,12 @@ class Element:
     name: str
     id: str
     loc: Loc
+    #: positions of the element's reference fields (e.g. 'target' → its <TargetID>), for errors
+    field_locs: dict[str, Loc] = field(default_factory=dict, kw_only=True)
+
+    def at(self, key: str) -> Loc:
+        """The position of the field ``key``, else of the element."""
+        return self.field_locs.get(key, self.loc)
 
     def label(self) -> str:
         """``'Name' (ID …)`` as the coverage report names an element."""

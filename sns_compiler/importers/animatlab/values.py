@@ -36,6 +36,16 @@ def loc_of(node: XNode, filename: str) -> Loc:
     return Loc(filename, node.line, node.col)
 
 
+def field_locs(node: XNode, filename: str, **tags: str) -> dict[str, Loc]:
+    """{key: position of the child element tag} for the children present (``key=tag``)."""
+    out = {}
+    for key, tag in tags.items():
+        c = node.child(tag)
+        if c is not None:
+            out[key] = loc_of(c, filename)
+    return out
+
+
 def _decimal(text: str, node: XNode, filename: str, what: str) -> Decimal:
     try:
         d = Decimal(text.strip())
