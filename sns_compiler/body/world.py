@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..kernel import compiled_entry
 from .engine import pb
 from .muscles import JointTorques, MuscleSet, PassiveSet, body_torques, implicit_damper_matrix, passive_step
 from .units import GRAVITY
@@ -378,6 +379,12 @@ def _sphere_radius(file: str, links: list[str]) -> float:
     return 0.0
 
 
+def _plain_vector(a) -> bool:
+    """A writeable 1-D C-contiguous float64 array (the voltage type of the compiled entry point)."""
+    return (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 1 and a.flags.c_contiguous
+            and a.flags.writeable and a.flags.aligned)
+
+
 class MusculoskeletalBody:
     """A :class:`BodyWorld` with muscles, passive elements and the implicit damper.
 
@@ -401,6 +408,7 @@ class MusculoskeletalBody:
         self.dissipated = 0.0  # energy removed by the passive damper (erg), if tracked
         self.track_dissipation = False  # set True to account ``dissipated`` (costs ~2 µs/step)
         self._tau_damp_prev = np.zeros(n)
+        self._entry = None  # body_torques' compiled entry point, found at the first step
         self._qd_prev = np.zeros(n)
         world.read_joints()
 
@@ -426,7 +434,16 @@ class MusculoskeletalBody:
             # the damper torque of the previous step against that step's mean speed
             # (trapezoid): the speed changes within a step, most with engine substeps
             self.dissipated -= float(np.dot(self._tau_damp_prev, 0.5 * (self._qd_prev + qd))) * w.settings.dt
-        body_torques(q, qd, V, w.settings.dt, m.params, m.state, p.params, p.tension, self.torques)
+        if not _plain_vector(V):  # one compiled version: float64, C-contiguous, writeable
+            V = np.array(V, dtype=np.float64)
+        args = (q, qd, V, w.settings.dt, m.params, m.state, p.params, p.tension, self.torques)
+        if self._entry is not None:
+            self._entry(*args)
+        else:
+            body_torques(*args)
+            # numba's dispatcher types the bundles (namedtuples) in Python on every call
+            # (≈5 µs a step); the compiled entry point of these argument types skips that
+            self._entry = compiled_entry(body_torques, args)
         if self.track_dissipation:
             self._tau_damp_prev[:] = self.tau_damp
             self._qd_prev[:] = qd
