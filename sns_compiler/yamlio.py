@@ -419,7 +419,14 @@ def _align_empty_scalars(root: Any, text: str) -> None:
 
 
 def parse_yaml(text: str, file: str) -> tuple[Any, Marks]:
-    """Parse one YAML document from text; returns (data, marks)."""
+    """Parse one YAML document from text; returns (data, marks).
+
+    ``data`` is plain dicts, lists, strings, numbers, booleans and None (an empty document is
+    ``{}``); ``marks`` maps each path to its 1-based line and column in ``file`` (the name used
+    in messages). Raises SNSError at the position of the problem for a syntax error, an
+    unreadable character, a duplicate key, a tag other than the core ones, nesting deeper than
+    200 levels or more values than the ``yaml_nodes`` limit (aliases counted as expanded).
+    """
     marks = Marks(file, text=text)
     root = _fast_compose(text, file)
     if root is not _FALLBACK:
