@@ -293,8 +293,11 @@ def body_recording(
     """A closed-loop :class:`Recording` from the recorder's arrays (``data['t']`` in s, as the
     body works in s) and the neuron traces ``V`` (mV) of ``names`` at the same samples.
 
-    ``info``: dt (ms), dt_physics (s), record_every (neural steps), interrupted, failure,
+    ``info``: dt (ms), dt_physics (s; or dt_physics_ms in ms, preferred), record_every (neural
+    steps), interrupted, failure,
     failed_at (s, NaN if none), foot_cap_saturations, real_time_factor, cpu_real_time_factor.
+    Sample times are whole physics steps: they are written as (step number) × dt_physics in ms,
+    so that the sum of many float steps in s does not show (200 ms, not 200.00000000000014).
     """
     meta: dict[str, Any] = {k: v for k, v in data.items() if k != "t"}
     meta.update(labels)
@@ -314,4 +317,9 @@ def body_recording(
         if k in info:
             meta[k] = np.asarray(info[k], dtype=np.float64)
     complete = not info.get("interrupted") and not info.get("failure")
-    return Recording(np.asarray(data["t"], dtype=np.float64) * 1000.0, list(names), V, meta, complete, "")
+    dt_ms = float(info.get("dt_physics_ms", float(info["dt_physics"]) * 1000.0))
+    meta["dt_physics"] = np.array(dt_ms)
+    t = np.rint(np.asarray(data["t"], dtype=np.float64) * 1000.0 / dt_ms) * dt_ms
+    if math.isfinite(failed_at):
+        meta["failed_at"] = np.array(round(failed_at * 1000.0 / dt_ms) * dt_ms)
+    return Recording(t, list(names), V, meta, complete, "")

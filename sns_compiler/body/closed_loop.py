@@ -505,7 +505,8 @@ def run_closed_loop(
     net_obj = getattr(simulator, "net", None)
     all_names = list(getattr(net_obj, "names", None) or [str(i) for i in range(len(simulator.V))])
     info: dict[str, Any] = {
-        "dt": float(simulator.dt), "dt_physics": mp.dt_physics_ms * 1e-3, "record_every": every * mp.substeps,
+        "dt": float(simulator.dt), "dt_physics": dt, "dt_physics_ms": float(mp.dt_physics_ms),
+        "record_every": every * mp.substeps,
         "interrupted": interrupted, "failure": failure, "failed_at": failed_at,
         "foot_cap_saturations": loop.saturations, "real_time_factor": result.real_time_factor,
         "cpu_real_time_factor": result.cpu_real_time_factor,
@@ -538,12 +539,6 @@ def run_closed_loop(
         )
     w.close()
     return result
-
-
-def physics_step_s(mp: Mapping) -> float:
-    """The mapping's physics step in s (the body's time unit)."""
-    ms = getattr(mp, "dt_physics_ms", None)
-    return float(ms) * 1e-3 if ms is not None else float(mp.dt_physics)
 
 
 def _recorded_neurons(simulator: Any, record: list[str] | None) -> np.ndarray:
@@ -613,7 +608,7 @@ def run_closed_loop_cli(args: Any, duration_ms: float | None, dt_ms: float | Non
         if duration_ms is None:
             raise SNSError.at(Loc("--duration"), f"{args.network} sets no simulation.duration",
                               "--duration, e.g. 5s or 200ms")
-    if round(duration_ms * 1e-3 / (mp.dt_physics_ms * 1e-3)) < 1:
+    if round(duration_ms / mp.dt_physics_ms) < 1:
         raise SNSError.at(Loc("--duration"), f"the run ({duration_ms:g} ms) is shorter than one physics step "
                           f"({mp.dt_physics_ms:g} ms)", "a duration of at least one physics step")
     record = None

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import SNSError
 
-DEFAULT_BODY = "bodies/simroach2/simroach2.yaml"
+DEFAULT_BODY = "simroach2"  # a shipped body (sns_compiler.resources); a mapping path works too
 DEFAULT_OUT = "bodies/simroach2/generated/params.yaml"
 DEFAULT_FIG = "out/design"
 STAGES = ("posture", "passive", "muscles", "tune", "report", "all")
@@ -21,7 +21,9 @@ def register(sub) -> None:
         "joints, muscles, PI tuning of every joint, report",
     )
     p.add_argument("stage", choices=STAGES, help="which stage ('all' runs them in order)")
-    p.add_argument("--body", default=DEFAULT_BODY, help=f"mapping file (default {DEFAULT_BODY})")
+    p.add_argument("--body", default=DEFAULT_BODY,
+                   help=f"mapping file or a shipped body's name (default {DEFAULT_BODY}); the generated "
+                   "files are written beside the mapping unless --out is given")
     p.add_argument(
         "--out",
         default=None,
@@ -33,22 +35,26 @@ def register(sub) -> None:
         help=f"figure directory, created if missing (default {DEFAULT_FIG}); the generated files' "
         "directory is created too",
     )
-    p.add_argument("--workers", type=int, default=2, help="local worker processes for 'tune' (default 2)")
-    p.add_argument("--scheduler", default=None, help="tcp://host:port of a running Dask scheduler")
-    p.add_argument("--joints", default=None, help="glob(s) of joints to tune, comma-separated (default all)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes for 'tune' (default 2)")
+    p.add_argument("--scheduler", default=None, help="tcp://host:port of a running Dask scheduler ('tune')")
+    p.add_argument("--joints", default=None,
+                   help="joints to tune: name patterns, comma-separated, as for 'sns run --record' "
+                   "(docs/cli.md, 'Names'; default all)")
     p.add_argument(
-        "--budget", type=int, default=400, help="max objective evaluations per joint (default 400)"
+        "--budget", type=int, default=None, help="max objective evaluations per joint ('tune', default 400)"
     )
     p.add_argument(
         "--refine",
         type=int,
-        default=30,
-        help="PyBullet-rig evaluations per joint refining the 1-DOF optimum (default 30; 0: validate only)",
+        default=None,
+        help="PyBullet-rig evaluations per joint refining the 1-DOF optimum ('tune', default 30; 0: "
+        "validate only)",
     )
     p.add_argument(
         "--pi-param",
         action="append",
-        default=[],
+        default=None,
         metavar="NAME=VALUE",
         help="extra pi_controller template parameter for the tuning rigs, e.g. 'C=2 nF' (repeatable; "
         "default: pi_params of design.yaml beside the mapping; recorded in tuning.yaml; the walking "
@@ -85,7 +91,22 @@ def _design_defaults(body: Path) -> list[str]:
     return [f"{k}={v}" for k, v in pp.items()]
 
 
+#: flags of the 'tune' stage and their defaults
+TUNE_FLAGS = {"workers": 2, "scheduler": None, "joints": None, "budget": 400, "refine": 30, "pi_param": []}
+
+
 def _check(args) -> tuple[Path, Path]:
+    from ..errors import Loc
+    from ..resources import resolve_body
+
+    for name, default in TUNE_FLAGS.items():
+        flag = "--" + name.replace("_", "-")
+        if getattr(args, name) is not None and args.stage not in ("tune", "all"):
+            raise SNSError.at(Loc(flag), f"{flag} applies to 'sns design tune' (or 'all') only, not to "
+                              f"'{args.stage}'", f"no {flag} with '{args.stage}'")
+        if getattr(args, name) is None:
+            setattr(args, name, list(default) if isinstance(default, list) else default)
+    args.body = str(resolve_body(args.body, "--body"))
     body = Path(args.body)
     if not body.is_file():
         raise SNSError.at(None, f"--body {args.body}: file not found", "a mapping YAML, e.g. " + DEFAULT_BODY)

@@ -10,7 +10,6 @@ with the same budget, refine and pi_params resumes from that file (such joints a
 
 from __future__ import annotations
 
-import fnmatch
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -124,15 +123,15 @@ def _sha1(snap: dict[str, str]) -> str:
 
 
 def select_joints(body: Body, pattern: str | None) -> list[str]:
-    if not pattern:
+    """The joints ``--joints`` selects (comma-separated name patterns, :mod:`sns_compiler.names`),
+    in the body's order; all joints without a pattern."""
+    from ..names import select, split_patterns
+
+    pats = split_patterns([pattern] if pattern else [])
+    if not pats:
         return list(body.joints)
-    pats = [p for p in pattern.split(",") if p]
-    sel = [n for n in body.joints if any(fnmatch.fnmatch(n, p) for p in pats)]
-    if not sel:
-        raise SNSError.at(
-            None, f"--joints '{pattern}' matches no joint", f"a glob over {', '.join(body.joints[:5])}, ..."
-        )
-    return sel
+    idx = set(select(body.joints, pats, "--joints", "joint"))
+    return [n for i, n in enumerate(body.joints) if i in idx]
 
 
 def _executor(workers: int, scheduler: str | None):
@@ -189,6 +188,10 @@ def run_tune(
     if len(todo) < len(sel):
         log(f"resuming: {len(sel) - len(todo)} joints from {partial_path}")
     t0 = time.perf_counter()
+    from ..progress import Progress
+
+    bar = Progress(len(sel), "tune", "joints", fmt="{:.0f}", every_s=0.0)
+    bar.update(len(sel) - len(todo))
 
     def save_partial():
         # under the lock, merged with what other runs (other joints) wrote meanwhile
@@ -237,7 +240,9 @@ def run_tune(
                 f"(pybullet {res['eq8_pybullet']:8.0f}); 1-DOF/PyBullet: rise {r1} ms, os {o1} %, "
                 f"settle {t1} ms ({sec:.1f} s)"
             )
+            bar.update(k)
     finally:
+        bar.close()
         if kind == "dask":
             ex.close()
         else:
@@ -268,7 +273,8 @@ def merge_results(
     """Merge this run's joints into tuning.yaml, read and written under a lock (fcntl.flock on
     ``tuning.yaml.lock``), so that two runs on different joints at once both keep their results;
     remove this run's joints from the partial file. A ``--joints`` subset keeps the full run's
-    ``wall_time_s`` and records its own under ``last_subset``."""
+    ``wall_time_s`` (none when no full run was recorded) and records its own under
+    ``last_subset``."""
     full = set(sel) >= set(all_joints)
     with locked(final_path):
         old: dict[str, Any] = {}
@@ -280,7 +286,8 @@ def merge_results(
         data = {
             "generated_by": "sns design tune",
             **{k: head[k] for k in ("budget", "refine", "pi_params")},
-            "wall_time_s": round(wall, 1) if full or "wall_time_s" not in old else old["wall_time_s"],
+            # a subset's time is never the full tuning's: kept from the last full run, else none
+            "wall_time_s": round(wall, 1) if full else old.get("wall_time_s"),
             **{k: head[k] for k in ("workers", "pi_library_sha1")},
             "joints": {n: merged[n] for n in order},
         }
