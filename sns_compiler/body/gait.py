@@ -84,7 +84,13 @@ class GaitSummary:
 def summarize(
     data: dict[str, np.ndarray], feet: list[str], t0: float = 1.0, t1: float | None = None
 ) -> GaitSummary:
-    """Gait measures over the window [t0, t1] (s) of a closed-loop recording."""
+    """Gait measures over the window [t0, t1] (s) of a closed-loop recording.
+
+    ``data`` holds ``t`` (s), ``base_pos`` (cm, one row per sample), ``base_orn`` (quaternions
+    x, y, z, w) and ``stuck`` (one column per foot, in the order of ``feet``); ``t1`` defaults to
+    the last sample. Phases are relative to L1's touch-downs. Raises ValueError if the window
+    holds fewer than two samples.
+    """
     t = np.asarray(data["t"], dtype=float)
     t1 = float(t[-1]) if t1 is None else t1
     w = (t >= t0) & (t <= t1)

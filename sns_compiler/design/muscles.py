@@ -69,7 +69,9 @@ def y_off_for(T_max: float, S_m: float = S_M, x_off: float = X_OFF, V_rest: floa
 
 
 def t_ce(V: float, T_max: float, S_m: float, x_off: float, y_off: float) -> float:
-    """Eq. (3), clipped at >= 0 (as the body's kernel)."""
+    """Eq. (3), clipped at >= 0 (as the body's kernel): the active tension at motor-neuron
+    potential ``V`` (mV), T_max/(1 + exp(S_m·(x_off − V))) + y_off, in the unit of ``T_max`` and
+    ``y_off``; ``S_m`` in 1/mV, ``x_off`` in mV."""
     return max(0.0, T_max / (1.0 + math.exp(S_m * (x_off - V))) + y_off)
 
 

@@ -78,7 +78,12 @@ def leg_passive(
     floor: float = FLOOR,
     deflection: float = DEFLECTION,
 ) -> list[JointPassive]:
-    """Passive parameters of the joints of the chain to ``foot`` carrying ``load`` (dyn)."""
+    """Passive parameters of the joints of the chain to ``foot`` carrying ``load`` (dyn).
+
+    ``q`` are the rest angles (rad); ``zeta`` the damping ratio, ``floor`` the fraction of the
+    leg's largest stiffness no joint goes below, ``deflection`` the angle (rad) at which the
+    spring holds the weight torque. Units of the results: see :class:`JointPassive`.
+    """
     names, J = model.jacobian(foot, (0.0, 0.0, 0.0), q)
     tau = J.T @ np.array([0.0, 0.0, load])
     ks = np.array([stiffness_for(t, deflection) for t in tau])

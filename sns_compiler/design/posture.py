@@ -70,7 +70,19 @@ def solve_leg(
     q_other: dict[str, float] | None = None,
     leg: str = "",
 ) -> LegPosture:
-    """Solve eqs. (6)-(7) for the chain from the base to link ``foot``."""
+    """Solve eqs. (6)-(7) for the chain from the base to link ``foot``.
+
+    Args:
+        model: the body's kinematic model (lengths in cm).
+        foot: the leg's tarsus link.
+        h_des: the height to reach: body frame above the foot's ground contact (cm).
+        foot_radius: radius of the foot's contact sphere (cm), subtracted from the tarsus centre.
+        q_other: angles (rad) of joints outside the chain (default 0).
+        leg: the leg's name in the result (default ``foot``).
+
+    Returns:
+        The best of the three starts; ``success`` is False when none reaches ``h_des``.
+    """
     names = leg_joints(model, foot)
     lb = np.array([model.joints[n].lower for n in names])
     ub = np.array([model.joints[n].upper for n in names])

@@ -60,7 +60,12 @@ class Body:
 
 def load_body(mapping_path: str | Path) -> Body:
     """The URDF and feet of a mapping, read without resolving its imported params (which the
-    design tools are about to write)."""
+    design tools are about to write).
+
+    Feet come from the mapping's ``feet:`` table, or else are every link named ``*_tarsus``.
+    Raises SNSError if the mapping is missing or is not a mapping file, or if its URDF is
+    missing, not a regular file, too large or invalid.
+    """
     p = Path(mapping_path)
     if not p.is_file():
         raise SNSError.at(Loc(str(p)), "mapping file not found", "--body PATH to a mapping YAML")
