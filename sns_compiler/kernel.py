@@ -60,6 +60,8 @@ from .fields import (
 WORK_ROWS = 9
 #: rows of at most this many synapses are summed in the short-row passes
 SHORT_ROW = 3
+#: rows of more than this many synapses are summed per reversal potential (12 bytes a synapse)
+SEGMENT_ROW = 16
 
 
 class NetArrays(NamedTuple):
@@ -76,7 +78,13 @@ class NetArrays(NamedTuple):
     first_cls: np.ndarray  # int32[N]: class of each row's first synapse (n_cls if the row is empty)
     first_w: np.ndarray  # (2, N): g_max and g_max·E_syn of that synapse (0 for an empty row)
     short_rows: np.ndarray  # int64: rows of 2..SHORT_ROW synapses
-    long_rows: np.ndarray  # int64: rows of more than SHORT_ROW synapses
+    long_rows: np.ndarray  # int64: rows of more than SHORT_ROW synapses, summed synapse by synapse
+    seg_rows: np.ndarray  # int64: rows of more than SEGMENT_ROW synapses, summed per reversal
+    row_seg: np.ndarray  # int64[len(seg_rows)+1]: each such row's segments in seg_ptr
+    seg_ptr: np.ndarray  # int64[n_seg+1]: each segment's synapses in seg_cls, seg_g
+    seg_E: np.ndarray  # float64[n_seg]: the reversal potential (mV) shared by a segment
+    seg_cls: np.ndarray  # int32: activation class of each segment synapse
+    seg_g: np.ndarray  # float64: g_max (µS) of each segment synapse
 
 
 class StateArrays(NamedTuple):
@@ -144,6 +152,12 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     first_gE = net.first_w[1]
     short_rows = net.short_rows
     long_rows = net.long_rows
+    seg_rows = net.seg_rows
+    row_seg = net.row_seg
+    seg_ptr = net.seg_ptr
+    seg_E = net.seg_E
+    seg_cls = net.seg_cls
+    seg_g = net.seg_g
     nap_idx = net.nap_idx
     nap_par = net.nap_par
     C = net.nrn[NRN_C]
@@ -237,6 +251,31 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 s += 1
             gsum[i] = (g0 + g1) + (g2 + g3)
             Isum[i] = (e0 + e1) + (e2 + e3)
+        # rows of many synapses: Σ g·a·E_syn = Σ_seg E_seg·Σ g·a over runs of one reversal
+        # potential, so a synapse streams a class and g (12 bytes, not 20): what bounds a large
+        # network's step is memory traffic
+        for r in prange(seg_rows.shape[0]):
+            i = seg_rows[r]
+            gs = 0.0
+            Is = 0.0
+            for sg in range(row_seg[r], row_seg[r + 1]):
+                s = seg_ptr[sg]
+                end = seg_ptr[sg + 1]
+                g0 = g1 = g2 = g3 = 0.0
+                while s + 4 <= end:
+                    g0 += seg_g[s] * act[seg_cls[s]]
+                    g1 += seg_g[s + 1] * act[seg_cls[s + 1]]
+                    g2 += seg_g[s + 2] * act[seg_cls[s + 2]]
+                    g3 += seg_g[s + 3] * act[seg_cls[s + 3]]
+                    s += 4
+                while s < end:
+                    g0 += seg_g[s] * act[seg_cls[s]]
+                    s += 1
+                gseg = (g0 + g1) + (g2 + g3)
+                gs += gseg
+                Is += gseg * seg_E[sg]
+            gsum[i] = gs
+            Isum[i] = Is
         # membrane: V∞ and the total conductance of every neuron (no branch)
         for i in prange(n):
             G = G_m[i] + gsum[i] + gna[i]
@@ -357,11 +396,65 @@ def net_arrays(
     first_w = np.zeros((2, n))
     first_w[:, has] = syn_w[:, first]
     short_rows = np.flatnonzero((counts >= 2) & (counts <= SHORT_ROW)).astype(np.int64)
-    long_rows = np.flatnonzero(counts > SHORT_ROW).astype(np.int64)
+    seg = _segments(indptr, syn_cls, syn_w)
+    in_seg = np.zeros(n, dtype=bool)
+    in_seg[seg[0]] = True
+    long_rows = np.flatnonzero((counts > SHORT_ROW) & ~in_seg).astype(np.int64)
     return NetArrays(
         nrn, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_rows(nap_par),
-        first_cls, first_w, short_rows, long_rows,
+        first_cls, first_w, short_rows, long_rows, *seg,
     )
+
+
+def _segments(
+    indptr: np.ndarray, syn_cls: np.ndarray, syn_w: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The per-reversal layout of rows with more than SEGMENT_ROW synapses: each row's synapses
+    ordered by their reversal potential E_syn = (g·E_syn)/g (stable: the file's order within
+    one E_syn) and cut into runs of one E_syn (to 1e-9 mV). Synapses with g = 0 carry nothing and are left
+    out. A row is laid out so only if it has at most a quarter as many runs as synapses
+    (otherwise the per-run cost would exceed the saving) and all its E_syn are finite."""
+    counts = np.diff(indptr)
+    rows = np.flatnonzero(counts > SEGMENT_ROW)
+    empty = (rows[:0].astype(np.int64), np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
+             np.zeros(0), np.zeros(0, dtype=np.int32), np.zeros(0))
+    if not len(rows):
+        return empty
+    row_of = np.repeat(np.arange(len(counts)), counts)
+    take = np.isin(row_of, rows) & (syn_w[0] != 0.0)
+    idx = np.flatnonzero(take)
+    g = syn_w[0, idx]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        E = syn_w[1, idx] / g
+    r = row_of[idx]
+    # (g·E_syn)/g is E_syn to a few ulp: runs are cut on E_syn to 1e-9 mV, and each run uses its
+    # first synapse's value (an error of a few ulp of E_syn, ≈1e-14 mV)
+    key = np.round(E, 9)
+    order = np.lexsort((idx, key, r))  # by row, then E_syn, then file order
+    idx, g, E, r, key = idx[order], g[order], E[order], r[order], key[order]
+    new_run = np.ones(len(idx), dtype=bool)
+    new_run[1:] = (r[1:] != r[:-1]) | (key[1:] != key[:-1])
+    run_start = np.flatnonzero(new_run)
+    run_row = r[run_start]
+    runs_per_row = np.bincount(run_row, minlength=len(counts))
+    finite = np.ones(len(counts), dtype=bool)
+    np.logical_and.at(finite, r, np.isfinite(E))
+    ok_rows = rows[(runs_per_row[rows] * 4 <= counts[rows]) & finite[rows]]
+    if not len(ok_rows):
+        return empty
+    keep = np.isin(r, ok_rows)
+    idx, g, E, r, key = idx[keep], g[keep], E[keep], r[keep], key[keep]
+    new_run = np.ones(len(idx), dtype=bool)
+    new_run[1:] = (r[1:] != r[:-1]) | (key[1:] != key[:-1])
+    run_start = np.flatnonzero(new_run)
+    seg_ptr = np.append(run_start, len(idx)).astype(np.int64)
+    seg_E = E[run_start].astype(np.float64)
+    run_row = r[run_start]
+    # rows whose synapses all have g = 0 have no run: they still need their sums set (to 0)
+    row_seg = np.searchsorted(run_row, ok_rows, side="left").astype(np.int64)
+    row_seg = np.append(row_seg, len(run_start)).astype(np.int64)
+    return (ok_rows.astype(np.int64), row_seg, seg_ptr, seg_E,
+            np.ascontiguousarray(syn_cls[idx], dtype=np.int32), np.ascontiguousarray(g, dtype=np.float64))
 
 
 def compiled_net_arrays(net) -> NetArrays:

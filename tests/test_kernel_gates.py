@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import sns_compiler as sns
-from sns_compiler.kernel import NAP_TAUM, compiled_net_arrays
+from sns_compiler.kernel import NAP_TAUM, SEGMENT_ROW, compiled_net_arrays
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -110,8 +110,8 @@ neurons:
 synapses:
   - {from: a, to: c, type: exc, pattern: {random: {p: 0.012, seed: 6}}}
   - {from: a, to: a, type: exc, pattern: {random: {p: 0.04, seed: 3}}}
-  - {from: a, to: b, type: inh, pattern: {random: {p: 0.1, seed: 4}}}
-  - {from: b, to: a, type: inh, pattern: {random: {p: 0.05, seed: 5}}}
+  - {from: a, to: b, type: inh, pattern: {random: {p: 0.05, seed: 4}}}
+  - {from: b, to: a, type: inh, pattern: {random: {p: 0.03, seed: 5}}}
 """
 
 
@@ -130,8 +130,10 @@ def test_rows_of_every_length_sum_as_one_loop_per_row(tmp_path):
     net = sns.compile_file(path)
     counts = np.diff(net.indptr)
     arrays = compiled_net_arrays(net)
-    # the layout really has every kind of row: empty, one, short (2..3) and long (≥ 4, ≥ 8)
+    # the layout really has every kind of row: empty, one, short (2..3) and long (≥ 4, ≥ 8), and
+    # none summed per reversal (that layout is exact only to 1e-12 mV: tested below)
     assert (counts == 0).any() and (counts == 1).any() and len(arrays.short_rows) and (counts >= 8).any()
+    assert counts.max() <= SEGMENT_ROW and len(arrays.seg_rows) == 0
     assert set(arrays.short_rows) == set(np.flatnonzero((counts >= 2) & (counts <= 3)))
     rng = np.random.default_rng(11)
     I_ext = rng.uniform(0.0, 25.0, net.n_neurons)
@@ -148,3 +150,44 @@ def test_rows_of_every_length_sum_as_one_loop_per_row(tmp_path):
             np.zeros((0, 0)), 0, w)
         assert np.array_equal(sim.V, V)
     assert np.ptp(V) > 5.0  # the synapses did something
+
+
+def _random_net(n: int, k: int, per_synapse_E: bool = False):
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from kernel import random_graph
+
+    from sns_compiler.compiler import compile_graph
+
+    g = random_graph(n, k, seed=2)
+    g.syn["g_max"][::37] = 0.0  # synapses that carry nothing are left out of the layout
+    if per_synapse_E:  # every synapse its own reversal: too many runs, summed synapse by synapse
+        g.syn["E_syn"] = np.random.default_rng(3).uniform(-100.0, 0.0, len(g.syn["E_syn"]))
+    return compile_graph(g)
+
+
+@pytest.mark.parametrize("per_synapse_E", [False, True])
+def test_rows_of_many_synapses_summed_per_reversal_match_to_1e_12_mV(per_synapse_E):
+    net = _random_net(600, 60, per_synapse_E)
+    arrays = compiled_net_arrays(net)
+    if per_synapse_E:
+        assert len(arrays.seg_rows) == 0 and len(arrays.long_rows) == net.n_neurons
+    else:
+        assert len(arrays.seg_rows) == net.n_neurons and len(arrays.long_rows) == 0
+        assert len(arrays.seg_E) <= 2 * net.n_neurons  # two reversal potentials in each row
+        assert len(arrays.seg_g) == np.count_nonzero(net.syn_w[0])
+    sim = sns.Simulator(net, dt=0.1)
+    V, w = net.V0.copy(), np.zeros((6, max(net.n_neurons, net.cls_pre.shape[0])))
+    w[0] = np.nan
+    e = np.zeros(0, dtype=np.int64)
+    old = _baseline()
+    worst = 0.0
+    for _ in range(10):
+        sim.advance(100)
+        old(100, 0.1, V, np.zeros(0), net.nrn, sim.I_ext, net.cls_pre, net.cls_par, net.indptr,
+            net.syn_cls, net.syn_w, net.nap_idx, net.nap_par[:9], np.zeros((100, 0)),
+            np.zeros(1, dtype=np.int64), e, e, 1, np.zeros((0, 0)), 0, w)
+        worst = max(worst, float(np.abs(sim.V - V).max()))
+    assert worst <= 1e-12
+    assert np.ptp(V) > 5.0
+    if per_synapse_E:
+        assert worst == 0.0  # the synapse-by-synapse path is the previous kernel's sums
