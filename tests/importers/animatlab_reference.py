@@ -34,10 +34,13 @@ import numpy as np
 from sns_compiler.importers.animatlab.equation import linear
 from sns_compiler.importers.animatlab.model import NeuralModule, Project, Stimulus
 
+#: round what AnimatLab reads as single precision (set False to compare with double precision)
+SINGLE = {"on": True}
+
 
 def f32(x: float) -> float:
     """``x`` rounded to single precision, as AnimatLab's float fields hold it."""
-    return float(np.float32(x))
+    return float(np.float32(x)) if SINGLE["on"] else float(x)
 
 
 def module_step_s(proj: Project, mod: NeuralModule) -> tuple[float, int]:
@@ -46,8 +49,41 @@ def module_step_s(proj: Project, mod: NeuralModule) -> tuple[float, int]:
     if proj.physics_step_s > 0:
         steps.append(f32(proj.physics_step_s))
     slice_s = min(steps)
-    ratio = int(np.float32(f32(mod.time_step_s) / slice_s) + np.float32(0.5))
+    ratio = int(f32(mod.time_step_s) / slice_s + 0.5)
     return slice_s, max(ratio, 1)
+
+
+_OPS = {
+    "+": lambda a, b: a + b,
+    "-": lambda a, b: a - b,
+    "*": lambda a, b: a * b,
+    "/": lambda a, b: a / b,
+    "^": lambda a, b: a**b,
+}
+_FUNCS = {"sin": math.sin, "cos": math.cos, "exp": math.exp, "sqrt": math.sqrt, "abs": abs}
+
+
+def equation_value(text: str, form: str, t: float) -> float:
+    """A stimulus equation's value (nA) at ``t`` (s): postfix evaluated on a stack as the
+    simulator does; an infix (GUI) equation only when linear (the GUI converts it to postfix)."""
+    if form == "postfix":
+        stack: list[float] = []
+        for tok in (x.strip() for x in text.split(",")):
+            if tok in _OPS:
+                b, a = stack.pop(), stack.pop()
+                stack.append(_OPS[tok](a, b))
+            elif tok.lower() == "t":
+                stack.append(t)
+            elif tok.lower() in _FUNCS:
+                stack.append(_FUNCS[tok.lower()](stack.pop()))
+            else:
+                stack.append(float(tok))
+        (value,) = stack
+        return value
+    lin = linear(text, form)
+    if lin is None:
+        raise NotImplementedError(f"non-linear infix equation {text!r}")
+    return lin[0] * t + lin[1]
 
 
 def stimulus_series(st: Stimulus, slice_s: float, n_slices: int) -> np.ndarray:
@@ -55,12 +91,10 @@ def stimulus_series(st: Stimulus, slice_s: float, n_slices: int) -> np.ndarray:
     L = lambda x: int(f32(x) / slice_s + 0.5)  # noqa: E731 ((long)(x / TimeStep + 0.5))
     s0, s1 = L(st.start_s), L(st.end_s)
     con, coff, bon, boff = L(st.cycle_on_s), L(st.cycle_off_s), L(st.burst_on_s), L(st.burst_off_s)
-    lin = linear(st.equation, st.equation_form) if st.equation else None
 
     def on(k: int) -> float:
         if st.equation:
-            a, b = lin  # type: ignore[misc]
-            return a * (k * slice_s - f32(st.start_s)) + b
+            return equation_value(st.equation, st.equation_form, k * slice_s - f32(st.start_s))
         return f32(st.current_on_A) * 1e9
 
     out = np.zeros(n_slices)
@@ -103,14 +137,17 @@ def run(
     duration_s: float,
     tonic_override: dict[str, float] | None = None,
     m_tau_constant: float | None = None,
+    single: bool = True,
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Simulate ``mod`` for ``duration_s``; returns (t in ms at the start of each step,
-    {neuron name: V in mV at the end of each step}). ``tonic_override``: name → TonicStimulus (nA).
+    {neuron ID: V in mV at the end of each step}). ``tonic_override``: name → TonicStimulus (nA).
 
     ``m_tau_constant``: None for AnimatLab's τ_M = T·M∞·√z; a factor c for the constant
     τ_M = c·T instead (the network language's constant tau_m, to check the project's kernel on
-    exactly the model the importer wrote).
+    exactly the model the importer wrote). ``single``: round single-precision fields as AnimatLab
+    does (False: keep the file's decimal values, as the importer writes them).
     """
+    SINGLE["on"] = single
     slice_s, ratio = module_step_s(proj, mod)
     dt = slice_s * ratio * 1000.0  # ms, in double from the single-precision step
     n_steps = int(round(duration_s / (slice_s * ratio)))
@@ -177,7 +214,8 @@ def run(
         V = E + Vr
         out[k] = V
     t = np.arange(n_steps) * dt
-    return t, {n.name: out[:, i] for i, n in enumerate(ns)}
+    SINGLE["on"] = True
+    return t, {n.id: out[:, i] for i, n in enumerate(ns)}
 
 
 def period_s(t_ms: np.ndarray, v: np.ndarray, level: float, after_ms: float) -> float:
