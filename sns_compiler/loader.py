@@ -7,7 +7,7 @@ definition that arrives twice under the same name must be identical, or both pla
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -118,6 +118,43 @@ class Loader:
         finally:
             self._stack.pop()
         self.sources[resolved] = src
+        return src
+
+    def add_source(
+        self,
+        model: NetworkFile | dict[str, Any],
+        marks: Marks | None,
+        display: str,
+        base: str | Path | None = None,
+    ) -> Source:
+        """An in-memory entry: a network given as a model, not a file (a front end such as an
+        importer, or the test harness), with its imports loaded and its scope built.
+
+        ``model`` is a :class:`NetworkFile` or plain data validated against it (schema errors at
+        ``marks``' positions); ``marks`` holds the positions of its values in the front end's own
+        source (``Marks.file`` is replaced by ``display``, so every error names that source and
+        its line and column; ``None``: no positions, 1:1); ``base`` is the directory its imports
+        and data files are relative to (default: the working directory). Adding the same display
+        name twice is an error.
+        """
+        marks = replace(marks, file=display) if marks is not None else Marks(display)
+        if not isinstance(model, NetworkFile):
+            model = validate(NetworkFile, model, marks)
+        folder = Path(base if base is not None else Path.cwd()).resolve()
+        key = folder / f"<{display}>"  # never a file's resolved path
+        if key in self.sources:
+            raise SNSError.at(Loc(display, 1, 1), f"source '{display}' was added twice", "distinct names")
+        if not self.roots:
+            self.roots = [folder, fileio.LIBRARY_DIR]
+        text = marks.text or model.model_dump_json(by_alias=True)
+        digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
+        src = Source(key, display, model, marks, digest)
+        self._stack.append(key)
+        try:
+            src.scope = self._build_scope(src)
+        finally:
+            self._stack.pop()
+        self.sources[key] = src
         return src
 
     def _build_scope(self, src: Source) -> Scope:
