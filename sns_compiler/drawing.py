@@ -1,7 +1,9 @@
 """Draw a network: the authoring view (neurons clustered by instance) or the flat view.
 
-DOT is written directly (no extra dependency); SVG/PNG use graphviz's ``dot`` when it is on the
-PATH, otherwise networkx positions drawn with matplotlib (headless, Agg).
+DOT is written directly (no extra dependency); SVG/PNG/PDF use Graphviz's ``dot`` when it is on
+the PATH (the system package ``graphviz``), otherwise a layout of our own drawn with matplotlib
+(headless, Agg): nested boxes per instance, neurons in columns along the signal flow, weights on
+the edges of small networks, labels on a white ground above the edges.
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -121,95 +124,217 @@ def _layers(members: list[int], pre: np.ndarray, post: np.ndarray) -> dict[int, 
     return depth
 
 
+#: layout units (one neuron column is ``COL`` wide, one row ``ROW`` high)
+COL, ROW, PAD, TITLE, GAP = 1.5, 1.0, 0.35, 0.45, 0.7
+
+
+class _Node:
+    """One instance (or the root) of the authoring view: its own neurons and child instances,
+    laid out as a row of blocks inside a box."""
+
+    def __init__(self, path: str):
+        self.path = path
+        self.own: list[int] = []
+        self.children: list[_Node] = []
+        self.w = self.h = 0.0
+        self.rel: dict[int, tuple[float, float]] = {}  # neuron -> position relative to the box corner
+        self.boxes: list[tuple[str, float, float, float, float]] = []  # (path, x, y, w, h) relative
+
+    def neurons(self) -> list[int]:
+        out = list(self.own)
+        for c in self.children:
+            out.extend(c.neurons())
+        return out
+
+
+def _tree(g: NetworkGraph, view: str) -> _Node:
+    """The instance hierarchy with each neuron at its innermost instance (flat view: one node)."""
+    root = _Node("")
+    if view != "authoring":
+        root.own = list(range(g.n_neurons))
+        return root
+    nodes = {"": root}
+    paths = sorted(set(g.neuron_instance) | set(g.instances), key=lambda p: (p.count("."), p))
+
+    def node(path: str) -> _Node:
+        if path not in nodes:
+            parent = node(path.rsplit(".", 1)[0] if "." in path else "")
+            nodes[path] = _Node(path)
+            parent.children.append(nodes[path])
+        return nodes[path]
+
+    for p in paths:
+        node(p)
+    for i, inst in enumerate(g.neuron_instance):
+        node(inst).own.append(i)
+    for nd in nodes.values():  # children in the order of their first neuron (declaration order)
+        nd.children.sort(key=lambda c: min(c.neurons(), default=1 << 62))
+    return root
+
+
+def _layout(nd: _Node, g: NetworkGraph, top: bool, wrap: float) -> None:
+    """Sizes and relative positions of ``nd`` and everything inside it (children first). Blocks
+    (the own neurons, then each child box) go left to right in the order of the signal flow
+    between them, wrapping into rows at ``wrap`` layout units at the top level."""
+    for c in nd.children:
+        _layout(c, g, False, wrap)
+    items: list[tuple[float, float, Any, list[int]]] = []  # (w, h, payload, neurons)
+    if nd.own:
+        depth = _layers(nd.own, g.pre, g.post)
+        cols: dict[int, list[int]] = {}
+        for m in nd.own:
+            cols.setdefault(depth[m], []).append(m)
+        per_col = max(len(c) for c in cols.values())
+        rel = {}
+        for k, (_d, col) in enumerate(sorted(cols.items())):
+            off = 0.5 * (per_col - len(col)) * ROW
+            for j, m in enumerate(col):
+                rel[m] = (k * COL + 0.5 * COL, -(off + j * ROW + 0.5 * ROW))
+        items.append((len(cols) * COL, per_col * ROW, ("own", rel), list(nd.own)))
+    for c in nd.children:
+        items.append((c.w, c.h, ("child", c), c.neurons()))
+    blocks = [items[k][:3] for k in _flow_order([it[3] for it in items], g)]
+    rows: list[list[tuple[float, float, Any]]] = [[]]
+    x = 0.0
+    for w, h, payload in blocks:
+        if top and x > 0 and x + w > wrap:
+            rows.append([])
+            x = 0.0
+        rows[-1].append((w, h, payload))
+        x += w + GAP
+    placed: list[tuple[float, float, Any]] = []
+    inner_w = inner_h = 0.0
+    y = 0.0
+    for row in rows:
+        row_h = max((h for _w, h, _p in row), default=0.0)
+        x = 0.0
+        for w, h, payload in row:  # centred vertically in their row
+            placed.append((x, y - 0.5 * (row_h - h), payload))
+            x += w + GAP
+        inner_w = max(inner_w, x - GAP)
+        y -= row_h + GAP
+        inner_h = -(y + GAP)
+    pad = 0.0 if top else PAD
+    head = 0.0 if top else TITLE
+    for bx, by, (kind, obj) in placed:
+        ox, oy = pad + bx, -(head + pad) + by
+        if kind == "own":
+            for m, (px, py) in obj.items():
+                nd.rel[m] = (ox + px, oy + py)
+        else:
+            for m, (px, py) in obj.rel.items():
+                nd.rel[m] = (ox + px, oy + py)
+            nd.boxes.append((obj.path, ox, oy, obj.w, obj.h))
+            nd.boxes.extend((p, ox + qx, oy + qy, qw, qh) for p, qx, qy, qw, qh in obj.boxes)
+    nd.w = inner_w + 2 * pad
+    nd.h = inner_h + 2 * pad + head
+
+
+def _flow_order(groups: list[list[int]], g: NetworkGraph) -> list[int]:
+    """Indices of ``groups`` (neuron lists) ordered by depth along the synapses between them
+    (sources first, then the given order); cycles are cut at first visit."""
+    if len(groups) < 2:
+        return list(range(len(groups)))
+    owner = {}
+    for k, members in enumerate(groups):
+        for m in members:
+            owner[m] = k
+    succ: dict[int, set[int]] = {k: set() for k in range(len(groups))}
+    has_in: set[int] = set()
+    for a, b in zip(g.pre, g.post):
+        ka, kb = owner.get(int(a)), owner.get(int(b))
+        if ka is not None and kb is not None and ka != kb:
+            succ[ka].add(kb)
+            has_in.add(kb)
+    depth = {k: 0 for k in range(len(groups)) if k not in has_in} or {0: 0}
+    frontier = sorted(depth)
+    while frontier:
+        nxt = []
+        for a in frontier:
+            for b in sorted(succ[a]):
+                if b not in depth:
+                    depth[b] = depth[a] + 1
+                    nxt.append(b)
+        frontier = nxt
+    return sorted(range(len(groups)), key=lambda k: (depth.get(k, 0), k))
+
+
 def _draw_matplotlib(g: NetworkGraph, out: Path, view: str, flag: str = "--out") -> None:
-    """Layered drawing: one box per instance, neurons in columns by depth along the synapses."""
+    """Nested boxes, one per instance (the template's name in its title), neurons in columns by
+    depth along the synapses; weights on the edges of small networks; labels drawn over the
+    edges on a white ground so that no edge hides them."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.patches import FancyBboxPatch
 
     n = g.n_neurons
+    root = _tree(g, view)
+    _layout(root, g, True, wrap=max(18.0, 3.0 * np.sqrt(max(n, 1))))
     pos = np.zeros((n, 2))
-    groups: dict[str, list[int]] = {}
-    for i, inst in enumerate(g.neuron_instance):
-        groups.setdefault(inst if view == "authoring" else "", []).append(i)
-    keys = sorted(groups)
-    boxes: dict[str, tuple[float, float, float, float]] = {}
-    x0, y0, row_h, max_w = 0.0, 0.0, 0.0, 0.0
-    limit_w = 14.0
-    for key in keys:
-        members = groups[key]
-        depth = _layers(members, g.pre, g.post)
-        cols: dict[int, list[int]] = {}
-        for m in members:
-            cols.setdefault(depth[m], []).append(m)
-        w = 1.4 * max(len(cols) - 1, 0) + 1.6
-        h = 1.0 * max(len(c) for c in cols.values()) + 0.8
-        if x0 > 0 and x0 + w > limit_w:
-            x0, y0 = 0.0, y0 - row_h - 1.0
-            row_h = 0.0
-        for d, col in sorted(cols.items()):
-            for j, m in enumerate(col):
-                pos[m] = (x0 + 0.8 + 1.4 * d, y0 - 0.7 - 1.0 * j - 0.5 * (d % 2) * (len(col) > 1))
-        boxes[key] = (x0, y0 - h - 0.3, w, h + 0.3)
-        x0 += w + 0.8
-        row_h = max(row_h, h)
-        max_w = max(max_w, x0)
-    total_h = -(y0 - row_h - 1.0)
-    fig, ax = plt.subplots(figsize=(min(28.0, 1.0 + 0.75 * max_w), min(28.0, 1.5 + 0.75 * total_h)))
-    if view == "authoring":
-        for key, (bx, by, bw, bh) in boxes.items():
-            if not key:
-                continue
-            ax.add_patch(
-                FancyBboxPatch((bx, by), bw, bh, boxstyle="round,pad=0.05", fc="none", ec="gray", lw=0.8)
-            )
-            tmpl = g.instances[key].template if key in g.instances else ""
-            ax.text(
-                bx + 0.1,
-                by + bh + 0.05,
-                f"{key} : {tmpl}",
-                ha="left",
-                va="bottom",
-                fontsize=7,
-                color="dimgray",
-            )
+    for m, xy in root.rel.items():
+        pos[m] = xy
+    width, height = max(root.w, 2.0), max(root.h, 1.0)
+    scale = 0.85 if n <= 60 else 0.6
+    fig, ax = plt.subplots(figsize=(min(30.0, max(6.5, 1.0 + scale * width)),
+                                    min(30.0, max(3.0, 1.0 + scale * height))))
+    for path, bx, by, bw, bh in root.boxes:
+        depth = path.count(".")
+        ax.add_patch(FancyBboxPatch((bx, by - bh), bw, bh, boxstyle="round,pad=0.02,rounding_size=0.15",
+                                    fc=(0.5, 0.55, 0.7, 0.06 + 0.04 * depth), ec="0.45", lw=0.8, zorder=0))
+        tmpl = g.instances[path].template if path in g.instances else ""
+        ax.text(bx + 0.12, by - 0.06, f"{path.rsplit('.', 1)[-1]} : {tmpl}", ha="left", va="top",
+                fontsize=7.5, color="0.25", zorder=5, clip_on=False,
+                bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 0.5})
     E_r = g.neurons["E_r"]
-    for s in range(min(g.n_synapses, 20000)):
+    shown = min(g.n_synapses, 20000)
+    weights = shown <= 150
+    rad = 0.18
+    for s in range(shown):
         a, b = int(g.pre[s]), int(g.post[s])
         exc = g.syn["E_syn"][s] > E_r[b]
-        ax.annotate(
-            "",
-            xy=pos[b],
-            xytext=pos[a],
-            arrowprops={
-                "arrowstyle": "-|>" if exc else "-[",
-                "color": "k" if exc else "firebrick",
-                "lw": 0.6,
-                "shrinkA": 7,
-                "shrinkB": 7,
-                "connectionstyle": "arc3,rad=0.12",
-            },
-        )
-    ax.scatter(
-        pos[:, 0], pos[:, 1], s=170, c=np.where(g.has_nap, "gold", "lightsteelblue"), edgecolors="k", zorder=3
-    )
+        color = "0.15" if exc else "firebrick"
+        if a == b:
+            continue
+        ax.annotate("", xy=pos[b], xytext=pos[a], zorder=1,
+                    arrowprops={"arrowstyle": "-|>" if exc else "-[", "color": color, "lw": 0.7,
+                                "shrinkA": 8, "shrinkB": 8, "connectionstyle": f"arc3,rad={rad}"})
+        if weights:
+            # on the arc (matplotlib's arc3: control point at the chord's middle + rad·(dy, −dx)),
+            # 70 % of the way to the target: crossing edges and opposite pairs keep apart labels
+            (x1, y1), (x2, y2) = pos[a], pos[b]
+            cx, cy = 0.5 * (x1 + x2) + rad * (y2 - y1), 0.5 * (y1 + y2) - rad * (x2 - x1)
+            t = 0.7
+            mx = (1 - t) ** 2 * x1 + 2 * t * (1 - t) * cx + t * t * x2
+            my = (1 - t) ** 2 * y1 + 2 * t * (1 - t) * cy + t * t * y2
+            ax.text(mx, my, f"{g.syn['g_max'][s]:.3g}", fontsize=5.5, color=color, ha="center",
+                    va="center", zorder=2, bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 0.3})
+    ax.scatter(pos[:, 0], pos[:, 1], s=150, c=np.where(g.has_nap, "gold", "lightsteelblue"), edgecolors="k",
+               linewidths=0.8, zorder=3)
     if n <= 400:
         for i in range(n):
-            ax.text(
-                pos[i, 0], pos[i, 1] - 0.3, g.names[i].rsplit(".", 1)[-1], ha="center", va="top", fontsize=6.5
-            )
+            name = g.names[i]
+            inst = g.neuron_instance[i] if view == "authoring" else ""
+            label = name[len(inst) + 1:] if inst and name.startswith(inst + ".") else name
+            ax.text(pos[i, 0], pos[i, 1] - 0.24, label, ha="center", va="top", fontsize=6.5, zorder=4,
+                    bbox={"fc": "white", "ec": "none", "alpha": 0.85, "pad": 0.4})
+    ax.set_xlim(-0.4, width + 0.4)
+    ax.set_ylim(-height - 0.5, 0.4)
     ax.set_aspect("equal")
     ax.axis("off")
-    ax.margins(0.05)
-    ax.set_title(
-        f"{n} neurons, {g.n_synapses} synapses ({view} view)\n"
-        "arrow = excitatory, bar = inhibitory or shunting (red), gold = persistent sodium",
-        fontsize=8,
-    )
-    fig.tight_layout()
+    ax.set_title(f"{n} neurons, {g.n_synapses} synapses ({view} view)", fontsize=9)
+    key = [
+        Line2D([], [], color="0.15", marker=">", lw=0.8, label="excitatory"),
+        Line2D([], [], color="firebrick", marker="|", lw=0.8, label="inhibitory or shunting"),
+        Line2D([], [], ls="", marker="o", mfc="gold", mec="k", label="persistent sodium"),
+    ]
+    note = "numbers: g_max (µS)" if weights else f"{shown} of {g.n_synapses} synapses drawn" if shown < \
+        g.n_synapses else "g_max not shown (> 150 synapses)"
+    key.append(Line2D([], [], ls="", label=note))
+    ax.legend(handles=key, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=4, fontsize=7, frameon=False)
     try:
-        fileio.save_figure(fig, out, flag)
+        fileio.save_figure(fig, out, flag, bbox_inches="tight", pad_inches=0.15, dpi=130)
     finally:
         plt.close(fig)
