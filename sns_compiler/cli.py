@@ -69,6 +69,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from .elaborate import elaborate
 
     if args.body is None and _is_mapping_file(args.network):
+        if args.param:
+            raise SNSError.at(Loc("--param"), "--param applies to a network file, not to a body mapping",
+                              "no --param, or a network file (with --body MAPPING to check both)")
         print(_validate_mapping(args.network, None))
         return 0
     body = None
@@ -243,6 +246,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         if value is not None and flag != "--video" and not args.video:
             raise SNSError.at(Loc(flag), f"{flag} applies to a video only",
                               f"{flag} together with --video FILE")
+    if args.param and str(args.network).endswith(".snsc"):
+        raise SNSError.at(Loc("--param"), "--param does not apply to a compiled .snsc (its parameters were "
+                          "fixed by 'sns compile')", "the network's YAML file, or no --param")
     patterns = split_patterns(args.record)
     if args.body:
         try:

@@ -73,6 +73,9 @@ def cmd_walk(args: Any) -> int:
     params = parse_params(args.param) if args.param else None
     mp = load_mapping(resolve_body(args.body, "--body"))
     network = args.network if args.network is not None else walking_network()
+    if params and str(network).endswith(".snsc"):
+        raise SNSError.at(Loc("--param"), "--param does not apply to a compiled .snsc (its parameters were "
+                          "fixed by 'sns compile')", "the network's YAML file, or no --param")
     net = sns.compile_file(network, params)
     patterns = split_patterns(args.record)
     record = [net.names[i] for i in select(net.names, patterns, "--record", "neuron",
