@@ -21,10 +21,15 @@ nothing per call and keep the argument list readable.
 
 Layout for speed (:func:`net_arrays`): a network's rows are mostly of one or two synapses, and a
 per-row loop of varying length mispredicts its branches on every neuron. The first synapse of
-every row is therefore stored apart (an empty row points to a class whose activation is always
-0), rows of two or three synapses add their others in a second pass, and rows of four or more
-are summed as before, with four partial sums; the sums are the same, in the same order, as one
-loop per row would form, so the results are bit-identical to it.
+every row is therefore summed in a pass of its own (an empty row points to a class whose
+activation is always 0), rows of two or three synapses add their others in a second pass, and
+rows of four or more are summed as before, with four partial sums; the sums are the same, in the
+same order, as one loop per row would form, so the results are bit-identical to it. Rows of more
+than SEGMENT_ROW synapses (large random networks) are summed per reversal potential from a copy
+of their weights (12 bytes a synapse instead of 20; equal to 1e-12 mV): that copy is made with
+the layout, so a Simulator must be told (:meth:`~sns_compiler.simulator.Simulator.reload_arrays`)
+when such weights are changed in place; every other value is read from the network's arrays at
+each step.
 """
 
 from __future__ import annotations
@@ -76,7 +81,7 @@ class NetArrays(NamedTuple):
     nap_idx: np.ndarray  # int64[n_nap]: neurons with a persistent sodium channel
     nap_par: np.ndarray  # (NAP_ROWS, n_nap): G, E_Na, S_m, E_m, K_m, S_h, E_h, K_h, τ_h,max, τ_m
     first_cls: np.ndarray  # int32[N]: class of each row's first synapse (n_cls if the row is empty)
-    first_w: np.ndarray  # (2, N): g_max and g_max·E_syn of that synapse (0 for an empty row)
+    first_syn: np.ndarray  # int64[N]: that synapse's index into syn_w (0 for an empty row)
     short_rows: np.ndarray  # int64: rows of 2..SHORT_ROW synapses
     long_rows: np.ndarray  # int64: rows of more than SHORT_ROW synapses, summed synapse by synapse
     seg_rows: np.ndarray  # int64: rows of more than SEGMENT_ROW synapses, summed per reversal
@@ -148,8 +153,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     syn_g = net.syn_w[0]
     syn_gE = net.syn_w[1]
     first_cls = net.first_cls
-    first_g = net.first_w[0]
-    first_gE = net.first_w[1]
+    first_syn = net.first_syn
     short_rows = net.short_rows
     long_rows = net.long_rows
     seg_rows = net.seg_rows
@@ -208,10 +212,16 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 m[q] = minf
         # synaptic sums: every row's first synapse (no branch), then the short rows' others in
         # order, then the long rows with four partial sums (as a per-row loop would add them)
-        for i in prange(n):
-            a0 = act[first_cls[i]]
-            gsum[i] = first_g[i] * a0
-            Isum[i] = first_gE[i] * a0
+        if syn_g.shape[0] > 0:
+            for i in prange(n):
+                a0 = act[first_cls[i]]  # 0 for an empty row
+                j = first_syn[i]
+                gsum[i] = syn_g[j] * a0
+                Isum[i] = syn_gE[j] * a0
+        else:
+            for i in prange(n):
+                gsum[i] = 0.0
+                Isum[i] = 0.0
         for r in prange(short_rows.shape[0]):
             i = short_rows[r]
             gs = gsum[i]
@@ -393,8 +403,8 @@ def net_arrays(
     first = indptr[:-1][has]
     first_cls = np.full(n, n_cls, dtype=np.int32)
     first_cls[has] = syn_cls[first]
-    first_w = np.zeros((2, n))
-    first_w[:, has] = syn_w[:, first]
+    first_syn = np.zeros(n, dtype=np.int64)
+    first_syn[has] = first
     short_rows = np.flatnonzero((counts >= 2) & (counts <= SHORT_ROW)).astype(np.int64)
     seg = _segments(indptr, syn_cls, syn_w)
     in_seg = np.zeros(n, dtype=bool)
@@ -402,7 +412,7 @@ def net_arrays(
     long_rows = np.flatnonzero((counts > SHORT_ROW) & ~in_seg).astype(np.int64)
     return NetArrays(
         nrn, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_rows(nap_par),
-        first_cls, first_w, short_rows, long_rows, *seg,
+        first_cls, first_syn, short_rows, long_rows, *seg,
     )
 
 

@@ -66,6 +66,12 @@ class Simulator:
         self._stimuli: list[dict[str, Any]] = []
         self.reset()
 
+    def reload_arrays(self) -> None:
+        """Take the network's arrays again (its values are read at every step, except the copied
+        weights of rows with more than ``kernel.SEGMENT_ROW`` synapses, and the row layout):
+        call it after changing ``net.syn_w`` of such a network, or its structure, in place."""
+        self._net_arrays = compiled_net_arrays(self.net)
+
     @property
     def V(self) -> np.ndarray:
         """Membrane potentials (mV), read-only view."""

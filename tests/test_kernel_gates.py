@@ -191,3 +191,28 @@ def test_rows_of_many_synapses_summed_per_reversal_match_to_1e_12_mV(per_synapse
     assert np.ptp(V) > 5.0
     if per_synapse_E:
         assert worst == 0.0  # the synapse-by-synapse path is the previous kernel's sums
+
+
+def test_weights_changed_in_place_are_used_and_copied_ones_after_reload(tmp_path):
+    # a small network reads its weights at every step (the design tools set gains in place)
+    path = tmp_path / "rows.yaml"
+    path.write_text(RANDOM_ROWS)
+    net = sns.compile_file(path)
+    fresh = sns.compile_file(path)
+    sim = sns.Simulator(net, dt=0.1)
+    net.syn_w *= 3.0
+    fresh.syn_w *= 3.0
+    sim.I_ext[:] = 20.0
+    ref = sns.Simulator(fresh, dt=0.1)
+    ref.I_ext[:] = 20.0
+    sim.advance(200)
+    ref.advance(200)
+    assert np.array_equal(sim.V, ref.V)
+    # a network of long rows keeps its copy until reload_arrays
+    big = _random_net(300, 40)
+    bsim = sns.Simulator(big, dt=0.1)
+    before = bsim._net_arrays.seg_g.copy()
+    big.syn_w *= 2.0
+    assert np.array_equal(bsim._net_arrays.seg_g, before)
+    bsim.reload_arrays()
+    assert np.array_equal(bsim._net_arrays.seg_g, 2.0 * before)
