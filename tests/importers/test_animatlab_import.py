@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import random
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -328,3 +330,77 @@ def test_console_script_has_no_traceback(tmp_path):
         timeout=120,
     )
     assert r.returncode == 2 and "Traceback" not in r.stderr and "entity 'lol'" in r.stderr
+
+
+def test_two_organisms_give_two_files(tmp_path, capsys):
+    """One network file per neural module: the organism and module names are appended."""
+    text = (DATA / "graded_pair.asim").read_text()
+    a, b = text.index("<Organism>"), text.index("</Organism>") + len("</Organism>")
+    second = text[a:b].replace("Test organism", "Second animal")
+    src = tmp_path / "two.asim"
+    src.write_text(text[:b] + "\n" + second + text[b:])
+    out = tmp_path / "net.yaml"
+    assert main(["import", "animatlab", str(src), "-o", str(out)]) == 0
+    files = sorted(p.name for p in tmp_path.glob("net_*.yaml"))
+    assert files == ["net_Second_animal_IntegrateFireSim.yaml", "net_Test_organism_IntegrateFireSim.yaml"]
+    assert not out.exists()
+    for f in files:
+        assert main(["validate", str(tmp_path / f)]) == 0
+
+
+def test_no_integrate_fire_module_is_an_error(tmp_path, capsys):
+    src = tmp_path / "fr.asim"
+    src.write_text(
+        (DATA / "graded_pair.asim").read_text().replace("IntegrateFireSimModule", "FiringRateSimModule")
+    )
+    assert main(["import", "animatlab", str(src), "-o", str(tmp_path / "o.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert "no IntegrateFireSim neural module (its neural modules: 'FiringRateSimModule')" in err
+    assert not (tmp_path / "o.yaml").exists()
+
+
+def test_truncated_files_never_crash(tmp_path):
+    """Every prefix of a valid file either imports or is one SNSError (never another exception)."""
+    data = (DATA / "project.aproj").read_bytes()
+    src = tmp_path / "cut.aproj"
+    outcomes = set()
+    for n in range(0, len(data), 97):
+        src.write_bytes(data[:n])
+        try:
+            import_file(src)
+            outcomes.add("ok")
+        except SNSError as exc:
+            assert len(exc.diagnostics) == 1 and str(src) in str(exc)
+            outcomes.add("error")
+    assert outcomes == {"error"}  # a cut anywhere leaves unclosed elements
+
+
+NUMBER = re.compile(r'(?<=>)-?[0-9.e+-]+(?=<)|(?<=Value=")-?[0-9.e+-]+(?=")')
+
+
+@pytest.mark.parametrize(
+    "name", ["graded_pair.asim", "project.aproj", "stimuli.asim", "nap_half_center.asim"]
+)
+def test_mutated_numbers_give_valid_networks_or_one_error(tmp_path, name):
+    """Numbers replaced by 0, negatives, NaN, infinities, 1e400, 1e-300 (seeded): the import is an
+    SNSError with a position, or its output validates; never another exception."""
+    rng = random.Random(name)
+    text0 = (DATA / name).read_text()
+    spans = [m.span() for m in NUMBER.finditer(text0)]
+    src = tmp_path / name
+    seen = set()
+    for _ in range(40):
+        a, b = rng.choice(spans)
+        src.write_text(
+            text0[:a] + rng.choice(["0", "-1", "1e400", "nan", "1e-300", "inf", "-5", "1e30"]) + text0[b:]
+        )
+        try:
+            r = import_file(src)
+        except SNSError as exc:
+            assert f"{src}:" in str(exc)
+            seen.add("error")
+            continue
+        for p in write_outputs(r, tmp_path / "out.yaml"):
+            sns.load_graph(p)
+        seen.add("ok")
+    assert seen == {"ok", "error"}

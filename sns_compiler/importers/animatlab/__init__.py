@@ -64,7 +64,7 @@ def output_paths(result: ImportResult, out: str | Path) -> list[Path]:
     module names appended (``cpg_Organism_1_IntegrateFireSim.yaml``) when there are several."""
     out = Path(out)
     if len(result.outputs) <= 1:
-        return [out]
+        return [out][: len(result.outputs)]
     paths, seen = [], set()
     for o in result.outputs:
         stem = f"{out.stem}_{sanitise(o.module.organism)}_{sanitise(o.module.name)}"

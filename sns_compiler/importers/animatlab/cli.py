@@ -64,8 +64,13 @@ def cmd_import_animatlab(args: argparse.Namespace) -> int:
         )
         raise SNSError(diags)
     if not result.outputs:
-        print(json.dumps(cov.as_dict(), indent=2) if args.json else cov.table())
-        return 0
+        raise SNSError.at(
+            Loc(args.file),
+            "the file has no IntegrateFireSim neural module (its neural modules: "
+            + (", ".join(f"'{m.module_type}'" for m in result.project.modules) or "none")
+            + "); nothing was written",
+            "an AnimatLab file with an IntegrateFireSim (non-spiking) neural module",
+        )
     write_outputs(result, args.out)
     print(json.dumps(cov.as_dict(), indent=2) if args.json else cov.table())
     return 0

@@ -39,12 +39,15 @@ BOTTOM_V, BOTTOM_M, BOTTOM_H = 7.408, 0.0945, 0.0208
 # voltage-dependent τ_m (tau_m_max with the τ_h formula), write T there instead.
 TAU_M_FROM_T = 0.5
 
+#: a stimulus is mapped only after checking it at every step; runs longer than this are not checked
+MAX_CHECKED_SLICES = 20_000_000
+
 
 def fmt(x: float) -> str:
     """A number as short as it round-trips: 5, -60, 0.05, 1.061, 1e-08."""
     if math.isfinite(x) and x == int(x) and abs(x) < 1e15:
         return str(int(x))
-    return repr(float(x))
+    return repr(float(x)).replace("e+", "e")
 
 
 def q(x: float, unit: str) -> str:
@@ -95,8 +98,8 @@ class ModuleOutput:
 
 def time_slice_s(proj: Project) -> float:
     """The simulation's time slice (s): the smallest of the physics and neural-module steps."""
-    steps = [m.time_step_s for m in proj.modules if m.time_step_s > 0]
-    if proj.physics_step_s > 0:
+    steps = [m.time_step_s for m in proj.modules if 1e-10 <= m.time_step_s <= 1.0]
+    if 1e-10 <= proj.physics_step_s <= 1.0:
         steps.append(proj.physics_step_s)
     if not steps:
         raise SNSError.at(Loc(proj.path), "the file gives no time step", "a neural module's <TimeStep>")
@@ -106,6 +109,35 @@ def time_slice_s(proj: Project) -> float:
 def module_ratio(mod: NeuralModule, slice_s: float) -> int:
     """Time slices per step of ``mod``: AnimatLab rounds TimeStep/slice to the nearest integer."""
     return max(1, int(mod.time_step_s / slice_s + 0.5))
+
+
+def _bad(e: Any, what: str, found: float, expected: str) -> Diagnostic:
+    return Diagnostic(e.loc, f"{e.kind} {e.label()}: {what} is {fmt(found)}", expected)
+
+
+def check_values(mod: NeuralModule) -> list[Diagnostic]:
+    """Values AnimatLab's simulator cannot run (it divides by them or rejects them)."""
+    out = []
+    if not 1e-10 <= mod.time_step_s <= 1.0:  # AnimatLab's own range check of TimeStep
+        out.append(_bad(mod, "TimeStep (s)", mod.time_step_s, "a time step from 1e-10 s to 1 s"))
+    for n in mod.neurons:
+        if not n.size > 0:
+            out.append(_bad(n, "Size", n.size, "a positive relative size"))
+        if not n.time_const_ms > 0:
+            out.append(_bad(n, "TimeConst (ms)", n.time_const_ms, "a positive membrane time constant"))
+        if n.gmax_ca < 0:
+            out.append(_bad(n, "GMaxCa (µS)", n.gmax_ca, "a non-negative conductance"))
+        if n.gmax_ca > 0:
+            for what, v in (
+                ("the activation TimeConstant (ms)", n.m_tau_ms),
+                ("the deactivation TimeConstant (ms)", n.h_tau_ms),
+            ):
+                if not v > 0:
+                    out.append(_bad(n, what, v, "a positive time constant"))
+    for t in mod.synapse_types.values():
+        if t.syn_kind == "nonspiking" and t.amp_uS < 0:
+            out.append(_bad(t, "SynAmp (µS)", t.amp_uS, "a non-negative conductance"))
+    return out
 
 
 def _neuron_spec(n: Neuron, mod: NeuralModule, cov: Coverage) -> dict[str, Any]:
@@ -174,6 +206,9 @@ def _flow(value: Any) -> str:
 
 def map_module(proj: Project, mod: NeuralModule, cov: Coverage, end_ms: float | None) -> ModuleOutput:
     """The network file of one IntegrateFireSim module (its YAML text), updating ``cov``."""
+    bad = check_values(mod)
+    if bad:
+        raise SNSError(bad)
     slice_s = time_slice_s(proj)
     ratio = module_ratio(mod, slice_s)
     dt_ms = slice_s * ratio * 1000.0
@@ -376,6 +411,13 @@ def _map_stimulus(
             cov.miss(st, "always active but the file sets no simulation end, so its time course is unbounded")
             return
         steps = int(round((st.end_s * 1000.0) / dt_ms)) + 2
+    if steps * ratio > MAX_CHECKED_SLICES:
+        cov.miss(
+            st,
+            f"the run has {steps * ratio:,} time slices, more than the {MAX_CHECKED_SLICES:,} "
+            "over which a stimulus is checked step by step",
+        )
+        return
     v_slices = series(st, slice_s, steps * ratio)
     v = v_slices[ratio - 1 :: ratio][:steps]
     cands, reason = express(st, v, dt_ms)
@@ -466,7 +508,8 @@ def _emit(
 
 def project_end_ms(proj: Project) -> float | None:
     """The simulation's end (ms) when the file sets one."""
-    return proj.end_time_s * 1000.0 if proj.end_time_s is not None else None
+    # AnimatLab stops only at an end time > 0
+    return proj.end_time_s * 1000.0 if proj.end_time_s is not None and proj.end_time_s > 0 else None
 
 
 def map_project(proj: Project) -> tuple[list[ModuleOutput], Coverage]:

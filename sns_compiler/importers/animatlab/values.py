@@ -58,6 +58,17 @@ def _decimal(text: str, node: XNode, filename: str, what: str) -> Decimal:
     return d
 
 
+def _finite(d: Decimal, node: XNode, filename: str) -> float:
+    x = float(d)
+    if not math.isfinite(x) or (x == 0.0 and d != 0):
+        raise SNSError.at(
+            loc_of(node, filename),
+            f"<{node.tag}> {d} is out of the range of a double-precision number",
+            "a number between ±1e-300 and ±1e300",
+        )
+    return x
+
+
 def plain(
     node: XNode | None, filename: str, default: float | None = None, owner: XNode | None = None, tag: str = ""
 ) -> float:
@@ -71,7 +82,7 @@ def plain(
                 f"a <{tag}> element",
             )
         return default
-    return float(_decimal(node.text, node, filename, "value"))
+    return _finite(_decimal(node.text, node, filename, "value"), node, filename)
 
 
 def scaled(
@@ -113,7 +124,7 @@ def scaled(
         si = _decimal(a["Actual"], node, filename, "Actual")
     else:
         si = _decimal(node.text, node, filename, "value")
-    return float(si.scaleb(-to_power))
+    return _finite(si.scaleb(-to_power), node, filename)
 
 
 def boolean(node: XNode | None, filename: str, default: bool) -> bool:
