@@ -185,6 +185,12 @@ class Simulator:
         return self.V
 
     def record_indices(self, patterns: list[str] | None) -> np.ndarray:
+        """Indices (network order, each once) of the neurons matched by ``patterns`` (the name
+        syntax of :mod:`sns_compiler.names`); every neuron when ``patterns`` is empty or None.
+
+        Raises:
+            SNSError: a pattern that matches no neuron (with the closest names).
+        """
         names = self.net.names
         if not patterns:
             return np.arange(len(names), dtype=np.int64)
