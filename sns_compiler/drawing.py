@@ -278,6 +278,7 @@ def _draw_matplotlib(g: NetworkGraph, out: Path, view: str, flag: str = "--out")
         pos[m] = xy
     width, height = max(root.w, 2.0), max(root.h, 1.0)
     scale = 0.85 if n <= 60 else 0.6
+    scale = min(scale, 29.0 / width, 29.0 / height)  # inches per layout unit (figure at most 30 in)
     fig, ax = plt.subplots(figsize=(min(30.0, max(6.5, 1.0 + scale * width)),
                                     min(30.0, max(3.0, 1.0 + scale * height))))
     for path, bx, by, bw, bh in root.boxes:
@@ -285,19 +286,24 @@ def _draw_matplotlib(g: NetworkGraph, out: Path, view: str, flag: str = "--out")
         ax.add_patch(FancyBboxPatch((bx, by - bh), bw, bh, boxstyle="round,pad=0.02,rounding_size=0.15",
                                     fc=(0.5, 0.55, 0.7, 0.06 + 0.04 * depth), ec="0.45", lw=0.8, zorder=0))
         tmpl = g.instances[path].template if path in g.instances else ""
-        ax.text(bx + 0.12, by - 0.06, f"{path.rsplit('.', 1)[-1]} : {tmpl}", ha="left", va="top",
+        title = f"{path.rsplit('.', 1)[-1]} : {tmpl}"
+        fit = max(4, int(bw * scale * 72 / (0.6 * 7.5)))  # characters of 7.5 pt across the box
+        if len(title) > fit:
+            title = title[: fit - 1] + "…"
+        ax.text(bx + 0.12, by - 0.06, title, ha="left", va="top",
                 fontsize=7.5, color="0.25", zorder=5, clip_on=False,
                 bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 0.5})
     E_r = g.neurons["E_r"]
     shown = min(g.n_synapses, 20000)
     weights = shown <= 150
-    rad = 0.18
     for s in range(shown):
         a, b = int(g.pre[s]), int(g.post[s])
         exc = g.syn["E_syn"][s] > E_r[b]
         color = "0.15" if exc else "firebrick"
         if a == b:
             continue
+        dist = float(np.hypot(*(pos[b] - pos[a])))
+        rad = 0.18 * min(1.0, 3.0 / max(dist, 1e-9))  # long edges flatter: they stay in the picture
         ax.annotate("", xy=pos[b], xytext=pos[a], zorder=1,
                     arrowprops={"arrowstyle": "-|>" if exc else "-[", "color": color, "lw": 0.7,
                                 "shrinkA": 8, "shrinkB": 8, "connectionstyle": f"arc3,rad={rad}"})
