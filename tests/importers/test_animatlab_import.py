@@ -404,3 +404,24 @@ def test_mutated_numbers_give_valid_networks_or_one_error(tmp_path, name):
             sns.load_graph(p)
         seen.add("ok")
     assert seen == {"ok", "error"}
+
+
+@pytest.mark.parametrize(
+    ("module_s", "physics_s", "dt"),
+    [
+        ("0.001", "0.0006", "1.2 ms"),
+        ("0.0001", "0.001", "0.1 ms"),
+        ("0.0005", "0.0002", "0.6 ms"),
+        ("0.00045", "0.0002", "0.4 ms"),
+    ],
+)
+def test_module_step_is_a_whole_number_of_time_slices(tmp_path, module_s, physics_s, dt):
+    """AnimatLab steps a module every round(TimeStep/slice) slices of the smallest step."""
+    text = (DATA / "graded_pair.asim").read_text()
+    text = text.replace("<TimeStep>0.0001</TimeStep>", f"<TimeStep>{module_s}</TimeStep>")
+    text = text.replace(
+        "<PhysicsTimeStep>0.001</PhysicsTimeStep>", f"<PhysicsTimeStep>{physics_s}</PhysicsTimeStep>"
+    )
+    src = tmp_path / "steps.asim"
+    src.write_text(text)
+    assert doc(import_file(src))["simulation"]["dt"] == dt

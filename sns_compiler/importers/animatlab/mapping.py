@@ -211,7 +211,7 @@ def map_module(proj: Project, mod: NeuralModule, cov: Coverage, end_ms: float | 
         raise SNSError(bad)
     slice_s = time_slice_s(proj)
     ratio = module_ratio(mod, slice_s)
-    dt_ms = slice_s * ratio * 1000.0
+    dt_ms = float(f"{slice_s * ratio * 1000.0:.12g}")  # 3 × 0.2 ms is 0.6 ms, not 0.6000000000000001
     errors: list[Diagnostic] = []
     names = Namer()
     nrn_name: dict[str, str] = {}
