@@ -425,3 +425,11 @@ def test_module_step_is_a_whole_number_of_time_slices(tmp_path, module_s, physic
     src = tmp_path / "steps.asim"
     src.write_text(text)
     assert doc(import_file(src))["simulation"]["dt"] == dt
+
+
+def test_an_output_that_does_not_validate_is_not_written(tmp_path):
+    r = import_file(DATA / "graded_pair.asim")
+    r.outputs[0].text = r.outputs[0].text.replace("G_m: 1 uS", "G_m: -1 uS", 1)
+    with pytest.raises(SNSError, match="does not validate .*importer defect.*'G_m' must be > 0"):
+        write_outputs(r, tmp_path / "net.yaml")
+    assert not (tmp_path / "net.yaml").exists()

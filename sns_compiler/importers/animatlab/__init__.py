@@ -25,7 +25,7 @@ from .mapping import ModuleOutput, map_project, sanitise
 from .model import Project
 from .xmlread import read_xml
 
-__all__ = ["ImportResult", "import_file", "output_paths", "read_project", "write_outputs"]
+__all__ = ["ImportResult", "check_outputs", "import_file", "output_paths", "read_project", "write_outputs"]
 
 
 @dataclass
@@ -76,11 +76,35 @@ def output_paths(result: ImportResult, out: str | Path) -> list[Path]:
     return paths
 
 
+def check_outputs(result: ImportResult) -> None:
+    """Validate every network text as ``sns validate`` would (in a temporary directory), so that
+    an import never writes a file the project cannot read; SNSError naming the module if not."""
+    import tempfile
+
+    from ...elaborate import elaborate
+
+    with tempfile.TemporaryDirectory(prefix="sns-animatlab-") as tmp:
+        for k, o in enumerate(result.outputs):
+            p = Path(tmp) / f"module{k}.yaml"
+            p.write_text(o.text, encoding="utf-8")
+            try:
+                elaborate(p)
+            except SNSError as exc:
+                raise SNSError.at(
+                    o.module.loc,
+                    f"the network imported from neural module '{o.module.name}' does not validate "
+                    f"(an importer defect; please report it): {exc.diagnostics[0].message}",
+                    "a valid network",
+                ) from None
+
+
 def write_outputs(result: ImportResult, out: str | Path, flag: str = "-o") -> list[Path]:
-    """Write every module's network file atomically; all targets are checked before the first write."""
+    """Write every module's network file atomically, after checking every target and validating
+    every network (:func:`check_outputs`): on any problem nothing is written."""
     paths = output_paths(result, out)
     for p in paths:
         fileio.check_output(p, flag)
+    check_outputs(result)
     written = []
     for p, o in zip(paths, result.outputs, strict=True):
         written.append(fileio.atomic_write_text(p, o.text, flag))
