@@ -34,6 +34,7 @@ from .fields import (
     NRN_ROWS,
 )
 from .graph import NetworkGraph, name_matcher
+from .provenance import Provenance
 from .stimuli import REQUIRED_KEYS, stimulus_problem
 
 #: 2: checksum in the metadata, every array validated on load; 3: nap_par gains row 9 (τ_m) and
@@ -67,6 +68,9 @@ class CompiledNetwork:
     nap_m0: np.ndarray = field(default_factory=lambda: np.zeros(0))
     nap_h0: np.ndarray = field(default_factory=lambda: np.zeros(0))
     meta: dict[str, Any] = field(default_factory=dict)
+    #: statements, CSR permutation and parameter values it was built from (in memory only;
+    #: None for a network loaded from a .snsc); see sns_compiler.provenance
+    provenance: Provenance | None = field(default=None, repr=False, compare=False)
     _index: dict[str, int] | None = field(default=None, repr=False)
 
     @property
@@ -456,6 +460,16 @@ def compile_graph(g: NetworkGraph, compact: bool = False) -> CompiledNetwork:
         "syn_type_names": g.syn_type_names,
         "compact": bool(compact),
     }
+    el = g.elaborator
+    provenance = Provenance(
+        syn_stmt=g.syn_stmt[by_post].astype(np.int32),
+        stmt_locs=list(g.syn_stmt_locs),
+        stmt_instances=list(g.syn_stmt_instances),
+        csr_order=by_post.astype(np.int64),
+        instance_params={p: dict(i.params) for p, i in g.instances.items()},
+        params=dict(el.overrides) if el is not None else {},
+        graph=g,
+    )
     return CompiledNetwork(
         names=list(g.names),
         nrn=nrn,
@@ -477,4 +491,5 @@ def compile_graph(g: NetworkGraph, compact: bool = False) -> CompiledNetwork:
         ch_idx=ch_idx,
         ch_scale=ch_scale,
         meta=meta,
+        provenance=provenance,
     )

@@ -35,7 +35,7 @@ from .units import (
     suggest,
 )
 
-__all__ = ["BUILTIN_FUNCTIONS", "CONSTANTS", "ExprError", "evaluate", "names_in", "parse"]
+__all__ = ["BUILTIN_FUNCTIONS", "CONSTANTS", "ExprError", "clear_cache", "evaluate", "names_in", "parse"]
 
 MAX_DEPTH = 100
 MAX_LENGTH = 100_000
@@ -398,16 +398,52 @@ class _Parser:
         return _Call(name.text, name.offset, args, kwargs)
 
 
+#: parsed syntax trees by (text, the names that are also unit names and occur in it): a tree
+#: depends on ``names`` only where a name shadows a unit suffix, and on ``functions`` only through
+#: the wording of errors, which are never cached. Trees are never modified once built.
+_PARSED: dict[tuple[str, frozenset[str]], Any] = {}
+_NAMES_IN: dict[str, frozenset[str]] = {}
+#: the words of a text that are unit names (those a name of the same spelling would shadow)
+_UNIT_WORDS: dict[str, frozenset[str]] = {}
+_NONE: frozenset[str] = frozenset()
+#: entries kept at most (the cache is emptied when full)
+PARSE_CACHE_SIZE = 100_000
+
+
 def parse(text: str, names: Collection[str] = (), functions: Collection[str] = ()) -> Any:
-    """Parse ``text`` into an (opaque) syntax tree; ``names`` affect unit suffixes only."""
+    """Parse ``text`` into an (opaque) syntax tree; ``names`` affect unit suffixes only.
+
+    Successful parses are cached (see ``_PARSED``): elaborating a network evaluates the same
+    few expressions in every instance of a template."""
     if not isinstance(text, str):
         raise ExprError(f"an expression must be a string, got {type(text).__name__}")
+    units = _UNIT_WORDS.get(text)
+    if units is None:
+        units = frozenset(w for w in _UNIT_NAME.findall(text) if w in UNITS)
+        if len(_UNIT_WORDS) >= PARSE_CACHE_SIZE:
+            _UNIT_WORDS.clear()
+        _UNIT_WORDS[text] = units
+    key = (text, frozenset(u for u in units if u in names) if units else _NONE)
+    tree = _PARSED.get(key)
+    if tree is not None:
+        return tree
     if len(text) > MAX_LENGTH:
         raise ExprError(f"expression is longer than {MAX_LENGTH} characters", MAX_LENGTH)
     if not text.strip():
         raise ExprError("empty expression", 0)
     toks = _tokenize(text, names, set(functions) | set(BUILTIN_FUNCTIONS))
-    return _Parser(text, toks).parse()
+    tree = _Parser(text, toks).parse()
+    if len(_PARSED) >= PARSE_CACHE_SIZE:
+        _PARSED.clear()
+    _PARSED[key] = tree
+    return tree
+
+
+def clear_cache() -> None:
+    """Forget every cached parse (for measurements)."""
+    _PARSED.clear()
+    _NAMES_IN.clear()
+    _UNIT_WORDS.clear()
 
 
 # -- evaluation -------------------------------------------------------------------------
@@ -535,6 +571,9 @@ def evaluate(
 
 def names_in(text: str) -> set[str]:
     """The free names ``text`` uses (not function names, keywords, ``pi`` or unit suffixes)."""
+    cached = _NAMES_IN.get(text) if isinstance(text, str) else None
+    if cached is not None:
+        return set(cached)
     try:
         tree = parse(text)
     except RecursionError:
@@ -556,4 +595,7 @@ def names_in(text: str) -> set[str]:
         elif isinstance(node, _Call):
             stack.extend(node.args)
             stack.extend(v for _, _, v in node.kwargs)
+    if len(_NAMES_IN) >= PARSE_CACHE_SIZE:
+        _NAMES_IN.clear()
+    _NAMES_IN[text] = frozenset(found)
     return found

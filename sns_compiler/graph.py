@@ -77,6 +77,8 @@ class NetworkGraph:
     duration: float | None = None
     sources: dict[str, str] = field(default_factory=dict)  # display path -> sha256
     params: dict[str, str] = field(default_factory=dict)
+    #: the instance path of the body each statement is written in ('' at the top level)
+    syn_stmt_instances: list[str] = field(default_factory=list)
     #: the Elaborator that built the graph (for value-only changes, sns_compiler.provenance)
     elaborator: Any = field(default=None, repr=False, compare=False)
 

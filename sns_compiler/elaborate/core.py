@@ -213,6 +213,7 @@ class Elaborator(Quantities, Scopes, References, SynapseValues, NetworkIO):
             duration=duration,
             sources=sources,
             params={k: str(v) for k, v in self.file_env(self.root).items()},
+            syn_stmt_instances=[ps.frame.instance for ps in self.pending],
             elaborator=self,
         )
 

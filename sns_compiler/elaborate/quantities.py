@@ -243,7 +243,9 @@ class Quantities:
                 raise UnitError(f"parameter '{name}' must be a {spec.dim}, found a {dim_name(q.dim)}")
             if want is None and spec.default is not None and raw.value is not spec.default:
                 dq = parse_quantity(spec.default) if isinstance(spec.default, int | float) else None
-                if dq is None:
+                # a default over names this scope lacks cannot be evaluated here (skipped before
+                # the evaluator spends time on a suggestion no one reads)
+                if dq is None and _free_names(spec.default) <= env.keys():
                     try:
                         dq = evaluate(str(spec.default), env, self.functions)
                     except (ExprError, UnitError, RuleError):

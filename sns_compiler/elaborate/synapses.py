@@ -214,7 +214,10 @@ class SynapseValues:
                 np.where(has, nap["tau_h_max"][b], 0),
             ]
         )
-        uniq, inverse = np.unique(ctx, axis=0, return_inverse=True)
+        if n == 1:  # the commonest statement: one synapse, one context (np.unique costs ~0.2 ms)
+            uniq, inverse = ctx, np.zeros(1, dtype=np.intp)
+        else:
+            uniq, inverse = np.unique(ctx, axis=0, return_inverse=True)
         values = np.empty(len(uniq))
         keys = (
             "R",
