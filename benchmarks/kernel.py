@@ -249,8 +249,9 @@ def bench_batched(
 
 
 def bench_sweep_pipeline(path: str, k: int, duration: float) -> tuple[float, float]:
-    """Variants per second of the whole open-loop sweep path (elaborate + compile each variant,
-    run, measure a period): one Simulator per variant against the batched kernel, CPU time."""
+    """Variants per second of the whole open-loop path (build each variant, run, measure a
+    period), CPU time: as ``sns run --param`` does it (elaborate + compile + Simulator per variant)
+    against ``sns sweep`` (value-only changes of one compiled network + the batched kernel)."""
     from sns_compiler.kernel_batched import BatchedSimulator
     from sns_compiler.sweep.measures import result_of
 
@@ -260,7 +261,10 @@ def bench_sweep_pipeline(path: str, k: int, duration: float) -> tuple[float, flo
         net = sns.compile_file(path, {"delta": f"{float(d)!r} mV"})
         result_of(net, sns.Simulator(net, DT).run(duration)).period("hc.left")
     c1 = time.process_time()
-    nets = [sns.compile_file(path, {"delta": f"{float(d)!r} mV"}) for d in deltas]
+    from sns_compiler.provenance import apply_values
+
+    base = sns.compile_file(path)
+    nets = [apply_values(base, {"delta": f"{float(d)!r} mV"}) for d in deltas]
     for net, rec in zip(nets, BatchedSimulator(nets, DT).run(duration), strict=True):
         result_of(net, rec).period("hc.left")
     c2 = time.process_time()
@@ -288,8 +292,9 @@ def batched_section(quick: bool = False) -> None:
     k = 64 if not quick else 8
     sep, bat = bench_sweep_pipeline(hc, k, 1000.0)
     print(
-        f"whole open-loop sweep path, CPG, K = {k}, 1 s each (elaborate + compile + run + period): "
-        f"{sep:.1f} variants/s separate, {bat:.1f} batched ({bat / sep:.2f}x)"
+        f"whole open-loop path, CPG, K = {k}, 1 s each (build + run + period): {sep:.1f} variants/s "
+        f"elaborating each and one Simulator each, {bat:.1f} with value-only changes and the batched kernel "
+        f"({bat / sep:.2f}x)"
     )
 
 

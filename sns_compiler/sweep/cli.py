@@ -131,8 +131,8 @@ def _classify(axes: list[Any], defaults: dict[str, str], templates: list[str]) -
                 f"'{a.name}' is neither a parameter of the network nor a --stim placeholder"
                 f"{did_you_mean(a.name, list(defaults))}",
                 "one of: "
-                + (", ".join(defaults) or "(the file has no params)")
-                + f"; or use {{{a.name}}} in a --stim template",
+                + (", ".join(k for k in defaults if "." not in k) or "(the file has no params)")
+                + f", an instance's INSTANCE.NAME, or {{{a.name}}} in a --stim template",
             )
     swept = {a.name for a in axes}
     for k, t in enumerate(templates):
@@ -233,9 +233,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             Loc("--measure"), "two measures have the same label", "distinct labels (LABEL=NAME(args))"
         )
     fixed = _params(args.set)
-    g = elaborate(args.network, fixed)
+    net = compile_file(args.network, fixed)
+    prov = net.provenance
+    g = prov.graph if prov is not None and prov.graph is not None else elaborate(args.network, fixed)
+    defaults = dict(g.params)
+    for inst, values in (prov.instance_params if prov is not None else {}).items():
+        defaults.update({f"{inst}.{k}": v for k, v in values.items() if inst})
     templates = list(args.stim or [])
-    net_params = _classify(axes, dict(g.params), templates)
+    net_params = _classify(axes, defaults, templates)
     variants = combine(axes, args.combine, sample, args.seed)
     duration = _time(args.duration, "--duration") if args.duration else g.duration
     if not duration:
@@ -243,7 +248,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             Loc("--duration"), "no --duration and the file has no simulation.duration", "--duration 5s"
         )
     dt = _time(args.dt, "--dt") if args.dt else None
-    net = compile_file(args.network, fixed)
     measured = _check_measures(measures, net, args.body is not None)
     record = None
     if not args.body:

@@ -72,14 +72,29 @@ def stimuli_of(job: SweepJob, net: Any, values: dict[str, float]) -> list[dict[s
     return out
 
 
-def build(job: SweepJob, values: dict[str, float]) -> tuple[Any, list[dict[str, Any]]]:
-    """The compiled network and stimuli of one variant (elaborated with its parameter values)."""
+_BASE: dict[tuple, Any] = {}
+
+
+def base_network(job: SweepJob) -> Any:
+    """The network with the sweep's fixed values, compiled once per process (the variants are
+    made from it by value-only changes, :func:`sns_compiler.provenance.apply_values`)."""
     from .. import compile_file
 
-    params = dict(job.fixed)
-    for name in job.net_params:
-        params[name] = value_text(values[name], job.units.get(name, ""))
-    net = compile_file(job.network, params)
+    key = (job.network, tuple(sorted(job.fixed.items())), job.allow_outside)
+    if key not in _BASE:
+        _BASE.clear()
+        _BASE[key] = compile_file(job.network, job.fixed)
+    return _BASE[key]
+
+
+def build(job: SweepJob, values: dict[str, float]) -> tuple[Any, list[dict[str, Any]]]:
+    """The compiled network and stimuli of one variant: the base network with the variant's
+    parameter values applied (bit-identical to elaborating the files with them)."""
+    from ..provenance import apply_values
+
+    params = {name: value_text(values[name], job.units.get(name, "")) for name in job.net_params}
+    base = base_network(job)
+    net = apply_values(base, params) if params else base
     return net, stimuli_of(job, net, values)
 
 

@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import Loc, SNSError
 from ..units import UnitError, canonical_unit, parse_quantity
 
-_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*$")
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_\[\]]*)*$")  # NAME or INSTANCE.path.NAME
 _COUNT = re.compile(r"(lin|log)(\d+)$")
 #: most variants one sweep may define
 MAX_VARIANTS = 10_000_000
@@ -89,7 +89,7 @@ def parse_param(item: str, flag: str = "--param") -> Axis:
         raise _err(1, f"'{item}' is not NAME=SPEC", "e.g. --param delta=0.01:1:log20", flag)
     name, spec = item.split("=", 1)
     if not _NAME.match(name.strip()):
-        raise _err(1, f"'{name}' is not a parameter name", "a name such as delta or tau_h_max", flag)
+        raise _err(1, f"'{name}' is not a parameter name", "a name such as delta or hc.tau_h_max", flag)
     name = name.strip()
     base = len(name) + 2  # 1-based column of the spec's first character
     if not spec.strip():

@@ -158,3 +158,14 @@ def test_shared_weights_are_stored_once_and_give_the_same_runs(tmp_path):
     batched = b.run(800.0, record=["*"])
     _assert_equal(batched, [Simulator(n).run(800.0, record=["*"]) for n in nets])
     assert np.max(np.abs(batched[0].V - batched[4].V)) > 0.5
+
+
+def test_rows_longer_than_the_kernels_segment_length_agree_to_1e_12_mV(tmp_path):
+    """Rows of 30 synapses: the serial kernel sums them per reversal potential (equal to a
+    per-synapse sum to 1e-12 mV, its own docs), the batched kernel per synapse."""
+    net = compile_file(_dense_network(tmp_path, k=30))
+    assert max(np.diff(net.indptr)) == 30
+    nets = [dataclasses.replace(net, syn_w=net.syn_w * f, V0=net.V0 + 3 * f) for f in (0.5, 1.0, 2.0)]
+    batched = BatchedSimulator(nets).run(1000.0, record=["*"])
+    _assert_equal(batched, [Simulator(n).run(1000.0, record=["*"]) for n in nets])
+    assert np.max(np.abs(batched[0].V - batched[2].V)) > 1.0

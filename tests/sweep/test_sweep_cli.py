@@ -354,3 +354,25 @@ def test_parquet_roundtrip(tmp_path):
     )
     rows = _rows(out)
     assert [r["delta"] for r in rows] == [0.1, 1.0] and all(r["status"] == "ok" for r in rows)
+
+
+def test_instance_parameter_equals_an_edited_file(tmp_path):
+    """INSTANCE.NAME sweeps a template parameter; the result equals a file with that default."""
+    out = tmp_path / "t.csv"
+    assert (
+        main(["sweep", HC, "--param", "hc.tau_h_max=150,600 ms", "--measure", "period(hc.left)",
+              "--duration", "8s", "--out", str(out)])
+        == 0
+    )  # fmt: skip
+    rows = _rows(out)
+    text = Path(HC).read_text()
+    assert 'tau_h_max: {default: "300 ms"' in text
+    for r in rows:
+        edited = tmp_path / f"hc_{r['hc.tau_h_max']:.0f}.yaml"
+        edited.write_text(
+            text.replace('tau_h_max: {default: "300 ms"', f'tau_h_max: {{default: "{r["hc.tau_h_max"]!r} ms"')
+        )
+        res = Harness.network(str(edited)).run("8 s")
+        assert r["period(hc.left)"] == res.period("hc.left")
+    # a slower inactivation, a longer period
+    assert rows[1]["period(hc.left)"] > 1.5 * rows[0]["period(hc.left)"]
