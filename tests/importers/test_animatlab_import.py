@@ -433,3 +433,14 @@ def test_an_output_that_does_not_validate_is_not_written(tmp_path):
     with pytest.raises(SNSError, match="does not validate .*importer defect.*'G_m' must be > 0"):
         write_outputs(r, tmp_path / "net.yaml")
     assert not (tmp_path / "net.yaml").exists()
+
+
+def test_output_over_the_input_or_into_a_missing_directory_is_refused(tmp_path, capsys):
+    src = tmp_path / "pair.asim"
+    src.write_bytes((DATA / "graded_pair.asim").read_bytes())
+    assert main(["import", "animatlab", str(src), "-o", str(src)]) == 2
+    assert "is the AnimatLab file being imported; nothing was written" in capsys.readouterr().err
+    assert src.read_bytes() == (DATA / "graded_pair.asim").read_bytes()
+    assert main(["import", "animatlab", str(src), "-o", str(tmp_path / "no" / "net.yaml")]) == 2
+    assert "Traceback" not in capsys.readouterr().err
+    assert not (tmp_path / "no").exists()

@@ -41,9 +41,19 @@ def register(sub: Any) -> None:
 
 def cmd_import_animatlab(args: argparse.Namespace) -> int:
     """Run the import; returns the exit code (errors are raised as SNSError)."""
-    from . import import_file, write_outputs
+    from pathlib import Path
+
+    from . import import_file, output_paths, write_outputs
 
     result = import_file(args.file)
+    src = Path(args.file).resolve()
+    for p in output_paths(result, args.out):
+        if p.resolve() == src:
+            raise SNSError.at(
+                Loc("-o"),
+                f"the output {str(p)!r} is the AnimatLab file being imported; nothing was written",
+                "another file name, e.g. the same name with .yaml",
+            )
     cov = result.coverage
     if args.strict and cov.n_unmapped:
         diags = [
