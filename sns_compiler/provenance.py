@@ -59,6 +59,12 @@ class Provenance:
     how: str = "elaborated"
     why: str = ""
 
+    def forget(self) -> None:
+        """Drop the graph and the elaborator behind it (memory of the order of the network's
+        own arrays); the statement, permutation and parameter records stay, value changes with
+        :func:`apply_values` are then refused."""
+        self.graph = None
+
     def statement_of(self, k: int) -> str:
         """'file:line:col' of the statement synapse ``k`` (CSR order) came from."""
         return self.stmt_locs[int(self.syn_stmt[k])]
@@ -89,7 +95,8 @@ def apply_values(net: CompiledNetwork, params: Mapping[str, Any]) -> CompiledNet
         )
     merged = {**prov.params, **{k: _text(v) for k, v in params.items()}}
     compact = bool(net.meta.get("compact", False))
-    graph = el.revalue(merged, prov.graph)
+    with el.lock:  # the scopes are rewritten in place: one change at a time per network
+        graph = el.revalue(merged, prov.graph)
     if isinstance(graph, str):
         why = graph
         graph = Elaborator(el.loader, el.root, merged).run()

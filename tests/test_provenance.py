@@ -134,11 +134,28 @@ def test_provenance_names_each_synapses_statement(sweep):
     assert p.instance_params["b"]["k"] == "0.25" and p.instance_params["b"]["seed"] == "3"
 
 
-def test_a_loaded_network_has_no_provenance(sweep, tmp_path):
+def test_a_loaded_or_forgotten_network_has_no_provenance(sweep, tmp_path):
     f = tmp_path / "n.snsc"
-    compile_file(sweep).save(f)
+    net = compile_file(sweep)
+    net.save(f)
     with pytest.raises(SNSError, match="no provenance"):
         apply_values(CompiledNetwork.load(f), {"g": "0.2 uS"})
+    net.provenance.forget()
+    assert net.provenance.statement_of(0).endswith(":28:5")  # the records stay (synapse 0: into sink)
+    with pytest.raises(SNSError, match="no provenance"):
+        apply_values(net, {"g": "0.2 uS"})
+
+
+def test_concurrent_value_changes_do_not_mix(sweep):
+    """apply_values rewrites the kept scopes in place; threads sharing one network are serialised."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    net = compile_file(sweep)
+    values = [f"{0.1 + 0.05 * i:.2f} uS" for i in range(8)]
+    with ThreadPoolExecutor(4) as pool:
+        got = list(pool.map(lambda v: apply_values(net, {"g": v}), values))
+    for v, out in zip(values, got, strict=True):
+        _same(out, compile_file(sweep, {"g": v}))
 
 
 @pytest.mark.slow

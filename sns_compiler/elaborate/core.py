@@ -11,6 +11,7 @@ patterns are built by the functions registered in :mod:`.builders`.
 from __future__ import annotations
 
 import sys
+import threading
 from collections.abc import Callable, Mapping
 from dataclasses import replace
 from pathlib import Path
@@ -76,6 +77,8 @@ class Elaborator(Quantities, Scopes, References, SynapseValues, NetworkIO):
         self.n_instances = 0
         self._sizes: dict[int, tuple[int, int]] = {}
         self._top: Frame | None = None
+        #: revalue() rewrites the parameter scopes in place: one value change at a time
+        self.lock = threading.Lock()
 
     # ---------------------------------------------------------------- bodies
     def run(self) -> NetworkGraph:
