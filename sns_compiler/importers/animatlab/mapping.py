@@ -361,7 +361,7 @@ def map_module(proj: Project, mod: NeuralModule, cov: Coverage, end_ms: float | 
 def _nlabel(mod: NeuralModule, nid: str) -> str:
     for n in mod.neurons:
         if n.id == nid:
-            return f"'{n.name}'"
+            return f"'{n.name}' (ID {n.id})"
     return f"ID {nid}"
 
 
