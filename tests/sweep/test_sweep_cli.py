@@ -376,3 +376,31 @@ def test_instance_parameter_equals_an_edited_file(tmp_path):
         assert r["period(hc.left)"] == res.period("hc.left")
     # a slower inactivation, a longer period
     assert rows[1]["period(hc.left)"] > 1.5 * rows[0]["period(hc.left)"]
+
+
+@pytest.mark.slow
+def test_closed_loop_variants_equal_separate_walks(tmp_path):
+    """--body: each variant is one closed-loop run; its gait measures equal a run of its own."""
+    pytest.importorskip("pybullet")
+    from sns_compiler import compile_file
+    from sns_compiler.body.closed_loop import run_closed_loop
+    from sns_compiler.body.gait import summarize
+    from sns_compiler.body.mapping import load_mapping
+
+    net_file = str(ROOT / "networks/simroach2/simroach2.yaml")
+    body = str(ROOT / "bodies/simroach2/simroach2.yaml")
+    out = tmp_path / "w.csv"
+    rc = main(["sweep", net_file, "--body", body, "--param", "stance_gain=0.25,0.3",
+               "--measure", "distance(t0=0.1)", "--measure", "duty(t0=0.1)", "--duration", "0.4s",
+               "--out", str(out)])  # fmt: skip
+    assert rc == 0
+    rows = _rows(out)
+    mp = load_mapping(body)
+    feet = [f.name for f in mp.feet]
+    for r in rows:
+        assert r["status"] == "ok", r["error"]
+        net = compile_file(net_file, {"stance_gain": repr(r["stance_gain"])})
+        res = run_closed_loop(net, mp, 400.0, progress=False)
+        s = summarize(res.data, feet, 0.1)
+        assert r["distance(t0=0.1)"] == s.distance
+        assert all(r[f"duty(t0=0.1).{f}"] == s.duty[f] for f in feet)
