@@ -165,3 +165,12 @@ def test_simroach2_root_and_instance_changes_are_bit_identical():
         got = apply_values(net, change)
         assert got.provenance.how == "values", got.provenance.why
         _same(got, compile_file(SIMROACH, change))
+
+
+def test_an_instance_param_override_is_as_if_written_in_its_params(sweep, tmp_path):
+    written = tmp_path / "written.yaml"
+    written.write_text(SWEEP.replace('params: {k: 0.25, seed: "s"}', 'params: {k: 1, seed: "s"}'))
+    a, b = compile_file(sweep, {"b.k": "1"}), compile_file(written)
+    for k in (*_ARRAYS, *_GATE_ARRAYS):
+        assert getattr(a, k).tobytes() == getattr(b, k).tobytes(), k
+    assert compile_file(sweep).nrn.tobytes() != a.nrn.tobytes()  # the override changed I_bias
