@@ -15,6 +15,7 @@ simulator performs it (NeuroRoboticTech/AnimatLabPublicSource, IntegrateFireSim 
   z_H = 0.5·exp(−S_H·(V − V_H));
 * membrane: G_tot = 1 + G_syn + g, DCE = exp(−G_tot·dt/TimeConst),
   E ← E·DCE + I_tot·(1 − DCE)/G_tot with E = V − V_rest;
+* a disabled neuron is "zapped": not updated, its synapses skipped;
 * initial state V = V_rest, M = H = 0 (or V_rest + 7.408 mV, M = 0.0945, H = 0.0208 for a
   bursting neuron with BurstInitAtBottom);
 * the module's step is the simulation's smallest step times the nearest whole ratio, values the
@@ -169,10 +170,14 @@ def run(
     V = np.where(bottom, Vr + 7.408, Vr)
     M = np.where(bottom, 0.0945, 0.0)
     H = np.where(bottom, 0.0208, 0.0)
+    # a disabled ("zapped") neuron is skipped: it is not updated and its synapses are ignored
+    on = np.array([n.enabled for n in ns])
     syn = [
         (idx[c.source_id], idx[c.target_id], mod.synapse_types[c.type_id])
         for c in mod.connections
         if mod.synapse_types[c.type_id].syn_kind == "nonspiking"
+        and on[idx[c.source_id]]
+        and on[idx[c.target_id]]
     ]
     ext = np.zeros((n_steps, N))
     for st in proj.stimuli:
@@ -211,7 +216,7 @@ def run(
         Gt = 1 + Gs + gCa
         DCE = np.exp(-Gt * dt / tau)
         E = (V - Vr) * DCE + (stim + iCa + Is) * (1 - DCE) / Gt
-        V = E + Vr
+        V = np.where(on, E + Vr, V)
         out[k] = V
     t = np.arange(n_steps) * dt
     SINGLE["on"] = True

@@ -133,3 +133,46 @@ def test_signal_modulation_divides_by_four(tmp_path):
     # the traces agree with AnimatLab's update over the whole ramp
     assert np.max(np.abs(rec["n2"][1:] - V[ids["2"]])) < 1e-5
     assert t[-1] == pytest.approx(10000.0)
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.name)
+def test_every_file_runs_as_animatlab_updates_it(tmp_path, path):
+    """1 s of every file, compiled from its import, against the numpy transcription run on the
+    parsed file (stimuli that are not imported left out of both): with the model the importer
+    writes (constant tau_m = T/2, decimal values) to rounding; without bursting neurons also with
+    AnimatLab's own single-precision update."""
+    proj = read_project(path)
+    outs, cov = map_project(proj)
+    unmapped = {u.element.id for u in cov.unmapped.get("stimulus", [])}
+    proj.stimuli = [s for s in proj.stimuli if s.id not in unmapped]
+    out = outs[0]
+    net = tmp_path / "net.yaml"
+    net.write_text(out.text)
+    rec = sns.Simulator(sns.compile_file(net)).run(1000.0, record=list(out.neuron_names.values()))
+    names = out.neuron_names
+    t, V = ref.run(proj, out.module, 1.0, m_tau_constant=0.5, single=False)
+    assert max(float(np.max(np.abs(rec[names[i]][1:] - v))) for i, v in V.items() if i in names) < 1e-9
+    if not any(n.gmax_ca > 0 for n in out.module.neurons):
+        t, V = ref.run(proj, out.module, 1.0)
+        assert max(float(np.max(np.abs(rec[names[i]][1:] - v))) for i, v in V.items() if i in names) < 1e-5
+
+
+def test_coverage_of_the_public_files():
+    """What the real files do not import, by kind."""
+    cov = {p.name: import_file(p).coverage for p in FILES}
+    leg = cov["Whole_leg_sim_Standalone.asim"]
+    assert len(leg.unmapped["muscle"]) == 12 and len(leg.unmapped["stretch receptor"]) == 12
+    assert len(leg.unmapped["adapter"]) == 6
+    servo = cov["SimpleServo_Standalone.asim"]
+    assert [u.element.name for u in servo.unmapped["chart column"]] == ["Joint_1 Angle"]
+    assert len(servo.unmapped["adapter"]) == 3
+    math = cov["ICanDoMath.aproj"]
+    assert {u.element.name for u in math.unmapped["neuron"]} == {"Sin", "Dec", "Mid", "Low"}
+    for name in (
+        "SimpleCPG_Standalone.asim",
+        "simpleCPG_20180205_Standalone.asim",
+        "SimpleCPG.aproj",
+        "SimpleMath.aproj",
+        "SignalModulation.aproj",
+    ):
+        assert cov[name].n_unmapped == 0, name
