@@ -20,7 +20,8 @@ compares with a file written before (items present in both; exit 1 on a differen
 
 ``compile`` measures, in fresh subprocesses with an empty NUMBA_CACHE_DIR, the time of the
 first call of each body/rig kernel (compilation) and of the second call, then the same with the
-cache just written (the load time of a cached kernel). Seconds of wall time.
+cache just written (the load time of a cached kernel). Seconds of process CPU time (the machine
+may be shared: wall time varies with its load, CPU time much less).
 """
 
 from __future__ import annotations
@@ -142,10 +143,10 @@ def do_hash(args) -> int:
 _PROBE = r"""
 import sys, time, json
 import numpy as np
-t0 = time.perf_counter()
+t0 = time.process_time()
 from sns_compiler.body import muscles as mu
 from sns_compiler.design import rig as rg
-t_import = time.perf_counter() - t0
+t_import = time.process_time() - t0
 sys.path.insert(0, sys.argv[1])
 from bundle_check import MAPPING, _spec
 from sns_compiler.body.mapping import load_mapping
@@ -154,18 +155,18 @@ out = {"import": t_import}
 mp = load_mapping(MAPPING)
 body = mp.build_body(fixed_base=True, base_height=3.0)
 V = np.full(len(mp.muscles), mp.motor_rest)
-t = time.perf_counter(); body.compute_torques(V); out["body_torques first"] = time.perf_counter() - t
-t = time.perf_counter(); body.compute_torques(V); out["body_torques second"] = time.perf_counter() - t
+t = time.process_time(); body.compute_torques(V); out["body_torques first"] = time.process_time() - t
+t = time.process_time(); body.compute_torques(V); out["body_torques second"] = time.process_time() - t
 ms = body.muscles
-t = time.perf_counter(); ms.step(body.world.q, body.world.qd, V, 5e-4, body.tau)
-out["muscle_step first"] = time.perf_counter() - t
+t = time.process_time(); ms.step(body.world.q, body.world.qd, V, 5e-4, body.tau)
+out["muscle_step first"] = time.process_time() - t
 body.world.close()
 
 spec = _spec()
 rig = rg.Rig1DOF(spec)
 rig.pi.sim.advance(1)  # the network kernel compiled (or loaded) first: the rest is the loop's
-t = time.perf_counter(); rig.run(0.3, 1.5, *spec.T_max0[::-1]); out["rig first"] = time.perf_counter() - t
-t = time.perf_counter(); rig.run(0.3, 1.5, *spec.T_max0[::-1]); out["rig second"] = time.perf_counter() - t
+t = time.process_time(); rig.run(0.3, 1.5, *spec.T_max0[::-1]); out["rig first"] = time.process_time() - t
+t = time.process_time(); rig.run(0.3, 1.5, *spec.T_max0[::-1]); out["rig second"] = time.process_time() - t
 print(json.dumps(out))
 """
 
@@ -182,7 +183,7 @@ def do_compile(args) -> int:
                 return 1
             res[label] = json.loads(p.stdout.strip().splitlines()[-1])
     keys = list(res["fresh cache"])
-    print(f"{'':22s} {'fresh cache':>12s} {'warm cache':>12s}   (s, wall)")
+    print(f"{'':22s} {'fresh cache':>12s} {'warm cache':>12s}   (s, process CPU)")
     for k in keys:
         print(f"{k:22s} {res['fresh cache'][k]:12.3f} {res['warm cache'][k]:12.3f}")
     rig_c = res["fresh cache"]["rig first"] - res["fresh cache"]["rig second"]
