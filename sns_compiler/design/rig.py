@@ -1,13 +1,15 @@
 """The single-joint tuning rig: PI controller network + one joint with two Hill muscles.
 
-Fast inner loop (``simulate_1dof``): the body is held, the joint's distal chain is rigid
+Fast inner loop (:meth:`Rig1DOF.run`): the body is held, the joint's distal chain is rigid
 (inertia I_eff about the axis, the same as for the damping), gravity acts on the distal chain's
 centre of mass, the passive spring-damper and both muscles act through the mapping's
 attachment geometry, with the body's own numba kernels (``muscle_step``, ``passive_step`` of
 sns_compiler.body.muscles) and the network's own kernel (``run_steps`` of sns_compiler.kernel)
-called from one compiled loop. Physics as PyBullet does it (semi-implicit Euler), the damper
-implicit (backward Euler, as the body's world). The PyBullet leg rig (``pybullet_rig``)
-validates the tuned parameters.
+called from one compiled loop, which takes its arrays in the same named bundles as those kernels
+(NamedTuples of arrays, sns_compiler.body.muscles explains the choice) plus its own
+:class:`RigControl`, :class:`RigJoint` and :class:`RigTrace`. Physics as PyBullet does it
+(semi-implicit Euler), the damper implicit (backward Euler, as the body's world). The PyBullet
+leg rig (``pybullet_rig``) validates the tuned parameters.
 
 Network: the library's ``pi_controller`` template (networks/lib/pi_controller.yaml) with
 theta_min/theta_max = the joint limits (I = A·θ + B over the range), g_int = 10 nS (paper
