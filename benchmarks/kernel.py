@@ -248,6 +248,35 @@ def bench_batched(
     return lines
 
 
+def bench_step_calls(net, ks: tuple[int, ...], steps: int = 2000) -> None:
+    """One step per call, as a plant stepped alongside needs (closed loop, Harness plants): K
+    ``Simulator.advance(1)`` calls per step against one ``BatchedSimulator.advance(1)``."""
+    from sns_compiler.kernel_batched import BatchedSimulator
+
+    for k in ks:
+        nets = _variants(net, k)
+        sims = [sns.Simulator(n, DT) for n in nets]
+        b = BatchedSimulator(nets, DT)
+        for sim in sims:
+            sim.advance(1)
+        b.advance(1)
+        c0 = time.process_time()
+        for _ in range(steps):
+            for sim in sims:
+                sim.advance(1)
+        c1 = time.process_time()
+        for _ in range(steps):
+            b.advance(1)
+        c2 = time.process_time()
+        diff = float(np.max(np.abs(b.V - np.array([sim.V for sim in sims]))))
+        sep, bat = k * steps / (c1 - c0), k * steps / (c2 - c1)
+        print(
+            f"{'CPG, one step per call':>26} {k:>4} {steps * DT:>7.0f} {sep / 1e3:10.1f} k "
+            f"{bat / 1e3:10.1f} k "
+            f"{bat / sep:7.2f}x   {diff:.1e}   (variant-steps per second)"
+        )
+
+
 def bench_sweep_pipeline(path: str, k: int, duration: float) -> tuple[float, float]:
     """Variants per second of the whole open-loop path (build each variant, run, measure a
     period), CPU time: as ``sns run --param`` does it (elaborate + compile + Simulator per variant)
@@ -285,6 +314,7 @@ def batched_section(quick: bool = False) -> None:
     cpg = sns.compile_file(hc)
     for duration in (100.0, 1000.0) if not quick else (100.0,):
         bench_batched(cpg, "CPG (2 NaP, 2 syn)", (1, 8, 64), duration, ["*"])
+    bench_step_calls(cpg, (1, 8, 64) if not quick else (8,), 2000 if not quick else 200)
     big = compile_graph(random_graph(1000, 100, seed=5))
     ks = (1, 8, 64) if not quick else (1, 8)
     bench_batched(big, "1e5 syn, weights vary", ks, 20.0 if not quick else 5.0, ["n0", "n1"])

@@ -331,7 +331,10 @@ class BatchedSimulator:
         self.h = np.zeros((ref.nap_idx.shape[0], self.K))
         self.m = np.zeros((ref.nap_idx.shape[0], self.K))
         self._taum_row = TAUM_ROW if self.nap_par.shape[0] > TAUM_ROW >= 0 else -1
-        self.I_ext = np.zeros((n, self.K))
+        self._I = np.zeros((n, self.K))
+        self._no_ch = np.zeros((0, 0, self.K))
+        self._no_ptr = np.zeros(1, dtype=np.int64)
+        self._no_idx = np.zeros(0, dtype=np.int64)
         self._work = batched_work(n, ref.cls_pre.shape[0], self.K)
         self._acc = np.zeros((8, self.K))
         self.reset()
@@ -343,13 +346,32 @@ class BatchedSimulator:
         v.flags.writeable = False
         return v
 
+    @property
+    def I_ext(self) -> np.ndarray:
+        """External currents (nA) as a writeable (K, N) view: ``I_ext[k, i]`` of neuron i in
+        variant k, held over each step (as ``Simulator.I_ext``)."""
+        return self._I.T
+
+    def advance(self, n_steps: int = 1) -> None:
+        """``n_steps`` steps of every variant with the current ``I_ext`` and no stimuli, nothing
+        recorded (the entry point for a plant stepped alongside, like ``Simulator.advance``)."""
+        ref = self.nets[0]
+        run_steps_batched(
+            int(n_steps), self.dt, self._V, self.h, self.m, self._taum_row, self.nrn, self._I, ref.cls_pre,
+            self.cls_par, ref.indptr, ref.syn_cls, self.syn_w, ref.nap_idx, self.nap_par,
+            np.zeros((int(n_steps), 0, self.K)) if n_steps > 0 else self._no_ch, self._no_ptr, self._no_idx,
+            self._no_idx, 1, self._no_ch, 0, self._work, self._acc,
+        )  # fmt: skip
+        self.steps += int(n_steps)
+        self.t = self.steps * self.dt
+
     def reset(self) -> None:
         """Back to t = 0 for every variant: the state a fresh :class:`Simulator` of each variant
         starts from (V = V0, NaP gates as the simulator sets them), external currents zero."""
         self.t = 0.0
         self.steps = 0
         self._V[:] = self.V0
-        self.I_ext[:] = 0.0
+        self._I[:] = 0.0
         if self.h.shape[0]:
             for k, net in enumerate(self.nets):
                 sim = Simulator(net, self.dt)
@@ -427,7 +449,7 @@ class BatchedSimulator:
                     self.m,
                     self._taum_row,
                     self.nrn,
-                    self.I_ext,
+                    self._I,
                     ref.cls_pre,
                     self.cls_par,
                     ref.indptr,

@@ -169,3 +169,19 @@ def test_rows_longer_than_the_kernels_segment_length_agree_to_1e_12_mV(tmp_path)
     batched = BatchedSimulator(nets).run(1000.0, record=["*"])
     _assert_equal(batched, [Simulator(n).run(1000.0, record=["*"]) for n in nets])
     assert np.max(np.abs(batched[0].V - batched[2].V)) > 1.0
+
+
+def test_advance_with_external_currents_equals_separate_simulators():
+    """advance(1) per step with per-variant I_ext (a plant's injection): as Simulator.advance."""
+    nets = [compile_file(HC, {"delta": f"{d} mV"}) for d in (0.05, 0.2, 0.8)]
+    b = BatchedSimulator(nets)
+    sims = [Simulator(n) for n in nets]
+    for step in range(3000):
+        for k, sim in enumerate(sims):
+            current = 2.0 * np.sin(0.003 * step * (k + 1))
+            sim.I_ext[0] = current
+            b.I_ext[k, 0] = current
+            sim.advance(1)
+        b.advance(1)
+    np.testing.assert_array_equal(b.V, np.array([s.V for s in sims]))
+    assert b.t == sims[0].t == 300.0
