@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast lint bench docs mutants clean
+.PHONY: demo test test-fast lint bench docs mutants wheel clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -43,5 +43,11 @@ docs: $(STAMP)
 mutants: $(STAMP)
 	nice -n 15 $(BIN)/python tools/mutants.py
 
+# a normal (non-editable) wheel with the shipped data (networks/lib, networks/simroach2,
+# bodies/simroach2 copied in by setup.py) in dist/; tests/test_install.py installs one and runs it
+wheel: $(STAMP)
+	$(BIN)/pip wheel -q --no-deps . -w dist
+	rm -rf build
+
 clean:
-	rm -rf out build *.egg-info
+	rm -rf out build dist *.egg-info

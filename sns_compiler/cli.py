@@ -523,9 +523,7 @@ def _join_negative_values(parser: argparse.ArgumentParser, argv: list[str]) -> l
             elif act.option_strings and act.nargs is None and not isinstance(
                 act, argparse._StoreConstAction | argparse._StoreTrueAction | argparse._StoreFalseAction
                 | argparse._HelpAction | argparse._VersionAction | argparse._CountAction
-            ):
-                takes_value.update(act.option_strings)
-            elif act.option_strings and act.nargs is None and type(act).__name__ == "_AppendAction":
+            ):  # store and append actions: one value each
                 takes_value.update(act.option_strings)
 
     walk(parser)
