@@ -43,6 +43,8 @@ def register(sub: Any) -> None:
                    help="descending speed command: fast (full stride) or slow (short stride)")
     p.add_argument("--out", default="out/walk", help="output directory (default out/walk)")
     p.add_argument("--no-video", action="store_true", help="skip the mp4")
+    p.add_argument("--video-size", metavar="WxH", help="frame size in pixels (default 320x240)")
+    p.add_argument("--video-fps", type=float, default=30.0, help="frames per second (default 30)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="network parameter override (repeatable)")
     p.add_argument("--record", action="append", metavar="PATTERNS",
@@ -91,8 +93,18 @@ def cmd_walk(args: Any) -> int:
     video = None if args.no_video or find_ffmpeg() is None else out / "walk.mp4"
     if not args.no_video and video is None:
         print("walk: no video (ffmpeg not found: install the 'video' extra, imageio-ffmpeg)", file=sys.stderr)
+    from .closed_loop import _video_size
+
+    size = _video_size(args.video_size)
+    if args.no_video and (args.video_size or args.video_fps != 30.0):
+        raise SNSError.at(Loc("--no-video"), "--video-size and --video-fps apply to the video, which "
+                          "--no-video turns off", "one or the other")
+    if not (0 < args.video_fps <= 240):
+        raise SNSError.at(Loc("--video-fps"), f"--video-fps {args.video_fps:g} is out of range",
+                          "1 to 240 frames per s")
     res = run_closed_loop(net, mp, duration, out=out / "walk.npz", video=video, progress=True,
-                          stimuli=stimuli, record=record, record_every=args.record_every)
+                          stimuli=stimuli, record=record, record_every=args.record_every,
+                          video_size=size, video_fps=args.video_fps)
     summary = report(res.data, mp, out, res)
     _print_summary(summary)
     if res.failure is not None:
