@@ -59,7 +59,7 @@ def structure_difference(a: CompiledNetwork, b: CompiledNetwork) -> str:
         return "nap_par rows"
     for f in STRUCTURE_FIELDS:
         x, y = getattr(a, f), getattr(b, f)
-        if x.shape != y.shape or not np.array_equal(x, y):
+        if x is not y and (x.shape != y.shape or x.dtype != y.dtype or x.tobytes() != y.tobytes()):
             return f
     return ""
 
@@ -374,11 +374,7 @@ class BatchedSimulator:
         self._I[:] = 0.0
         if self.h.shape[0]:
             for k, net in enumerate(self.nets):
-                sim = Simulator(net, self.dt)
-                self.h[:, k] = sim.h
-                m = getattr(sim, "m", None)
-                if m is not None:
-                    self.m[:, k] = m
+                self.h[:, k], self.m[:, k] = _initial_gates(net)
         self._work[:] = 0.0
         self._work[0] = np.nan
 
@@ -519,6 +515,25 @@ class BatchedSimulator:
         t[0] = t0
         t[1:] = t0 + np.arange(1, rows) * rec_every * self.dt
         return t
+
+
+def _initial_gates(net: CompiledNetwork) -> tuple[np.ndarray, np.ndarray]:
+    """(h, m) at t = 0 as :meth:`Simulator.reset` sets them (the same calls on the same arrays,
+    so the same bits): the file's h0, m0 where given, else h∞(V0), m∞(V0)."""
+    try:
+        from .gates import h_inf, m_inf
+    except ImportError:  # a kernel without the m-gate: h as the simulator sets it, m unused
+        sim = Simulator(net)
+        return sim.h.copy(), np.zeros_like(sim.h)
+    p = net.nap_par
+    V0 = net.V0[net.nap_idx]
+    h = h_inf(p, V0)
+    m = m_inf(p, V0)
+    for given, gate in ((getattr(net, "nap_h0", None), h), (getattr(net, "nap_m0", None), m)):
+        if given is not None and len(given) == len(gate):
+            set_ = ~np.isnan(given)
+            gate[set_] = given[set_]
+    return h, m
 
 
 def _escape(name: str) -> str:

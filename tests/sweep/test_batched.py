@@ -185,3 +185,18 @@ def test_advance_with_external_currents_equals_separate_simulators():
         b.advance(1)
     np.testing.assert_array_equal(b.V, np.array([s.V for s in sims]))
     assert b.t == sims[0].t == 300.0
+
+
+def test_initial_gates_given_in_the_network_are_used():
+    net = compile_file(HC)
+    if not hasattr(net, "nap_h0") or len(net.nap_h0) != 2:
+        pytest.skip("this kernel has no initial gate states")
+    nets = [
+        dataclasses.replace(net, nap_h0=np.array([0.2, np.nan]), nap_m0=np.array([np.nan, 0.7])),
+        dataclasses.replace(net, nap_h0=np.array([np.nan, 0.9]), nap_m0=np.array([0.1, np.nan])),
+    ]
+    b = BatchedSimulator(nets)
+    sims = [Simulator(n) for n in nets]
+    np.testing.assert_array_equal(b.h, np.array([s.h for s in sims]).T)
+    assert b.h[0, 0] == 0.2 and b.h[1, 1] == 0.9
+    _assert_equal(b.run(500.0), [s.run(500.0) for s in sims])
