@@ -34,9 +34,10 @@ from numba import njit
 from .. import fileio
 from ..body.muscles import MuscleParams, MuscleState, PassiveParams, muscle_step, passive_step
 from ..kernel import StepInputs, net_arrays, run_steps, state_arrays
+from ..resources import library_dir as _library_dir
 from .metrics import StepMetrics, step_metrics
 
-LIB = Path(__file__).resolve().parents[2] / "networks" / "lib" / "pi_controller.yaml"
+LIB = _library_dir() / "pi_controller.yaml"
 LEVELS = (0.25, 0.75, 0.40, 0.60)
 HOLD = 0.05  # s
 STEP = 0.15  # s
