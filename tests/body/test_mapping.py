@@ -255,3 +255,14 @@ def test_times_inside_are_ms(tmp_path):
     m = load_mapping(f)
     assert (m.dt_physics_ms, m.dt_neural, m.substeps) == (pytest.approx(0.2), pytest.approx(0.05), 4)
     assert m.world_settings().dt == pytest.approx(2e-4)
+
+
+@pytest.mark.parametrize("name", [c[0] for c in CASES])
+def test_bad_mapping_reports_one_problem_once(name):
+    """Each file of bad_mappings has one mistake, reported once: no follow-on errors (before the
+    resolvers shared one collector, a bad default was reported again for each of 60 muscles).
+    The misspelt key is two diagnostics by design: the unknown key and the missing one."""
+    with pytest.raises(SNSError) as ei:
+        load_mapping(BAD / name)
+    want = 2 if name == "unknown_key.yaml" else 1
+    assert len(ei.value.diagnostics) == want, str(ei.value)
