@@ -83,3 +83,12 @@ def test_plain_progress_lines_have_an_eta(monkeypatch):
     p.update(1.0)  # 1 of 4 s after 10 s of wall time: 30 s to go
     assert buf.getvalue() == "  closed loop: 1.0/4.0 s simulated (25 %), elapsed 0:10, ETA 0:30\n"
     assert format_seconds(3725) == "1:02:05" and format_seconds(float("inf")) == "?"
+
+
+def test_tqdm_bar_when_installed():
+    pytest.importorskip("tqdm")
+    buf = io.StringIO()
+    with Progress(4.0, "closed loop", "s simulated", stream=buf, bar=True) as p:
+        p.update(4.0)
+    text = buf.getvalue()
+    assert "closed loop: 100%" in text and "4.00/4.00 s simulated" in text and "<00:00]" in text

@@ -111,6 +111,10 @@ def foot_rule_changes(V, nrn, foot, above, below, any_contact, touching, stuck, 
 
 @dataclass
 class RunResult:
+    """What :func:`run_closed_loop` returns. ``data``: the body recorder's arrays as the body
+    works (``t`` in s; gait analysis reads them); ``recording``: the run in the recording format
+    (docs/recording.md: ``t`` in ms, neuron traces, units), which is what ``out`` holds."""
+
     data: dict[str, np.ndarray]
     steps: int
     sim_time: float  # s
