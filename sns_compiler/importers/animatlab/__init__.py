@@ -85,8 +85,7 @@ def check_outputs(result: ImportResult) -> None:
 
     with tempfile.TemporaryDirectory(prefix="sns-animatlab-") as tmp:
         for k, o in enumerate(result.outputs):
-            p = Path(tmp) / f"module{k}.yaml"
-            p.write_text(o.text, encoding="utf-8")
+            p = fileio.atomic_write_text(Path(tmp) / f"module{k}.yaml", o.text, "check file")
             try:
                 elaborate(p)
             except SNSError as exc:
