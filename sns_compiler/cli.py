@@ -13,8 +13,12 @@ from typing import Any
 from .errors import Diagnostic, Loc, SNSError, escape_controls
 
 EXIT_INPUT = 2
-EXIT_NONFINITE = 3  # sns run: the state became NaN or infinite; the recording up to there is saved
-EXIT_INTERRUPTED = 130  # SIGINT or SIGTERM; a partial recording is saved
+"""Exit status of every input error: a bad file, flag or value (one message per problem)."""
+EXIT_NONFINITE = 3
+"""Exit status of ``sns run`` when the state became NaN or infinite (the recording up to the step
+before is saved); with ``--body`` also when the run was stopped as failed."""
+EXIT_INTERRUPTED = 130
+"""Exit status after SIGINT or SIGTERM; the partial recording is saved."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -66,6 +70,22 @@ def _validate_mapping(path: str, network: Any | None) -> str:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    """``sns validate``: load, check and elaborate a network file and its imports, or check a
+    body mapping file alone, and print a one-line summary of each.
+
+    With ``--body`` the mapping (a path, or the name of a shipped body such as ``simroach2``) is
+    checked too, and every neuron name it uses must be a neuron of the network.
+
+    Args:
+        args: the parsed command line (``network``, ``param``, ``body``).
+
+    Returns:
+        The exit status, 0 (a problem is raised, not returned).
+
+    Raises:
+        SNSError: any problem in the files (at its file, line and column), a mapping neuron that
+            is not in the network, or ``--param`` given with a mapping file alone.
+    """
     from .elaborate import elaborate
 
     if args.body is None and _is_mapping_file(args.network):
@@ -89,6 +109,24 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
+    """``sns inspect``: print what an elaborated network holds.
+
+    The summary counts neurons (with persistent sodium), synapses, neuron and synapse types, the
+    instance tree with each instance's template and ports, and the input channels (scale in nA).
+    ``--neurons`` adds one line per neuron (C in nF, G_m in µS, E_r in mV, I_bias in nA, R in mV,
+    G_Na in µS where present), ``--synapses`` one per synapse (g_max in µS, E_syn, E_lo, E_hi in
+    mV). ``--json`` prints the same as one JSON object, with the lists asked for as
+    ``neuron_list`` and ``synapse_list`` (the keys name their units, e.g. ``C_nF``).
+
+    Args:
+        args: the parsed command line (``network``, ``param``, ``neurons``, ``synapses``, ``json``).
+
+    Returns:
+        The exit status, 0.
+
+    Raises:
+        SNSError: a problem in the network file or its imports.
+    """
     from .elaborate import elaborate
 
     g = elaborate(args.network, _params(args.param))
@@ -162,6 +200,23 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
+    """``sns graph``: draw the network to ``--out`` (.svg, .png, .pdf or .dot).
+
+    The ``authoring`` view clusters neurons by instance (nested boxes), the ``flat`` view draws
+    the neurons and synapses without them; Graphviz's ``dot`` is used when it is on the PATH,
+    else a built-in layout (docs/cli.md).
+
+    Args:
+        args: the parsed command line (``network``, ``param``, ``out``, ``view``).
+
+    Returns:
+        The exit status, 0.
+
+    Raises:
+        SNSError: an output path that cannot be written (checked before the network is
+            loaded), a problem in the network file, or an extension other than .svg, .png, .pdf
+            or .dot.
+    """
     from .drawing import draw
     from .elaborate import elaborate
     from .fileio import check_output
@@ -174,6 +229,21 @@ def cmd_graph(args: argparse.Namespace) -> int:
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
+    """``sns compile``: compile a network to a ``.snsc`` file of kernel arrays, written atomically.
+
+    ``--compact`` stores synaptic weights as float32 (12 bytes a synapse), which pays for
+    networks far larger than the processor's cache. The file is read back by ``sns run`` and
+    :meth:`sns_compiler.compiler.CompiledNetwork.load`; parameters are fixed at this point.
+
+    Args:
+        args: the parsed command line (``network``, ``param``, ``output``, ``compact``).
+
+    Returns:
+        The exit status, 0.
+
+    Raises:
+        SNSError: an output path that cannot be written, or a problem in the network file.
+    """
     from .compiler import compile_graph
     from .elaborate import elaborate
     from .fileio import check_output
@@ -197,8 +267,17 @@ def _positive_time(text: str, flag: str, what: str) -> float:
 
 
 def check_samples(duration: float, dt: float, args: argparse.Namespace) -> None:
-    """A run shorter than one time step would record only its initial state: refused at the flag
-    that made it so (--dt when given, else --duration)."""
+    """Refuse a run shorter than one time step, which would record only its initial state.
+
+    Args:
+        duration: the simulated time (ms).
+        dt: the neural time step (ms).
+        args: the parsed command line; ``args.dt`` tells whether ``--dt`` was given.
+
+    Raises:
+        SNSError: at ``--dt`` when it was given, else at ``--duration``, if ``duration / dt``
+            rounds to less than one step.
+    """
     if round(duration / dt) >= 1:
         return
     given_dt = getattr(args, "dt", None)
@@ -218,6 +297,32 @@ def run_out(args: argparse.Namespace) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``sns run``: simulate a network open loop, or closed loop on a body with ``--body``.
+
+    Every flag is checked before anything is compiled or run: ``--duration`` and ``--dt`` must be
+    positive times (quantities such as ``5s`` or ``0.1ms``, converted to ms), the ``--out``
+    extension must name a recording format (.npz or .csv, docs/recording.md), ``--record-every``
+    (neural steps) and ``--threads`` must be at least 1, the video flags need ``--body`` (and all
+    but ``--video`` itself need ``--video``), and ``--param`` does not apply to a ``.snsc``.
+    Without ``--duration`` the file's ``simulation.duration`` is used; without ``--out`` the
+    recording goes to ``<network name>.npz`` in the current directory. With ``--body`` the run is
+    handed to :func:`sns_compiler.body.closed_loop.run_closed_loop_cli`. A progress bar is shown
+    on a terminal for runs of 2 s simulated or longer.
+
+    Args:
+        args: the parsed command line of ``sns run``.
+
+    Returns:
+        The exit status: 0 when the run completed; :data:`EXIT_NONFINITE` (3) when the state
+        became NaN or infinite (or, with ``--body``, the run was stopped as failed);
+        :data:`EXIT_INTERRUPTED` (130) after SIGINT or SIGTERM. The recording up to the stop is
+        saved in every case.
+
+    Raises:
+        SNSError: a bad flag (reported at that flag), a network file without
+            ``simulation.duration`` and no ``--duration``, a ``--record`` pattern that matches
+            no neuron, or a problem in the network file.
+    """
     from . import compile_file
     from .fileio import check_output
     from .names import split_patterns
@@ -328,6 +433,22 @@ def record_names(names: list[str], patterns: list[str]) -> list[str] | None:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
+    """``sns plot``: draw a recording (.npz of ``sns run`` or ``sns walk``) to a figure.
+
+    Open loop: the membrane potentials of the traces ``--names`` selects (up to 24 by default).
+    Closed loop: also joint angles, the body pose and the stance bars of the feet.
+
+    Args:
+        args: the parsed command line (``run``, ``out``, ``names``, ``title``).
+
+    Returns:
+        The exit status, 0.
+
+    Raises:
+        SNSError: a figure extension other than .png, .svg or .pdf, an output path that cannot
+            be written, a file that is not a readable recording, or a ``--names`` pattern that
+            matches no recorded trace.
+    """
     from .fileio import check_output, figure_format
     from .names import select, split_patterns
     from .plotting import plot_recording
@@ -344,6 +465,18 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_schema(args: argparse.Namespace) -> int:
+    """``sns schema``: the JSON Schema of network files (from the pydantic models), printed or,
+    with ``--out``, written atomically.
+
+    Args:
+        args: the parsed command line (``out``).
+
+    Returns:
+        The exit status, 0.
+
+    Raises:
+        SNSError: an output path that cannot be written.
+    """
     from .models import json_schema
 
     text = json.dumps(json_schema(), indent=2)
@@ -372,6 +505,15 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``sns`` with every subcommand, including those of the modules in
+    :data:`EXTRA_COMMAND_MODULES` that can be imported here.
+
+    The parser's own errors (an unknown flag, a missing argument) print the usage and exit with
+    status 2, like every other input error.
+
+    Returns:
+        The parser; each subcommand sets ``func``, the function that runs it.
+    """
     p = _Parser(
         prog="sns",
         description="Compile and run synthetic nervous systems from YAML.",
@@ -470,7 +612,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-#: subcommand modules registered by :func:`_extra_commands`, one a line
 EXTRA_COMMAND_MODULES = (
     "sns_compiler.library_cli",
     "sns_compiler.design.cli",
@@ -478,6 +619,9 @@ EXTRA_COMMAND_MODULES = (
     "sns_compiler.sweep.cli",
     "sns_compiler.importers.animatlab.cli",
 )
+"""Modules whose ``register(sub)`` adds their subcommands (``sns lib``, ``sns design``, ``sns walk``,
+``sns sweep``, ``sns import``) to the parser; one that needs a missing optional package is left
+out and named in ``sns --help``."""
 
 
 def _extra_commands(sub: Any, parser: argparse.ArgumentParser | None = None) -> None:
@@ -541,6 +685,22 @@ def _join_negative_values(parser: argparse.ArgumentParser, argv: list[str]) -> l
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one ``sns`` command line, the entry point of the ``sns`` script.
+
+    A negative value given as a separate word (``--duration -1s``) is joined to its flag so
+    that the flag's own check reports it. Imports and data files are confined to the network's
+    directory tree and the shipped library unless ``--allow-outside`` is given. SIGTERM is
+    handled as an interrupt for the time of the command (the previous handler is restored).
+
+    Args:
+        argv: the arguments after ``sns``; default ``sys.argv[1:]``.
+
+    Returns:
+        The exit status: 0 ok; 2 bad input (every diagnostic printed to stderr, one a line,
+        then their number when there are several; no traceback); 3 a run stopped on a
+        non-finite state or as failed; 130 interrupted (SIGINT or SIGTERM); 0 also when stdout
+        is a closed pipe.
+    """
     import signal
 
     from .fileio import confined, sigterm_as_interrupt

@@ -53,11 +53,12 @@ from .errors import Loc, SNSError
 from .resources import library_dir
 
 TEMP_TAG = ".sns-tmp-"
-#: the shipped subnetwork library (the checkout's networks/lib, or the installed copy)
+"""Marks a temporary file of an atomic write: ``.<name>.sns-tmp-<pid>-<random>`` beside the target."""
 LIBRARY_DIR = library_dir()
+"""The shipped subnetwork library: the checkout's ``networks/lib``, or the copy installed with the
+package (:func:`sns_compiler.resources.library_dir`)."""
 _SPECIAL_ROOTS = ("/proc", "/sys", "/dev")
 
-# name -> (environment variable, default, description)
 LIMITS: dict[str, tuple[str, int, str]] = {
     "file_bytes": ("SNS_MAX_FILE_BYTES", 64 * 2**20, "size of one input file (YAML, .npy, .csv, .snsc)"),
     "snsc_bytes": ("SNS_MAX_SNSC_BYTES", 8 * 2**30, "uncompressed size of a compiled .snsc"),
@@ -70,11 +71,24 @@ LIMITS: dict[str, tuple[str, int, str]] = {
     "record_bytes": ("SNS_MAX_RECORD_BYTES", 4 * 2**30, "memory of one open-loop recording"),
     "steps": ("SNS_MAX_STEPS", 10_000_000_000, "neural steps of one run"),
 }
+"""The input-size limits: name -> (environment variable, default, what it bounds). Sizes are in
+bytes, the others are counts; :func:`limit` reads the current value."""
 
 
 def limit(name: str) -> int:
-    """The value of a limit: its environment variable if set (an integer, '1e9' allowed), else the
-    default."""
+    """The current value of one of the :data:`LIMITS`.
+
+    Args:
+        name: a key of :data:`LIMITS`, e.g. ``"file_bytes"``.
+
+    Returns:
+        The value of its environment variable when set (an integer; ``1e9`` is accepted), else the
+        default (bytes for the ``*_bytes`` limits, a count for the others).
+
+    Raises:
+        SNSError: the variable is set to something that is not a positive number.
+        KeyError: ``name`` is not a limit.
+    """
     var, default, what = LIMITS[name]
     text = os.environ.get(var)
     if not text:
@@ -91,7 +105,16 @@ def limit(name: str) -> int:
 
 
 def limit_error(loc: Loc | None, name: str, found: str) -> SNSError:
-    """The error for an exceeded limit, naming the variable that raises it."""
+    """The error for an exceeded limit, naming the environment variable that raises it.
+
+    Args:
+        loc: where the input that exceeds it is (a file position, or None).
+        name: a key of :data:`LIMITS`.
+        found: what was found, e.g. ``"file of 80,000,000 bytes"``.
+
+    Returns:
+        The SNSError to raise (not raised here).
+    """
     var, _, what = LIMITS[name]
     return SNSError.at(
         loc,
@@ -101,6 +124,8 @@ def limit_error(loc: Loc | None, name: str, found: str) -> SNSError:
 
 
 def human_bytes(n: float) -> str:
+    """A size in bytes as people read it: ``"512 B"``, ``"1.5 KiB"``, ``"4.0 GiB"`` (powers of
+    1024, one decimal above bytes, up to EiB)."""
     for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
         if abs(n) < 1024 or unit == "EiB":
             return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
@@ -151,8 +176,24 @@ def _path_problem(text: str) -> str | None:
 def resolve_input(
     base_dir: Path, rel: str, loc: Loc | None, roots: list[Path], what: str, expected: str
 ) -> Path:
-    """The resolved path of an input named ``rel`` in a file of ``base_dir``; SNSError at ``loc``
-    if it is unusable, missing, not a regular file, or outside ``roots`` (unless allowed)."""
+    """Resolve an input (an import or a data file) named in a file.
+
+    Args:
+        base_dir: the directory of the file that names the input.
+        rel: the path as written there (relative to ``base_dir``, or absolute).
+        loc: where it is written, for the error messages.
+        roots: the directories inputs must lie under (the root network's directory, the
+            library), unless :func:`outside_allowed`.
+        what: what the input is, for the messages (e.g. ``"import"``).
+        expected: the ``expected`` text of the messages.
+
+    Returns:
+        The resolved path (symlinks followed).
+
+    Raises:
+        SNSError: at ``loc``, if the path is unusable (empty, too long, a NUL), missing, a
+            symlink loop, outside ``roots`` while that is not allowed, or not a regular file.
+    """
     problem = _path_problem(str(rel))
     if problem:
         raise SNSError.at(loc, f"{what} path: {problem}", expected)
@@ -193,10 +234,22 @@ def _is_within(p: Path, root: Path) -> bool:
 
 
 def read_input_bytes(path: str | Path, loc: Loc | None = None, what: str = "file") -> bytes:
-    """The bytes of a regular file no larger than the file-size limit; SNSError otherwise.
+    """The bytes of a regular file no larger than the ``file_bytes`` limit.
 
     Opens with O_NONBLOCK so that a FIFO never blocks, checks the type and size with fstat on the
     open descriptor (no race with a swap of the name), and reads at most limit + 1 bytes.
+
+    Args:
+        path: the file.
+        loc: where to report a problem (default: the file itself).
+        what: what the file is, for the messages.
+
+    Returns:
+        The file's content.
+
+    Raises:
+        SNSError: the file is missing, unreadable, a directory, FIFO, device or socket, or
+            larger than the limit.
     """
     text = str(path)
     where = loc or Loc(text)
@@ -242,7 +295,21 @@ def read_input_bytes(path: str | Path, loc: Loc | None = None, what: str = "file
 def read_input_text(
     path: str | Path, loc: Loc | None = None, what: str = "file", display: str | None = None
 ) -> str:
-    """:func:`read_input_bytes` decoded as UTF-8 (an error at the line and column of a bad byte)."""
+    """:func:`read_input_bytes` decoded as UTF-8.
+
+    Args:
+        path: the file.
+        loc: where to report a problem in reading it (default: the file itself).
+        what: what the file is, for the messages.
+        display: the name to show for a decoding error (default: ``path``).
+
+    Returns:
+        The text.
+
+    Raises:
+        SNSError: as :func:`read_input_bytes`, or the content is not UTF-8 (the message gives the
+            line and column of the first bad byte).
+    """
     data = read_input_bytes(path, loc, what)
     try:
         return data.decode("utf-8")
@@ -272,9 +339,24 @@ def _kind(mode: int) -> str:
 
 # ------------------------------------------------------------------------------------ writing
 def check_output(path: str | Path, flag: str = "output", make_parents: bool = False) -> Path:
-    """The path to write for output ``path`` (the target of a symlink), or SNSError.
+    """Check that ``path`` can be written as a regular file before any work is done.
 
     Nothing is created except, with ``make_parents``, missing parent directories.
+
+    Args:
+        path: the output file.
+        flag: the command-line flag that named it (messages start with it), or a description
+            such as ``"output"`` (then messages are at the path).
+        make_parents: create missing parent directories instead of refusing them.
+
+    Returns:
+        The path to write: ``path`` resolved, the target of a symlink.
+
+    Raises:
+        SNSError: an empty or too long path, a path ending in ``/``, a symlink loop, a system
+            path (``/proc``, ``/sys``, ``/dev`` except ``/dev/shm``), an existing target that is
+            not a regular file, or a parent that is missing (without ``make_parents``) or not a
+            directory.
     """
     text = os.fspath(path)
     where = Loc(flag) if flag.startswith("-") else Loc(text)
@@ -332,8 +414,20 @@ def check_output(path: str | Path, flag: str = "output", make_parents: bool = Fa
 
 
 def output_directory(path: str | Path, flag: str = "--out") -> Path:
-    """An output directory, created if missing (for commands that document it); a file, a device or
-    a system path in its place is an SNSError."""
+    """An output directory, created (with its parents) if missing, for the commands that
+    document that they write one.
+
+    Args:
+        path: the directory.
+        flag: the command-line flag that named it.
+
+    Returns:
+        The resolved directory.
+
+    Raises:
+        SNSError: an unusable path, a system path, a file in its place, or a directory that
+            cannot be created.
+    """
     text = os.fspath(path)
     problem = _path_problem(text)
     if problem:
@@ -367,7 +461,12 @@ def _pid_alive(pid: int) -> bool:
 
 
 def clean_stale_temps(target: Path) -> int:
-    """Remove temporaries of ``target`` left by writers that no longer run (e.g. after SIGKILL)."""
+    """Remove the temporaries of ``target`` left by writers that no longer run (e.g. after a
+    SIGKILL); those of live processes are left alone.
+
+    Returns:
+        The number of files removed.
+    """
     prefix = f".{target.name}{TEMP_TAG}"
     removed = 0
     try:
@@ -439,7 +538,23 @@ def atomic_write_with(
     flag: str = "output",
     make_parents: bool = False,
 ) -> Path:
-    """Write through ``writer(fh)`` to a temporary beside ``path``, then rename it over ``path``."""
+    """Write a file atomically: ``writer(fh)`` fills a temporary beside ``path``, which is
+    fsync'ed and renamed over ``path`` (the module docstring has the guarantees).
+
+    Args:
+        path: the output file; checked first with :func:`check_output`.
+        writer: called once with the temporary opened in binary mode.
+        flag: the command-line flag (or description) that named the file, for the messages.
+        make_parents: create missing parent directories.
+
+    Returns:
+        The path written (the target of a symlink).
+
+    Raises:
+        SNSError: as :func:`check_output`, or a full disk, quota or file-size limit (the existing
+            file is left unchanged). An exception raised by ``writer`` propagates, and the
+            temporary is removed.
+    """
     target = check_output(path, flag, make_parents)
     where = Loc(flag) if flag.startswith("-") else Loc(os.fspath(path))
     label = f"{flag} {os.fspath(path)!r}" if flag.startswith("-") else f"cannot write {os.fspath(path)!r}"
@@ -488,26 +603,69 @@ def atomic_write_with(
 def atomic_write_bytes(
     path: str | Path, data: bytes, flag: str = "output", make_parents: bool = False
 ) -> Path:
+    """Write ``data`` to ``path`` atomically (:func:`atomic_write_with`).
+
+    Returns:
+        The path written.
+
+    Raises:
+        SNSError: as :func:`atomic_write_with`.
+    """
     return atomic_write_with(path, lambda fh: fh.write(data), flag, make_parents)
 
 
 def atomic_write_text(path: str | Path, text: str, flag: str = "output", make_parents: bool = False) -> Path:
+    """Write ``text`` to ``path`` as UTF-8, atomically (:func:`atomic_write_with`); newlines are
+    written as given.
+
+    Returns:
+        The path written.
+
+    Raises:
+        SNSError: as :func:`atomic_write_with`.
+    """
     return atomic_write_bytes(path, text.encode("utf-8"), flag, make_parents)
 
 
 def atomic_savez(
     path: str | Path, arrays: dict[str, Any], flag: str = "output", make_parents: bool = False
 ) -> Path:
-    """``np.savez`` (uncompressed, no pickle) through :func:`atomic_write_with`."""
+    """Write ``arrays`` as an uncompressed numpy archive (``np.savez``) atomically
+    (:func:`atomic_write_with`); read it back with :func:`load_npz`.
+
+    Args:
+        path: the output file (conventionally ``.npz``).
+        arrays: member name -> array; arrays of objects are not meant to be written (they could
+            not be read back without pickle).
+        flag: the flag (or description) that named the file, for the messages.
+        make_parents: create missing parent directories.
+
+    Returns:
+        The path written.
+    """
     import numpy as np
 
     return atomic_write_with(path, lambda fh: np.savez(fh, **arrays), flag, make_parents)
 
 
 FIGURE_FORMATS = ("png", "svg", "pdf")
+"""The figure formats the commands write, chosen by the output file's extension."""
 
 
 def figure_format(path: str | Path, flag: str = "--out", formats: tuple[str, ...] = FIGURE_FORMATS) -> str:
+    """The image format of a figure path, from its extension (case ignored).
+
+    Args:
+        path: the output file.
+        flag: the flag (or description) that named it, for the message.
+        formats: the formats accepted.
+
+    Returns:
+        The format, e.g. ``"png"``.
+
+    Raises:
+        SNSError: the extension is not one of ``formats`` (checked before the figure is made).
+    """
     fmt = Path(os.fspath(path)).suffix.lower().lstrip(".")
     if fmt not in formats:
         raise SNSError.at(
@@ -521,7 +679,21 @@ def figure_format(path: str | Path, flag: str = "--out", formats: tuple[str, ...
 def save_figure(
     fig: Any, path: str | Path, flag: str = "output", make_parents: bool = False, **kw: Any
 ) -> Path:
-    """``fig.savefig`` through an atomic write; the format comes from the suffix."""
+    """Save a matplotlib figure atomically, in the format its extension names.
+
+    Args:
+        fig: a ``matplotlib.figure.Figure``.
+        path: the output file (.png, .svg or .pdf).
+        flag: the flag (or description) that named it, for the messages.
+        make_parents: create missing parent directories.
+        **kw: passed on to ``fig.savefig`` (e.g. ``dpi``).
+
+    Returns:
+        The path written.
+
+    Raises:
+        SNSError: as :func:`figure_format` and :func:`atomic_write_with`.
+    """
     fmt = figure_format(path, flag)
     return atomic_write_with(path, lambda fh: fig.savefig(fh, format=fmt, **kw), flag, make_parents)
 
@@ -540,7 +712,10 @@ def sigterm_as_interrupt() -> None:
 
 
 __all__ = [
+    "FIGURE_FORMATS",
+    "LIBRARY_DIR",
     "LIMITS",
+    "TEMP_TAG",
     "atomic_savez",
     "atomic_write_bytes",
     "atomic_write_text",
@@ -548,17 +723,30 @@ __all__ = [
     "check_output",
     "clean_stale_temps",
     "confined",
+    "figure_format",
+    "human_bytes",
     "limit",
+    "limit_error",
+    "load_npz",
+    "npy_from_bytes",
+    "outside_allowed",
+    "output_directory",
     "read_input_bytes",
     "read_input_text",
     "resolve_input",
     "save_figure",
+    "sigterm_as_interrupt",
 ]
 
 
 def npy_from_bytes(data: bytes) -> Any:
     """An array from the bytes of a ``.npy`` file, its header checked against its size before
-    anything is allocated (a forged header cannot ask for terabytes); ValueError otherwise."""
+    anything is allocated (a forged header cannot ask for terabytes).
+
+    Raises:
+        ValueError: an unknown ``.npy`` version, an object or structured dtype, or a shape that
+            does not match the stored bytes.
+    """
     import numpy as np
 
     buf = io.BytesIO(data)
@@ -583,8 +771,21 @@ def npy_from_bytes(data: bytes) -> Any:
 def load_npz(path: str | Path, what: str, expected: str, cap_name: str = "snsc_bytes") -> dict[str, Any]:
     """The arrays of a numpy archive, checked before anything is allocated: a regular file, a valid
     zip whose members are ``.npy`` arrays of plain dtypes (no objects, no pickle) whose headers
-    agree with their stored sizes, in total no larger than the ``cap_name`` limit. Truncated,
-    corrupted, forged or zip-bombed files are one SNSError naming the file."""
+    agree with their stored sizes, in total no larger than the ``cap_name`` limit.
+
+    Args:
+        path: the archive (.npz, .snsc).
+        what: what the file should be, for the messages (e.g. ``"recording"``).
+        expected: the ``expected`` text of the messages.
+        cap_name: the key of :data:`LIMITS` that bounds the uncompressed size.
+
+    Returns:
+        Member name (without ``.npy``) -> array.
+
+    Raises:
+        SNSError: naming the file, if it is missing, not a regular file, empty, truncated,
+            corrupted, forged or larger than the limit once uncompressed.
+    """
     import zipfile
 
     import numpy as np
