@@ -37,6 +37,8 @@ from ..errors import Loc, SNSError
 from .mapping import Mapping, load_mapping
 
 CONTACT_TOL = 1e-3  # cm: a tarsus within 10 µm of the ground touches it
+"""How close (cm) a free foot's centre may be to resting on the ground and still count as
+touching it: 1e-3 cm = 10 µm."""
 
 
 _KIND = {"joint_angle": 0, "load": 1, "contact": 2}
@@ -65,10 +67,11 @@ def sensor_currents(code, target, neuron, A, B, lo, hi, cur, q, loads, touching,
             I[neuron[k]] += cur[k]
 
 
-#: how often (simulated seconds) a closed-loop run checks for a flip or a non-finite state
 CHECK_EVERY_S = 1e-3
-#: exit code of a closed-loop run stopped as failed (flip, height band, non-finite state)
+"""How often (s of simulated time) a closed-loop run checks for a flip, the thorax leaving its
+height band or a non-finite state (at least once per recorded sample)."""
 EXIT_FAILED = 3
+"""Exit status of a closed-loop run stopped as failed (flip, height band, non-finite state)."""
 
 
 @njit(cache=True)
@@ -111,9 +114,25 @@ def foot_rule_changes(V, nrn, foot, above, below, any_contact, touching, stuck, 
 
 @dataclass
 class RunResult:
-    """What :func:`run_closed_loop` returns. ``data``: the body recorder's arrays as the body
-    works (``t`` in s; gait analysis reads them); ``recording``: the run in the recording format
-    (docs/recording.md: ``t`` in ms, neuron traces, units), which is what ``out`` holds."""
+    """What :func:`run_closed_loop` returns.
+
+    Attributes:
+        data: the body recorder's arrays as the body works (``t`` in s; the other arrays in the
+            units of :class:`BodyRecorder`); gait analysis reads them.
+        steps: physics steps taken.
+        sim_time: simulated time (s).
+        wall_time: wall-clock time of the loop (s).
+        interrupted: stopped by SIGINT or SIGTERM.
+        out: the recording file written, or None.
+        video: the video file written, or None.
+        info: ``n_neurons`` and ``substeps`` (neural steps per physics step).
+        failure: why the run was stopped as failed, or None.
+        cpu_time: thread CPU time of the loop (s).
+        saturations: foot-steps with a stick constraint at its force cap.
+        recording: the run in the recording format
+            (:class:`sns_compiler.recording.Recording`, docs/recording.md: ``t`` in ms, neuron
+            traces, units), which is what ``out`` holds.
+    """
 
     data: dict[str, np.ndarray]
     steps: int
@@ -347,6 +366,8 @@ class BodyRecorder:
         }
 
     def record(self) -> None:
+        """Copy the current state of the loop into the next row (time from the world, in s);
+        nothing once ``n_rec`` rows are full."""
         r = self.rows
         if r >= self.n_rec:
             return
@@ -402,21 +423,52 @@ def run_closed_loop(
     video_codec: str = "auto",
     time_overlay: bool = True,
 ) -> RunResult:
-    """Run ``network`` (a YAML/.snsc path or a CompiledNetwork) on the body of ``mapping`` for
-    ``duration_ms`` ms; save the recording to ``out`` (atomically; .npz or .csv by the
-    extension, docs/recording.md) and a video to ``video``.
+    """Run a network on the body of a mapping, record it, and optionally save it and a video.
 
-    Samples every ``record_every`` neural steps (a multiple of the mapping's steps per physics
-    step), else every ``record_every_ms`` ms (rounded to physics steps). ``record``: names of the
-    neurons whose membrane potentials are recorded (default: the network file's ``record``, else
-    every neuron). Prints progress with an ETA and the real-time factor to ``stream`` (stderr by
-    default) when ``progress``. ``stick_at_start`` glues every touching foot before the first
-    step. A pre-built ``simulator`` (with ``.net``, ``.dt``, ``.I_ext``, ``.V``, ``.advance``)
-    may be passed instead of building one from ``network`` (with ``threads`` kernel threads).
-    ``stimuli`` (dicts as in a network file's ``stimuli``, canonical units) drive the network's
-    input channels on top of the sensors; by default the network file's own stimuli apply. Video:
-    ``video_fps``, ``video_size`` (pixels), ``video_codec`` ("auto": H.264 when ffmpeg has it,
-    else MPEG-4 part 2; "h264"; "mpeg4") and a simulated-time label (``time_overlay``).
+    The loop stops early, as failed, when :meth:`ClosedLoop.check` finds the body flipped, the
+    thorax out of its height band or a non-finite state (checked every :data:`CHECK_EVERY_S`),
+    and on SIGINT/SIGTERM (KeyboardInterrupt); what was recorded up to then is kept and saved.
+
+    Args:
+        network: a network YAML or ``.snsc`` path, or a CompiledNetwork.
+        mapping: a body mapping file, or a loaded :class:`sns_compiler.body.mapping.Mapping`.
+        duration_ms: simulated time (ms), rounded to whole physics steps.
+        out: where to save the recording (atomically; .npz or .csv by the extension,
+            docs/recording.md); None saves nothing.
+        video: where to write a video (.mp4 or .gif; needs ffmpeg); None for none.
+        record_every_ms: the sampling interval (ms, rounded to physics steps) when
+            ``record_every`` is not given.
+        progress: print progress with an ETA and the real-time factor, then a summary line.
+        stream: where progress goes (default stderr).
+        fixed_base: hold the thorax fixed in space.
+        base_height: start height (cm) of the base link frame; default: feet on the ground.
+        stick_at_start: glue every foot to the ground where it is before the first step.
+        video_fps: frames per second of the video.
+        video_size: (width, height) of the video in pixels.
+        playback_speed: simulated seconds per second of video.
+        simulator: a pre-built simulator (with ``.net``, ``.dt``, ``.I_ext``, ``.V``,
+            ``.advance``) to use instead of building one from ``network``.
+        stimuli: dicts as in a network file's ``stimuli`` (canonical units: ms, nA) driving the
+            network's input channels on top of the sensors; default the network file's own.
+        record: exact names of the neurons whose membrane potentials (mV) are recorded;
+            default the network file's ``record`` patterns, else every neuron.
+        record_every: the sampling interval in neural steps, a multiple of the mapping's neural
+            steps per physics step; overrides ``record_every_ms``.
+        threads: kernel threads of the simulator built here.
+        video_codec: ``"auto"`` (H.264 when ffmpeg has an encoder for it, else MPEG-4 part 2),
+            ``"h264"`` or ``"mpeg4"``.
+        time_overlay: stamp the simulated time into the video frames.
+
+    Returns:
+        The :class:`RunResult`: the body arrays (``t`` in s), the recording (``t`` in ms), times
+        and the failure, if any.
+
+    Raises:
+        SNSError: an unknown ``out`` extension (before the run), a bad mapping or network, a
+            simulator step that differs from the mapping's neural step, a ``record_every`` that
+            is not a multiple of the steps per physics step, a ``record`` name that is not a
+            neuron, a recording larger than the ``record_bytes`` limit, or a video that cannot
+            be made (no ffmpeg, no H.264 encoder when ``"h264"`` is asked for, ffmpeg failing).
     """
     from ..progress import Progress
     from ..recording import body_recording, output_format
@@ -648,6 +700,8 @@ def run_closed_loop_cli(args: Any, duration_ms: float | None, dt_ms: float | Non
 
 
 def find_ffmpeg() -> str | None:
+    """The ffmpeg executable for videos: ``ffmpeg`` on the PATH, else the one the optional
+    ``imageio-ffmpeg`` package ships, else None."""
     exe = shutil.which("ffmpeg")
     if exe:
         return exe

@@ -27,11 +27,21 @@ from ..errors import Loc, SNSError
 from .gait import TRIPODS, joint_extremes, summarize
 
 DEFAULT_BODY = "simroach2"  # a shipped body's name (sns_compiler.resources.resolve_body)
+"""The body ``sns walk`` uses without ``--body``: a shipped body's name
+(:func:`sns_compiler.resources.resolve_body`)."""
 SPEEDS = {"fast": 0.0, "slow": 1.0}  # the network's 'slow' input (short stride)
+"""``--speed`` -> the value of the network's ``slow`` input, as a multiple of the channel's scale
+(0: full stride, 1: short stride)."""
 TRANSIENT_S = 1.0  # the summary leaves out the first second (start-up)
+"""The start-up time (s) the gait summary leaves out."""
 
 
 def register(sub: Any) -> None:
+    """Add the ``walk`` subcommand to the ``sns`` parser.
+
+    Args:
+        sub: the subparsers object of ``sns`` (``parser.add_subparsers()``).
+    """
     p = sub.add_parser("walk", help="walk SimRoach2 closed loop; write the recording, a video and the "
                        "gait report")
     p.add_argument("network", nargs="?", default=None,
@@ -56,6 +66,28 @@ def register(sub: Any) -> None:
 
 
 def cmd_walk(args: Any) -> int:
+    """``sns walk``: run the walking network on its body closed loop and report the gait.
+
+    The network and body default to the shipped SimRoach2 ones. ``--speed slow`` drives the
+    network's ``slow`` input (an error if it has none). Writes ``walk.npz``, ``walk.mp4`` (when
+    ffmpeg is found and ``--no-video`` is not given; a note on stderr otherwise), ``summary.json``
+    and the figures into ``--out`` (created if missing; see :func:`report`), then prints the
+    summary.
+
+    Args:
+        args: the parsed command line (``network``, ``body``, ``duration``, ``speed``, ``out``,
+            ``no_video``, ``video_size``, ``video_fps``, ``param``, ``record``, ``record_every``).
+
+    Returns:
+        The exit status: 0; :data:`sns_compiler.body.closed_loop.EXIT_FAILED` (3) when the run
+        was stopped as failed (figures and summary are still written); 130 when interrupted.
+
+    Raises:
+        SNSError: a duration that is not positive, ``--record-every`` below 1, ``--param`` with
+            a ``.snsc``, ``--speed slow`` for a network without a ``slow`` input, video flags
+            with ``--no-video``, a frame rate outside 1 to 240 per s, or any problem in the
+            network, the mapping or the output directory.
+    """
     import sns_compiler as sns
 
     from .. import fileio
@@ -117,7 +149,28 @@ def _scale(net: Any, name: str) -> float:
 
 
 def report(data: dict[str, np.ndarray], mp: Any, out: Path, res: Any = None) -> dict[str, Any]:
-    """Write the figures and summary.json into ``out``; returns the summary."""
+    """Write the gait figures and ``summary.json`` of a closed-loop run into ``out``.
+
+    The figures follow the SimRoach2 paper (Rubeo, Szczecinski & Quinn 2018, *Appl. Sci.*
+    8(1):6): ``path.png`` (path and forward speed, Fig. 10), ``attitude.png`` (pitch and roll,
+    Fig. 11), ``joints.png`` (AEP and PEP per joint, Figs. 12-14) and ``gait.png`` (stance bars,
+    Fig. 15).
+
+    Args:
+        data: the body arrays of :attr:`sns_compiler.body.closed_loop.RunResult.data` (``t`` in
+            s, ``base_pos`` in cm, ``q`` in rad, ``stuck`` per foot).
+        mp: the body's :class:`sns_compiler.body.mapping.Mapping` (joint and foot names).
+        out: an existing directory.
+        res: the :class:`sns_compiler.body.closed_loop.RunResult`, for the failure, the
+            foot-force-cap saturations and the real-time factors; optional.
+
+    Returns:
+        The summary as written: simulated time (s), failure, real-time factors and, for runs
+        longer than :data:`TRANSIENT_S` + 0.2 s, the gait measures after the transient (speed
+        and distance in cm/s and cm, stepping frequency in Hz, duty factor, phase against L1,
+        roll and pitch ranges in degrees), and per joint the number of steps and the mean AEP,
+        PEP and their difference (rad).
+    """
     feet = [f.name for f in mp.feet]
     t = np.asarray(data["t"])
     summary: dict[str, Any] = {
