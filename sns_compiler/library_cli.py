@@ -31,7 +31,17 @@ def default_dir() -> Path:
 
 
 def catalogue(directory: Path) -> dict[str, tuple[Path, Any]]:
-    """Template name → (file, Template model), for templates defined in the directory's files."""
+    """The templates defined in the ``*.yaml`` files of a library directory.
+
+    Args:
+        directory: the library directory (not searched recursively).
+
+    Returns:
+        Template name -> (the file that defines it, its Template model), files in name order.
+
+    Raises:
+        SNSError: a library file that does not load.
+    """
     from .loader import Loader
 
     out: dict[str, tuple[Path, Any]] = {}
@@ -99,6 +109,25 @@ def _show(directory: Path, name: str) -> int:
 
 
 def cmd_lib(args: argparse.Namespace) -> int:
+    """``sns lib``: list the library's templates, show one, print or write a network wrapping
+    one (``--wrap``), or draw the figures of docs/library.md (``sns lib figures --out DIR``).
+
+    The listing gives each template's file, parameters with defaults and ports; one template
+    shows its doc, every parameter with its default, unit, bounds and doc, and every port with
+    its direction and neuron.
+
+    Args:
+        args: the parsed command line (``name``, ``dir``, ``out``, ``wrap``).
+
+    Returns:
+        The exit status, 0.
+
+    Raises:
+        SNSError: a library directory that does not exist, an unknown template name (with a
+            suggestion), ``--wrap`` without a name or with ``figures``, ``figures`` without
+            ``--out``, ``--out`` without ``figures`` or ``--wrap``, a ``--wrap --out`` file that
+            is not .yaml, or a problem in a library file.
+    """
     directory = Path(args.dir) if args.dir else default_dir()
     if not directory.is_dir():
         raise SNSError.at(Loc("--dir"), f"library directory '{directory}' not found", "networks/lib")
@@ -136,6 +165,11 @@ def cmd_lib(args: argparse.Namespace) -> int:
 
 
 def register(sub: Any) -> None:
+    """Add the ``lib`` subcommand to the ``sns`` parser.
+
+    Args:
+        sub: the subparsers object of ``sns`` (``parser.add_subparsers()``).
+    """
     c = sub.add_parser("lib", help="list the functional-subnetwork library; 'sns lib figures --out DIR'")
     c.add_argument("name", nargs="?", help="a template name, or 'figures'")
     c.add_argument("--dir", help="library directory (default: networks/lib)")
@@ -159,7 +193,13 @@ def _plt() -> Any:
 
 
 def figures(directory: Path, out: Path) -> int:
-    """Diagrams of every template and the documentation plots; prints measured vs predicted."""
+    """Draw a diagram of every template (``diagram_<name>.svg``) and the plots of
+    docs/library.md into ``out`` (created if missing), printing each number measured next to its
+    prediction; see :func:`measure_figures`.
+
+    Returns:
+        The exit status, 0.
+    """
     measure_figures(directory, out)
     return 0
 

@@ -9,12 +9,22 @@ from pathlib import Path
 from ..errors import SNSError
 
 DEFAULT_BODY = "simroach2"  # a shipped body (sns_compiler.resources); a mapping path works too
+"""``--body`` by default: a shipped body's name (a mapping path works too)."""
 DEFAULT_OUT = "bodies/simroach2/generated/params.yaml"
+"""Where the shipped body's generated parameters live in the checkout (without ``--out`` the
+file the mapping imports is written)."""
 DEFAULT_FIG = "out/design"
+"""``--figures`` by default (created if missing)."""
 STAGES = ("posture", "passive", "muscles", "tune", "report", "all")
+"""The stages of ``sns design``, in the order ``all`` runs them."""
 
 
 def register(sub) -> None:
+    """Add the ``design`` subcommand to the ``sns`` parser.
+
+    Args:
+        sub: the subparsers object of ``sns`` (``parser.add_subparsers()``).
+    """
     p = sub.add_parser(
         "design",
         help="the SimRoach2 design process (paper §2.5): rest posture, passive "
@@ -91,8 +101,8 @@ def _design_defaults(body: Path) -> list[str]:
     return [f"{k}={v}" for k, v in pp.items()]
 
 
-#: flags of the 'tune' stage and their defaults
 TUNE_FLAGS = {"workers": 2, "scheduler": None, "joints": None, "budget": 400, "refine": 30, "pi_param": []}
+"""The flags that apply to the ``tune`` stage (and ``all``) only, with their defaults."""
 
 
 def _check(args) -> tuple[Path, Path]:
@@ -155,6 +165,28 @@ def _pi_params(items: list[str]) -> dict[str, str]:
 
 
 def main(args: argparse.Namespace) -> int:
+    """``sns design STAGE``: run one stage of the design process, or all five in order.
+
+    The stages are ``posture`` (rest posture), ``passive`` (passive joint elements),
+    ``muscles`` (the params file the mapping imports), ``tune`` (PI tuning of every joint,
+    :func:`sns_compiler.design.tune.run_tune`) and ``report``; docs/design.md describes each.
+    Without ``--pi-param`` the ``pi_params`` of ``design.yaml`` beside the mapping apply.
+
+    Args:
+        args: the parsed command line (``stage``, ``body``, ``out``, ``figures``, and for
+            ``tune``/``all`` ``workers``, ``scheduler``, ``joints``, ``budget``, ``refine``,
+            ``pi_param``).
+
+    Returns:
+        The exit status, 0.
+
+    Raises:
+        SNSError: a tune flag given to another stage, a missing body, ``--workers`` below 1,
+            ``--budget`` below 10, ``--refine`` below 0, a malformed ``--scheduler`` address, an
+            ``--out`` that is not a .yaml file (or no ``--out`` for a mapping that imports no
+            params file), an unknown ``--pi-param`` name, a bad ``design.yaml``, or any problem
+            of a stage.
+    """
     from . import stages as st
 
     out, fig = _check(args)

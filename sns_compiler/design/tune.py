@@ -168,6 +168,39 @@ def run_tune(
     pi_params: dict | None = None,
     log=print,
 ) -> dict:
+    """Stage 4 (``sns design tune``): tune the PI controller of every selected joint, validate it
+    in the PyBullet leg rig, write ``tuning.yaml`` and regenerate the params file from it.
+
+    Joints run as parallel tasks (:func:`tune_task`) on a local process pool or a Dask cluster.
+    Each finished joint is saved to ``tuning.partial.yaml`` at once; joints found there with the
+    same ``budget``, ``refine`` and ``pi_params`` are not tuned again (an interrupted run
+    resumes). The results are merged into ``tuning.yaml`` under a lock (:func:`merge_results`),
+    then stage 3 (:func:`sns_compiler.design.stages.run_muscles`) rewrites the params file with
+    the tuned muscle strengths. A progress bar with an ETA counts the joints.
+
+    Args:
+        body: the loaded body (:func:`sns_compiler.design.stages.load_body`).
+        params_out: the generated params file; ``tuning.yaml`` goes in its directory.
+        fig_dir: the figures directory (for stage 3's figure).
+        workers: local worker processes (ignored with ``scheduler``).
+        scheduler: the address (``tcp://host:port``) of a running Dask scheduler, or None.
+        joints: comma-separated joint name patterns (:mod:`sns_compiler.names`); None: all.
+        budget: objective evaluations per joint in the 1-DOF tuning, at least 10.
+        refine: PyBullet-rig evaluations per joint refining the 1-DOF optimum (0: validate only).
+        pi_params: extra ``pi_controller`` template parameters (name -> value with unit, e.g.
+            ``{"C": "2 nF"}``), recorded in ``tuning.yaml``.
+        log: called with one line of text per event (default ``print``).
+
+    Returns:
+        The ``tuning.yaml`` document written: the settings, the wall time (s; a ``--joints``
+        subset's goes under ``last_subset``) and per joint its parameters and step-response
+        measures in both rigs.
+
+    Raises:
+        SNSError: a budget below 10, a ``joints`` pattern that matches no joint, a missing or
+            invalid input of an earlier stage, dask not installed or its scheduler not
+            reachable, or a generated file that does not load.
+    """
     if budget < 10:
         raise SNSError.at(None, f"--budget {budget} is too small", "at least 10 evaluations per joint")
     sel = select_joints(body, joints)
