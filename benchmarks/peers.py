@@ -293,7 +293,6 @@ def _brian_standalone(net: dict[str, np.ndarray], steps: int, percall: bool) -> 
 
 def _snstoolbox(backend: str):
     def run(net: dict[str, np.ndarray], steps: int, percall: bool) -> dict[str, Any]:
-        import sns_toolbox
         import torch
         from sns_toolbox.connections import NonSpikingMatrixConnection
         from sns_toolbox.networks import Network
@@ -334,7 +333,7 @@ def _snstoolbox(backend: str):
             "step_s": wall / steps,
             "cpu_step_s": cpu / steps,
             "V": v,
-            "version": f"{getattr(sns_toolbox, '__version__', '?')} ({backend}, torch {torch.__version__})",
+            "version": f"{_dist_version('sns-toolbox')} ({backend}, torch {torch.__version__})",
         }
         if percall:
             m2 = build(make_network(10, 3))
@@ -363,6 +362,15 @@ _IMPORTS = {
     "snstoolbox-torch": "sns_toolbox",
     "snstoolbox-sparse": "sns_toolbox",
 }
+
+
+def _dist_version(name: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "?"
 
 
 def _timed(fn) -> tuple[float, float]:
@@ -405,17 +413,21 @@ def _cpu_name() -> str:
     return platform.machine()
 
 
-def bandwidth_gbs() -> float:
-    """Copy bandwidth of this core (GB/s; read + write bytes), numpy on 400 MB arrays."""
-    a = np.ones(25_000_000)
+def bandwidth_gbs() -> tuple[float, float]:
+    """(read, copy) bandwidth of this core in GB/s: numpy sum of a 400 MB array, and a copy of
+    it (read + written bytes), best of three."""
+    a = np.ones(50_000_000)
     b = np.empty_like(a)
     np.copyto(b, a)
-    best = float("inf")
+    read = copy = float("inf")
     for _ in range(3):
         t0 = time.perf_counter()
+        a.sum()
+        t1 = time.perf_counter()
         np.copyto(b, a)
-        best = min(best, time.perf_counter() - t0)
-    return 2 * a.nbytes / best / 1e9
+        t2 = time.perf_counter()
+        read, copy = min(read, t1 - t0), min(copy, t2 - t1)
+    return a.nbytes / read / 1e9, 2 * a.nbytes / copy / 1e9
 
 
 def main() -> None:
@@ -519,22 +531,31 @@ def main() -> None:
                         "ratio_to_ours": ratio,
                     }
                 )
-    bw = bandwidth_gbs()
+    bw_read, bw_copy = bandwidth_gbs()
+    from sns_compiler import kernel as _kernel
+
+    seg = getattr(_kernel, "SEGMENT_ROW", None)
+    per_syn = 12 if seg is not None and FAN_IN > seg else 20  # bytes the kernel streams per synapse
     big = [r for r in results if r.get("peer") == "ours" and r.get("synapses", 0) >= 5e6]
     print(
-        f"copy bandwidth of one core: {bw:.1f} GB/s -> bound at 20 B/synapse (float64 CSR): "
-        f"{bw / 20:.2f} Gsyn/s"
+        f"memory bandwidth of one core: read {bw_read:.1f} GB/s, copy {bw_copy:.1f} GB/s; the kernel streams "
+        f"{per_syn} B per synapse at {FAN_IN} synapses a row -> bound {bw_read / per_syn:.2f} Gsyn/s "
+        f"(20 B: {bw_read / 20:.2f})"
     )
     for r in big:
         g = r["synapses"] / r["cpu_step_s"] / 1e9
         print(
             f"ours at {r['synapses']:.0e} synapses: {g:.3f} Gsyn/s (CPU time) = "
-            f"{100 * g / (bw / 20):.0f} % of that bound"
+            f"{100 * g / (bw_read / per_syn):.0f} % of that bound"
         )
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(
-            json.dumps({"bandwidth_GBs": bw, "results": results}, indent=1, default=float)
+            json.dumps(
+                {"read_GBs": bw_read, "copy_GBs": bw_copy, "bytes_per_synapse": per_syn, "results": results},
+                indent=1,
+                default=float,
+            )
         )
 
 
