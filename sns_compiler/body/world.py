@@ -409,6 +409,7 @@ class MusculoskeletalBody:
         self.track_dissipation = False  # set True to account ``dissipated`` (costs ~2 µs/step)
         self._tau_damp_prev = np.zeros(n)
         self._entry = None  # body_torques' compiled entry point, found at the first step
+        self._V_checked = None  # the last voltage array found plain (checked once, not per step)
         self._qd_prev = np.zeros(n)
         world.read_joints()
 
@@ -434,8 +435,11 @@ class MusculoskeletalBody:
             # the damper torque of the previous step against that step's mean speed
             # (trapezoid): the speed changes within a step, most with engine substeps
             self.dissipated -= float(np.dot(self._tau_damp_prev, 0.5 * (self._qd_prev + qd))) * w.settings.dt
-        if not _plain_vector(V):  # one compiled version: float64, C-contiguous, writeable
-            V = np.array(V, dtype=np.float64)
+        if V is not self._V_checked:  # one compiled version: float64, C-contiguous, writeable
+            if _plain_vector(V):
+                self._V_checked = V  # the closed loop passes the same array every step
+            else:
+                V = np.array(V, dtype=np.float64)
         args = (q, qd, V, w.settings.dt, m.params, m.state, p.params, p.tension, self.torques)
         if self._entry is not None:
             self._entry(*args)

@@ -44,25 +44,31 @@ def test_parameters_are_copied_not_aliased():
 
 
 def test_torques_do_not_depend_on_how_the_voltages_are_passed():
-    """The body calls body_torques' compiled entry point (float64 C-contiguous voltages);
-    anything else (a list, float32, a strided view) is converted first: the same torques, step
-    by step, as a body given plain arrays."""
+    """The body calls body_torques' compiled entry point (float64 C-contiguous voltages, the
+    array checked once while it is the same object, as the closed loop's); anything else (a
+    list, float32, a strided view) is converted first: the same torques, step by step, as a body
+    given a fresh plain array every step."""
     from sns_compiler.body.mapping import load_mapping
 
     mp = load_mapping(MAPPING)
     a = mp.build_body(fixed_base=True, base_height=3.0)
     b = mp.build_body(fixed_base=True, base_height=3.0)
+    c = mp.build_body(fixed_base=True, base_height=3.0)
     try:
         nm = len(mp.muscles)
+        buf = np.zeros(nm)  # one array, refilled in place every step
         kinds = [lambda v: v.tolist(), lambda v: v.astype(np.float32), lambda v: np.repeat(v, 2)[::2],
                  lambda v: v.copy()]
         for k in range(40):
             V = -60.0 + 2.0 * ((np.arange(nm) + k) % 16)  # exact in float32 too
             a.step(V.copy())
             b.step(kinds[k % len(kinds)](V))
-            np.testing.assert_array_equal(a.tau, b.tau)
-            np.testing.assert_array_equal(a.muscles.tension, b.muscles.tension)
+            buf[:] = V
+            c.step(buf)
+            for other in (b, c):
+                np.testing.assert_array_equal(a.tau, other.tau)
+                np.testing.assert_array_equal(a.muscles.tension, other.muscles.tension)
         assert a._entry is not None and np.any(a.tau != 0.0)
     finally:
-        a.world.close()
-        b.world.close()
+        for body in (a, b, c):
+            body.world.close()
