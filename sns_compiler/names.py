@@ -22,10 +22,20 @@ from collections.abc import Callable, Iterable, Sequence
 from .errors import Loc, SNSError, did_you_mean
 
 SYNTAX = "a name pattern: '*' and '?' wildcards, 'g[3]' a member, 'g[1:3]' members 1-2 (docs/cli.md)"
+"""The pattern syntax in one line, the ``expected`` part of the error for a pattern that matches
+nothing."""
 
 
 def split_patterns(values: Iterable[str] | None) -> list[str]:
-    """Patterns of a repeatable flag whose values may be comma-separated (empty items dropped)."""
+    """The patterns of a repeatable flag whose values may be comma-separated.
+
+    Args:
+        values: the flag's values as given (None when the flag is absent).
+
+    Returns:
+        The patterns in order, stripped of surrounding spaces; empty items are dropped
+        (``["a, b", "c,"]`` gives ``["a", "b", "c"]``).
+    """
     out: list[str] = []
     for v in values or []:
         out.extend(p.strip() for p in v.split(",") if p.strip())
@@ -52,7 +62,16 @@ def _index_predicate(body: str, pattern: str, flag: str | None) -> tuple[str, Ca
 
 
 class NameMatcher:
-    """A compiled pattern; call it with a name. Translated once, applied to many names."""
+    """One pattern (syntax in the module docstring) translated once into a regular expression;
+    call it with a name to test whether the whole name matches.
+
+    Args:
+        pattern: the pattern; a ``[`` without a closing ``]`` is literal.
+        flag: the flag it came from, named in the error for a bad index.
+
+    Raises:
+        SNSError: the text between ``[`` and ``]`` is not a member index, a slice or ``*``.
+    """
 
     def __init__(self, pattern: str, flag: str | None = None):
         self.pattern = pattern
@@ -104,8 +123,20 @@ def select(
     """Indices into ``names`` matched by any of ``patterns``: the first pattern's hits in the
     order of ``names``, then the next pattern's new hits, and so on (each index once).
 
-    A pattern that matches nothing is an :class:`SNSError` at ``flag`` with a suggestion; its
-    message reads "<label> '<pattern>' matches no <what>" (``label`` defaults to ``flag``).
+    Args:
+        names: the names to choose from (neurons, recorded traces, joints).
+        patterns: the patterns, already split (:func:`split_patterns`).
+        flag: the flag they came from, where errors are reported.
+        what: what a name is, for the message (``"neuron"``, ``"joint"``).
+        label: how the message names a pattern (default: ``flag``).
+
+    Returns:
+        The indices matched, each once.
+
+    Raises:
+        SNSError: at ``flag``, for a malformed pattern, or one that matches nothing; the
+            latter reads "<label> '<pattern>' matches no <what>", with a suggestion and a
+            sample of the names.
     """
     hit = [False] * len(names)
     order: list[int] = []

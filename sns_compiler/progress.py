@@ -25,7 +25,18 @@ def format_seconds(s: float) -> str:
 
 class Progress:
     """Counts ``done`` of ``total`` units (e.g. simulated s, joints); :meth:`update` sets the
-    count, :meth:`close` ends the display. Use as a context manager."""
+    count, :meth:`close` ends the display. Use as a context manager.
+
+    Args:
+        total: the amount of work, in ``unit``.
+        label: what is being done, the start of every line (``"closed loop"``, ``"tune"``).
+        unit: the unit of ``total`` and ``done`` as shown (``"s simulated"``, ``"joints"``).
+        stream: where to write (default stderr).
+        enabled: False shows nothing (the count is still kept).
+        every_s: the least wall time (s) between two plain lines.
+        fmt: the format of ``done`` and ``total`` in plain lines.
+        bar: use a tqdm bar (when tqdm is installed); default: when ``stream`` is a terminal.
+    """
 
     def __init__(
         self,
@@ -78,7 +89,9 @@ class Progress:
                 f"ETA {format_seconds(self.eta())}" + (f"; {extra}" if extra else ""))
 
     def update(self, done: float, extra: str = "") -> None:
-        """Set the count to ``done``; redraws (bar) or prints a line (at most every ``every_s``)."""
+        """Set the count to ``done`` (in the unit of ``total``); redraws the bar, or prints a
+        line at most every ``every_s`` s of wall time and not once the work is done. ``extra``
+        is appended to the line (or shown after the bar), e.g. a real-time factor."""
         if not self.enabled:
             self.done = done
             return

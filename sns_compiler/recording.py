@@ -8,34 +8,35 @@ spreadsheets and other tools); the format follows the file's extension.
 Format version 2 (this module). Time is in **ms** everywhere in the file (the project's internal
 unit). Every array has its unit in the ``units`` member (a JSON object, array name → unit):
 
-========================  ====================  ==============================================
-array                     unit                  shape / meaning
-========================  ====================  ==============================================
-``t``                     ms                    (n,) sample times
-``names``                 text                  (N,) recorded neurons
-``V``                     mV                    (n, N) membrane potentials
-``E_r``, ``R``            mV                    (N,) resting potential and range per neuron
-``complete``              bool                  the run reached its end
-``nonfinite``             text                  why it stopped on a NaN/inf state (if it did)
-``dt``                    ms                    neural time step
-``record_every``          steps                 neural steps between samples
-closed loop only:
-``base_pos``              cm                    (n, 3) thorax position
-``base_orn``              1                     (n, 4) orientation quaternion (x, y, z, w)
-``q``, ``qd``             rad, rad/s            (n, joints) joint angles and speeds
-``torque``                dyn*cm                (n, joints) commanded torques
-``tension``, ``activation`` dyn                 (n, muscles) muscle tension and activation
-``V_mn``                  mV                    (n, muscles) motor-neuron voltage per muscle
-``foot_load``             dyn                   (n, feet) load on each foot
-``foot_contact``          dyn                   (n, feet) ground contact force
-``stuck``                 bool                  (n, feet) foot held by a stance constraint
-``joint_names`` …         text                  labels of the columns above (also muscles, feet)
-``dt_physics``            ms                    physics step
-``interrupted``           bool                  stopped by SIGINT/SIGTERM
-``failure``, ``failed_at`` text, ms             why and when a run was stopped as failed
-``foot_cap_saturations``  count                 foot-steps at the stick constraint's force cap
-``real_time_factor`` …    1                     simulated / wall (and CPU) time
-========================  ====================  ==============================================
+| array | unit | shape / meaning |
+|---|---|---|
+| `t` | ms | (n,) sample times |
+| `names` | text | (N,) recorded neurons |
+| `V` | mV | (n, N) membrane potentials |
+| `E_r`, `R` | mV | (N,) resting potential and range per neuron |
+| `complete` | bool | the run reached its end |
+| `nonfinite` | text | why it stopped on a NaN/inf state (if it did) |
+| `dt` | ms | neural time step |
+| `record_every` | steps | neural steps between samples |
+| *closed loop only:* | | |
+| `base_pos` | cm | (n, 3) thorax position |
+| `base_orn` | 1 | (n, 4) orientation quaternion (x, y, z, w) |
+| `q`, `qd` | rad, rad/s | (n, joints) joint angles and speeds |
+| `torque` | dyn·cm | (n, joints) commanded torques |
+| `tension`, `activation` | dyn | (n, muscles) muscle tension and activation |
+| `V_mn` | mV | (n, muscles) motor-neuron voltage per muscle |
+| `foot_load` | dyn | (n, feet) load on each foot |
+| `foot_contact` | dyn | (n, feet) ground contact force |
+| `stuck` | bool | (n, feet) foot held by a stance constraint |
+| `joint_names`, `muscle_names`, `foot_names` | text | labels of the columns above |
+| `dt_physics` | ms | physics step |
+| `interrupted` | bool | stopped by SIGINT/SIGTERM |
+| `failure`, `failed_at` | text, ms | why and when a run was stopped as failed |
+| `foot_cap_saturations` | count | foot-steps at the stick constraint's force cap |
+| `real_time_factor`, `cpu_real_time_factor` | 1 | simulated over wall (and over CPU) time |
+
+The unit strings are those of the ``units`` member: ``dyn*cm`` for torque, ``1`` for a
+dimensionless value, ``text``, ``bool``, ``count`` and ``steps`` for the others.
 
 Older files (format 1, written before this module: no ``format_version``) are read: an open-loop
 one as it is (its ``t`` was already in ms), a closed-loop one converted (its ``t``,
@@ -58,11 +59,12 @@ from . import fileio
 from .errors import Loc, SNSError, did_you_mean
 
 FORMAT = "sns-recording"
+"""The ``format`` member of every recording file (and the first word of a CSV's first line)."""
 FORMAT_VERSION = 2
-#: formats chosen by the output file's extension
+"""The format version this module writes; :meth:`Recording.load` reads versions 1 and 2."""
 FORMATS = ("npz", "csv")
+"""The recording formats, chosen by the output file's extension."""
 
-#: unit of every array a recording may hold ("text", "bool", "count", "steps", "1" dimensionless)
 UNITS: dict[str, str] = {
     "t": "ms", "names": "text", "V": "mV", "E_r": "mV", "R": "mV", "complete": "bool",
     "nonfinite": "text", "dt": "ms", "record_every": "steps",
@@ -72,20 +74,34 @@ UNITS: dict[str, str] = {
     "dt_physics": "ms", "interrupted": "bool", "failure": "text", "failed_at": "ms",
     "foot_cap_saturations": "count", "real_time_factor": "1", "cpu_real_time_factor": "1",
 }
-#: per-sample body arrays and the label array naming their columns
+"""The unit of every array a recording may hold (``"1"``: dimensionless; ``"text"``, ``"bool"``,
+``"count"``, ``"steps"``); an array not listed is written with unit ``"1"``."""
 BODY_SERIES: dict[str, str | tuple[str, ...]] = {
     "base_pos": ("x", "y", "z"), "base_orn": ("qx", "qy", "qz", "qw"), "q": "joint_names",
     "qd": "joint_names", "torque": "joint_names", "tension": "muscle_names",
     "activation": "muscle_names", "V_mn": "muscle_names", "foot_load": "foot_names",
     "foot_contact": "foot_names", "stuck": "foot_names",
 }
+"""The per-sample body arrays of a closed-loop recording -> the labels of their columns: the
+name of the label array (``joint_names``, ...) or the labels themselves (``x``, ``y``, ``z``)."""
 _CORE = ("t", "names", "V", "complete", "nonfinite")
 _EXPECTED = "a .npz written by 'sns run'"
 
 
 def output_format(path: str | Path, flag: str = "--out") -> str:
-    """The recording format of an output path from its extension; anything else is an SNSError
-    (called before a run starts)."""
+    """The recording format an output path asks for, from its extension (case ignored); called
+    before a run starts so that a wrong name costs nothing.
+
+    Args:
+        path: the output file.
+        flag: the command-line flag that named it, for the message.
+
+    Returns:
+        ``"npz"`` or ``"csv"``.
+
+    Raises:
+        SNSError: any other extension, or none.
+    """
     suffix = Path(str(path)).suffix.lower()
     fmt = suffix.lstrip(".")
     if fmt not in FORMATS:
@@ -100,7 +116,21 @@ def output_format(path: str | Path, flag: str = "--out") -> str:
 @dataclass
 class Recording:
     """Recorded membrane potentials ``V`` (mV) at times ``t`` (ms), one column per neuron name;
-    for a closed-loop run also the body state (``meta``: see :data:`UNITS`) at the same times."""
+    for a closed-loop run also the body state (``meta``: see :data:`UNITS`) at the same times.
+
+    ``rec["name"]`` is one neuron's trace (mV); a name that was not recorded is a KeyError
+    with a suggestion.
+
+    Attributes:
+        t: (n,) sample times (ms).
+        names: the N recorded neurons, in column order.
+        V: (n, N) membrane potentials (mV).
+        meta: the other arrays of the file by member name (the module's table gives their
+            units): ``dt``, ``record_every``, ``E_r`` and ``R`` per neuron when known, and for a
+            closed-loop run the body state and run information.
+        complete: whether the run reached its end.
+        nonfinite: why the run stopped early on a NaN or infinite state, or ``""``.
+    """
 
     t: np.ndarray
     names: list[str]
@@ -118,11 +148,33 @@ class Recording:
             raise KeyError(f"'{name}' was not recorded{did_you_mean(name, self.names)}") from None
 
     def U(self, name: str, E_r: float) -> np.ndarray:
-        """The trace of ``name`` relative to ``E_r`` (mV): U = V − E_r."""
+        """The trace of one neuron as its voltage above rest, U = V − E_r.
+
+        Args:
+            name: a recorded neuron.
+            E_r: its resting potential (mV).
+
+        Returns:
+            U (mV) at every sample.
+
+        Raises:
+            KeyError: ``name`` was not recorded.
+        """
         return self[name] - E_r
 
     def select(self, pattern: str) -> dict[str, np.ndarray]:
-        """Traces (mV) of the neurons a name pattern matches (:mod:`sns_compiler.names`)."""
+        """The traces of the recorded neurons a name pattern matches.
+
+        Args:
+            pattern: one pattern of :mod:`sns_compiler.names` (``*`` and ``?`` wildcards,
+                ``layer[3]``, ``layer[1:3]``, ``layer``).
+
+        Returns:
+            Neuron name -> trace (mV), in recording order; empty when nothing matches.
+
+        Raises:
+            SNSError: a malformed pattern.
+        """
         from .names import NameMatcher
 
         match = NameMatcher(pattern)
@@ -134,20 +186,27 @@ class Recording:
         return "q" in self.meta
 
     def labels(self, key: str) -> list[str]:
-        """Column labels of a per-sample body array (joint, muscle or foot names; x, y, z ...)."""
+        """Column labels of a per-sample body array: joint, muscle or foot names, or ``x``,
+        ``y``, ``z`` (``base_pos``) and ``qx`` ... ``qw`` (``base_orn``).
+
+        Raises:
+            KeyError: ``key`` is not one of :data:`BODY_SERIES`.
+        """
         spec = BODY_SERIES[key]
         if isinstance(spec, tuple):
             return list(spec)
         return [str(s) for s in np.asarray(self.meta.get(spec, np.array([], dtype=np.str_)))]
 
     def units(self) -> dict[str, str]:
-        """Unit of every array the file of this recording holds."""
+        """Array name -> unit, for every array the file of this recording holds (as in its
+        ``units`` member)."""
         keys = [*_CORE, *(k for k, v in self.meta.items() if isinstance(v, np.ndarray))]
         return {k: UNITS.get(k, "1") for k in keys}
 
     # -- writing ----------------------------------------------------------------------------
     def arrays(self) -> dict[str, np.ndarray]:
-        """Everything the .npz holds, by member name."""
+        """Everything the .npz holds, by member name: ``format``, ``format_version``, ``t``,
+        ``names``, ``V``, ``complete``, ``nonfinite``, the arrays of ``meta`` and ``units``."""
         arrays: dict[str, np.ndarray] = {
             "format": np.array(FORMAT),
             "format_version": np.array(FORMAT_VERSION),
@@ -164,7 +223,19 @@ class Recording:
         return arrays
 
     def save(self, path: str | Path, flag: str = "output") -> Path:
-        """Write atomically (:mod:`sns_compiler.fileio`) as .npz or .csv, by the extension."""
+        """Write the recording atomically (:mod:`sns_compiler.fileio`) as .npz or .csv, by the
+        extension.
+
+        Args:
+            path: the output file.
+            flag: the command-line flag (or description) that named it, for the messages.
+
+        Returns:
+            The path written.
+
+        Raises:
+            SNSError: an unknown extension, or a path that cannot be written.
+        """
         fmt = output_format(path, flag)
         if fmt == "csv":
             return fileio.atomic_write_text(path, self.to_csv(), flag)
@@ -212,8 +283,20 @@ class Recording:
     # -- reading ----------------------------------------------------------------------------
     @classmethod
     def load(cls, path: str | Path) -> Recording:
-        """Read a recording (.npz, format 1 or 2); anything else (truncated, forged, another
-        archive, a newer format) is an SNSError naming the file."""
+        """Read a recording written by ``sns run`` or ``sns walk`` (.npz, format 1 or 2; a
+        format-1 closed-loop file is converted to ms).
+
+        Args:
+            path: the .npz file.
+
+        Returns:
+            The recording.
+
+        Raises:
+            SNSError: naming the file, for a .csv (a table, not read back), a file that is
+                missing, truncated, forged or another kind of archive, arrays of the wrong
+                shape, or a newer format version.
+        """
         if Path(str(path)).suffix.lower() == ".csv":
             raise SNSError.at(Loc(str(path)), "a .csv recording is a table for other tools and is not "
                               "read back", "the .npz of the same run (sns run --out run.npz)")
@@ -290,14 +373,24 @@ def body_recording(
     V: np.ndarray,
     info: dict[str, Any],
 ) -> Recording:
-    """A closed-loop :class:`Recording` from the recorder's arrays (``data['t']`` in s, as the
-    body works in s) and the neuron traces ``V`` (mV) of ``names`` at the same samples.
+    """A closed-loop :class:`Recording` from the body recorder's arrays and the neuron traces.
 
-    ``info``: dt (ms), dt_physics (s; or dt_physics_ms in ms, preferred), record_every (neural
-    steps), interrupted, failure,
-    failed_at (s, NaN if none), foot_cap_saturations, real_time_factor, cpu_real_time_factor.
     Sample times are whole physics steps: they are written as (step number) × dt_physics in ms,
     so that the sum of many float steps in s does not show (200 ms, not 200.00000000000014).
+
+    Args:
+        data: the body recorder's arrays by name (``data["t"]`` in s, as the body works in s;
+            the others in the units of :data:`UNITS`).
+        labels: ``joint_names``, ``muscle_names`` and ``foot_names``.
+        names: the recorded neurons.
+        V: their membrane potentials (mV), one row per sample of ``data``.
+        info: ``dt`` (ms), ``dt_physics`` (s; or ``dt_physics_ms`` in ms, preferred),
+            ``record_every`` (neural steps), and optionally ``interrupted``, ``failure``,
+            ``failed_at`` (s, NaN if none), ``foot_cap_saturations``, ``real_time_factor``,
+            ``cpu_real_time_factor``, ``E_r`` and ``R`` (mV per recorded neuron).
+
+    Returns:
+        The recording, in ms; ``complete`` unless interrupted or failed.
     """
     meta: dict[str, Any] = {k: v for k, v in data.items() if k != "t"}
     meta.update(labels)

@@ -21,8 +21,8 @@ from pathlib import Path
 
 from .errors import Loc, SNSError
 
-#: the shipped walking network (relative to :func:`data_root`)
 WALKING_NETWORK = Path("networks") / "simroach2" / "simroach2.yaml"
+"""The shipped walking network, relative to :func:`data_root`."""
 
 
 @lru_cache(maxsize=1)
@@ -42,7 +42,8 @@ def library_dir() -> Path:
 
 
 def walking_network() -> Path:
-    """The SimRoach2 walking network file."""
+    """The SimRoach2 walking network file (``networks/simroach2/simroach2.yaml`` under
+    :func:`data_root`), the default of ``sns walk``."""
     return data_root() / WALKING_NETWORK
 
 
@@ -63,8 +64,17 @@ def resolve_body(text: str, flag: str = "--body") -> Path:
     """A ``--body`` value: a path to a mapping file, or the name of a shipped body.
 
     An existing file, or anything with a directory separator or a ``.yaml``/``.yml`` suffix, is a
-    path (its own errors are reported where it is read); any other text is a body name, and an
-    unknown name is an :class:`SNSError` listing the shipped ones.
+    path (its own errors are reported where it is read); any other text is a body name.
+
+    Args:
+        text: the value as given, e.g. ``simroach2`` or ``bodies/simroach2/simroach2.yaml``.
+        flag: the flag, where an error is reported.
+
+    Returns:
+        The mapping file's path (not checked for existence when ``text`` is a path).
+
+    Raises:
+        SNSError: an unknown body name (the message lists the shipped ones, with a suggestion).
     """
     p = Path(text)
     if p.exists() or os.sep in text or "/" in text or p.suffix.lower() in (".yaml", ".yml"):
