@@ -30,7 +30,14 @@ __all__ = ["ImportResult", "check_outputs", "import_file", "output_paths", "read
 
 @dataclass
 class ImportResult:
-    """The parsed file, one network file per neural module (text), and the coverage report."""
+    """What :func:`import_file` returns: the parsed file, one network file per neural module,
+    and the coverage report.
+
+    Attributes:
+        project: the file in AnimatLab's own terms (:class:`model.Project`, AnimatLab's units).
+        outputs: one network file (YAML text, the project's units) per imported neural module.
+        coverage: what was and was not imported, and why.
+    """
 
     project: Project
     outputs: list[ModuleOutput]
@@ -38,7 +45,21 @@ class ImportResult:
 
 
 def read_project(path: str | Path) -> Project:
-    """Parse an AnimatLab file into the element model (no mapping); SNSError on bad input."""
+    """Parse an AnimatLab file into the element model, without mapping it.
+
+    Args:
+        path: a standalone simulation (``.asim``, root ``<Simulation>``) or a GUI project
+            (``.aproj``, root ``<Project>`` holding a ``<Simulation>``); the root element
+            decides, not the extension.
+
+    Returns:
+        The :class:`model.Project`, in the units AnimatLab's simulator works in.
+
+    Raises:
+        SNSError: at its file position, for a file that cannot be read, malformed or unsafe
+            XML (entity declarations, external entities), another root element, or missing or
+            malformed elements.
+    """
     root = read_xml(path)
     f = str(path)
     if root.tag == "Simulation":
@@ -53,7 +74,19 @@ def read_project(path: str | Path) -> Project:
 
 
 def import_file(path: str | Path) -> ImportResult:
-    """Read and map ``path``; raises SNSError (file:line) for malformed or inconsistent input."""
+    """Read and map an AnimatLab file; nothing is written.
+
+    Args:
+        path: the ``.aproj`` or ``.asim`` file.
+
+    Returns:
+        The :class:`ImportResult`: the parsed file, one network text per IntegrateFireSim
+        module, and the coverage report.
+
+    Raises:
+        SNSError: at the file and line, for malformed or inconsistent input (as
+            :func:`read_project`; also dangling IDs, and values AnimatLab's simulator cannot run).
+    """
     proj = read_project(path)
     outs, cov = map_project(proj)
     return ImportResult(proj, outs, cov)
@@ -78,7 +111,11 @@ def output_paths(result: ImportResult, out: str | Path) -> list[Path]:
 
 def check_outputs(result: ImportResult) -> None:
     """Validate every network text as ``sns validate`` would (in a temporary directory), so that
-    an import never writes a file the project cannot read; SNSError naming the module if not."""
+    an import never writes a file the project cannot read.
+
+    Raises:
+        SNSError: at the neural module whose network does not validate (an importer defect).
+    """
     import tempfile
 
     from ...elaborate import elaborate
@@ -99,7 +136,19 @@ def check_outputs(result: ImportResult) -> None:
 
 def write_outputs(result: ImportResult, out: str | Path, flag: str = "-o") -> list[Path]:
     """Write every module's network file atomically, after checking every target and validating
-    every network (:func:`check_outputs`): on any problem nothing is written."""
+    every network (:func:`check_outputs`): on any problem nothing is written.
+
+    Args:
+        result: the import.
+        out: the output file; with several modules, the names of :func:`output_paths`.
+        flag: the flag that named ``out``, for the messages.
+
+    Returns:
+        The files written (also recorded in ``result.coverage.outputs``).
+
+    Raises:
+        SNSError: a target that cannot be written, or a network that does not validate.
+    """
     paths = output_paths(result, out)
     for p in paths:
         fileio.check_output(p, flag)

@@ -185,7 +185,22 @@ def _stimulus(s: XNode, f: str) -> Stimulus:
 
 
 def read_aproj(root: XNode, f: str) -> Project:
-    """The whole GUI project."""
+    """Read a parsed GUI project (``.aproj``) into the element model.
+
+    Every ``Value``/``Scale`` quantity is converted to the unit the AnimatLab simulator uses
+    (mV, ms, µS, nA for neurons and synapses; s and A for stimuli and the simulation).
+
+    Args:
+        root: the ``<Project>`` element.
+        f: the file name, for positions in messages.
+
+    Returns:
+        The :class:`Project` (charts are not in a project file: ``charts_in_file`` is False).
+
+    Raises:
+        SNSError: at its position, for a missing ``<Simulation>`` or ``<Environment>``, or a
+            malformed or missing value.
+    """
     sim = root.child("Simulation")
     if sim is None:
         raise SNSError.at(loc_of(root, f), "<Project> has no <Simulation>", "an AnimatLab project (.aproj)")

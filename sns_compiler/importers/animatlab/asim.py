@@ -154,7 +154,21 @@ def body_elements(root: XNode, f: str) -> list[Element]:
 
 
 def read_asim(root: XNode, f: str) -> Project:
-    """The whole standalone simulation."""
+    """Read a parsed standalone simulation (``.asim``) into the element model.
+
+    Numbers are taken as they are: an ``.asim`` already holds them in the simulator's units.
+
+    Args:
+        root: the ``<Simulation>`` element.
+        f: the file name, for positions in messages.
+
+    Returns:
+        The :class:`Project`.
+
+    Raises:
+        SNSError: at its position, for a missing ``<Environment>``, or a malformed or missing
+            value.
+    """
     proj = Project(f, "asim")
     env = root.child("Environment")
     if env is None:

@@ -40,7 +40,20 @@ def register(sub: Any) -> None:
 
 
 def cmd_import_animatlab(args: argparse.Namespace) -> int:
-    """Run the import; returns the exit code (errors are raised as SNSError)."""
+    """``sns import animatlab``: import the file, write the network files, print the coverage
+    report (a table, or JSON with ``--json``).
+
+    Args:
+        args: the parsed command line (``file``, ``out``, ``json``, ``strict``).
+
+    Returns:
+        The exit status, 0.
+
+    Raises:
+        SNSError: bad input (with its line; nothing is written), an output that would overwrite
+            the file being imported, a file with no IntegrateFireSim module, or with
+            ``--strict`` one diagnostic per element that is not imported.
+    """
     from pathlib import Path
 
     from . import import_file, output_paths, write_outputs

@@ -205,7 +205,21 @@ def _flow(value: Any) -> str:
 
 
 def map_module(proj: Project, mod: NeuralModule, cov: Coverage, end_ms: float | None) -> ModuleOutput:
-    """The network file of one IntegrateFireSim module (its YAML text), updating ``cov``."""
+    """The network file of one IntegrateFireSim module, recording what maps in ``cov``.
+
+    Args:
+        proj: the file the module belongs to (time steps, stimuli, charts).
+        mod: the module.
+        cov: the coverage report, updated in place.
+        end_ms: the simulation's end (ms), written as ``simulation.duration``; None for none.
+
+    Returns:
+        The :class:`ModuleOutput` (YAML text in the project's units: mV, nA, µS, nF, ms).
+
+    Raises:
+        SNSError: values AnimatLab's simulator cannot run (:func:`check_values`), or IDs that
+            do not resolve (a synapse's type, source or target), one diagnostic each.
+    """
     bad = check_values(mod)
     if bad:
         raise SNSError(bad)
@@ -513,7 +527,21 @@ def project_end_ms(proj: Project) -> float | None:
 
 
 def map_project(proj: Project) -> tuple[list[ModuleOutput], Coverage]:
-    """Every IntegrateFireSim module as a network file, and the coverage report of the file."""
+    """Map every IntegrateFireSim module of a file to a network file.
+
+    A module with AnimatLab's HH or Cd flag set is not imported (listed in the report, with
+    why), and so are other kinds of module and the body.
+
+    Args:
+        proj: the parsed file.
+
+    Returns:
+        (one :class:`ModuleOutput` per imported module, the coverage report of the whole file).
+
+    Raises:
+        SNSError: as :func:`map_module`, or a stimulus or chart column whose target ID names no
+            element of the file.
+    """
     cov = Coverage(proj.path)
     outs: list[ModuleOutput] = []
     end_ms = project_end_ms(proj)

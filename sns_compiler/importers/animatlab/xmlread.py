@@ -2,7 +2,7 @@
 
 The file is parsed with ``defusedxml``'s SAX parser, which refuses entity declarations (the
 "billion laughs" entity bomb) and external entities or DTDs (which could read local files or the
-network). Any problem is one :class:`~sns_compiler.errors.SNSError` at its file position.
+network). Any problem is one :class:`sns_compiler.errors.SNSError` at its file position.
 """
 
 from __future__ import annotations
