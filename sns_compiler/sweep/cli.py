@@ -268,13 +268,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         args.body,
         bool(args.allow_outside),
         args.batch,
+        dict(net.meta.get("sources", {})),
     )
     if args.body:
         from ..body.mapping import load_mapping
 
-        mp = load_mapping(args.body)
-        job.dt = None
-        _ = mp
+        load_mapping(args.body)  # a bad mapping: its own message, before anything runs
+        if args.dt:
+            raise SNSError.at(
+                Loc("--dt"),
+                "--dt applies to open-loop sweeps",
+                "no --dt with --body (the mapping sets the steps)",
+            )
     if variants:
         stimuli_of(job, net, variants[0])  # --stim templates checked once, at their flag
         if record:
@@ -316,14 +321,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for r in failed[:3]:
         print(f"  variant {r['variant']} failed: {r['error']}", file=sys.stderr)
     if args.plot and rows:
-        col = args.plot_measure or next(
-            (
-                c
-                for c in rows[0]
-                if c not in ("variant", "status", "error", "wall_s", "key") and c not in params
-            ),
-            None,
-        )
+        from .table import TAIL, columns
+
+        measure_cols = [c for c in columns(params, rows) if c not in (*TAIL, "variant", *params)]
+        first = measures[0].label
+        col = args.plot_measure or next((c for c in measure_cols if c == first or c.startswith(first)), None)
         if args.plot_measure and not any(args.plot_measure in r for r in rows):
             raise SNSError.at(
                 Loc("--plot-measure"),

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import SNSError
+from ..errors import Loc, SNSError
 from .measures import Measure, Walk, evaluate, parse_measure, result_of
 from .spec import value_text, variant_key
 from .table import read_table, write_table
@@ -47,6 +47,18 @@ class SweepJob:
     body: str | None = None
     allow_outside: bool = False
     batch: int = 64
+    sources: dict[str, str] = field(default_factory=dict)  # the network's files -> SHA-256
+
+    @property
+    def signature(self) -> str:
+        """A digest of everything a row's result depends on besides its parameter values."""
+        import hashlib
+        import json
+
+        keys = ("network", "measures", "duration", "units", "net_params", "stim_templates", "fixed", "dt",
+                "record", "record_every", "body", "sources")  # fmt: skip
+        text = json.dumps({k: getattr(self, k) for k in keys}, sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     @property
     def closed_loop(self) -> bool:
@@ -98,13 +110,14 @@ def build(job: SweepJob, values: dict[str, float]) -> tuple[Any, list[dict[str, 
     return net, stimuli_of(job, net, values)
 
 
-def _row(index: int, values: dict[str, float], wall: float) -> dict[str, Any]:
+def _row(index: int, values: dict[str, float], wall: float, sweep: str = "") -> dict[str, Any]:
     return {
         "variant": index,
         **values,
         "status": "ok",
         "error": "",
         "wall_s": wall,
+        "sweep": sweep,
         "key": variant_key(values),
     }
 
@@ -149,7 +162,8 @@ def _open_loop(
                 ]
         except SNSError as exc:
             rows += [
-                _fail(_row(i, v, b + (time.perf_counter() - t0) / len(grp)), exc) for i, v, _, _, b in grp
+                _fail(_row(i, v, b + (time.perf_counter() - t0) / len(grp), job.signature), exc)
+                for i, v, _, _, b in grp
             ]
             continue
         share = (time.perf_counter() - t0) / len(grp)
@@ -157,7 +171,7 @@ def _open_loop(
             if not rec.complete and not rec.nonfinite:
                 raise KeyboardInterrupt
             m0 = time.perf_counter()
-            row = _row(i, v, 0.0)
+            row = _row(i, v, 0.0, job.signature)
             try:
                 if rec.nonfinite:
                     raise SNSError.at(None, rec.nonfinite)
@@ -177,7 +191,7 @@ def _closed_loop(
 
     i, v, net, stims, b = item
     t0 = time.perf_counter()
-    row = _row(i, v, 0.0)
+    row = _row(i, v, 0.0, job.signature)
     try:
         mp = load_mapping(job.body)  # type: ignore[arg-type]
         res = run_closed_loop(net, mp, job.duration, progress=False, stimuli=stims)
@@ -207,7 +221,7 @@ def run_chunk(job: SweepJob, chunk: list[tuple[int, dict[str, float]]]) -> list[
             try:
                 net, stims = build(job, values)
             except Exception as exc:  # noqa: BLE001
-                rows.append(_fail(_row(i, values, time.perf_counter() - t0), exc))
+                rows.append(_fail(_row(i, values, time.perf_counter() - t0, job.signature), exc))
                 continue
             built.append((i, values, net, stims, time.perf_counter() - t0))
         if job.closed_loop:
@@ -337,6 +351,23 @@ def run_sweep(
             if os.path.exists(out):
                 rows = read_table(out)
         keys = {variant_key(v): i for i, v in enumerate(variants)}
+        sig = job.signature
+        other = [r for r in rows if r.get("sweep") != sig]
+        if other:
+            raise SNSError.at(
+                Loc("--out"),
+                f"--out {out!r} holds {len(other)} rows of another sweep (the network files, --measure, "
+                "--duration, --dt, --stim, --set, --record or --body differ)",
+                "the command that wrote it, or --force to start the table again",
+            )
+        foreign = [r for r in rows if r["key"] not in keys]
+        if foreign:
+            raise SNSError.at(
+                Loc("--out"),
+                f"--out {out!r} holds {len(foreign)} rows whose values are not in this sweep "
+                f"(e.g. {foreign[0]['key']})",
+                "the same --param specs as the command that wrote it, or another --out",
+            )
         kept = []
         for r in rows:
             if r["key"] in keys and (r["status"] == "ok" or not retry_failed):

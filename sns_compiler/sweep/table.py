@@ -2,7 +2,9 @@
 
 Columns: ``variant`` (index in the sweep), the swept parameters (canonical units), the measures,
 ``status`` (ok / failed), ``error`` (the message of a failed variant), ``wall_s`` (seconds of
-this variant; a batch's time is shared evenly), ``key`` (exact parameter values, for --resume).
+this variant; a batch's time is shared evenly), ``sweep`` (a digest of the settings every row
+shares: network files, measures, duration, stimuli...), ``key`` (exact parameter values); the
+last two let --resume tell finished rows of this sweep from anything else.
 Floats are written exactly (shortest repr) so that a resumed table equals an uninterrupted one.
 """
 
@@ -18,7 +20,8 @@ from .. import fileio
 from ..errors import Loc, SNSError
 
 FORMATS = (".csv", ".parquet")
-TAIL = ("status", "error", "wall_s", "key")
+TAIL = ("status", "error", "wall_s", "sweep", "key")
+TEXT = ("status", "error", "sweep", "key")
 
 
 def table_format(path: str | Path, flag: str = "--out") -> str:
@@ -73,7 +76,7 @@ def write_table(path: str | Path, params: list[str], rows: list[dict[str, Any]],
         data = {}
         for c in cols:
             vals = [r.get(c) for r in rows]
-            if c in ("status", "error", "key"):
+            if c in TEXT:
                 data[c] = pa.array([("" if v is None else str(v)) for v in vals], pa.string())
             elif c == "variant":
                 data[c] = pa.array(vals, pa.int64())
@@ -122,7 +125,7 @@ def read_table(path: str | Path, flag: str = "--out") -> list[dict[str, Any]]:
                 )
             row: dict[str, Any] = {}
             for k, v in zip(head, rec, strict=True):
-                if k in ("status", "error", "key"):
+                if k in TEXT:
                     row[k] = v
                 elif k == "variant":
                     row[k] = int(v)

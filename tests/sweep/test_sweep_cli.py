@@ -404,3 +404,17 @@ def test_closed_loop_variants_equal_separate_walks(tmp_path):
         s = summarize(res.data, feet, 0.1)
         assert r["distance(t0=0.1)"] == s.distance
         assert all(r[f"duty(t0=0.1).{f}"] == s.duty[f] for f in feet)
+
+
+def test_resume_refuses_a_table_of_another_sweep(tmp_path, capsys):
+    out = tmp_path / "o.csv"
+    base = ["sweep", HC, "--param", "delta=0.1,1", "--measure", "period(hc.left)", "--out", str(out)]
+    assert main([*base, "--duration", "2s"]) == 0
+    capsys.readouterr()
+    assert main([*base, "--duration", "3s", "--resume"]) == 2
+    assert "rows of another sweep" in capsys.readouterr().err
+    other = ["sweep", HC, "--param", "delta=0.1,0.5", "--measure", "period(hc.left)", "--out", str(out)]
+    assert main([*other, "--duration", "2s", "--resume"]) == 2
+    assert "not in this sweep" in capsys.readouterr().err
+    assert [r["delta"] for r in _rows(out)] == [0.1, 1.0]  # left as it was
+    assert main([*base, "--duration", "2s", "--resume"]) == 0
