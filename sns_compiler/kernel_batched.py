@@ -86,6 +86,7 @@ def _batched_steps(
     rec_idx: np.ndarray,
     rec_every: int,
     rec_out: np.ndarray,
+    row0: int,
     rec_phase: int,
     work: np.ndarray,
     acc: np.ndarray,
@@ -97,7 +98,8 @@ def _batched_steps(
     ``nrn`` (4, N, K),
     ``I_ext`` (N, K) nA, ``cls_par`` (2, n_cls, K), ``syn_w`` (2, S, K) or (2, S, 1) when all
     variants share their weights (then read once per synapse), ``nap_par``
-    (rows, n_nap, K), ``ch_vals`` (n_steps, n_ch, K) nA, ``rec_out`` (rows, n_rec, K).
+    (rows, n_nap, K), ``ch_vals`` (n_steps, n_ch, K) nA, ``rec_out`` (K, rows, n_rec), written
+    from row ``row0`` on (each variant's recording contiguous).
     ``work`` is (6, max(N, n_cls), K) from :func:`batched_work`, ``acc`` (8, K) scratch for the
     partial sums. The arithmetic per variant is that of :func:`sns_compiler.kernel.run_steps`.
     """
@@ -271,7 +273,7 @@ def _batched_steps(
             rec_phase = 0
             for r in range(n_rec):
                 for k in range(K):
-                    rec_out[rows, r, k] = V[rec_idx[r], k]
+                    rec_out[k, row0 + rows, r] = V[rec_idx[r], k]
             rows += 1
     return rows
 
@@ -359,8 +361,8 @@ class BatchedSimulator:
         run_steps_batched(
             int(n_steps), self.dt, self._V, self.h, self.m, self._taum_row, self.nrn, self._I, ref.cls_pre,
             self.cls_par, ref.indptr, ref.syn_cls, self.syn_w, ref.nap_idx, self.nap_par,
-            np.zeros((int(n_steps), 0, self.K)) if n_steps > 0 else self._no_ch, self._no_ptr, self._no_idx,
-            self._no_idx, 1, self._no_ch, 0, self._work, self._acc,
+            self._no_ch, self._no_ptr, self._no_idx,
+            self._no_idx, 1, self._no_ch, 0, 0, self._work, self._acc,
         )  # fmt: skip
         self.steps += int(n_steps)
         self.t = self.steps * self.dt
@@ -423,8 +425,10 @@ class BatchedSimulator:
         start_V, start_h, start_m, start_steps = self._V.copy(), self.h.copy(), self.m.copy(), self.steps
         channels = ref.input_names
         n_ch = len(channels)
-        out = np.empty((n_rows + 1, len(rec_idx), K))
-        out[0] = self._V[rec_idx]
+        out = np.empty((K, n_rows + 1, len(rec_idx)))
+        out[:, 0] = self._V[rec_idx].T
+        any_stim = n_ch > 0 and any(stims)
+        ch_ptr = ref.ch_ptr if any_stim else self._no_ptr
         caches: list[dict[str, Any]] = [{} for _ in range(K)]
         rows, done, phase = 1, 0, 0
         complete = True
@@ -432,8 +436,8 @@ class BatchedSimulator:
             while done < n_steps:
                 n = min(chunk_steps, n_steps - done)
                 t_steps = (self.steps + np.arange(n)) * self.dt
-                ch = np.zeros((n, n_ch, K))
-                if n_ch:
+                ch = np.zeros((n, n_ch, K)) if any_stim else self._no_ch
+                if any_stim:
                     for k in range(K):
                         if stims[k]:
                             ch[:, :, k] = channel_currents(stims[k], channels, t_steps, caches[k])
@@ -454,11 +458,12 @@ class BatchedSimulator:
                     ref.nap_idx,
                     self.nap_par,
                     ch,
-                    ref.ch_ptr,
+                    ch_ptr,
                     ref.ch_idx,
                     rec_idx,
                     rec_every,
-                    out[rows:],
+                    out,
+                    rows,
                     phase,
                     self._work,
                     self._acc,
@@ -500,7 +505,7 @@ class BatchedSimulator:
                 Recording(
                     t.copy(),
                     list(names),
-                    out[:rows, :, k].copy(),
+                    out[k, :rows],
                     {"E_r": net.E_r[rec_idx].copy(), "R": net.R[rec_idx].copy()},
                     complete,
                     "",
