@@ -478,14 +478,15 @@ class BatchedSimulator:
         t = self.t_of_rows(start_steps, rows, rec_every)
         recs = []
         names = [ref.names[i] for i in rec_idx]
+        finite = (
+            np.isfinite(self._V).all(axis=0)
+            & np.isfinite(self.h).all(axis=0)
+            & np.isfinite(self.m).all(axis=0)
+        )
+        E_r, R = ref.E_r[rec_idx], ref.R[rec_idx]
         for k in range(K):
             net = self.nets[k]
-            finite = bool(
-                np.isfinite(self._V[:, k]).all()
-                and np.isfinite(self.h[:, k]).all()
-                and np.isfinite(self.m[:, k]).all()
-            )
-            if complete and not finite:
+            if complete and not finite[k]:
                 sim = Simulator(net, self.dt)
                 sim.set_state(V=start_V[:, k], h=start_h[:, k])
                 if hasattr(sim, "m"):
@@ -506,7 +507,10 @@ class BatchedSimulator:
                     t.copy(),
                     list(names),
                     out[k, :rows],
-                    {"E_r": net.E_r[rec_idx].copy(), "R": net.R[rec_idx].copy()},
+                    {
+                        "E_r": E_r.copy() if net.E_r is ref.E_r else net.E_r[rec_idx].copy(),
+                        "R": R.copy() if net.R is ref.R else net.R[rec_idx].copy(),
+                    },
                     complete,
                     "",
                 )
