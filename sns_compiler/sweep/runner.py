@@ -26,8 +26,9 @@ from .spec import value_text, variant_key
 from .table import read_table, write_table
 
 #: weight bytes of one batch (K variants × 16 B per synapse) above which variants whose weights
-#: differ are not batched together (cache size of the machine the benchmark ran on)
-WEIGHT_BYTES = 2 * 2**20
+#: differ are not batched together: benchmarks/kernel.py measured 1.2x at K = 8 and 0.6x at
+#: K = 64 for 1e5 synapses (12.8 and 102 MB of weights)
+WEIGHT_BYTES = 16 * 2**20
 
 
 @dataclass
@@ -139,8 +140,8 @@ def _open_loop(
     for item in built:
         grp = groups[-1] if groups else None
         if grp and len(grp) < job.batch and not structure_difference(grp[0][2], item[2]):
-            # variants with weights of their own stream K·16 bytes per synapse: beyond the cache
-            # that is slower than separate runs (benchmarks/kernel.py), so such batches stay small
+            # variants with weights of their own stream K·16 bytes per synapse: far beyond the
+            # cache that is slower than separate runs (benchmarks/kernel.py), so such batches stay small
             ref_w, w = grp[0][2].syn_w, item[2].syn_w
             varies = any(not np.array_equal(g[2].syn_w, ref_w) for g in grp[1:]) or not np.array_equal(
                 w, ref_w
