@@ -160,7 +160,13 @@ class RunResult:
 
 
 class Binding:
-    """Neuron indices of a mapping in a compiled network (errors at the mapping's positions)."""
+    """The neuron indices a mapping names, in a compiled network: ``mn`` (motor neuron per
+    muscle, -1 for none), ``sensor`` (per sensor) and ``foot`` (stance neuron per foot, -1 for
+    none).
+
+    Raises:
+        SNSError: at the mapping's position of a neuron name that is not in the network.
+    """
 
     def __init__(self, mapping: Mapping, net: Any):
         def idx(name: str) -> int:
@@ -179,7 +185,20 @@ class Binding:
 
 
 class ClosedLoop:
-    """A network simulator bound to a musculoskeletal body through a mapping."""
+    """A network simulator bound to a musculoskeletal body through a mapping: one
+    :meth:`step` is one physics step (module docstring).
+
+    Args:
+        mapping: the body mapping (neuron names, sensors, feet, time steps).
+        sim: a simulator of the network (``.net``, ``.dt`` in ms, ``.I_ext`` in nA, ``.V`` in
+            mV, ``.advance(k)``) whose step is the mapping's neural step.
+        fixed_base: hold the thorax fixed in space.
+        base_height: start height (cm) of the base link frame; default: feet on the ground.
+
+    Raises:
+        SNSError: a simulator step other than the mapping's neural step, or a mapping neuron
+            that is not in the network.
+    """
 
     def __init__(
         self, mapping: Mapping, sim: Any, fixed_base: bool = False, base_height: float | None = None
