@@ -233,16 +233,35 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             Loc("--measure"), "two measures have the same label", "distinct labels (LABEL=NAME(args))"
         )
     fixed = _params(args.set)
+    compiled = str(args.network).endswith(".snsc")
+    if compiled and fixed:
+        raise SNSError.at(
+            Loc("--set"), "a compiled .snsc keeps no parameters to set", "the network's YAML file"
+        )
     net = compile_file(args.network, fixed)
-    prov = net.provenance
-    g = prov.graph if prov is not None and prov.graph is not None else elaborate(args.network, fixed)
-    defaults = dict(g.params)
-    for inst, values in (prov.instance_params if prov is not None else {}).items():
-        defaults.update({f"{inst}.{k}": v for k, v in values.items() if inst})
+    prov = getattr(net, "provenance", None)
+    defaults: dict[str, str] = {}
+    file_duration = net.meta.get("duration")
+    if not compiled:  # a .snsc keeps no parameters: only --stim placeholders can be swept
+        g = prov.graph if prov is not None and prov.graph is not None else elaborate(args.network, fixed)
+        defaults = dict(g.params)
+        file_duration = g.duration
+        for inst, values in (prov.instance_params if prov is not None else {}).items():
+            defaults.update({f"{inst}.{k}": v for k, v in values.items() if inst})
     templates = list(args.stim or [])
+    if compiled:
+        used = {m.group(1) for t in templates for m in _PLACEHOLDER.finditer(t)}
+        for a in axes:
+            if a.name not in used:
+                raise SNSError.at(
+                    Loc("--param", 1, 1),
+                    f"'{a.name}': a compiled .snsc keeps no parameters (only --stim placeholders "
+                    "can be swept)",
+                    f"the network's YAML file, or {{{a.name}}} in a --stim template",
+                )
     net_params = _classify(axes, defaults, templates)
     variants = combine(axes, args.combine, sample, args.seed)
-    duration = _time(args.duration, "--duration") if args.duration else g.duration
+    duration = _time(args.duration, "--duration") if args.duration else file_duration
     if not duration:
         raise SNSError.at(
             Loc("--duration"), "no --duration and the file has no simulation.duration", "--duration 5s"

@@ -418,3 +418,15 @@ def test_resume_refuses_a_table_of_another_sweep(tmp_path, capsys):
     assert "not in this sweep" in capsys.readouterr().err
     assert [r["delta"] for r in _rows(out)] == [0.1, 1.0]  # left as it was
     assert main([*base, "--duration", "2s", "--resume"]) == 0
+
+
+def test_compiled_network_sweeps_stimulus_placeholders_only(tmp_path, capsys):
+    snsc = tmp_path / "hc.snsc"
+    assert main(["compile", HC, "-o", str(snsc)]) == 0
+    out = tmp_path / "c.csv"
+    args = ["sweep", str(snsc), "--measure", "period(hc.left)", "--duration", "4s", "--out", str(out)]
+    assert main([*args, "--param", "drive=0,0.1", "--stim", "kick:constant:value={drive}"]) == 0
+    assert [r["drive"] for r in _rows(out)] == [0.0, 0.1]
+    capsys.readouterr()
+    assert main([*args, "--param", "delta=0.1", "--force"]) == 2
+    assert "a compiled .snsc keeps no parameters" in capsys.readouterr().err
