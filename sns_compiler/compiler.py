@@ -24,9 +24,11 @@ from .fields import (
     NAP_KM,
     NAP_ROWS,
     NAP_ROWS_V2,
+    NAP_ROWS_V3,
     NAP_STATE,
     NAP_TAU,
     NAP_TAUM,
+    NAP_TAUMMAX,
     NRN_C,
     NRN_GM,
     NRN_GMER,
@@ -38,9 +40,10 @@ from .provenance import Provenance
 from .stimuli import REQUIRED_KEYS, stimulus_problem
 
 #: 2: checksum in the metadata, every array validated on load; 3: nap_par gains row 9 (τ_m) and
-#: the initial gate states nap_m0, nap_h0 are stored. Format-2 files still load (τ_m = 0, NaN).
-FORMAT_VERSION = 3
-READABLE_VERSIONS = (2, 3)
+#: the initial gate states nap_m0, nap_h0 are stored; 4: nap_par gains row 10 (τ_m,max). Format-2
+#: and -3 files still load (the rows they lack are 0: the m gate they computed).
+FORMAT_VERSION = 4
+READABLE_VERSIONS = (2, 3, 4)
 
 
 @dataclass
@@ -59,7 +62,7 @@ class CompiledNetwork:
     syn_w: np.ndarray  # (2, S): g_max, g_max·E_syn
     syn_pre: np.ndarray  # int32[S] (for inspection; not used by the kernel)
     nap_idx: np.ndarray  # int64[n_nap]
-    nap_par: np.ndarray  # (10, n_nap): rows as sns_compiler.fields.NAP_ROWS (row 9: τ_m in ms)
+    nap_par: np.ndarray  # (11, n_nap): rows as sns_compiler.fields.NAP_ROWS (9: τ_m, 10: τ_m,max, ms)
     input_names: list[str]
     ch_ptr: np.ndarray  # int64[n_ch+1]
     ch_idx: np.ndarray  # int64
@@ -169,6 +172,8 @@ class CompiledNetwork:
         meta = validate_meta(meta, where)
         if version == 2:
             data = upgrade_v2(data)
+        if version in (2, 3):
+            data = upgrade_v3(data)
         validate_arrays(data, meta, where)
         meta["format_version"] = FORMAT_VERSION
         kw = {k: data[k] for k in (*_ARRAYS, *_GATE_ARRAYS)}
@@ -203,6 +208,16 @@ def upgrade_v2(data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     n = par.shape[1] if par.ndim == 2 else 0
     out["nap_m0"] = np.full(n, np.nan)
     out["nap_h0"] = np.full(n, np.nan)
+    return out
+
+
+def upgrade_v3(data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Format-3 arrays as format 4: nap_par gains the τ_m,max row (0 ms: not used, as format 3
+    computed it). Shapes are left to :func:`validate_arrays` when nap_par is not (10, n)."""
+    out = dict(data)
+    par = out["nap_par"]
+    if par.ndim == 2 and par.shape[0] == NAP_ROWS_V3 and par.dtype == np.float64:
+        out["nap_par"] = np.vstack([par, np.zeros((1, par.shape[1]))])
     return out
 
 
@@ -332,6 +347,8 @@ def validate_arrays(d: dict[str, np.ndarray], meta: dict[str, Any], where: Loc) 
         raise bad("a NaP tau_h_max, K_m or K_h is not positive")
     if len(nap_idx) and not (nap_par[NAP_TAUM] >= 0).all():
         raise bad("a NaP tau_m is negative")
+    if len(nap_idx) and not (nap_par[NAP_TAUMMAX] >= 0).all():
+        raise bad("a NaP tau_m_max is negative")
     for key, decl in zip(_GATE_ARRAYS, NAP_STATE.values(), strict=True):
         gate = need(key, ("float64",), (len(nap_idx),))
         given = gate[~np.isnan(gate)]

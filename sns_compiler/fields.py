@@ -7,7 +7,7 @@ Everything that reads a neuron, NaP or synapse field takes it from here: the pyd
 field is one :class:`Field` line in the table it belongs to (plus the code that uses its value).
 
 Units are canonical: mV, nA, µS, nF, ms. ``row`` is the field's row in the packed kernel array
-(``nrn`` (4, N) for neurons, ``nap_par`` (10, n_nap) for NaP); ``None`` when the kernel does not
+(``nrn`` (4, N) for neurons, ``nap_par`` (11, n_nap) for NaP); ``None`` when the kernel does not
 read it as a row of its own.
 """
 
@@ -103,15 +103,20 @@ NAP: dict[str, Field] = {
         Field("tau_h_max", "time", "ms", "300 ms", 0.0, strict=True,
               expected="a positive time such as '300 ms'", doc="Maximal inactivation time constant (ms)."),
         Field("tau_m", "time", "ms", "0 ms", 0.0, expected="a non-negative time such as '2 ms'",
-              doc="Activation time constant (ms); 0 ms: m = m∞(V) at once (the default)."),
+              doc="Activation time constant (ms), constant; 0 ms: m = m∞(V) at once (the default)."),
+        Field("tau_m_max", "time", "ms", "0 ms", 0.0, expected="a non-negative time such as '2 ms'",
+              doc="Voltage-dependent activation time constant τ_m = τ_m,max·m∞·√(K_m·exp(S_m·(E_m − V))) "
+              "(ms), the form of τ_h (as AnimatLab integrates m); 0 ms: not used."),
     )
 }  # fmt: skip
 NAP_ROW_NAMES = tuple(NAP)
-NAP_G, NAP_E, NAP_SM, NAP_EM, NAP_KM, NAP_SH, NAP_EH, NAP_KH, NAP_TAU, NAP_TAUM = range(len(NAP_ROW_NAMES))
+(NAP_G, NAP_E, NAP_SM, NAP_EM, NAP_KM, NAP_SH, NAP_EH, NAP_KH, NAP_TAU, NAP_TAUM,
+ NAP_TAUMMAX) = range(len(NAP_ROW_NAMES))
 #: rows of the kernel's NaP parameter array
 NAP_ROWS = len(NAP_ROW_NAMES)
-#: format-2 ``.snsc`` files hold the first 9 rows (no tau_m)
+#: format-2 ``.snsc`` files hold the first 9 rows (no tau_m), format 3 the first 10 (no tau_m_max)
 NAP_ROWS_V2 = 9
+NAP_ROWS_V3 = 10
 
 #: initial gate states of a NaP neuron, given on the neuron beside V0 (NaN: steady state at V0)
 NAP_STATE: dict[str, Field] = {

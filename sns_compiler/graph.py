@@ -137,7 +137,7 @@ class NetworkGraph:
         idx = {n: i for i, n in enumerate(names)}
         nd = g.nodes
         neurons = {f: np.array([float(nd[n][f]) for n in names]) for f in NEURON_FIELDS}
-        missing = {f: 0.0 if f == "tau_m" else np.nan for f in NAP_FIELDS}  # older graphs
+        missing = {f: 0.0 if f in ("tau_m", "tau_m_max") else np.nan for f in NAP_FIELDS}  # older graphs
         nap = {
             f: np.array(
                 [float(nd[n]["nap"].get(f, missing[f])) if nd[n].get("nap") else np.nan for n in names]

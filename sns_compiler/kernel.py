@@ -12,8 +12,10 @@ once per *activation class* (distinct presynaptic neuron and thresholds), so eac
 only a class index and two numbers (g and g·E_syn): 20 bytes.
 
 NaP: g_Na = G_Na·m·h with both gates from the previous step, then the gates' update:
-h ← h∞ + (h − h∞)·exp(−dt/τ_h(V)) and, with τ_m > 0, m ← m∞ + (m − m∞)·exp(−dt/τ_m)
-(τ_m = 0: m = m∞(V), instantaneous). Units: mV, nA, µS, nF, ms.
+h ← h∞ + (h − h∞)·exp(−dt/τ_h(V)) and m ← m∞ + (m − m∞)·exp(−dt/τ_m), with τ_m either constant
+(``tau_m``) or voltage-dependent of τ_h's form, τ_m(V) = τ_m,max·m∞·√(K_m·exp(S_m·(E_m − V)))
+(``tau_m_max``, as AnimatLab integrates m); neither: m = m∞(V), instantaneous.
+Units: mV, nA, µS, nF, ms.
 
 The kernel takes its arrays in three named bundles (:class:`NetArrays`, :class:`StateArrays`,
 :class:`StepInputs`): numba unboxes a namedtuple of arrays field by field, so the bundles cost
@@ -41,8 +43,9 @@ import numpy as np
 from numba import njit, prange
 
 # Row layout of the packed parameter arrays, declared once (with each field's dimension, default
-# and bounds) in sns_compiler.fields. NAP_TAUM: m-gate time constant (ms), 0: instantaneous;
-# NAP_ROWS: rows of the kernel's NaP parameter array.
+# and bounds) in sns_compiler.fields. NAP_TAUM: constant m-gate time constant (ms), NAP_TAUMMAX:
+# τ_m,max of the voltage-dependent one (ms); both 0: m instantaneous; NAP_ROWS: rows of the
+# kernel's NaP parameter array.
 from .fields import (
     NAP_E,
     NAP_EH,
@@ -55,6 +58,7 @@ from .fields import (
     NAP_SM,
     NAP_TAU,
     NAP_TAUM,
+    NAP_TAUMMAX,
     NRN_C,
     NRN_GM,
     NRN_GMER,
@@ -193,9 +197,11 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         for q in prange(n_nap):
             i = nap_idx[q]
             Vi = V[i]
-            minf = 1.0 / (1.0 + nap_par[NAP_KM, q] * np.exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi)))
+            zm = nap_par[NAP_KM, q] * np.exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi))
+            minf = 1.0 / (1.0 + zm)
             tau_m = nap_par[NAP_TAUM, q]
-            mq = m[q] if tau_m > 0.0 else minf
+            tau_m_max = nap_par[NAP_TAUMMAX, q]
+            mq = m[q] if (tau_m > 0.0 or tau_m_max > 0.0) else minf
             g = nap_par[NAP_G, q] * mq * h[q]
             gna[i] = g
             gnaE[i] = g * nap_par[NAP_E, q]
@@ -206,6 +212,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 h[q] = hinf + (h[q] - hinf) * np.exp(-dt / tau)
             else:  # z underflowed (V far below E_h): τ_h → 0, h jumps to h∞ (= 1)
                 h[q] = hinf
+            if tau_m_max > 0.0:  # τ_m(V) of the same form as τ_h(V); 0 where z_m underflows
+                tau_m = tau_m_max * minf * np.sqrt(zm)
             if tau_m > 0.0:
                 m[q] = minf + (mq - minf) * np.exp(-dt / tau_m)
             else:

@@ -68,6 +68,7 @@ class NaP(Strict):
     K_h: Q = _field(NAP["K_h"], NAP["K_h"].default)
     tau_h_max: Q = _field(NAP["tau_h_max"], NAP["tau_h_max"].default)
     tau_m: Q = _field(NAP["tau_m"], NAP["tau_m"].default)
+    tau_m_max: Q = _field(NAP["tau_m_max"], NAP["tau_m_max"].default)
 
 
 class NeuronType(Strict):

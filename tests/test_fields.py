@@ -44,10 +44,11 @@ def _diag(path: Path) -> list:
 def test_kernel_rows_are_the_tables():
     assert (kernel.NRN_C, kernel.NRN_GM, kernel.NRN_GMER, kernel.NRN_IBIAS) == (0, 1, 2, 3)
     assert F.NAP_ROW_NAMES[kernel.NAP_TAUM] == "tau_m" and kernel.NAP_TAUM == 9
-    assert F.NAP_ROW_NAMES[kernel.NAP_TAU] == "tau_h_max" and kernel.NAP_ROWS == 10
+    assert F.NAP_ROW_NAMES[kernel.NAP_TAU] == "tau_h_max" and kernel.NAP_ROWS == 11
+    assert F.NAP_ROW_NAMES[kernel.NAP_TAUM] == "tau_m" and F.NAP_ROW_NAMES[kernel.NAP_TAUMMAX] == "tau_m_max"
     assert F.NAP_ROW_NAMES[kernel.NAP_EH] == "E_h" and F.NAP_ROW_NAMES[kernel.NAP_G] == "G_Na"
     assert NEURON_FIELDS == ("C", "G_m", "E_r", "I_bias", "R", "V0")
-    assert NAP_FIELDS[-3:] == ("tau_m", "m0", "h0")
+    assert NAP_FIELDS[-4:] == ("tau_m", "tau_m_max", "m0", "h0")
 
 
 def test_models_take_defaults_from_the_table():
@@ -69,7 +70,7 @@ def test_bound_messages_come_from_the_table():
 
 def test_tau_m_defaults_to_zero_and_is_row_9(tmp_path):
     net = compile_file(_write(tmp_path, NAP_NET.format(nap="", extra="")))
-    assert net.nap_par.shape == (10, 1)
+    assert net.nap_par.shape == (11, 1)
     assert net.nap_par[F.NAP_TAUM, 0] == 0.0
     net = compile_file(_write(tmp_path, NAP_NET.format(nap=', tau_m: "2.5 ms"', extra="")))
     assert net.nap_par[F.NAP_TAUM, 0] == 2.5
@@ -111,7 +112,7 @@ def test_snsc_round_trip_keeps_tau_m_and_gates(tmp_path):
     back = CompiledNetwork.load(p)
     np.testing.assert_array_equal(back.nap_par, net.nap_par)
     assert back.nap_h0.tolist() == [0.5] and np.isnan(back.nap_m0).all()
-    assert back.meta["format_version"] == 3
+    assert back.meta["format_version"] == 4
 
 
 def _raw(path: Path) -> tuple[dict, dict]:
@@ -137,7 +138,8 @@ def _seal(path: Path, data: dict, meta: dict) -> None:
         ("nap_h0", lambda a: a[:0], "shape"),
         ("nap_m0", lambda a: a.astype(np.float32), "dtype"),
         ("nap_par", lambda a: a[:9], "shape"),
-        ("nap_par", lambda a: np.vstack([a[:9], -np.ones((1, a.shape[1]))]), "tau_m is negative"),
+        ("nap_par", lambda a: np.vstack([a[:9], -np.ones((1, a.shape[1])), a[10:]]), "tau_m is negative"),
+        ("nap_par", lambda a: np.vstack([a[:10], -np.ones((1, a.shape[1]))]), "tau_m_max is negative"),
     ],
 )
 def test_tampered_gate_arrays_are_refused(tmp_path, key, mutate, words):
@@ -165,7 +167,7 @@ def test_format_2_files_still_load(tmp_path):
     meta["format_version"] = 2
     _seal(p, data, meta)
     back = CompiledNetwork.load(p)
-    assert back.nap_par.shape == (10, 1) and back.nap_par[9, 0] == 0.0
+    assert back.nap_par.shape == (11, 1) and back.nap_par[9, 0] == 0.0 and back.nap_par[10, 0] == 0.0
     assert np.isnan(back.nap_m0).all() and np.isnan(back.nap_h0).all()
     for k in _ARRAYS:
         np.testing.assert_array_equal(getattr(back, k), getattr(net, k))
@@ -174,6 +176,27 @@ def test_format_2_files_still_load(tmp_path):
     _seal(p, data, meta)
     with pytest.raises(SNSError, match="unknown array 'nap_m0'"):
         CompiledNetwork.load(p)
+
+
+def test_format_3_files_still_load(tmp_path):
+    """A format-3 file (10 NaP rows: tau_m but no tau_m_max) loads with tau_m_max = 0."""
+    net = compile_file(_write(tmp_path, NAP_NET.format(nap=', tau_m: "3 ms"', extra=", m0: 0.2")))
+    p = tmp_path / "n.snsc"
+    net.save(p)
+    data, meta = _raw(p)
+    data["nap_par"] = data["nap_par"][:10]
+    meta["format_version"] = 3
+    _seal(p, data, meta)
+    back = CompiledNetwork.load(p)
+    assert back.nap_par.shape == (11, 1) and back.nap_par[9, 0] == 3.0 and back.nap_par[10, 0] == 0.0
+    assert back.nap_m0.tolist() == [0.2]
+
+
+def test_tau_m_max_is_row_10_and_excludes_tau_m(tmp_path):
+    net = compile_file(_write(tmp_path, NAP_NET.format(nap=', tau_m_max: "2 ms"', extra="")))
+    assert net.nap_par[F.NAP_TAUMMAX, 0] == 2.0 and net.nap_par[F.NAP_TAUM, 0] == 0.0
+    (d,) = _diag(_write(tmp_path, NAP_NET.format(nap=', tau_m: "1 ms", tau_m_max: "2 ms"', extra="")))
+    assert "both tau_m" in d.message and d.expected == "one of them"
 
 
 def test_gate_functions_by_hand():

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import sns_compiler as sns
-from sns_compiler.kernel import NAP_TAUM, SEGMENT_ROW, compiled_net_arrays
+from sns_compiler.kernel import NAP_TAUM, NAP_TAUMMAX, SEGMENT_ROW, compiled_net_arrays
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -29,13 +29,15 @@ neurons:
 """
 
 
-def _one_nap(tmp_path: Path, tau_m: float, G_Na: float | None = None) -> sns.CompiledNetwork:
+def _one_nap(
+    tmp_path: Path, tau_m: float, G_Na: float | None = None, tau_m_max: float = 0.0
+) -> sns.CompiledNetwork:
     path = tmp_path / "one.yaml"
     path.write_text(ONE_NAP)
     net = sns.compile_file(path)
-    par = np.zeros((NAP_TAUM + 1, 1))
-    par[: net.nap_par.shape[0]] = net.nap_par[: NAP_TAUM + 1]
+    par = net.nap_par.copy()
     par[NAP_TAUM] = tau_m
+    par[NAP_TAUMMAX] = tau_m_max
     if G_Na is not None:
         par[0] = G_Na
     net.nap_par = par
@@ -66,6 +68,23 @@ def test_gates_relax_exponentially_at_a_clamped_potential(tmp_path):
     sim0.set_state(m=np.array([0.0]))
     sim0.advance(1)
     assert sim0.m[0] == pytest.approx(m_inf, abs=1e-15)
+
+
+def test_voltage_dependent_m_gate_relaxes_with_tau_m_of_V(tmp_path):
+    # τ_m(V) = τ_m,max·m∞(V)·√z_m(V), the form of τ_h: at a clamped V a plain exponential
+    dt, tau_m_max = 0.1, 4.0
+    for V in (-60.0, -45.0):
+        net = _one_nap(tmp_path, 0.0, G_Na=0.0, tau_m_max=tau_m_max)
+        net.V0[:] = V
+        net.nrn[2] = 1.0 * V  # G_m·E_r with E_r moved to V: V stays clamped there
+        sim = sns.Simulator(net, dt=dt)
+        sim.set_state(m=np.array([0.0]))
+        sim.advance(30)
+        z = math.exp(0.05 * (-40.0 - V))
+        m_inf = 1.0 / (1.0 + z)
+        tau = tau_m_max * m_inf * math.sqrt(z)
+        assert sim.V[0] == pytest.approx(V, abs=1e-12)
+        assert sim.m[0] == pytest.approx(m_inf * (1 - math.exp(-30 * dt / tau)), abs=1e-12)
 
 
 def test_one_step_uses_the_gates_of_the_previous_step(tmp_path):

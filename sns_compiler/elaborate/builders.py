@@ -199,6 +199,13 @@ def nap_values(
         if problem:
             el.errors.add(fields.get(f"nap.{decl.name}", Raw(0, frame.src, path)).loc, problem, decl.expected)
             ok = False
+    if out["tau_m"] > 0 and out["tau_m_max"] > 0:
+        el.errors.add(
+            fields.get("nap.tau_m_max", Raw(0, frame.src, path)).loc,
+            "both tau_m (a constant m-gate time constant) and tau_m_max (a voltage-dependent one) are given",
+            "one of them",
+        )
+        ok = False
     # the rule context: a neuron's own parameters, relative to its rest
     el.rule_ctx.values = {
         "G_m": vals["G_m"],  # type: ignore[dict-item]

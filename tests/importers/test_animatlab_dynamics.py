@@ -11,7 +11,6 @@ import pytest
 
 import sns_compiler as sns
 from sns_compiler.importers.animatlab import import_file, write_outputs
-from sns_compiler.importers.animatlab.mapping import TAU_M_FROM_T
 
 DATA = Path(__file__).parent / "data"
 
@@ -36,11 +35,10 @@ def max_dv(r, rec, V, skip=()) -> dict[str, float]:
     "name", ["graded_pair.asim", "stimuli.asim", "project.aproj", "nap_half_center.asim"]
 )
 def test_kernel_reproduces_the_imported_model_exactly(tmp_path, name):
-    """Same model (the constant tau_m the importer writes, the file's decimal values): the traces
-    agree to rounding over the whole run, stimuli, Size scaling and NaP included."""
-    r, rec, (t, V) = run_both(
-        tmp_path, name, 0.5 if "nap" not in name else 2.0, m_tau_constant=TAU_M_FROM_T, single=False
-    )
+    """Same model (AnimatLab's update with the file's decimal values): the traces agree to
+    rounding over the whole run, stimuli, Size scaling and NaP (both gates with AnimatLab's
+    voltage-dependent τ) included."""
+    r, rec, (t, V) = run_both(tmp_path, name, 0.5 if "nap" not in name else 2.0, single=False)
     assert len(t) == len(rec.t) - 1
     diffs = max_dv(r, rec, V, skip=("square",))
     assert max(diffs.values()) < 1e-9, diffs
@@ -58,9 +56,8 @@ def test_unmapped_stimulus_is_the_only_difference(tmp_path):
 
 
 def test_nap_half_center_against_animatlab(tmp_path):
-    """AnimatLab's own m gate (τ_M = T·M∞·√z): the period agrees within 0.1 %, and the first
-    0.3 s (before the phases drift apart) within 0.2 mV (the constant tau_m of the language for
-    AnimatLab's voltage-dependent one, docs/animatlab.md)."""
+    """AnimatLab's own update, single-precision fields included (τ_M = T·M∞·√z, the language's
+    tau_m_max): the period agrees within 0.1 %, and the first 0.3 s within 0.2 mV."""
     r, rec, (t, V) = run_both(tmp_path, "nap_half_center.asim", 4.0)
     names = r.outputs[0].neuron_names
     for nid, v in V.items():

@@ -109,7 +109,7 @@ def test_nap_neuron_and_initial_state():
         "E_h": "-60 mV",
         "K_h": 0.5,
         "tau_h_max": "300 ms",
-        "tau_m": "1 ms",
+        "tau_m_max": "2 ms",
     }
     # AnimatLab starts M = H = 0 at rest, or at the bottom of a burst with BurstInitAtBottom
     assert (left["m0"], left["h0"]) == (0, 0) and "V0" not in left

@@ -64,11 +64,11 @@ def test_simple_cpg_periods(tmp_path, drive):
     )
     # the numpy transcription reproduces AnimatLab's figures (given to 1 ms)
     assert p_ref == pytest.approx(CPG_PERIODS[drive], abs=6e-4)
-    assert p_ours == pytest.approx(p_ref, rel=2e-3)
+    assert p_ours == pytest.approx(p_ref, rel=1e-4)
     assert p_ours == pytest.approx(CPG_PERIODS[drive], rel=2e-3)
-    # traces: the first burst (before phase drift accumulates) within 0.5 mV
-    early = t < 1000.0
-    assert np.max(np.abs(ours[early] - animatlab[early])) < 0.5
+    # traces: the whole 14 s within 1e-3 mV (measured ≤ 2.7e-4 mV: AnimatLab's single-precision
+    # fields; both gates have AnimatLab's voltage-dependent τ)
+    assert np.max(np.abs(ours - animatlab)) < 1e-3
 
 
 @pytest.mark.parametrize("drive", [0.0, 2.0])
@@ -76,7 +76,7 @@ def test_simple_cpg_locks_without_enough_drive(tmp_path, drive):
     ours, t, animatlab = cpg_run(tmp_path, drive)
     late = t > 7000.0
     assert np.ptp(ours[late]) < 0.01 and np.ptp(animatlab[late]) < 0.01
-    assert np.max(np.abs(ours - animatlab)) < 0.5
+    assert np.max(np.abs(ours - animatlab)) < 1e-3
 
 
 def gain_run(
@@ -139,7 +139,7 @@ def test_signal_modulation_divides_by_four(tmp_path):
 def test_every_file_runs_as_animatlab_updates_it(tmp_path, path):
     """1 s of every file, compiled from its import, against the numpy transcription run on the
     parsed file (stimuli that are not imported left out of both): with the model the importer
-    writes (constant tau_m = T/2, decimal values) to rounding; without bursting neurons also with
+    writes (AnimatLab's update with the file's decimal values) to rounding; without bursting neurons also with
     AnimatLab's own single-precision update."""
     proj = read_project(path)
     outs, cov = map_project(proj)
@@ -150,7 +150,7 @@ def test_every_file_runs_as_animatlab_updates_it(tmp_path, path):
     net.write_text(out.text)
     rec = sns.Simulator(sns.compile_file(net)).run(1000.0, record=list(out.neuron_names.values()))
     names = out.neuron_names
-    t, V = ref.run(proj, out.module, 1.0, m_tau_constant=0.5, single=False)
+    t, V = ref.run(proj, out.module, 1.0, single=False)
     assert max(float(np.max(np.abs(rec[names[i]][1:] - v))) for i, v in V.items() if i in names) < 1e-9
     if not any(n.gmax_ca > 0 for n in out.module.neurons):
         t, V = ref.run(proj, out.module, 1.0)

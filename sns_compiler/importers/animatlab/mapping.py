@@ -33,11 +33,7 @@ K_H = 0.5
 BOTTOM_V, BOTTOM_M, BOTTOM_H = 7.408, 0.0945, 0.0208
 
 # The m gate: AnimatLab integrates M with the voltage-dependent τ_M = T·M∞·√z (z = exp(−S_M·(V −
-# V_M))), whose largest value is T/2 (at V = V_M). The language's NaP has one constant tau_m, so
-# the importer writes that peak, T/2: SimpleCPG's periods then differ from AnimatLab's by < 0.05 %
-# (tau_m = T: +0.8 to +1.0 %; instantaneous m: −0.7 to −0.9 %). If the language gains a
-# voltage-dependent τ_m (tau_m_max with the τ_h formula), write T there instead.
-TAU_M_FROM_T = 0.5
+# V_M))), the form of its τ_H: the language's tau_m_max (docs/language.md) with τ_m,max = T, K_m = 1.
 
 #: a stimulus is mapped only after checking it at every step; runs longer than this are not checked
 MAX_CHECKED_SLICES = 20_000_000
@@ -159,7 +155,7 @@ def _neuron_spec(n: Neuron, mod: NeuralModule, cov: Coverage) -> dict[str, Any]:
             "E_h": q(n.h_mid_mV, "mV"),
             "K_h": K_H,
             "tau_h_max": q(n.h_tau_ms, "ms"),
-            "tau_m": q(n.m_tau_ms * TAU_M_FROM_T, "ms"),
+            "tau_m_max": q(n.m_tau_ms, "ms"),
         }
         if n.init_at_bottom:
             spec["V0"] = q(n.resting_mV + BOTTOM_V, "mV")
