@@ -375,8 +375,7 @@ class BatchedSimulator:
         self._V[:] = self.V0
         self._I[:] = 0.0
         if self.h.shape[0]:
-            for k, net in enumerate(self.nets):
-                self.h[:, k], self.m[:, k] = _initial_gates(net)
+            self.h[:], self.m[:] = _initial_gates_all(self.nets, self.nap_par, self.V0)
         self._work[:] = 0.0
         self._work[0] = np.nan
 
@@ -542,6 +541,29 @@ def _initial_gates(net: CompiledNetwork) -> tuple[np.ndarray, np.ndarray]:
         if given is not None and len(given) == len(gate):
             set_ = ~np.isnan(given)
             gate[set_] = given[set_]
+    return h, m
+
+
+def _initial_gates_all(
+    nets: list[CompiledNetwork], nap_par: np.ndarray, V0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(h, m), each (n_nap, K), at t = 0 for all variants: the steady states at V0 in one
+    element-wise evaluation (the same expressions as :meth:`Simulator.reset`, so the same
+    values), then each variant's file-given h0, m0."""
+    try:
+        from .gates import h_inf, m_inf
+    except ImportError:
+        pairs = [_initial_gates(n) for n in nets]
+        return np.stack([p[0] for p in pairs], axis=-1), np.stack([p[1] for p in pairs], axis=-1)
+    V = V0[nets[0].nap_idx]
+    h = h_inf(nap_par, V)
+    m = m_inf(nap_par, V)
+    for k, net in enumerate(nets):
+        for given, gate in ((getattr(net, "nap_h0", None), h), (getattr(net, "nap_m0", None), m)):
+            if given is not None and len(given) == gate.shape[0]:
+                set_ = ~np.isnan(given)
+                if set_.any():
+                    gate[set_, k] = given[set_]
     return h, m
 
 
