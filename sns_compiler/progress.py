@@ -81,7 +81,8 @@ class Progress:
         return (self.total - self.done) * el / self.done
 
     def line(self, extra: str = "") -> str:
-        """The plain-text progress line."""
+        """The plain-text progress line: label, done/total with the unit, the percentage, the
+        elapsed time and the ETA (``m:ss`` or ``h:mm:ss``), then ``extra`` if given."""
         frac = self.done / self.total if self.total > 0 else 1.0
         u = f" {self.unit}" if self.unit else ""
         return (f"{self.label}: {self.fmt.format(self.done)}/{self.fmt.format(self.total)}{u} "

@@ -410,7 +410,7 @@ class BodyRecorder:
         self.rows = r + 1
 
     def trimmed(self) -> dict[str, np.ndarray]:
-        """The recorded rows only."""
+        """The body arrays cut to the rows recorded so far (views, not copies)."""
         return {k: v[: self.rows] for k, v in self.data.items()}
 
     def labels(self) -> dict[str, np.ndarray]:

@@ -129,7 +129,21 @@ class ChartColumn(Element):
 
 @dataclass
 class Project:
-    """Everything read from one file."""
+    """Everything read from one AnimatLab file, in AnimatLab's terms and units.
+
+    Attributes:
+        path: the file.
+        fmt: ``"asim"`` (standalone simulation) or ``"aproj"`` (GUI project).
+        physics_step_s: the physics time step (s).
+        end_time_s: the simulation's end (s), or None when the file sets none.
+        modules: the neural modules of every organism.
+        stimuli: the external stimuli.
+        columns: the data columns of the charts (what is recorded).
+        others: every other element (bodies, joints, adapters, ...), for the coverage report.
+        known_ids: the IDs of every element of the file, to tell a dangling reference from one
+            to an element that is not imported.
+        charts_in_file: False for a GUI project, which keeps its charts in separate files.
+    """
 
     path: str
     fmt: str  # 'asim' or 'aproj'
