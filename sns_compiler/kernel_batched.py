@@ -45,6 +45,8 @@ from .stimuli import channel_currents
 
 #: row of the NaP m-gate time constant τ_m (ms) in nap_par, -1 where the kernel has no m-gate
 TAUM_ROW = int(getattr(_kernel, "NAP_TAUM", -1))
+#: row of τ_m,max (ms) of the voltage-dependent m time constant, -1 where the kernel has none
+TAUMMAX_ROW = int(getattr(_kernel, "NAP_TAUMMAX", -1))
 #: arrays that must be identical for two compiled networks to share one batch
 STRUCTURE_FIELDS = ("indptr", "syn_cls", "cls_pre", "nap_idx", "ch_ptr", "ch_idx")
 
@@ -71,6 +73,7 @@ def _batched_steps(
     h: np.ndarray,
     m: np.ndarray,
     taum_row: int,
+    taummax_row: int,
     nrn: np.ndarray,
     I_ext: np.ndarray,
     cls_pre: np.ndarray,
@@ -94,7 +97,8 @@ def _batched_steps(
     """Advance all K variants ``n_steps``; returns the number of rows written to ``rec_out``.
 
     Shapes (K variants last): ``V`` (N, K) mV, ``h`` and ``m`` (n_nap, K) NaP gates (``m`` is
-    a state where τ_m = ``nap_par[taum_row]`` > 0, else m∞(V); ``taum_row`` -1: no m-gate),
+    a state where τ_m = ``nap_par[taum_row]`` > 0 or τ_m,max = ``nap_par[taummax_row]`` > 0, with
+    τ_m(V) = τ_m,max·m∞·√z_m, else m∞(V); a row -1: the kernel has no such parameter),
     ``nrn`` (4, N, K),
     ``I_ext`` (N, K) nA, ``cls_par`` (2, n_cls, K), ``syn_w`` (2, S, K) or (2, S, 1) when all
     variants share their weights (then read once per synapse), ``nap_par``
@@ -164,9 +168,11 @@ def _batched_steps(
                 e0[k] = np.exp(e0[k])
                 e1[k] = np.exp(e1[k])
             for k in range(K):
-                minf = 1.0 / (1.0 + nap_par[NAP_KM, q, k] * e0[k])
+                zm = nap_par[NAP_KM, q, k] * e0[k]
+                minf = 1.0 / (1.0 + zm)
                 tau_m = nap_par[taum_row, q, k] if taum_row >= 0 else 0.0
-                mq = m[q, k] if tau_m > 0.0 else minf
+                tau_m_max = nap_par[taummax_row, q, k] if taummax_row >= 0 else 0.0
+                mq = m[q, k] if (tau_m > 0.0 or tau_m_max > 0.0) else minf
                 g = nap_par[NAP_G, q, k] * mq * h[q, k]
                 gna[i, k] = g
                 gnaE[i, k] = g * nap_par[NAP_E, q, k]
@@ -177,6 +183,8 @@ def _batched_steps(
                 g1[k] = mq
                 g2[k] = hinf
                 g3[k] = tau
+                if tau_m_max > 0.0:  # τ_m(V) of τ_h's form; 0 where z_m underflows
+                    tau_m = tau_m_max * minf * np.sqrt(zm)
                 e2[k] = tau_m
             for k in range(K):
                 tau = g3[k]
@@ -333,6 +341,7 @@ class BatchedSimulator:
         self.h = np.zeros((ref.nap_idx.shape[0], self.K))
         self.m = np.zeros((ref.nap_idx.shape[0], self.K))
         self._taum_row = TAUM_ROW if self.nap_par.shape[0] > TAUM_ROW >= 0 else -1
+        self._taummax_row = TAUMMAX_ROW if self.nap_par.shape[0] > TAUMMAX_ROW >= 0 else -1
         self._I = np.zeros((n, self.K))
         self._no_ch = np.zeros((0, 0, self.K))
         self._no_ptr = np.zeros(1, dtype=np.int64)
@@ -359,11 +368,33 @@ class BatchedSimulator:
         recorded (the entry point for a plant stepped alongside, like ``Simulator.advance``)."""
         ref = self.nets[0]
         run_steps_batched(
-            int(n_steps), self.dt, self._V, self.h, self.m, self._taum_row, self.nrn, self._I, ref.cls_pre,
-            self.cls_par, ref.indptr, ref.syn_cls, self.syn_w, ref.nap_idx, self.nap_par,
-            self._no_ch, self._no_ptr, self._no_idx,
-            self._no_idx, 1, self._no_ch, 0, 0, self._work, self._acc,
-        )  # fmt: skip
+            int(n_steps),
+            self.dt,
+            self._V,
+            self.h,
+            self.m,
+            self._taum_row,
+            self._taummax_row,
+            self.nrn,
+            self._I,
+            ref.cls_pre,
+            self.cls_par,
+            ref.indptr,
+            ref.syn_cls,
+            self.syn_w,
+            ref.nap_idx,
+            self.nap_par,
+            self._no_ch,
+            self._no_ptr,
+            self._no_idx,
+            self._no_idx,
+            1,
+            self._no_ch,
+            0,
+            0,
+            self._work,
+            self._acc,
+        )
         self.steps += int(n_steps)
         self.t = self.steps * self.dt
 
@@ -447,6 +478,7 @@ class BatchedSimulator:
                     self.h,
                     self.m,
                     self._taum_row,
+                    self._taummax_row,
                     self.nrn,
                     self._I,
                     ref.cls_pre,

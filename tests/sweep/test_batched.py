@@ -12,7 +12,7 @@ import pytest
 
 from sns_compiler import compile_file
 from sns_compiler.errors import SNSError
-from sns_compiler.kernel_batched import TAUM_ROW, BatchedSimulator, structure_difference
+from sns_compiler.kernel_batched import TAUM_ROW, TAUMMAX_ROW, BatchedSimulator, structure_difference
 from sns_compiler.simulator import Simulator
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -103,8 +103,10 @@ def test_long_rows_weights_thresholds_and_nap_values_differ(tmp_path):
         cls_par[0] += rng.uniform(-3, 3, cls_par.shape[1])  # other thresholds, same classes
         nap_par = net.nap_par.copy()
         nap_par[0] *= 1 + 0.1 * j
-        if TAUM_ROW >= 0 and nap_par.shape[0] > TAUM_ROW and j % 2:
-            nap_par[TAUM_ROW] = 2.0 + j  # the m-gate as a state of its own
+        if TAUM_ROW >= 0 and nap_par.shape[0] > TAUM_ROW and j % 3 == 1:
+            nap_par[TAUM_ROW] = 2.0 + j  # the m-gate as a state of its own, constant τ_m
+        if TAUMMAX_ROW >= 0 and nap_par.shape[0] > TAUMMAX_ROW and j % 3 == 2:
+            nap_par[TAUMMAX_ROW] = 3.0 + j  # voltage-dependent τ_m(V) = τ_m,max·m∞·√z_m
         V0 = net.V0 + rng.uniform(0, 10, net.n_neurons)
         nets.append(
             dataclasses.replace(
