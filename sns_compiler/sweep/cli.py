@@ -26,7 +26,13 @@ _NEURON_ARGS = {"phase": 2}  # measures whose first N arguments are neuron names
 
 def register(sub: Any) -> None:
     """Add the ``sweep`` subcommand to the ``sns`` parser."""
-    c = sub.add_parser("sweep", help="run a network over parameter values and tabulate measures")
+    c = sub.add_parser(
+        "sweep",
+        help="run a network over parameter values and tabulate measures",
+        epilog="exit codes: 0 done (failed variants are rows with status 'failed'); 2 bad input "
+        "(--param:1:COL messages); 130 interrupted (SIGINT or SIGTERM): the finished rows are kept, "
+        "rerun with --resume. See docs/sweeps.md.",
+    )
     c.add_argument("network", help="network YAML file")
     c.add_argument(
         "--param",

@@ -279,6 +279,7 @@ class Progress:
         self.stream.flush()
 
     def close(self) -> None:
+        """Close the tqdm bar, if one is shown."""
         if self.bar is not None:
             self.bar.close()
 
