@@ -222,10 +222,16 @@ def _variants(net, k: int, seed: int = 7, weights: bool = True) -> list:
 
 
 def bench_batched(
-    net, label: str, ks: tuple[int, ...], duration: float, record: list[str], weights: bool = True
+    net,
+    label: str,
+    ks: tuple[int, ...],
+    duration: float,
+    record: list[str],
+    weights: bool = True,
+    repeats: int = 1,
 ) -> list[str]:
-    """Variants per second (CPU time): K separate ``Simulator.run`` against one ``BatchedSimulator``
-    run of the K variants (the results compared, bit for bit)."""
+    """Variants per second (CPU time, best of ``repeats``): K separate ``Simulator.run`` against
+    one ``BatchedSimulator`` run of the K variants (the results compared)."""
     from sns_compiler.kernel_batched import BatchedSimulator
 
     lines = []
@@ -234,13 +240,16 @@ def bench_batched(
     sns.Simulator(warm[0], DT).run(2 * DT, record=record)
     for k in ks:
         nets = _variants(net, k, weights=weights)
-        c0 = time.process_time()
-        sep = [sns.Simulator(n, DT).run(duration, record=record) for n in nets]
-        c1 = time.process_time()
-        bat = BatchedSimulator(nets, DT).run(duration, record=record)
-        c2 = time.process_time()
+        t_sep = t_bat = float("inf")
+        for _ in range(repeats):
+            c0 = time.process_time()
+            sep = [sns.Simulator(n, DT).run(duration, record=record) for n in nets]
+            c1 = time.process_time()
+            bat = BatchedSimulator(nets, DT).run(duration, record=record)
+            c2 = time.process_time()
+            t_sep, t_bat = min(t_sep, c1 - c0), min(t_bat, c2 - c1)
         diff = max(float(np.max(np.abs(a.V - b.V))) for a, b in zip(sep, bat, strict=True))
-        vs, vb = k / (c1 - c0), k / (c2 - c1)
+        vs, vb = k / t_sep, k / t_bat
         lines.append(
             f"{label:>26} {k:>4} {duration:>7.0f} {vs:12.1f} {vb:12.1f} {vb / vs:7.2f}x   {diff:.1e}"
         )
@@ -313,7 +322,7 @@ def batched_section(quick: bool = False) -> None:
     )
     cpg = sns.compile_file(hc)
     for duration in (100.0, 1000.0) if not quick else (100.0,):
-        bench_batched(cpg, "CPG (2 NaP, 2 syn)", (1, 8, 64), duration, ["*"])
+        bench_batched(cpg, "CPG (2 NaP, 2 syn)", (1, 8, 64), duration, ["*"], repeats=3)
     bench_step_calls(cpg, (1, 8, 64) if not quick else (8,), 2000 if not quick else 200)
     big = compile_graph(random_graph(1000, 100, seed=5))
     ks = (1, 8, 64) if not quick else (1, 8)
