@@ -430,3 +430,27 @@ def test_compiled_network_sweeps_stimulus_placeholders_only(tmp_path, capsys):
     capsys.readouterr()
     assert main([*args, "--param", "delta=0.1", "--force"]) == 2
     assert "a compiled .snsc keeps no parameters" in capsys.readouterr().err
+
+
+def test_plain_progress_line_with_eta(monkeypatch):
+    """Without tqdm: 'sweep: done/total variants (pct), failed, elapsed, ETA' lines."""
+    import builtins
+    import io
+
+    real_import = builtins.__import__
+
+    def no_tqdm(name, *a, **kw):
+        if name == "tqdm":
+            raise ImportError(name)
+        return real_import(name, *a, **kw)
+
+    monkeypatch.setattr(builtins, "__import__", no_tqdm)
+    stream = io.StringIO()
+    bar = runner.Progress(4, already=1, stream=stream)
+    assert bar.bar is None
+    bar.update([{"status": "ok"}])
+    bar.last = 0.0
+    bar.update([{"status": "failed"}, {"status": "ok"}])
+    lines = stream.getvalue().splitlines()
+    assert lines[0].startswith("sweep: 2/4 variants (50 %), 0 failed,") and "ETA" in lines[0]
+    assert lines[-1].startswith("sweep: 4/4 variants (100 %), 1 failed,") and lines[-1].endswith("ETA 0.0 s")
