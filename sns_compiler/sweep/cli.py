@@ -277,7 +277,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     record = None
     if not args.body:
         base = list(args.record or net.meta.get("record") or [])
-        record = (base + [glob.escape(n) for n in measured]) if base else None
+        named = [glob.escape(n) for n in measured]
+        if base:
+            record = base + named
+        elif named and all(m.closed_loop is not None for m in measures):
+            record = named  # only what the built-in measures read (a user function may read any)
     units = {a.name: a.unit for a in axes}
     job = SweepJob(
         str(args.network),

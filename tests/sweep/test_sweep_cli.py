@@ -454,3 +454,22 @@ def test_plain_progress_line_with_eta(monkeypatch):
     lines = stream.getvalue().splitlines()
     assert lines[0].startswith("sweep: 2/4 variants (50 %), 0 failed,") and "ETA" in lines[0]
     assert lines[-1].startswith("sweep: 4/4 variants (100 %), 1 failed,") and lines[-1].endswith("ETA 0.0 s")
+
+
+def test_only_measured_neurons_are_recorded_without_a_record_list(tmp_path, monkeypatch):
+    (tmp_path / "two.yaml").write_text(
+        PASSIVE.replace("  n: {type: p}", "  n: {type: p}\n  other: {type: p}")
+    )
+    seen = {}
+    real = runner.run_chunk
+
+    def spy(job, chunk):
+        seen["record"] = job.record
+        return real(job, chunk)
+
+    monkeypatch.setattr(runner, "run_chunk", spy)
+    out = tmp_path / "r.csv"
+    assert main(["sweep", str(tmp_path / "two.yaml"), "--param", "C=2,5", "--measure", "steady(n)",
+                 "--out", str(out)]) == 0  # fmt: skip
+    assert seen["record"] == ["n"]
+    assert all(r["status"] == "ok" for r in _rows(out))
