@@ -137,19 +137,20 @@ def _open_loop(
 
     rows: list[dict[str, Any]] = []
     groups: list[list[tuple[int, dict[str, float], Any, list, float]]] = []
+    own_weights: list[bool] = []  # per group: do its variants' weights differ?
     for item in built:
         grp = groups[-1] if groups else None
         if grp and len(grp) < job.batch and not structure_difference(grp[0][2], item[2]):
             # variants with weights of their own stream K·16 bytes per synapse: far beyond the
             # cache that is slower than separate runs (benchmarks/kernel.py), so such batches stay small
-            ref_w, w = grp[0][2].syn_w, item[2].syn_w
-            varies = any(not np.array_equal(g[2].syn_w, ref_w) for g in grp[1:]) or not np.array_equal(
-                w, ref_w
-            )
+            ref_w = grp[0][2].syn_w
+            varies = own_weights[-1] or not np.array_equal(item[2].syn_w, ref_w)
             if not varies or (len(grp) + 1) * 16 * ref_w.shape[1] <= WEIGHT_BYTES:
                 grp.append(item)
+                own_weights[-1] = varies
                 continue
         groups.append([item])
+        own_weights.append(False)
     for grp in groups:
         t0 = time.perf_counter()
         try:

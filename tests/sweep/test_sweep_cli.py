@@ -473,3 +473,30 @@ def test_only_measured_neurons_are_recorded_without_a_record_list(tmp_path, monk
                  "--out", str(out)]) == 0  # fmt: skip
     assert seen["record"] == ["n"]
     assert all(r["status"] == "ok" for r in _rows(out))
+
+
+def test_batches_of_variants_with_own_weights_stay_within_the_weight_budget(tmp_path, monkeypatch):
+    from sns_compiler import kernel_batched
+
+    sizes = []
+    real = kernel_batched.BatchedSimulator
+
+    class Spy(real):
+        def __init__(self, nets, dt=None):
+            sizes.append(len(nets))
+            super().__init__(nets, dt)
+
+    monkeypatch.setattr(kernel_batched, "BatchedSimulator", Spy)
+    monkeypatch.setattr(runner, "WEIGHT_BYTES", 2 * 16 * 2)  # two variants of the 2-synapse CPG
+    base = ["--measure", "period(hc.left)", "--duration", "2s"]
+    # delta sets the inhibitory g_max: every variant has weights of its own -> batches of 2
+    assert (
+        main(["sweep", HC, "--param", "delta=0.1,0.2,0.3,0.4,0.5", *base, "--out", str(tmp_path / "a.csv")])
+        == 0
+    )
+    assert sizes == [2, 2]  # and the fifth variant alone, in a Simulator
+    sizes.clear()
+    # a stimulus placeholder leaves the weights shared -> one batch
+    args = ["--param", "drive=0,0.1,0.2,0.3,0.4", "--stim", "kick:constant:value={drive}"]
+    assert main(["sweep", HC, *args, *base, "--out", str(tmp_path / "b.csv")]) == 0
+    assert sizes == [5]
