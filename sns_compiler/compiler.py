@@ -43,12 +43,48 @@ from .stimuli import REQUIRED_KEYS, stimulus_problem
 #: the initial gate states nap_m0, nap_h0 are stored; 4: nap_par gains row 10 (τ_m,max). Format-2
 #: and -3 files still load (the rows they lack are 0: the m gate they computed).
 FORMAT_VERSION = 4
+"""Format version written into every new ``.snsc`` (4: ``nap_par`` has 11 rows, τ_m,max included)."""
 READABLE_VERSIONS = (2, 3, 4)
+"""Format versions ``CompiledNetwork.load`` reads; older ones are upgraded in memory on load."""
 
 
 @dataclass
 class CompiledNetwork:
-    """Everything the simulator needs, as arrays, in canonical units (mV, nA, µS, nF, ms)."""
+    """Everything the simulator needs, as arrays, in canonical units (mV, nA, µS, nF, ms).
+
+    N neurons; S synapses, sorted by postsynaptic neuron (CSR); n_cls activation classes, one per
+    distinct (presynaptic neuron, E_lo, E_hi), so that synapses sharing a threshold share one
+    activation; n_nap neurons with a persistent sodium (NaP) current; n_ch input channels.
+
+    Attributes:
+        names: hierarchical neuron names, length N, in network order.
+        nrn: (4, N) rows C [nF], G_m [µS], G_m·E_r [nA], I_bias [nA].
+        E_r: resting potential [mV] per neuron.
+        V0: initial membrane potential [mV] per neuron.
+        R: operating range [mV] of each neuron above E_r (the R of the design rules).
+        cls_pre: int32[n_cls], the presynaptic neuron of each class.
+        cls_par: (2, n_cls) rows E_lo [mV] and 1/(E_hi − E_lo) [1/mV] of the synapse threshold.
+        indptr: int64[N+1], the CSR row pointers: synapses onto neuron i are
+            ``indptr[i]:indptr[i+1]``.
+        syn_cls: int32[S], the class (presynaptic activation) each synapse reads.
+        syn_w: (2, S) rows g_max [µS] and g_max·E_syn [nA]; float32 when compiled compact.
+        syn_pre: int32[S], presynaptic neuron of each synapse (for inspection; the kernel does not
+            read it).
+        nap_idx: int64[n_nap], the neurons with a NaP current.
+        nap_par: (11, n_nap) gate parameters, rows as ``sns_compiler.fields.NAP_ROWS`` (row 9:
+            τ_m [ms], row 10: τ_m,max [ms]).
+        input_names: input channel names, length n_ch.
+        ch_ptr: int64[n_ch+1], channel c drives the neurons ``ch_idx[ch_ptr[c]:ch_ptr[c+1]]``.
+        ch_idx: int64, the driven neurons of all channels, channel after channel.
+        ch_scale: float64[n_ch], nA injected per unit of the channel's value.
+        nap_m0: initial m gate per NaP neuron; NaN means the steady state at V0.
+        nap_h0: initial h gate per NaP neuron; NaN means the steady state at V0.
+        meta: JSON metadata (sources with SHA-256, parameters, record patterns, stimuli, dt [ms],
+            duration [ms], instances, synapse type names, format version).
+        provenance: the statements, CSR permutation and parameter values the arrays were built
+            from (in memory only; None for a network loaded from a ``.snsc``); see
+            ``sns_compiler.provenance``.
+    """
 
     names: list[str]
     nrn: np.ndarray  # (4, N): C, G_m, G_m·E_r, I_bias
@@ -78,14 +114,17 @@ class CompiledNetwork:
 
     @property
     def n_neurons(self) -> int:
+        """Number of neurons N (the length of every per-neuron array)."""
         return len(self.names)
 
     @property
     def n_synapses(self) -> int:
+        """Number of synapses S (entries of the CSR arrays ``syn_cls``, ``syn_w``, ``syn_pre``)."""
         return int(self.syn_cls.shape[0])
 
     @property
     def dt(self) -> float | None:
+        """Time step [ms] set by the network file's ``simulation.dt``; None if the file sets none."""
         return self.meta.get("dt")
 
     def neuron_index(self, name: str) -> int:
@@ -107,6 +146,14 @@ class CompiledNetwork:
         return np.array([i for i, n in enumerate(self.names) if match(n)], dtype=np.int64)
 
     def input_index(self, name: str) -> int:
+        """Position of an input channel in ``input_names`` (the column it takes in a drive array).
+
+        Args:
+            name: the channel's name as declared under ``inputs``.
+
+        Raises:
+            SNSError: no channel has that name (the message suggests the closest one).
+        """
         try:
             return self.input_names.index(name)
         except ValueError:
@@ -264,6 +311,18 @@ class _Meta(BaseModel):
 
 
 def validate_meta(meta: dict[str, Any], where: Loc) -> dict[str, Any]:
+    """Check the metadata of a ``.snsc`` (field names, types, dt > 0, duration >= 0).
+
+    Args:
+        meta: the decoded JSON metadata of the archive.
+        where: the file position errors are reported at.
+
+    Returns:
+        ``meta`` itself, unchanged, when it is valid.
+
+    Raises:
+        SNSError: a field is missing, unknown or of the wrong type (the file is corrupted).
+    """
     try:
         _Meta.model_validate(meta)
     except ValidationError as exc:

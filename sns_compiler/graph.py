@@ -20,8 +20,11 @@ from .fields import NAP, NAP_STATE, NEURON, SYNAPSE, UNITS
 
 #: graph columns, declared in sns_compiler.fields (NaP: its parameters, then the initial gates)
 NEURON_FIELDS = tuple(NEURON)
+"""Keys of ``NetworkGraph.neurons``: the neuron parameters declared in ``sns_compiler.fields``."""
 NAP_FIELDS = tuple(NAP) + tuple(NAP_STATE)
+"""Keys of ``NetworkGraph.nap``: the NaP parameters, then the initial gates m0, h0."""
 SYN_FIELDS = tuple(SYNAPSE)
+"""Keys of ``NetworkGraph.syn``: the synapse parameters declared in ``sns_compiler.fields``."""
 
 
 def name_matcher(pattern: str):
@@ -46,6 +49,14 @@ class InstanceInfo:
 
 @dataclass
 class InputChannel:
+    """A named input of the network: a value fed in at run time, injected as current.
+
+    Attributes:
+        name: the channel's name as declared under ``inputs``.
+        targets: indices of the neurons it drives.
+        scale: current [nA] injected into each target per unit of the channel's value.
+    """
+
     name: str
     targets: np.ndarray  # neuron indices
     scale: float  # nA per unit value
@@ -53,7 +64,38 @@ class InputChannel:
 
 @dataclass
 class NetworkGraph:
-    """Flattened network in canonical units (mV, nA, µS, nF, ms). Absolute potentials."""
+    """Flattened network in canonical units (mV, nA, µS, nF, ms). Absolute potentials.
+
+    N neurons in network order, S synapses in statement order.
+
+    Attributes:
+        names: hierarchical neuron names, length N.
+        neurons: ``NEURON_FIELDS`` -> float64[N] (C [nF], G_m [µS], E_r [mV], ...).
+        nap: ``NAP_FIELDS`` -> float64[N]; NaN where the neuron has no NaP current, and m0, h0
+            also NaN where they default to the steady state at V0.
+        neuron_type: the neuron type each neuron was declared with.
+        neuron_instance: the instance path each neuron belongs to ('' at the top level).
+        neuron_loc: ``file:line:col`` of each neuron's declaration.
+        pre: int64[S], presynaptic neuron of each synapse.
+        post: int64[S], postsynaptic neuron of each synapse.
+        syn: ``SYN_FIELDS`` -> float64[S] (g_max [µS], E_syn, E_lo, E_hi [mV], ...).
+        syn_type: int32[S], index into ``syn_type_names``.
+        syn_stmt: int32[S], index into ``syn_stmt_locs`` (the statement that made the synapse).
+        syn_type_names: names of the synapse types used.
+        syn_stmt_locs: ``file:line:col`` of each synapse statement.
+        instances: instance path -> its template, parameters, ports and neuron range.
+        inputs: channel name -> its targets and scale.
+        stimuli: the stimulus entries of the file (times in ms, amplitudes in nA).
+        record: the name patterns the file asks to record.
+        dt: time step [ms] from ``simulation.dt``, or None.
+        duration: run length [ms] from ``simulation.duration``, or None.
+        sources: display path -> SHA-256 of every source file read.
+        params: parameter overrides applied (name -> value as written).
+        syn_stmt_instances: instance path of the body each statement is written in ('' at the
+            top level).
+        elaborator: the Elaborator that built the graph (for value-only changes, see
+            ``sns_compiler.provenance``).
+    """
 
     names: list[str]
     neurons: dict[str, np.ndarray]  # NEURON_FIELDS -> float64[N]
@@ -84,17 +126,21 @@ class NetworkGraph:
 
     @property
     def n_neurons(self) -> int:
+        """Number of neurons N (the length of every neuron column)."""
         return len(self.names)
 
     @property
     def n_synapses(self) -> int:
+        """Number of synapses S (the length of every synapse column)."""
         return int(self.pre.shape[0])
 
     @property
     def has_nap(self) -> np.ndarray:
+        """bool[N]: True for the neurons that carry a persistent sodium (NaP) current."""
         return ~np.isnan(self.nap["G_Na"])
 
     def index(self) -> dict[str, int]:
+        """Mapping from hierarchical neuron name to its row in the neuron columns (built anew)."""
         return {n: i for i, n in enumerate(self.names)}
 
     def to_networkx(self) -> nx.MultiDiGraph:

@@ -18,11 +18,21 @@ from .validation import validate
 from .yamlio import Marks, PathKey, load_yaml
 
 KINDS = ("neuron_types", "synapse_types", "templates")
+"""The kinds of named definition a file can hold and import (the keys of ``Scope.defs``)."""
 
 
 @dataclass
 class Source:
-    """One parsed, validated file."""
+    """One parsed, validated file.
+
+    Attributes:
+        path: the resolved path (for an in-memory source: ``<display>`` in its base directory).
+        display: the name errors give for the file (relative to the working directory if inside).
+        model: the validated content.
+        marks: line and column of every value, for error messages.
+        digest: SHA-256 of the file's text (hex).
+        scope: the definitions the file sees; set once its imports are loaded.
+    """
 
     path: Path
     display: str
@@ -32,6 +42,7 @@ class Source:
     scope: Scope | None = None
 
     def loc(self, path: PathKey, key: bool = False) -> Loc:
+        """File, line and column of the value at a YAML path (of its key when ``key`` is true)."""
         return self.marks.loc(path, key=key)
 
 
@@ -47,6 +58,7 @@ class Def:
 
     @property
     def loc(self) -> Loc:
+        """File, line and column of the definition's name (its key in the file)."""
         return self.src.loc(self.path, key=True)
 
 
@@ -60,9 +72,14 @@ class Scope:
     param_sources: list[tuple[Source, PathKey]] = field(default_factory=list)
 
     def lookup(self, kind: str, name: str) -> Def | None:
+        """The definition of ``kind`` (one of ``KINDS``) called ``name`` here, or None.
+
+        Imported names carry their alias prefix (``alias.name``) when the import gave one.
+        """
         return self.defs[kind].get(name)
 
     def names(self, kind: str) -> list[str]:
+        """Every name of ``kind`` (one of ``KINDS``) visible in the file, sorted."""
         return sorted(self.defs[kind])
 
 
@@ -79,7 +96,21 @@ class Loader:
         self.roots: list[Path] = []  # where imports may come from (see sns_compiler.fileio)
 
     def load(self, path: str | Path, display: str | None = None, loc: Loc | None = None) -> Source:
-        """Load a file (and its imports) and return its Source with a built scope."""
+        """Load a file (and its imports) and return its Source with a built scope.
+
+        A file already loaded (same resolved path) is returned as it is, not read again.
+
+        Args:
+            path: the network file.
+            display: the name errors give for the file (default: ``path`` as given).
+            loc: where the file was named (an import), for errors about reading it.
+
+        Raises:
+            SNSError: the file cannot be read, is not a mapping with a ``version``, fails
+                validation, imports too deeply or in a cycle, imports a file that fails, or gets
+                two different definitions under one name (all of a file's import problems in one
+                error).
+        """
         p = Path(path)
         name = display or str(path)
         problem = fileio._path_problem(str(path))
@@ -227,4 +258,6 @@ def _short(p: Path) -> str:
 
 
 def suggest_def(scope: Scope, kind: str, name: str) -> str:
+    """A "did you mean" hint for an unknown name of ``kind`` in ``scope``: ``" (did you mean
+    'x'?)"`` for a close visible name, or an empty string."""
     return did_you_mean(name, scope.names(kind))

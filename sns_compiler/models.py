@@ -27,6 +27,8 @@ Name = Annotated[str, Field(pattern=NAME_PATTERN)]
 
 
 class Strict(BaseModel):
+    """Base of every model of the file format: unknown keys are refused, aliases accepted."""
+
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
 
 
@@ -240,6 +242,9 @@ class StimulusSpec(Strict):
 
 
 class SimulationSpec(Strict):
+    """Run settings stored with the network: the time step and the run length (default values of
+    ``sns run``; the command line overrides them)."""
+
     dt: Q = "0.1 ms"
     duration: Q | None = None
 

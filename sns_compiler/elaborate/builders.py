@@ -3,7 +3,7 @@
 A body is elaborated by calling, for each statement kind in registration order (neurons, then
 instances, then synapses), its builder on every statement of that kind; a synapse statement's
 pairs come from the builder of its pattern kind. Adding a kind is adding a field to
-:class:`sns_compiler.models.Body` (or :class:`~sns_compiler.models.Pattern`) and one function here
+:class:`sns_compiler.models.Body` (or :class:`sns_compiler.models.Pattern`) and one function here
 decorated with :func:`statement` (or :func:`pattern`), in the style of Nengo's builder registry.
 """
 

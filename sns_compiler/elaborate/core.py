@@ -1,7 +1,7 @@
 """The Elaborator: walks the root body and its instances through the registered builders and
-assembles a :class:`~sns_compiler.graph.NetworkGraph`; and its value-only replay.
+assembles a :class:`sns_compiler.graph.NetworkGraph`; and its value-only replay.
 
-State lives in a :class:`~.results.NeuronTable`, the pending synapse statements and the
+State lives in a :class:`.results.NeuronTable`, the pending synapse statements and the
 instances; the parts are mixins, each its own module: quantities and parameters
 (:mod:`.quantities`), scopes and lookup (:mod:`.scope`), references (:mod:`.references`),
 synapse values (:mod:`.synapses`), inputs and stimuli (:mod:`.network_io`). Statements and

@@ -92,6 +92,21 @@ class NetworkIO:
         return dt, duration
 
     def stimuli(self, inputs: dict[str, InputChannel]) -> list[dict[str, Any]]:
+        """The root file's stimuli as plain rows, each checked against its kind.
+
+        Times (start, stop, width, period) are in ms, frequency in 1/ms, phase in rad; value, amplitude
+        and offset in nA (a plain number is multiplied by the channel's scale), slope in nA/ms. A
+        ``csv`` row also carries the resolved file path, its column and the file position. Each
+        problem (an unknown input, a missing key, an unreadable CSV file, a bad value) is added to
+        the error collector and the stimulus is left out.
+
+        Args:
+            inputs: the channels built by ``inputs``; a stimulus on a declared channel that failed
+                to build is skipped silently (its error is already reported).
+
+        Returns:
+            One dict per valid stimulus, in file order, with ``input`` and ``kind`` keys.
+        """
         src = self.root
         out = []
         for j, st in enumerate(src.model.stimuli):

@@ -2,7 +2,7 @@
 synapse statements awaiting their values.
 
 Builders (:mod:`.builders`) append to these; :mod:`.synapses` and :mod:`.core` turn them into the
-columns of a :class:`~sns_compiler.graph.NetworkGraph`.
+columns of a :class:`sns_compiler.graph.NetworkGraph`.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ class Raw:
 
     @property
     def loc(self) -> Loc:
+        """File, line and column of the value in its source (for error messages)."""
         return self.src.marks.loc(self.path)
 
 

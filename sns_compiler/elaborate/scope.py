@@ -89,6 +89,21 @@ class Scopes:
 
     # ---------------------------------------------------------------- lookup
     def lookup(self, frame: Frame, kind: str, name: str, raw: Raw) -> Def | None:
+        """Find a neuron type, synapse type or template by name, as seen from a body.
+
+        A definition local to the body wins over one of its file or the files that file imports.
+        An unknown name is added to the error collector (with the closest known name and, when
+        there are few, the list of known ones).
+
+        Args:
+            frame: the body the name is written in.
+            kind: ``neuron_types``, ``synapse_types`` or ``templates``.
+            name: the name as written.
+            raw: the field that names it (its position is where an error is reported).
+
+        Returns:
+            The definition, or None when the name is unknown.
+        """
         if name in frame.local.get(kind, {}):
             return frame.local[kind][name]
         assert frame.src.scope is not None
