@@ -28,9 +28,9 @@ own entry (generated file or mapping; giving a computed parameter again in the m
 error, so nobody edits computed numbers by hand), else ``muscle_defaults``; a parameter found
 nowhere is an error.
 
-Every problem is an :class:`~sns_compiler.errors.SNSError` at file:line:col. The loader has one
+Every problem is an :class:`sns_compiler.errors.SNSError` at file:line:col. The loader has one
 resolver per section (time, stop, world, joints, muscles, passive elements, feet, sensors); they
-share one :class:`~sns_compiler.errors.ErrorCollector`, so a file's problems are reported
+share one :class:`sns_compiler.errors.ErrorCollector`, so a file's problems are reported
 together, each once (a value that fails is not reported again by the checks that use it).
 Inside, every time is in ms.
 """
@@ -56,6 +56,7 @@ from .urdf_model import URDFModel, load_urdf
 Q = str  # a quantity string with units, e.g. "45 N/m"
 
 HILL = ("k_se", "k_pe", "b", "l_width", "T_max", "S_m", "x_off", "y_off", "rest_length")
+"""Names of the Hill muscle parameters a mapping or its generated file can give."""
 #: dimension name of each Hill parameter (sns_compiler.units) and whether it is a body quantity
 HILL_DIM = {
     "k_se": "stiffness",
@@ -68,11 +69,15 @@ HILL_DIM = {
     "y_off": "force",
     "rest_length": "length",
 }
+"""Dimension (a name of ``sns_compiler.units``) of each Hill parameter."""
 NEURAL = {"voltage", "per_voltage"}
+"""Dimensions kept in neural units (mV, 1/mV) and not converted to body units."""
 #: bounds on the time section: a larger physics step is not stable for any insect-scale body,
 #: and more neural steps per physics step than this is a typing error, not a model
 MAX_PHYSICS_STEP_MS = 10.0
+"""Largest physics step [ms] a mapping may set."""
 MAX_SUBSTEPS = 10_000
+"""Most neural steps per physics step a mapping may set."""
 
 
 class _Model(BaseModel):
@@ -80,6 +85,15 @@ class _Model(BaseModel):
 
 
 class HillParams(_Model):
+    """Hill muscle parameters as written (quantity strings with units; None: not given here).
+
+    k_se, k_pe: series and parallel stiffness; b: damping; l_width: width of the length-tension
+    curve; T_max: largest active tension; S_m [1/mV], x_off [mV]: slope and midpoint of the
+    sigmoid from motor-neuron voltage to tension; y_off: tension offset; rest_length: the
+    muscle's rest length (default: its length at joint angle 0). See
+    ``sns_compiler.body.muscles`` for the equations.
+    """
+
     k_se: Q | None = None
     k_pe: Q | None = None
     b: Q | None = None
@@ -92,37 +106,58 @@ class HillParams(_Model):
 
 
 class GenMuscle(HillParams):
+    """One muscle in the generated parameter file: its computed Hill parameters and attachment
+    points, ``parent_point`` in the parent link frame and ``child_point`` in the child link frame
+    (three lengths each)."""
+
     parent_point: list[Q] = Field(min_length=3, max_length=3)
     child_point: list[Q] = Field(min_length=3, max_length=3)
 
 
 class GenPassive(_Model):
+    """The passive spring-damper of one joint in the generated file: stiffness ``k_pass``,
+    damping ``c_pass`` and spring rest length ``x_rest``, along the flexor's line."""
+
     k_pass: Q
     c_pass: Q
     x_rest: Q
 
 
 class GenJoint(_Model):
+    """One actuated joint in the generated file: its flexor, extensor and passive element."""
+
     flexor: GenMuscle
     extensor: GenMuscle
     passive: GenPassive
 
 
 class GeneratedParams(_Model):
+    """The imported file of computed parameters (written by the design tools): per actuated
+    joint its muscles and passive element, and the tool that wrote it."""
+
     generated_by: str | None = None
     joints: dict[str, GenJoint]
 
 
 class MapMuscle(HillParams):
+    """One muscle in the mapping: the motor neuron that drives it (None: held at
+    ``motor_rest``) and any Hill parameter the generated file does not compute."""
+
     motor_neuron: str | None = None
 
 
 class MapJoint(_Model):
+    """The entry of one actuated joint under ``joints``: its flexor and extensor."""
+
     flexor: MapMuscle = Field(default_factory=MapMuscle)
     extensor: MapMuscle = Field(default_factory=MapMuscle)
 
 
 class TimeCfg(_Model):
+    """The ``time`` section: the physics step and the neural step (quantity strings; the neural
+    step must divide the physics step), the solver's iterations per step and PyBullet's substeps
+    per physics step."""
+
     physics: Q
     neural: Q
     solver_iterations: int = Field(default=30, ge=1, le=1000)
@@ -130,6 +165,9 @@ class TimeCfg(_Model):
 
 
 class WorldCfg(_Model):
+    """The ``world`` section: the ground's friction coefficient, the largest force a sticky foot
+    holds (per axis) and gravity."""
+
     friction: float = Field(default=1.0, ge=0.0)
     foot_max_force: Q = "0.02 N"
     gravity: Q = "9.81 m/s^2"
@@ -143,6 +181,14 @@ class StopCfg(_Model):
 
 
 class Sensor(_Model):
+    """One entry of ``sensors``: the neuron it injects current into and exactly one source.
+
+    ``joint_angle`` (a joint): I = gain·θ + offset, or ``range`` [low, high] mapped linearly to
+    0..``current`` (θ clipped to the range); ``load`` (a foot): I = gain·F + offset with F the
+    vertical force the foot carries and gain a current per force; ``contact`` (a foot):
+    ``current`` while the foot touches the ground.
+    """
+
     neuron: str
     joint_angle: str | None = None
     load: str | None = None
@@ -178,6 +224,13 @@ class Sensor(_Model):
 
 
 class FootRule(_Model):
+    """One entry of ``feet``: the foot's link and its sticky-foot rule.
+
+    The foot sticks when ``neuron`` rises above ``stick_above`` (with ``contact: touching``,
+    only while the link touches the ground) and is released when the neuron falls below
+    ``release_below``; without a neuron the foot never sticks.
+    """
+
     link: str
     neuron: str | None = None
     stick_above: Q | None = None
@@ -186,6 +239,9 @@ class FootRule(_Model):
 
 
 class MappingFile(_Model):
+    """A mapping file as written (see the module docstring for its sections); ``body`` is the
+    URDF path and ``import`` the generated parameter file, both relative to the mapping."""
+
     body: str
     import_: str | None = Field(default=None, alias="import")
     time: TimeCfg
@@ -201,6 +257,19 @@ class MappingFile(_Model):
 # ---- resolved (body units) -------------------------------------------------------------------
 @dataclass
 class ResolvedMuscle:
+    """One muscle of a loaded mapping, every parameter resolved.
+
+    Attributes:
+        name: ``<joint>.flexor`` or ``<joint>.extensor``.
+        joint: the actuated joint it spans.
+        role: ``flexor`` or ``extensor``.
+        parent_point: attachment point [cm] in the parent link frame.
+        child_point: attachment point [cm] in the child link frame.
+        params: Hill parameters in body units (dyn, cm, s), x_off in mV and S_m in 1/mV.
+        motor_neuron: the neuron that drives it, or None (held at ``motor_rest``).
+        loc: where it is written (mapping entry, else generated file).
+    """
+
     name: str  # "<joint>.flexor"
     joint: str
     role: str
@@ -213,6 +282,20 @@ class ResolvedMuscle:
 
 @dataclass
 class ResolvedSensor:
+    """One sensor of a loaded mapping: I = A·x + B with x clipped to [lo, hi], or ``current``.
+
+    Attributes:
+        kind: ``joint_angle``, ``load`` or ``contact``.
+        neuron: the neuron it injects current into.
+        target: the joint (angle) or foot (load, contact) it reads.
+        A: gain, nA/rad (angle) or nA/dyn (load).
+        B: offset [nA].
+        lo: lower clip of the input (rad; the angle range), -inf when unbounded.
+        hi: upper clip of the input, +inf when unbounded.
+        current: current [nA] while the foot touches the ground (contact).
+        loc: where it is written.
+    """
+
     kind: str  # joint_angle | load | contact
     neuron: str
     target: str  # joint or foot name
@@ -226,6 +309,18 @@ class ResolvedSensor:
 
 @dataclass
 class ResolvedFoot:
+    """One foot of a loaded mapping and its stick rule.
+
+    Attributes:
+        name: the foot's name under ``feet``.
+        link: its URDF link.
+        neuron: the neuron that makes it stick, or None (it never sticks).
+        stick_above: it sticks when the neuron rises above this [mV].
+        release_below: it is released when the neuron falls below this [mV].
+        contact: ``touching`` (sticks only on the ground) or ``any``.
+        loc: where it is written.
+    """
+
     name: str
     link: str
     neuron: str | None
@@ -264,6 +359,8 @@ class Mapping:
 
     # ---- building ------------------------------------------------------------------------------
     def muscle_set(self) -> MuscleSet:
+        """The muscles as arrays for the muscle kernels (body units), in mapping order; a muscle
+        with no ``rest_length`` rests at its length at joint angle 0."""
         idx = {j: i for i, j in enumerate(self.joints)}
         prs, crs, axs, joint = [], [], [], []
         par: dict[str, list[float]] = {f: [] for f in MuscleSet.FIELDS}
@@ -283,6 +380,7 @@ class Mapping:
         return MuscleSet([m.name for m in self.muscles], joint, prs, crs, axs, **par)
 
     def passive_set(self) -> PassiveSet:
+        """The passive spring-dampers, one per actuated joint on its flexor's line (body units)."""
         idx = {j: i for i, j in enumerate(self.joints)}
         flex = {m.joint: m for m in self.muscles if m.role == "flexor"}
         rows = []
@@ -296,6 +394,15 @@ class Mapping:
         return PassiveSet(*cols)
 
     def world_settings(self, fixed_base: bool = False, base_height: float | None = None):
+        """The settings of the PyBullet world for this mapping (its step in s, CGS units).
+
+        Args:
+            fixed_base: hold the base link fixed in the air.
+            base_height: height [cm] of the base link frame (None: feet on the ground).
+
+        Returns:
+            A ``sns_compiler.body.world.WorldSettings``.
+        """
         from .world import WorldSettings
 
         return WorldSettings(
@@ -310,10 +417,17 @@ class Mapping:
         )
 
     def build_body(self, fixed_base: bool = False, base_height: float | None = None):
-        """A :class:`~sns_compiler.body.world.MusculoskeletalBody` for this mapping.
+        """A :class:`sns_compiler.body.world.MusculoskeletalBody` for this mapping.
 
-        ``fixed_base=True`` holds the thorax fixed in the air (a rig for single legs);
-        ``base_height`` (cm) places the base link frame (default: feet on the ground).
+        Starts a PyBullet world (see ``world_settings``) with the URDF, its muscles and passive
+        elements.
+
+        Args:
+            fixed_base: hold the thorax fixed in the air (a rig for single legs).
+            base_height: height [cm] of the base link frame (default: feet on the ground).
+
+        Raises:
+            SNSError: the world's actuated joints differ from the mapping's.
         """
         from .world import BodyWorld, MusculoskeletalBody
 
@@ -389,6 +503,16 @@ def load_mapping(path: str | Path) -> Mapping:
 
     Every problem of every section is reported at once (one :class:`SNSError`); only a missing
     URDF or imported file, or a file that is not a valid mapping, stops the load at once.
+
+    Args:
+        path: the mapping YAML; the URDF and the imported file are relative to its directory.
+
+    Returns:
+        The resolved mapping, in body units (cm, g, s, dyn) with voltages in mV, currents in nA
+        and time steps in ms.
+
+    Raises:
+        SNSError: every problem found, each at its file:line:col.
     """
     path = Path(path)
     data, marks = load_yaml(path)

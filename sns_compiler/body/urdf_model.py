@@ -7,7 +7,7 @@ geometric Jacobian of a point. Units are those of the file (for SimRoach2: cm, g
 
 Conventions follow URDF: a joint's origin places the child link frame in the parent link frame
 at q = 0; revolute joints rotate the child frame about ``axis`` (expressed in the child/joint
-frame) by q. Errors in the file are :class:`~sns_compiler.errors.SNSError` with file:line:col.
+frame) by q. Errors in the file are :class:`sns_compiler.errors.SNSError` with file:line:col.
 """
 
 from __future__ import annotations
@@ -22,7 +22,9 @@ import numpy as np
 from ..errors import Loc, SNSError, did_you_mean
 
 MOVABLE = ("revolute", "continuous", "prismatic", "spherical")
+"""Joint types that have a joint variable (an entry in joint-angle vectors)."""
 KNOWN_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar", "spherical")
+"""Every joint type URDF defines; any other is refused."""
 
 
 @dataclass
@@ -99,6 +101,17 @@ def rotation_axis_angle(axis, angle: float) -> np.ndarray:
 
 @dataclass
 class Link:
+    """One rigid link of the tree, in the units of the file.
+
+    Attributes:
+        name: the link's name.
+        mass: its mass (0 when it has no ``<inertial>``).
+        com: centre of mass in the link frame.
+        inertia: 3x3 inertia tensor about the centre of mass, in the link frame.
+        loc: where the ``<link>`` element is in the file.
+        has_collision: whether it has a ``<collision>`` element.
+    """
+
     name: str
     mass: float
     com: np.ndarray  # centre of mass in the link frame
@@ -109,6 +122,21 @@ class Link:
 
 @dataclass
 class Joint:
+    """One joint of the tree: it places its child link frame in its parent link frame.
+
+    Attributes:
+        name: the joint's name.
+        type: its URDF type (one of ``KNOWN_TYPES``).
+        parent: the parent link.
+        child: the child link.
+        xyz: origin of the child frame in the parent frame (at q = 0).
+        rot: 3x3 rotation of the child frame in the parent frame (at q = 0).
+        axis: unit axis of motion in the joint (child) frame.
+        lower: lower limit (rad for a revolute joint; -inf when the joint has none).
+        upper: upper limit (rad for a revolute joint; +inf when the joint has none).
+        loc: where the ``<joint>`` element is in the file.
+    """
+
     name: str
     type: str
     parent: str
@@ -122,6 +150,7 @@ class Joint:
 
     @property
     def movable(self) -> bool:
+        """True when the joint has a joint variable (its type is in ``MOVABLE``)."""
         return self.type in MOVABLE
 
 
@@ -143,9 +172,19 @@ class URDFModel:
 
     @property
     def total_mass(self) -> float:
+        """Sum of the masses of all links (for SimRoach2: g)."""
         return float(sum(link.mass for link in self.links.values()))
 
     def joint(self, name: str, loc: Loc | None = None) -> Joint:
+        """The joint called ``name``.
+
+        Args:
+            name: the joint's name in the URDF.
+            loc: where the name was written, for the error.
+
+        Raises:
+            SNSError: no joint has that name (the message suggests the closest one).
+        """
         try:
             return self.joints[name]
         except KeyError:
@@ -154,6 +193,15 @@ class URDFModel:
             ) from None
 
     def link(self, name: str, loc: Loc | None = None) -> Link:
+        """The link called ``name``.
+
+        Args:
+            name: the link's name in the URDF.
+            loc: where the name was written, for the error.
+
+        Raises:
+            SNSError: no link has that name (the message suggests the closest one).
+        """
         try:
             return self.links[name]
         except KeyError:
@@ -162,6 +210,7 @@ class URDFModel:
             ) from None
 
     def parent_joint(self, link: str) -> Joint | None:
+        """The joint whose child is ``link``, or None for the root link (or an unknown name)."""
         return next((j for j in self.joints.values() if j.child == link), None)
 
     def chain(self, link: str) -> list[Joint]:
@@ -294,7 +343,11 @@ def _origin(e: _Elem | None) -> tuple[np.ndarray, np.ndarray]:
 
 
 def load_urdf(path: str | Path) -> URDFModel:
-    """Parse a URDF file (links, joints, inertials) into a :class:`URDFModel`."""
+    """Parse a URDF file (links, joints, inertials) into a :class:`URDFModel`.
+
+    Raises:
+        SNSError: the file cannot be read, or any problem ``parse_urdf`` reports.
+    """
     file = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -306,6 +359,24 @@ def load_urdf(path: str | Path) -> URDFModel:
 
 
 def parse_urdf(text: str, file: str = "<urdf>") -> URDFModel:
+    """Parse URDF XML text into a kinematic tree.
+
+    Reads every ``<link>`` (mass, centre of mass, inertia rotated into the link frame) and
+    ``<joint>`` (type, parent, child, origin, unit axis, limits); values keep the file's units.
+
+    Args:
+        text: the XML.
+        file: the name errors give for the text.
+
+    Returns:
+        The model, its links connected into one tree.
+
+    Raises:
+        SNSError: at the element's line and column, for malformed XML, a root element other than
+            ``<robot>``, a missing or duplicate name, a negative mass, an unknown joint type or
+            link, a link with two parents, a zero axis, a revolute joint without ``<limit>`` or
+            with lower > upper, or not exactly one root link.
+    """
     robot = _parse_xml(text, file)
     if robot.tag != "robot":
         raise SNSError.at(robot.loc, f"root element is <{robot.tag}>", "<robot>")

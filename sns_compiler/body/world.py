@@ -40,6 +40,25 @@ from .urdf_model import URDFModel, load_urdf
 
 @dataclass
 class WorldSettings:
+    """Settings of a ``BodyWorld``, in CGS units (cm, g, s, dyn).
+
+    Attributes:
+        dt: physics step [s].
+        solver_iterations: PyBullet solver iterations per step.
+        engine_substeps: PyBullet substeps per physics step (torques held over the step);
+            PyBullet divides reported contact forces by their number, so they are multiplied
+            back here; constraint forces are reported as they are.
+        friction: lateral friction coefficient of the ground and of every link.
+        gravity: magnitude of gravity [cm/s²], pointing down -z.
+        foot_max_force: cap of a sticky-foot constraint [dyn] per axis.
+        fixed_base: hold the base link fixed in the air.
+        base_height: height [cm] of the base link frame above the ground; None puts the feet
+            on the ground.
+        damper_refresh: physics steps between refreshes of the implicit damper's mass matrix.
+        stuck_contact: keep a stuck foot's ground contact on (the behaviour before 0.5 ms
+            steps, 2.4x slower in stance); for comparisons only.
+    """
+
     dt: float = 5e-4  # s (physics step)
     solver_iterations: int = 30
     # PyBullet substeps per physics step (torques held over the step); PyBullet reports contact
@@ -165,17 +184,21 @@ class BodyWorld:
         return self.q, self.qd
 
     def set_joint_positions(self, q) -> None:
+        """Place every actuated joint at angle ``q[i]`` [rad] with zero speed (a reset, not
+        a simulated motion)."""
         for i, j in enumerate(self.jidx):
             pb.resetJointState(self.body, j, float(q[i]), 0.0, physicsClientId=self.client)
         self._fresh = False
         self.read_joints()
 
     def apply_torques(self, tau) -> None:
+        """Command joint torques ``tau`` [dyn·cm], one per actuated joint, for the next step."""
         pb.setJointMotorControlArray(
             self.body, self.jidx, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=self.client
         )
 
     def step(self) -> None:
+        """Advance the physics by one step of ``settings.dt`` [s] with the torques applied."""
         self._fresh = False
         pb.stepSimulation(physicsClientId=self.client)
         self.t += self.settings.dt
@@ -193,6 +216,7 @@ class BodyWorld:
         return np.array(p), np.array(o)
 
     def base_velocity(self) -> tuple[np.ndarray, np.ndarray]:
+        """(linear velocity of the base COM [cm/s], angular velocity [rad/s]), world frame."""
         v, w = pb.getBaseVelocity(self.body, physicsClientId=self.client)
         return np.array(v), np.array(w)
 
@@ -210,12 +234,14 @@ class BodyWorld:
 
     # ---- feet -----------------------------------------------------------------------------------
     def foot_position(self, foot: str) -> np.ndarray:
+        """World position [cm] of a foot's link (the tarsus centre, its centre of mass)."""
         st = pb.getLinkState(
             self.body, self.foot_link[foot], computeForwardKinematics=1, physicsClientId=self.client
         )
         return np.array(st[0])
 
     def foot_positions(self) -> np.ndarray:
+        """World positions [cm] of every foot, shape (n_feet, 3), in ``foot_names`` order."""
         links = [self.foot_link[f] for f in self.foot_names]
         sts = pb.getLinkStates(self.body, links, computeForwardKinematics=1, physicsClientId=self.client)
         return np.array([st[0] for st in sts])
@@ -250,6 +276,7 @@ class BodyWorld:
             self._stuck_count += 1
 
     def release(self, foot: str) -> None:
+        """Unglue a stuck foot (its ground contact returns at once); a free foot is left as is."""
         cid = self.constraints[foot]
         if cid is not None:
             pb.removeConstraint(cid, physicsClientId=self.client)
@@ -277,6 +304,7 @@ class BodyWorld:
         )
 
     def is_stuck(self, foot: str) -> bool:
+        """Whether ``foot`` is glued to the ground now."""
         return self.constraints[foot] is not None
 
     def constraint_forces(self, out: np.ndarray | None = None) -> np.ndarray:
@@ -311,6 +339,8 @@ class BodyWorld:
 
     @property
     def n_stuck(self) -> int:
+        """Number of feet whose ground contact is off because they are stuck (0 with
+        ``stuck_contact``)."""
         return self._stuck_count
 
     def ground_force_total(self) -> float:
@@ -344,6 +374,7 @@ class BodyWorld:
         return float(ke), float(pe)
 
     def close(self) -> None:
+        """Disconnect the PyBullet client; calling it again does nothing."""
         if self.client is not None and pb.isConnected(self.client):
             pb.disconnect(self.client)
         self.client = None
@@ -414,6 +445,8 @@ class MusculoskeletalBody:
         world.read_joints()
 
     def refresh_damper(self) -> None:
+        """Recompute the implicit damper's matrix from the mass matrix at the current joint
+        angles and the current joint damping coefficients (done every ``damper_refresh`` steps)."""
         w = self.world
         M = w.mass_matrix()
         self.D[:] = implicit_damper_matrix(M, self.c_joint, w.settings.dt)  # in place: the bundle's
@@ -421,7 +454,7 @@ class MusculoskeletalBody:
 
     def compute_torques(self, V) -> np.ndarray:
         """Torques of one physics step (dyn·cm) for motor-neuron voltages ``V`` (mV, per
-        muscle): one fused compiled call (:func:`~sns_compiler.body.muscles.body_torques`);
+        muscle): one fused compiled call (:func:`sns_compiler.body.muscles.body_torques`);
         the damper's mass matrix is refreshed first when due."""
         w = self.world
         q, qd = w.read_joints()
@@ -454,6 +487,8 @@ class MusculoskeletalBody:
         return self.tau
 
     def step(self, V) -> None:
+        """One physics step driven by motor-neuron voltages ``V`` [mV], one per muscle: compute
+        the torques, apply them and step PyBullet."""
         self.compute_torques(V)
         self.world.apply_torques(self.tau)
         self.world.step()

@@ -14,6 +14,7 @@ from .muscles import y_off_for
 from .rig import G_INT, JointSpec, PINetwork, reference, score
 
 BASE_HEIGHT = 3.0  # cm
+"""Height [cm] of the fixed thorax's base link frame above the ground."""
 
 
 def run_pybullet(
@@ -27,7 +28,26 @@ def run_pybullet(
     g_int: float = G_INT,
     lib=None,
 ):
-    """(t, θ, V_ext, V_flx) of the joint ``spec.name`` in the PyBullet leg rig."""
+    """(t, θ, V_ext, V_flx) of the joint ``spec.name`` in the PyBullet leg rig.
+
+    Runs the rig's reference (see ``rig.reference``) with the PI network's gains set, one
+    sample per physics step: t [s], θ [rad] (NaN from a blow-up on: not finite or |θ| > 20 rad),
+    the extensor's and flexor's motor-neuron voltages [mV]. The peak tensions [dyn] of flexor
+    and extensor are left in ``run_pybullet.last_peak``.
+
+    Args:
+        mapping: the loaded body mapping; the tuned joint's muscles get ``T_max`` and the
+            ``y_off`` that keeps them at zero tension at ``motor_rest`` written into their
+            parameters (the mapping is changed).
+        spec: the joint.
+        rest: joint name -> rest angle [rad] of every joint (missing: 0).
+        G_P: proportional gain [µS].
+        G_I: integral gain [µS].
+        T_ext: extensor T_max [dyn].
+        T_flx: flexor T_max [dyn].
+        g_int: integrator gain [µS].
+        lib: the PI template file (default the library's).
+    """
     for m in mapping.muscles:
         if m.joint == spec.name:
             T = T_ext if m.role == "extensor" else T_flx
@@ -78,6 +98,19 @@ def run_pybullet(
 
 
 def validate(mapping, spec: JointSpec, rest, params: dict, lib=None) -> tuple[list[StepMetrics], tuple]:
+    """Score one parameter set in the PyBullet leg rig.
+
+    Args:
+        mapping: the loaded body mapping (changed as ``run_pybullet`` says).
+        spec: the joint.
+        rest: joint name -> rest angle [rad].
+        params: ``G_P``, ``G_I`` [µS], ``T_ext``, ``T_flx`` [dyn].
+        lib: the PI template file (default the library's).
+
+    Returns:
+        The metrics of each reference step and the run's (t, θ, V_ext, V_flx) as
+        ``run_pybullet`` returns them.
+    """
     p = params
     t, th, ve, vf = run_pybullet(mapping, spec, rest, p["G_P"], p["G_I"], p["T_ext"], p["T_flx"], lib=lib)
     _, steps = reference(spec)

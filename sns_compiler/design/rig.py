@@ -38,10 +38,15 @@ from ..resources import library_dir as _library_dir
 from .metrics import StepMetrics, step_metrics
 
 LIB = _library_dir() / "pi_controller.yaml"
+"""The library's PI controller template the rig compiles."""
 LEVELS = (0.25, 0.75, 0.40, 0.60)
+"""Reference steps, as fractions of the joint range, in order."""
 HOLD = 0.05  # s
+"""Time [s] at the rest posture before the first step (not scored)."""
 STEP = 0.15  # s
+"""Time [s] each reference step is held (the scoring window of each step)."""
 G_INT = 0.01  # µS (10 nS)
+"""Default integrator gain g_int [µS] (10 nS, SimRoach2 paper §2.5.5)."""
 
 
 @dataclass
@@ -94,6 +99,7 @@ def reference(spec: JointSpec) -> tuple[np.ndarray, list[tuple[float, float, flo
 
 
 LIB_FILES = ("pi_controller.yaml", "integrator.yaml")
+"""The library files a snapshot of the PI template holds (the template and what it imports)."""
 _MATERIALIZED: dict[int, Path] = {}
 
 
@@ -175,6 +181,18 @@ class PINetwork:
         self.syn_w0 = net.syn_w.copy()
 
     def set_gains(self, G_P: float, G_I: float, g_int: float = G_INT) -> np.ndarray:
+        """Synapse weights of the compiled network with the three gains set (the network is not
+        changed; assign the result to ``net.syn_w``).
+
+        Args:
+            G_P: conductance [µS] of the error → motor-neuron synapses (proportional gain).
+            G_I: conductance [µS] of the integral → motor-neuron synapses (integral gain).
+            g_int: conductance [µS] of the error → integrator synapses.
+
+        Returns:
+            A copy of the compiled ``syn_w`` (rows g_max [µS], g_max·E_syn [nA]) with those six
+            synapses' g_max replaced and their reversal potentials kept.
+        """
         w = self.syn_w0.copy()
         for group, g in ((self.P, G_P), (self.I, G_I), (self.INT, g_int)):
             for s, E in group:
@@ -222,8 +240,8 @@ class RigTrace(NamedTuple):
 def _loop(cmd, c, net, st, inp, mus, mst, pas, joint, out):
     """Run the rig over the commanded angles ``cmd`` (rad, one per physics step): per step the
     network's ``c.sub`` neural steps (``net``, ``st``, ``inp``: the kernel's bundles, see
-    :func:`~sns_compiler.kernel.run_steps`) with the sensed and commanded angles held, then both
-    muscles (``mus``/``mst``: :class:`~sns_compiler.body.muscles.MuscleParams`/``MuscleState``,
+    :func:`sns_compiler.kernel.run_steps`) with the sensed and commanded angles held, then both
+    muscles (``mus``/``mst``: :class:`sns_compiler.body.muscles.MuscleParams`/``MuscleState``,
     flexor then extensor), the passive element ``pas``, gravity and the semi-implicit Euler step
     of the joint (implicit damper); results into ``out`` (:class:`RigTrace`)."""
     qa = np.array([joint.q0])
@@ -305,10 +323,24 @@ class Rig1DOF:
         return self.t, out.q, out.pos, out.neg
 
     def metrics(self, q: np.ndarray) -> list[StepMetrics]:
+        """Rise time, overshoot and settling time of each reference step of a run's joint angle
+        ``q`` [rad] (one per physics step, as ``run`` returns it); see ``score``."""
         return score(self.t, q, self.steps)
 
 
 def score(t, q, steps) -> list[StepMetrics]:
+    """Metrics of each reference step of a response.
+
+    Args:
+        t: time [s] of each sample.
+        q: joint angle [rad] of each sample.
+        steps: the scored steps ``(t0, r_prev, r)`` as ``reference`` returns them.
+
+    Returns:
+        One ``StepMetrics`` per step, each over the ``STEP`` window after its start; a response
+        that is not finite anywhere (a blow-up) scores the penalty rise = settling = 2·STEP and
+        overshoot 1000 % for every step.
+    """
     if not np.all(np.isfinite(q)):
         return [StepMetrics(2 * STEP, 1000.0, 2 * STEP) for _ in steps]
     return [step_metrics(t, q, t0, rp, r, STEP) for t0, rp, r in steps]
