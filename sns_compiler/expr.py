@@ -1,14 +1,16 @@
 """A small, safe evaluator for arithmetic on quantities with units.
 
 No ``eval``/``exec``/``compile`` and no ``ast``: a hand-written tokenizer and a
-recursive-descent parser. Grammar (lowest to highest precedence)::
+recursive-descent parser. Grammar (lowest to highest precedence):
 
-    expr    := term (("+" | "-") term)*
-    term    := unary (("*" | "·" | "/") unary)*
-    unary   := ("+" | "-")* power
-    power   := atom (("**" | "^") unary)?          # right associative; -2**2 == -(2**2)
-    atom    := NUMBER [UNIT] | NAME | NAME "(" args ")" | "(" expr ")"
-    args    := [arg ("," arg)*] ; arg := expr | NAME "=" expr
+```text
+expr    := term (("+" | "-") term)*
+term    := unary (("*" | "·" | "/") unary)*
+unary   := ("+" | "-")* power
+power   := atom (("**" | "^") unary)?          # right associative; -2**2 == -(2**2)
+atom    := NUMBER [UNIT] | NAME | NAME "(" args ")" | "(" expr ")"
+args    := [arg ("," arg)*] ; arg := expr | NAME "=" expr
+```
 
 A unit suffix binds to its number (``2 mV * 3`` is 6 mV). After a number, an identifier
 from the unit table is a unit; ``/``, ``*`` or ``·`` followed *immediately* by a unit name
@@ -408,6 +410,7 @@ _UNIT_WORDS: dict[str, frozenset[str]] = {}
 _NONE: frozenset[str] = frozenset()
 #: entries kept at most (the cache is emptied when full)
 PARSE_CACHE_SIZE = 100_000
+"""Most parsed expressions kept (the cache is emptied when full)."""
 
 
 def parse(text: str, names: Collection[str] = (), functions: Collection[str] = ()) -> Any:

@@ -76,11 +76,17 @@ NEURON: dict[str, Field] = {
         Field("V0", "voltage", "mV", None, doc="Initial potential (mV); default E_r."),
     )
 }  # fmt: skip
+"""Neuron parameters (the graph's neuron columns, in this order): C, G_m, E_r, I_bias, R, V0, with
+dimension, canonical unit, default and bounds; V0 defaults to the neuron's E_r."""
 
 #: rows of the packed neuron array ``nrn``: C, G_m, G_m·E_r (derived), I_bias
 NRN_ROW_NAMES = ("C", "G_m", "G_m*E_r", "I_bias")
+"""Rows of the compiled neuron array ``nrn``: C [nF], G_m [µS], G_m·E_r [nA] (derived), I_bias
+[nA]."""
 NRN_C, NRN_GM, NRN_GMER, NRN_IBIAS = range(len(NRN_ROW_NAMES))
+"""Row indices of ``nrn`` (NRN_C, NRN_GM, NRN_GMER, NRN_IBIAS)."""
 NRN_ROWS = len(NRN_ROW_NAMES)
+"""Number of rows of ``nrn``."""
 
 #: persistent-sodium parameters, in the row order of ``nap_par``
 NAP: dict[str, Field] = {
@@ -109,14 +115,21 @@ NAP: dict[str, Field] = {
               "(ms), the form of τ_h (as AnimatLab integrates m); 0 ms: not used."),
     )
 }  # fmt: skip
+"""Persistent-sodium (NaP) parameters, in the row order of the compiled ``nap_par``, with
+dimension, unit, default and bounds."""
 NAP_ROW_NAMES = tuple(NAP)
+"""Row names of ``nap_par`` (the keys of ``NAP``)."""
 (NAP_G, NAP_E, NAP_SM, NAP_EM, NAP_KM, NAP_SH, NAP_EH, NAP_KH, NAP_TAU, NAP_TAUM,
  NAP_TAUMMAX) = range(len(NAP_ROW_NAMES))
+"""Row indices of ``nap_par``, one per NaP parameter in ``NAP`` order."""
 #: rows of the kernel's NaP parameter array
 NAP_ROWS = len(NAP_ROW_NAMES)
+"""Number of rows of the kernel's NaP parameter array ``nap_par``."""
 #: format-2 ``.snsc`` files hold the first 9 rows (no tau_m), format 3 the first 10 (no tau_m_max)
 NAP_ROWS_V2 = 9
+"""Rows of ``nap_par`` in a format-2 ``.snsc`` (no tau_m)."""
 NAP_ROWS_V3 = 10
+"""Rows of ``nap_par`` in a format-3 ``.snsc`` (no tau_m_max)."""
 
 #: initial gate states of a NaP neuron, given on the neuron beside V0 (NaN: steady state at V0)
 NAP_STATE: dict[str, Field] = {
@@ -128,6 +141,8 @@ NAP_STATE: dict[str, Field] = {
               doc="Initial NaP inactivation h (0..1); default h∞(V0)."),
     )
 }  # fmt: skip
+"""Initial NaP gate states m0, h0 (0..1), written on the neuron beside V0; NaN in the graph means
+the steady state at V0."""
 
 #: synapse columns of the graph: g_max, absolute E_syn, E_lo, E_hi (the file's dE, lo and R are
 #: relative spellings resolved by the elaborator)
@@ -142,12 +157,17 @@ SYNAPSE: dict[str, Field] = {
         Field("E_hi", "voltage", "mV", None, relative="R", doc="Upper threshold (mV), absolute."),
     )
 }  # fmt: skip
+"""Synapse parameters (the graph's synapse columns): g_max [µS], absolute E_syn, E_lo, E_hi [mV];
+the file's relative spellings dE, lo and R are resolved by the elaborator."""
 #: the dimension of every synapse key a file may write
 SYNAPSE_KEYS = {"g_max": "conductance", "E_syn": "voltage", "dE": "voltage", "E_lo": "voltage",
                 "E_hi": "voltage", "lo": "voltage", "R": "voltage"}  # fmt: skip
+"""Dimension of every synapse key a file may write (absolute and relative spellings)."""
 #: rows of ``syn_w`` (g_max, g_max·E_syn) and of ``cls_par`` (E_lo, 1/(E_hi − E_lo))
 SYN_G, SYN_GE = 0, 1
+"""Rows of the compiled ``syn_w``: g_max [µS] (SYN_G) and g_max·E_syn [nA] (SYN_GE)."""
 CLS_LO, CLS_INV_RANGE = 0, 1
+"""Rows of the compiled ``cls_par``: E_lo [mV] (CLS_LO) and 1/(E_hi − E_lo) [1/mV] (CLS_INV_RANGE)."""
 
 
 def bound_problem(f: Field, value: float) -> str | None:
@@ -188,3 +208,4 @@ UNITS: dict[str, str] = {
     **{f.name: f.unit for f in NAP_STATE.values()},
     **{f.name: f.unit for f in SYNAPSE.values()},
 }
+"""Canonical display unit of every graph column (neuron, NaP, gate state and synapse fields)."""

@@ -1,15 +1,17 @@
 """Provenance of a compiled network, and value-only changes for parameter sweeps.
 
-A :class:`~sns_compiler.compiler.CompiledNetwork` compiled in this process keeps a
+A :class:`sns_compiler.compiler.CompiledNetwork` compiled in this process keeps a
 :class:`Provenance`: for each synapse (in the kernel's CSR order) the statement it came from, the
 CSR permutation, every instance's parameter values and the ``--param`` values it was built with.
-:func:`apply_values` uses it to change parameter values without building the network again::
+:func:`apply_values` uses it to change parameter values without building the network again:
 
-    net = sns.compile_file("networks/simroach2/simroach2.yaml")
-    for k in ("0.5", "1", "2"):
-        variant = apply_values(net, {"leg_L1.ctr.k": k})     # an instance's parameter
-        ...
-    faster = apply_values(net, {"tau_scale": "2"})           # a root parameter
+```python
+net = sns.compile_file("networks/simroach2/simroach2.yaml")
+for k in ("0.5", "1", "2"):
+    variant = apply_values(net, {"leg_L1.ctr.k": k})     # an instance's parameter
+    ...
+faster = apply_values(net, {"tau_scale": "2"})           # a root parameter
+```
 
 When the structure cannot depend on the changed values (every neuron, pair and activation class
 stays; no random pattern's seed changes), only the values are evaluated again (every parameter

@@ -5,9 +5,11 @@ Every voltage is *relative to rest*: ``U = V − E_r`` and ``dE = E_syn − E_r,
 ``R`` is the operating range of the graded synapses (normally 20 mV): a pre-synaptic neuron at
 ``U_pre`` activates a synapse by ``a = clip(U_pre/R, 0, 1)``.
 
-Every rule is the post-synaptic steady state (§2.1 of ``docs/equations.md``)::
+Every rule is the post-synaptic steady state (§2.1 of ``docs/equations.md``):
 
-    U* = (I_app + Σ g_i a_i dE_i) / (G_m + Σ g_i a_i)
+```text
+U* = (I_app + Σ g_i a_i dE_i) / (G_m + Σ g_i a_i)
+```
 
 solved for one conductance at a chosen operating point (usually ``U_pre = 0`` and ``U_pre = R``).
 The rules are exact there and only approximate in between.
@@ -99,6 +101,8 @@ DIMENSIONS: dict[str, str] = {
     "rate": "1/ms",
     "voltage_rate": "mV/ms",
 }
+"""Dimension name -> canonical unit of the rules' arguments and results (voltage_rate, mV/ms, for
+max_slope and integrator_rate; radians count as dimensionless)."""
 
 
 @dataclass(frozen=True)
@@ -113,12 +117,16 @@ class Signature:
 
 #: rule name → signature, in definition order
 SIGNATURES: dict[str, Signature] = {}
+"""Rule name -> its signature, in definition order."""
 #: rule name → function (the rules callable from YAML)
 RULES: dict[str, Callable[..., float]] = {}
+"""Rule name -> function: the design rules callable from YAML."""
 #: argument name → dimension, over all rules (an argument name has one dimension everywhere)
 ARG_DIMS: dict[str, str] = {}
+"""Argument name -> dimension, over all rules (an argument name has one dimension in every rule)."""
 #: rule name → dimension of its result
 RESULT_DIMS: dict[str, str] = {}
+"""Rule name -> dimension of its result."""
 
 
 def rule(result: str, **args: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:

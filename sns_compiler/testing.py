@@ -1,12 +1,14 @@
 """A test harness for subnetworks: load a template (or any network), drive ports, assert on outputs.
 
-Public API, usable from any pytest suite (see ``docs/testing.md``)::
+Public API, usable from any pytest suite (see ``docs/testing.md``):
 
-    from sns_compiler.testing import Harness
+```python
+from sns_compiler.testing import Harness
 
-    h = Harness.template("networks/lib/transmission.yaml", "transmission", params={"k": 1})
-    res = h.run("300 ms", drive={"in": ("step", "20 nA", "50 ms")})
-    res.assert_steady("out", "20 mV", tol="0.5 mV")          # relative to the neuron's rest
+h = Harness.template("networks/lib/transmission.yaml", "transmission", params={"k": 1})
+res = h.run("300 ms", drive={"in": ("step", "20 nA", "50 ms")})
+res.assert_steady("out", "20 mV", tol="0.5 mV")          # relative to the neuron's rest
+```
 
 :meth:`Harness.template` wraps one template in a generated network (an instance ``dut`` of it,
 one input channel per ``in``/``inout`` port, named like the port); :meth:`Harness.network` takes
@@ -15,12 +17,14 @@ may be a port of the wrapped template (``"out"``), a neuron local to it (``"pp"`
 or a full hierarchical name (``"dut.pp"``).
 
 Stimuli (``drive``) are tuples ``(kind, *args)``, dicts in the network-file form, or lists of
-those. Plain numbers are nA and ms; strings carry units (``"20 nA"``, ``"50 ms"``)::
+those. Plain numbers are nA and ms; strings carry units (``"20 nA"``, ``"50 ms"``):
 
-    ("constant", value)            ("step", value, start[, stop])
-    ("pulse", value, start, width) ("ramp", slope_per_ms, start[, stop])
-    ("sine", amplitude, period[, offset])
-    {"kind": "pulse", "value": "10 nA", "start": "1 s", "width": "5 ms", "period": "2 s"}
+```text
+("constant", value)            ("step", value, start[, stop])
+("pulse", value, start, width) ("ramp", slope_per_ms, start[, stop])
+("sine", amplitude, period[, offset])
+{"kind": "pulse", "value": "10 nA", "start": "1 s", "width": "5 ms", "period": "2 s"}
+```
 
 A *plant* closes the loop: a callable ``plant(loop)`` called before every neural step with a
 :class:`Loop` through which it reads voltages (``loop.U(name)``), injects currents for the step

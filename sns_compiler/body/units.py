@@ -4,37 +4,41 @@ PyBullet misbehaves at insect scale in SI units (several contact points per foot
 5-9x slower steps, measured when the body was built; docs/closed-loop.md), so bodies are simulated in
 **centimetre-gram-second (CGS)** units:
 
-============  ===============  ==========================
-quantity      body unit        in SI
-============  ===============  ==========================
-length        cm               1e-2 m
-mass          g                1e-3 kg
-time          s                1 s
-force         dyn = g·cm/s²    1e-5 N
-torque        dyn·cm           1e-7 N·m
-stiffness     dyn/cm           1e-3 N/m
-damping       dyn·s/cm         1e-3 N·s/m
-inertia       g·cm²            1e-7 kg·m²
-gravity       981 cm/s²        9.81 m/s²
-============  ===============  ==========================
+| quantity  | body unit     | in SI      |
+|-----------|---------------|------------|
+| length    | cm            | 1e-2 m     |
+| mass      | g             | 1e-3 kg    |
+| time      | s             | 1 s        |
+| force     | dyn = g·cm/s² | 1e-5 N     |
+| torque    | dyn·cm        | 1e-7 N·m   |
+| stiffness | dyn/cm        | 1e-3 N/m   |
+| damping   | dyn·s/cm      | 1e-3 N·s/m |
+| inertia   | g·cm²         | 1e-7 kg·m² |
+| gravity   | 981 cm/s²     | 9.81 m/s²  |
 
 URDF files of bodies are written in these units (lengths in cm, masses in g, inertias in g·cm²).
 The muscle equations run in the same units, so that no conversion happens in the hot loop.
 
 Files (mapping, generated parameters) give quantities as strings with units; they are parsed by
 :func:`sns_compiler.units.parse_quantity` into the project's canonical units (mV, nA, ms, m, kg)
-and converted here with :func:`to_body`. Neural quantities stay in mV, nA and ms.
+and converted here with :func:`canonical_to_body`. Neural quantities stay in mV, nA and ms.
 """
 
 from __future__ import annotations
 
 # One body unit expressed in SI.
 LENGTH_SI = 1e-2  # m per cm
+"""One cm in m."""
 MASS_SI = 1e-3  # kg per g
+"""One g in kg."""
 TIME_SI = 1.0  # s per s
+"""One body time unit (s) in s."""
 FORCE_SI = MASS_SI * LENGTH_SI / TIME_SI**2  # N per dyn = 1e-5
+"""One dyn in N (1e-5)."""
 TORQUE_SI = FORCE_SI * LENGTH_SI  # N·m per dyn·cm = 1e-7
+"""One dyn·cm in N·m (1e-7)."""
 GRAVITY = 9.81 / LENGTH_SI  # cm/s²
+"""Standard gravity in body units: 981 cm/s²."""
 
 # Canonical (sns_compiler.units) base units expressed in SI: m, kg, ms.
 _CANON_L = 1.0
@@ -92,6 +96,7 @@ BODY_UNIT_NAME: dict[str, str] = {
     "torque": "dyn*cm",
     "inertia": "g*cm^2",
 }
+"""Display name of the body unit of each dimension name (``sns_compiler.units``) that has one."""
 
 
 def canonical_to_body(value: float, dim_name: str) -> float:

@@ -30,17 +30,24 @@ if TYPE_CHECKING:
 
 #: a statement builder: (elaborator, frame, key or index, statement model)
 StatementBuilder = Callable[["Elaborator", Frame, Any, Any], None]
+"""Signature of a statement builder: (elaborator, frame, key or index, statement model)."""
 #: a pattern builder: (elaborator, frame, statement, YAML path, pre, post, pattern, location)
 #: -> (pre indices, post indices, g_max per pair from a file or None), or None on an error
 Pairs = tuple[np.ndarray, np.ndarray, np.ndarray | None]
+"""The pairs a pattern builder returns: (pre indices, post indices, g_max per pair from a file or
+None)."""
 PatternBuilder = Callable[
     ["Elaborator", Frame, SynapseSpec, tuple, np.ndarray, np.ndarray, Pattern | None, Loc], Pairs | None
 ]
+"""Signature of a pattern builder: (elaborator, frame, statement, YAML path, pre, post, pattern,
+location) -> pairs, or None after an error."""
 
 #: statement kind (a field of models.Body) -> builder, in the order bodies are built
 STATEMENTS: dict[str, StatementBuilder] = {}
+"""Statement kind (a field of models.Body) -> its builder, in the order bodies are built."""
 #: pattern kind (a field of models.Pattern) -> builder
 PATTERNS: dict[str, PatternBuilder] = {}
+"""Pattern kind (a field of models.Pattern) -> its builder."""
 
 
 def statement(kind: str) -> Callable[[StatementBuilder], StatementBuilder]:

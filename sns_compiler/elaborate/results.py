@@ -71,6 +71,7 @@ class PendingSynapses:
 
 #: the values of one neuron statement: (neuron fields, NaP fields or None), or None on an error
 NeuronValues = tuple[dict[str, float], dict[str, float] | None]
+"""The values of one neuron statement: (neuron fields, NaP fields or None), or None after an error."""
 
 
 @dataclass

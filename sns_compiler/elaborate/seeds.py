@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 
 #: seeds from expressions are floats: integers are exact below 2^53
 MAX_EXPR_SEED = 2**53
+"""Seeds given by expressions must be below this (they are floats: integers are exact below 2^53)."""
 
 
 def derived_seed(root_seed: int, instance: str, index: int) -> np.random.SeedSequence:
