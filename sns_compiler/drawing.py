@@ -174,8 +174,10 @@ def _tree(g: NetworkGraph, view: str) -> _Node:
 
 def _layout(nd: _Node, g: NetworkGraph, top: bool, wrap: float) -> None:
     """Sizes and relative positions of ``nd`` and everything inside it (children first). Blocks
-    (the own neurons, then each child box) go left to right in the order of the signal flow
-    between them, wrapping into rows at ``wrap`` layout units at the top level."""
+    (the own neurons, then each child box) go into columns by their depth along the signal flow
+    between them (blocks of one depth stacked in one column, so that parallel blocks do not lie
+    across each other's edges), columns left to right, wrapping into rows at ``wrap`` layout
+    units at the top level."""
     for c in nd.children:
         _layout(c, g, False, wrap)
     items: list[tuple[float, float, Any, list[int]]] = []  # (w, h, payload, neurons)
@@ -193,24 +195,46 @@ def _layout(nd: _Node, g: NetworkGraph, top: bool, wrap: float) -> None:
         items.append((len(cols) * COL, per_col * ROW, ("own", rel), list(nd.own)))
     for c in nd.children:
         items.append((c.w, c.h, ("child", c), c.neurons()))
-    blocks = [items[k][:3] for k in _flow_order([it[3] for it in items], g)]
+    depth = _flow_depths([it[3] for it in items], g)
+    columns: dict[int, list[tuple[float, float, Any]]] = {}
+    for k in sorted(range(len(items)), key=lambda k: (depth[k], k)):
+        columns.setdefault(depth[k], []).append(items[k][:3])
+    # a column of blocks is one block of the row: its width the widest, its height the stack's
+    # (a column taller than ``wrap`` at the top level is cut into several side by side)
+    stacks = []
+    for whole in (columns[d] for d in sorted(columns)):
+        parts: list[list[tuple[float, float, Any]]] = [[]]
+        height = 0.0
+        for blk in whole:
+            if top and parts[-1] and height + blk[1] > wrap:
+                parts.append([])
+                height = 0.0
+            parts[-1].append(blk)
+            height += blk[1] + GAP
+        for col in parts:
+            cw = max(w for w, _h, _p in col)
+            ch = sum(h for _w, h, _p in col) + GAP * (len(col) - 1)
+            stacks.append((cw, ch, col))
     rows: list[list[tuple[float, float, Any]]] = [[]]
     x = 0.0
-    for w, h, payload in blocks:
-        if top and x > 0 and x + w > wrap:
+    for cw, ch, col in stacks:
+        if top and x > 0 and x + cw > wrap:
             rows.append([])
             x = 0.0
-        rows[-1].append((w, h, payload))
-        x += w + GAP
+        rows[-1].append((cw, ch, col))
+        x += cw + GAP
     placed: list[tuple[float, float, Any]] = []
     inner_w = inner_h = 0.0
     y = 0.0
     for row in rows:
-        row_h = max((h for _w, h, _p in row), default=0.0)
+        row_h = max((h for _w, h, _c in row), default=0.0)
         x = 0.0
-        for w, h, payload in row:  # centred vertically in their row
-            placed.append((x, y - 0.5 * (row_h - h), payload))
-            x += w + GAP
+        for cw, ch, col in row:  # a column centred vertically in its row, blocks centred in it
+            yy = y - 0.5 * (row_h - ch)
+            for w, h, payload in col:
+                placed.append((x + 0.5 * (cw - w), yy, payload))
+                yy -= h + GAP
+            x += cw + GAP
         inner_w = max(inner_w, x - GAP)
         y -= row_h + GAP
         inner_h = -(y + GAP)
@@ -233,8 +257,16 @@ def _layout(nd: _Node, g: NetworkGraph, top: bool, wrap: float) -> None:
 def _flow_order(groups: list[list[int]], g: NetworkGraph) -> list[int]:
     """Indices of ``groups`` (neuron lists) ordered by depth along the synapses between them
     (sources first, then the given order); cycles are cut at first visit."""
+    depth = _flow_depths(groups, g)
+    return sorted(range(len(groups)), key=lambda k: (depth[k], k))
+
+
+def _flow_depths(groups: list[list[int]], g: NetworkGraph) -> dict[int, int]:
+    """Depth of each of ``groups`` (neuron lists) along the synapses between them: 0 for groups
+    fed by no other group, else one more than the group first found feeding it (breadth-first;
+    cycles are cut at first visit)."""
     if len(groups) < 2:
-        return list(range(len(groups)))
+        return {k: 0 for k in range(len(groups))}
     owner = {}
     for k, members in enumerate(groups):
         for m in members:
@@ -256,7 +288,7 @@ def _flow_order(groups: list[list[int]], g: NetworkGraph) -> list[int]:
                     depth[b] = depth[a] + 1
                     nxt.append(b)
         frontier = nxt
-    return sorted(range(len(groups)), key=lambda k: (depth.get(k, 0), k))
+    return {k: depth.get(k, 0) for k in range(len(groups))}
 
 
 def _draw_matplotlib(g: NetworkGraph, out: Path, view: str, flag: str = "--out") -> None:

@@ -95,3 +95,20 @@ def test_graph_without_graphviz(nested, tmp_path, monkeypatch, capsys):
     assert {"c : pair", "first : gain", "second : gain"} <= set(texts)  # box titles
     assert texts.count("0.3") == 2 and texts.count("0.1") == 3  # every synapse's g_max (µS)
     assert {"input", "output", "hub", "solo"} <= set(texts)  # labels relative to their box
+
+
+def test_parallel_instances_are_stacked_not_crossed():
+    """Two instances feeding one neuron (networks/examples/two_channels.yaml): side by side the
+    edge from the first would cross the second's box; stacked in one column, both boxes are
+    left of the sum and neither lies between the other and it."""
+    from pathlib import Path
+
+    g = elaborate(Path(__file__).resolve().parents[1] / "networks" / "examples" / "two_channels.yaml")
+    root = drawing._tree(g, "authoring")
+    drawing._layout(root, g, True, wrap=18.0)
+    boxes = {b[0]: b for b in root.boxes}
+    _, xa, ya, wa, ha = boxes["a"]
+    _, xb, yb, wb, hb = boxes["b"]
+    assert xa == xb and (ya - ha >= yb or yb - hb >= ya)  # one column, not overlapping
+    x_sum, _ = {g.names[m]: xy for m, xy in root.rel.items()}["sum"]
+    assert x_sum > max(xa + wa, xb + wb)
