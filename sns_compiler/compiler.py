@@ -166,7 +166,16 @@ class CompiledNetwork:
     # ------------------------------------------------------------------ persistence
     def save(self, path: str | Path, flag: str = "output") -> None:
         """Write atomically to ``path`` (.snsc): arrays plus JSON metadata (with the format version
-        and a SHA-256 checksum of everything else), no pickle."""
+        and a SHA-256 checksum of everything else), no pickle.
+
+        Args:
+            path: the output file.
+            flag: the command-line flag (or description) that named it, for error messages.
+
+        Raises:
+            SNSError: the target cannot be written (a directory, no permission, a full disk);
+                an existing file is then left unchanged.
+        """
         arrays = {k: np.ascontiguousarray(getattr(self, k)) for k in (*_ARRAYS, *_GATE_ARRAYS)}
         arrays["names"] = np.array(self.names, dtype=np.str_)
         arrays["input_names"] = np.array(self.input_names, dtype=np.str_)
@@ -178,8 +187,19 @@ class CompiledNetwork:
 
     @classmethod
     def load(cls, path: str | Path) -> CompiledNetwork:
-        """Read a .snsc, checking everything the kernel will trust (see :func:`validate_arrays`):
-        a truncated, corrupted, forged or foreign file is one SNSError naming the file."""
+        """Read a .snsc, checking everything the kernel will trust (see :func:`validate_arrays`).
+
+        Files of older formats (``READABLE_VERSIONS``) are upgraded in memory. The result has no
+        provenance, so ``sns_compiler.provenance.apply_values`` cannot be used on it.
+
+        Args:
+            path: the ``.snsc`` file written by ``save`` (``sns compile``).
+
+        Raises:
+            SNSError: naming the file, for one that is missing, truncated, corrupted (checksum
+                mismatch), of an unknown format version, or whose arrays or metadata are not
+                those of a compiled network.
+        """
         where = Loc(str(path))
         expected = "a .snsc file written by 'sns compile'"
         data = fileio.load_npz(path, "compiled network", expected)
@@ -465,9 +485,18 @@ def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray], flag: str = "o
 def compile_graph(g: NetworkGraph, compact: bool = False) -> CompiledNetwork:
     """Flatten a NetworkGraph into kernel arrays.
 
-    ``compact=True`` stores g and g·E_syn as float32 (12 instead of 20 bytes per synapse; sums stay
-    float64): faster for networks whose synapses do not fit in cache, at a relative weight error
-    of ~6e-8. The default keeps float64.
+    Synapses are sorted by postsynaptic neuron (stable, so statement order is kept within a
+    row) and grouped into activation classes of equal (presynaptic neuron, E_lo, E_hi). Takes
+    O(neurons + synapses) memory and O(S log S) time.
+
+    Args:
+        g: the elaborated network (canonical units: mV, nA, µS, nF, ms).
+        compact: store g and g·E_syn as float32 (12 instead of 20 bytes per synapse; sums stay
+            float64): faster for networks whose synapses do not fit in cache, at a relative
+            weight error of ~6e-8. The default keeps float64.
+
+    Returns:
+        The compiled network, with the graph's provenance (for value-only changes).
     """
     n = g.n_neurons
     nb = g.neurons

@@ -557,10 +557,20 @@ def evaluate(
 ) -> Quantity:
     """Evaluate an arithmetic expression on quantities, e.g. ``"2 * g + 10 nS"``.
 
-    ``names`` are Quantities (or plain numbers, dimensionless); ``functions`` are called
-    with Quantity arguments and must return a Quantity (or a number, dimensionless). They
-    extend the built-ins exp, log, sqrt, min, max, abs; ``pi`` is predefined.
-    Raises ExprError (a ValueError) with ``message`` and ``offset`` on any problem.
+    Args:
+        text: the expression (grammar in the module docstring).
+        names: values of the free names: Quantities, or plain numbers (dimensionless).
+        functions: extra functions, called with Quantity arguments (keyword arguments for
+            ``name=value``), returning a Quantity or a number (dimensionless). They extend the
+            built-ins exp, log, sqrt, min, max, abs; ``pi`` is predefined.
+
+    Returns:
+        The value in canonical units (mV, nA, µS, nF, ms, ...) with its dimension.
+
+    Raises:
+        ExprError: (a ValueError) with ``message`` and the character ``offset`` of the problem:
+            a syntax error, an unknown name or function, mismatched units, a non-finite result,
+            an expression too long or too deeply nested.
     """
     names = names or {}
     funcs: dict[str, Callable[..., Any]] = dict(BUILTIN_FUNCTIONS)

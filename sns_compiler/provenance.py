@@ -77,12 +77,24 @@ def _text(v: Any) -> str:
 
 
 def apply_values(net: CompiledNetwork, params: Mapping[str, Any]) -> CompiledNetwork:
-    """``net`` with parameter values changed: ``NAME`` → value for a root parameter,
-    ``inst.path.NAME`` → value for an instance's (strings with units, as in a file; a number is
-    a plain, dimensionless value). The other values stay those ``net`` was built with.
+    """``net`` with parameter values changed, bit-identical to compiling the files with them.
 
-    Raises SNSError, exactly as compiling the files with these values would, for a value that
-    is wrong (an unknown name, a wrong dimension, a bound crossed).
+    Only values are evaluated again when the structure cannot change; otherwise the loaded
+    files are elaborated again (``result.provenance.how`` says which, ``why`` the reason).
+
+    Args:
+        net: a network compiled from its files in this process (it carries its provenance).
+        params: ``NAME`` → value for a root parameter, ``inst.path.NAME`` → value for an
+            instance's (strings with units, as in a file; a number is a plain, dimensionless
+            value). The other values stay those ``net`` was built with.
+
+    Returns:
+        A new compiled network; ``net`` is not changed.
+
+    Raises:
+        SNSError: ``net`` has no provenance (it was loaded from a .snsc), or a value is wrong
+            (an unknown name, a wrong dimension, a bound crossed), exactly as compiling the
+            files with these values would report it.
     """
     from .compiler import compile_graph
     from .elaborate.core import Elaborator

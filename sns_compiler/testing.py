@@ -324,7 +324,16 @@ class FirstOrderJoint:
 
 @dataclass
 class Harness:
-    """A compiled network ready to be driven and measured. Build with :meth:`template` or :meth:`network`."""
+    """A compiled network ready to be driven and measured. Build with :meth:`template` or :meth:`network`.
+
+    Attributes:
+        graph: the elaborated network.
+        net: its compiled arrays.
+        dt: time step [ms] of every run.
+        prefix: ``"dut."`` for a wrapped template (local names are looked up under it), else ``""``.
+        ports: port name → (direction, neuron names) of the wrapped template.
+        source: what was loaded (``file:template`` or the network file), for messages.
+    """
 
     graph: NetworkGraph
     net: CompiledNetwork
@@ -345,7 +354,18 @@ class Harness:
     ) -> Harness:
         """Wrap template ``name`` of file ``library`` as instance ``dut`` with one input per in-port.
 
-        ``params`` values are numbers (canonical units) or strings with units / expressions.
+        The wrapping network is built in memory (no temporary file): errors name the harness
+        and the template.
+
+        Args:
+            library: the network file that defines the template.
+            name: the template's name in that file.
+            params: template parameters; numbers (canonical units) or strings with units or
+                expressions.
+            dt: time step, ms or a string with a unit.
+
+        Raises:
+            SNSError: the file, template or a parameter is wrong (as compiling would report).
         """
         from .loader import Loader
 
@@ -364,7 +384,18 @@ class Harness:
     def network(
         cls, path: str | Path, params: Mapping[str, Any] | None = None, dt: float | str | None = None
     ) -> Harness:
-        """A whole network file; its input channels are the drivable names."""
+        """A whole network file; its input channels are the drivable names.
+
+        Args:
+            path: the network file.
+            params: parameter overrides (``NAME`` or ``inst.path.NAME``); numbers are written
+                as plain values, strings are expressions with units.
+            dt: time step, ms or a string with a unit (default the file's ``simulation.dt``,
+                else 0.1 ms).
+
+        Raises:
+            SNSError: any problem in the file or its imports.
+        """
         p = {k: (v if isinstance(v, str) else repr(float(v))) for k, v in (params or {}).items()}
         g = elaborate(path, p)
         net = compile_graph(g)
@@ -466,7 +497,29 @@ class Harness:
         record_every: int = 1,
         V0: Mapping[str, float] | None = None,
     ) -> Result:
-        """Simulate from rest (or ``V0``: name → mV relative to rest) and return a :class:`Result`."""
+        """Simulate from rest (or ``V0``) and return a :class:`Result`.
+
+        Args:
+            duration: run length, ms or a string with a unit.
+            drive: input (port or channel) name → stimulus: a tuple ``(kind, *args)``, a dict
+                in the network-file form, or a list of those (see the module docstring).
+            plant: called before every neural step with a :class:`Loop` (closes a loop; runs
+                step by step in Python, so slower).
+            record: ports or names to record (default every neuron).
+            record_every: keep one sample every this many steps.
+            V0: name → initial potential [mV] relative to rest; the NaP h gates of the network
+                start at h∞ of those potentials.
+
+        Returns:
+            The recorded traces (times in ms, potentials in mV) and the plant's logs.
+
+        Raises:
+            KeyError: a ``drive`` name that is no input, or a ``V0`` name that stands for more
+                than one neuron.
+            ValueError: an unknown stimulus kind, or too many values for its kind.
+            SNSError: a ``record`` or ``V0`` name that matches no neuron (with a suggestion).
+            UnitError: a value whose unit has the wrong dimension.
+        """
         T = quantity(duration, "time")
         sim = Simulator(self.net, self.dt)
         if V0:
@@ -527,7 +580,17 @@ def _window(t: np.ndarray, between: tuple[Any, Any] | None, default_last: float 
 
 
 class Result:
-    """Recorded traces of one harness run, with measurements and assertions on named outputs."""
+    """Recorded traces of one harness run, with measurements and assertions on named outputs.
+
+    Attributes:
+        harness: the harness that ran (it resolves names).
+        t: sample times [ms].
+        names: recorded neurons, one column each.
+        V: membrane potentials [mV], shape (samples, neurons).
+        E_r: resting potential [mV] of each recorded neuron.
+        logs: the plant's logged variables, key → one value per neural step.
+        log_t: times [ms] of the logged values (None without a plant).
+    """
 
     def __init__(
         self,

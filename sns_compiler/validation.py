@@ -191,7 +191,21 @@ def errors_to_diagnostics(
 
 
 def validate(model: type[M], data: Any, marks: Marks, prefix: tuple = ()) -> M:
-    """Validate ``data`` (at ``prefix`` inside the document) or raise SNSError with positions."""
+    """Validate ``data`` (at ``prefix`` inside the document) or raise SNSError with positions.
+
+    Args:
+        model: the pydantic model the data must satisfy.
+        data: plain data as read from YAML.
+        marks: line and column of every value of the document.
+        prefix: the YAML path of ``data`` inside the document (for the positions).
+
+    Returns:
+        The validated model instance.
+
+    Raises:
+        SNSError: one diagnostic per wrong place (unknown key with a suggestion, missing key,
+            wrong value with what was found and what is expected), each at its file:line:col.
+    """
     try:
         return model.model_validate(data)
     except pydantic.ValidationError as exc:

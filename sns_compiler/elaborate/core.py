@@ -283,7 +283,17 @@ class Elaborator(Quantities, Scopes, References, SynapseValues, NetworkIO):
 
 
 def elaborate_source(loader: Loader, root: Source, params: Mapping[str, Any] | None = None) -> NetworkGraph:
-    """Flatten a loaded source (from :meth:`Loader.load` or :meth:`Loader.add_source`)."""
+    """Flatten a loaded source (from :meth:`Loader.load` or :meth:`Loader.add_source`).
+
+    Args:
+        loader: the loader that read ``root`` (and its imports).
+        root: the root file.
+        params: parameter overrides, as for ``elaborate``.
+
+    Raises:
+        SNSError: every problem found in the files (each at its file:line:col), or templates
+            nested deeper than the interpreter's stack allows.
+    """
     old = sys.getrecursionlimit()
     # each template level costs a few Python frames: make room for the configured depth
     sys.setrecursionlimit(max(old, 12 * fileio.limit("template_depth") + 2000))
@@ -300,10 +310,19 @@ def elaborate_source(loader: Loader, root: Source, params: Mapping[str, Any] | N
 
 
 def elaborate(root_path: str | Path, params: Mapping[str, Any] | None = None) -> NetworkGraph:
-    """Load a network file with its imports and flatten it. Raises SNSError on any problem.
+    """Load a network file with its imports and flatten it.
 
-    ``params``: ``NAME`` → value for the root file's parameters, ``inst.path.NAME`` → value for
-    a template instance's (values are expressions with units, as in a file).
+    Args:
+        root_path: the network YAML file.
+        params: ``NAME`` → value for the root file's parameters, ``inst.path.NAME`` → value for
+            a template instance's (values are expressions with units, as in a file).
+
+    Returns:
+        The flattened network in canonical units (mV, nA, µS, nF, ms).
+
+    Raises:
+        SNSError: on any problem in the file or its imports, all of them in one error, each at
+            its file:line:col.
     """
     loader = Loader()
     root = loader.load(root_path)
