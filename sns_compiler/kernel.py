@@ -86,6 +86,7 @@ class NetArrays(NamedTuple):
     nap_par: np.ndarray  # (NAP_ROWS, n_nap): G, E_Na, S_m, E_m, K_m, S_h, E_h, K_h, τ_h,max, τ_m
     first_cls: np.ndarray  # int32[N]: class of each row's first synapse (n_cls if the row is empty)
     first_syn: np.ndarray  # int64[N]: that synapse's index into syn_w (0 for an empty row)
+    first_w: np.ndarray  # (2, N): its g_max and g_max·E_syn, copied from syn_w at each call
     short_rows: np.ndarray  # int64: rows of 2..SHORT_ROW synapses
     long_rows: np.ndarray  # int64: rows of more than SHORT_ROW synapses, summed synapse by synapse
     seg_rows: np.ndarray  # int64: rows of more than SEGMENT_ROW synapses, summed per reversal
@@ -158,6 +159,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     syn_gE = net.syn_w[1]
     first_cls = net.first_cls
     first_syn = net.first_syn
+    first_g = net.first_w[0]
+    first_gE = net.first_w[1]
     short_rows = net.short_rows
     long_rows = net.long_rows
     seg_rows = net.seg_rows
@@ -180,6 +183,13 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         G_prev[:] = np.nan
         st.cache_dt[0] = dt
     rows = 0
+    # each row's first synapse, contiguous for the steps of this call, taken from syn_w now (so
+    # weights changed in place between calls are used)
+    if syn_g.shape[0] > 0:
+        for i in range(n):
+            j = first_syn[i]
+            first_g[i] = syn_g[j]
+            first_gE[i] = syn_gE[j]
     for k in range(n_steps):
         # activations of the synapse classes, from the previous state
         for c in prange(n_cls):
@@ -220,16 +230,10 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 m[q] = minf
         # synaptic sums: every row's first synapse (no branch), then the short rows' others in
         # order, then the long rows with four partial sums (as a per-row loop would add them)
-        if syn_g.shape[0] > 0:
-            for i in prange(n):
-                a0 = act[first_cls[i]]  # 0 for an empty row
-                j = first_syn[i]
-                gsum[i] = syn_g[j] * a0
-                Isum[i] = syn_gE[j] * a0
-        else:
-            for i in prange(n):
-                gsum[i] = 0.0
-                Isum[i] = 0.0
+        for i in prange(n):
+            a0 = act[first_cls[i]]  # 0 for an empty row
+            gsum[i] = first_g[i] * a0
+            Isum[i] = first_gE[i] * a0
         for r in prange(short_rows.shape[0]):
             i = short_rows[r]
             gs = gsum[i]
@@ -413,6 +417,7 @@ def net_arrays(
     first_cls[has] = syn_cls[first]
     first_syn = np.zeros(n, dtype=np.int64)
     first_syn[has] = first
+    first_w = np.zeros((2, n))  # filled by the kernel at each call
     short_rows = np.flatnonzero((counts >= 2) & (counts <= SHORT_ROW)).astype(np.int64)
     seg = _segments(indptr, syn_cls, syn_w)
     in_seg = np.zeros(n, dtype=bool)
@@ -420,7 +425,7 @@ def net_arrays(
     long_rows = np.flatnonzero((counts > SHORT_ROW) & ~in_seg).astype(np.int64)
     return NetArrays(
         nrn, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_rows(nap_par),
-        first_cls, first_syn, short_rows, long_rows, *seg,
+        first_cls, first_syn, first_w, short_rows, long_rows, *seg,
     )
 
 
