@@ -36,7 +36,17 @@ def name_matcher(pattern: str):
 
 @dataclass
 class InstanceInfo:
-    """One template instance in the hierarchy."""
+    """One template instance in the hierarchy.
+
+    Attributes:
+        path: the instance path, e.g. ``leg_L1.ctr``.
+        template: the template it instantiates (as named, with any import alias).
+        loc: ``file:line:col`` of the instance statement.
+        params: its parameters as evaluated (name → value text with unit).
+        ports: port name → (direction ``in``/``out``/``inout``, neuron indices).
+        first: index of its first neuron.
+        stop: one past its last neuron: neurons ``first:stop`` belong to it (contiguous).
+    """
 
     path: str
     template: str
@@ -217,7 +227,8 @@ class NetworkGraph:
         )
 
     def summary(self) -> dict[str, Any]:
-        """Counts for ``sns inspect``."""
+        """Counts for ``sns inspect``: neurons, synapses, NaP neurons, neurons per type,
+        synapses per type, instances, and targets per input channel (a JSON-ready dict)."""
         types: dict[str, int] = {}
         for t in self.neuron_type:
             types[t] = types.get(t, 0) + 1

@@ -76,7 +76,11 @@ from numba import njit
 
 @njit(cache=True)
 def stimulus_tension(V, T_max, S_m, x_off, y_off):
-    """Eq. (3), clipped at >= 0."""
+    """Active tension of eq. (3) at motor-neuron voltage ``V`` [mV], clipped at >= 0.
+
+    T_max / (1 + exp(S_m·(x_off − V))) + y_off, with S_m in 1/mV, x_off in mV, and T_max,
+    y_off and the result in one force unit (dyn in the body code).
+    """
     t = T_max / (1.0 + math.exp(S_m * (x_off - V))) + y_off
     return t if t > 0.0 else 0.0
 
@@ -251,7 +255,8 @@ def body_torques(q, qd, V, dt, m, ms, p, p_tension, jt):
 
 @njit(cache=True)
 def apply_damper(D, qd, tau):
-    """tau -= D @ qd (D dense n x n)."""
+    """Subtract the damper torques D·q̇ from ``tau`` in place (D dense n x n [dyn·cm·s],
+    q̇ [rad/s], torques [dyn·cm])."""
     n = qd.shape[0]
     for i in range(n):
         acc = 0.0

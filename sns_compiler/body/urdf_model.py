@@ -297,7 +297,8 @@ class URDFModel:
         return names, (np.array(cols).T if cols else np.zeros((3, 0)))
 
     def com(self, q=None) -> np.ndarray:
-        """Whole-body centre of mass in the root frame."""
+        """Whole-body centre of mass in the root frame at joint angles ``q`` (a dict by joint
+        name or a vector over ``movable_joints``; None: all 0), in the file's length unit."""
         frames = self.link_frames(q)
         acc = np.zeros(3)
         for name, link in self.links.items():

@@ -207,7 +207,18 @@ def angle_gain(lower: float, upper: float, R: float = 20.0, G_m: float = 1.0) ->
 
 
 class RigControl(NamedTuple):
-    """The scalars of the rig's loop."""
+    """The scalars of the rig's loop.
+
+    Attributes:
+        sub: neural steps per physics step.
+        dt_n: neural step [ms].
+        dt_p: physics step [s].
+        A: gain [nA/rad] of the angle map I = A·θ (plus the perceived-position neuron's bias).
+        i_cp: index of the commanded-position neuron.
+        i_pp: index of the perceived-position neuron.
+        i_pos: index of the extensor's motor neuron.
+        i_neg: index of the flexor's motor neuron.
+    """
 
     sub: int  # neural steps per physics step
     dt_n: float  # ms: neural step
@@ -220,7 +231,14 @@ class RigControl(NamedTuple):
 
 
 class RigJoint(NamedTuple):
-    """The held joint's rigid distal chain."""
+    """The held joint's rigid distal chain.
+
+    Attributes:
+        inertia: moment of inertia [g·cm²] about the joint axis.
+        grav_q: grid of joint angles [rad].
+        grav_tau: gravity torque [dyn·cm] on the distal chain at ``grav_q``.
+        q0: start angle [rad].
+    """
 
     inertia: float  # g·cm² about the joint axis
     grav_q: np.ndarray  # rad: grid of joint angles
@@ -229,7 +247,13 @@ class RigJoint(NamedTuple):
 
 
 class RigTrace(NamedTuple):
-    """What the loop records per physics step (NaN from a blow-up on)."""
+    """What the loop records per physics step (NaN from a blow-up on).
+
+    Attributes:
+        q: joint angle [rad].
+        pos: extensor motor-neuron voltage [mV].
+        neg: flexor motor-neuron voltage [mV].
+    """
 
     q: np.ndarray  # rad: joint angle
     pos: np.ndarray  # mV: extensor motor neuron
