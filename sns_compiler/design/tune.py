@@ -136,23 +136,9 @@ def select_joints(body: Body, pattern: str | None) -> list[str]:
 
 def _executor(workers: int, scheduler: str | None):
     if scheduler:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise SNSError.at(
-                None,
-                "--scheduler needs dask.distributed, which is not installed",
-                "pip install 'sns-compiler[dask]' (or dask[distributed])",
-            ) from None
-        try:
-            client = Client(scheduler, timeout=10)
-        except Exception as exc:  # noqa: BLE001
-            raise SNSError.at(
-                None,
-                f"--scheduler {scheduler}: cannot connect ({exc})",
-                "the address of a running Dask scheduler, tcp://host:port",
-            ) from None
-        return client, "dask"
+        from ..dask_client import connect
+
+        return connect(scheduler), "dask"
     return ProcessPoolExecutor(max_workers=workers), "pool"
 
 

@@ -297,22 +297,9 @@ def chunks(job: SweepJob, todo: list[tuple[int, dict[str, float]]], parallel: in
 @contextlib.contextmanager
 def _executor(workers: int, scheduler: str | None) -> Iterator[tuple[Any, str]]:
     if scheduler:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise SNSError.at(
-                None,
-                "--scheduler needs dask.distributed, which is not installed",
-                "pip install 'sns-compiler[dask]' (or dask[distributed])",
-            ) from None
-        try:
-            client = Client(scheduler, timeout=10)
-        except Exception as exc:  # noqa: BLE001
-            raise SNSError.at(
-                None,
-                f"--scheduler {scheduler}: cannot connect ({exc})",
-                "the address of a running Dask scheduler, tcp://host:port",
-            ) from None
+        from ..dask_client import connect
+
+        client = connect(scheduler)
         try:
             yield client, "dask"
         finally:
