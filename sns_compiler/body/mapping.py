@@ -334,7 +334,31 @@ class ResolvedFoot:
 class Mapping:
     """A resolved mapping: the body, its muscles, sensors and feet, in body units (cm, g, s,
     dyn) and mV, nA; every time step in ms (``dt_physics_ms``, ``dt_neural``; PyBullet's step
-    in s is formed where the world is built, :meth:`world_settings`)."""
+    in s is formed where the world is built, :meth:`world_settings`).
+
+    Attributes:
+        file: the mapping file's path as given.
+        urdf: the URDF file.
+        model: the parsed URDF.
+        dt_physics_ms: physics step [ms].
+        dt_neural: neural step [ms].
+        substeps: neural steps per physics step.
+        friction: ground friction coefficient.
+        solver_iterations: PyBullet solver iterations per step.
+        engine_substeps: PyBullet substeps per physics step.
+        max_tilt: |roll| or |pitch| [rad] beyond which a run is stopped as failed.
+        height_band: (low, high) thorax COM height [cm]; outside it a run is stopped as failed.
+        foot_max_force: sticky-foot force cap [dyn] per axis.
+        gravity: gravity [cm/s²].
+        motor_rest: motor-neuron voltage [mV] of muscles bound to no neuron.
+        joints: the actuated (revolute) joints, in URDF order.
+        muscles: flexor and extensor of every actuated joint.
+        passive: joint → ``k_pass`` [dyn/cm], ``c_pass`` [dyn·s/cm], ``x_rest`` [cm].
+        sensors: the sensors, in file order.
+        feet: the feet and their stick rules.
+        neuron_locs: every neuron the mapping names → where it is first named (to report a
+            name the network lacks).
+    """
 
     file: str
     urdf: Path

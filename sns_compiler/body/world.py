@@ -76,7 +76,30 @@ class WorldSettings:
 
 
 class BodyWorld:
-    """A PyBullet DIRECT client with a ground plane and one body loaded from a URDF."""
+    """A PyBullet DIRECT client with a ground plane and one body loaded from a URDF.
+
+    Every quantity is in CGS units (cm, g, s, dyn, rad). The body is placed with its lowest foot
+    on the ground unless ``settings.base_height`` says otherwise.
+
+    Args:
+        urdf: the URDF file or an already parsed model.
+        settings: the world's settings (default ``WorldSettings()``).
+        feet: foot name → link (default: every link named ``<leg>_tarsus``, as ``<leg>``).
+
+    Attributes:
+        settings: the settings it was built with.
+        model: the parsed URDF.
+        client: the PyBullet client id (None once closed).
+        body: the PyBullet body id.
+        joints: the actuated (revolute) joints, in URDF order: the order of every joint vector.
+        n: the number of actuated joints.
+        foot_names: the feet, in the order of every per-foot array.
+        stuck_mask: bool per foot, True while it is stuck.
+        spawn_height: height [cm] the base link frame was placed at.
+        total_mass: the body's mass [g] as PyBullet holds it.
+        t: simulated time [s].
+        steps: physics steps taken.
+    """
 
     def __init__(
         self,
