@@ -502,7 +502,7 @@ def test_batches_of_variants_with_own_weights_stay_within_the_weight_budget(tmp_
     assert sizes == [5]
 
 
-def test_unreachable_scheduler_is_one_positioned_error(capsys):
+def test_unreachable_scheduler_is_one_positioned_error(capsys, tmp_path):
     """Both commands that take --scheduler connect through sns_compiler.dask_client: an address
     with nothing listening is exit 2 and one message naming it."""
     pytest.importorskip("distributed")
@@ -510,6 +510,7 @@ def test_unreachable_scheduler_is_one_positioned_error(capsys):
 
     rc = sns_main(["sweep", str(ROOT / "networks" / "examples" / "half_center.yaml"), "--param",
                    "delta=0.1,0.2", "--measure", "period(hc.left)", "--duration", "100ms",
-                   "--scheduler", "tcp://127.0.0.1:9", "--out", "unused.csv"])
+                   "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "t.csv")])
     err = capsys.readouterr().err
     assert rc == 2 and "--scheduler tcp://127.0.0.1:9: cannot connect" in err and "Traceback" not in err
+    assert not (tmp_path / "t.csv").exists()
