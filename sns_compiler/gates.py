@@ -28,7 +28,7 @@ def m_inf(nap_par: np.ndarray, V: np.ndarray) -> np.ndarray:
 def initial_gates(
     nap_par: np.ndarray, V: np.ndarray, m0: np.ndarray | None = None, h0: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(m, h) at the start of a run: ``m0``/``h0`` where given (finite), else m∞(V), h∞(V).
+    """(m, h) at the start of a run: ``m0``/``h0`` where given (not NaN), else m∞(V), h∞(V).
 
     ``V`` (mV) holds the initial potential of each NaP neuron (``V0[nap_idx]``).
     """

@@ -55,3 +55,4 @@ def import_quietly() -> ModuleType:
 
 
 pb = import_quietly()
+"""The ``pybullet`` module, imported once without its banner."""
