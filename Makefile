@@ -1,4 +1,5 @@
-# Fresh machine: `make demo` or `make test`. Both create .venv when it is missing.
+# Fresh machine: `make demo` or `make test`. Both create .venv when it is missing, with the extras
+# the tests exercise (API reference, progress bars, pandas/Parquet tables); not the peers.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -11,7 +12,7 @@ $(BIN)/python:
 
 $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e ".[test,video,dask]"
+	$(BIN)/pip install -q -e ".[test,video,dask,docs,progress,pandas,sweep]"
 	touch $(STAMP)
 
 demo: $(STAMP)
