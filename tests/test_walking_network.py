@@ -41,6 +41,36 @@ def test_generated_gains_are_up_to_date():
     assert (ROOT / "networks" / "simroach2" / "generated" / "gains.yaml").read_text() == mod.gains_yaml()
 
 
+def test_generated_strokes_are_straight_at_the_walking_height():
+    """The AEP and PEP angles of generated/gains.yaml put each tarsus, by forward kinematics,
+    at its rest position + (CENTRE ± STRIDE/2, 0, DROP) cm in the body frame (the stroke solved
+    with the thorax DROP cm below its rest height, where the body walks) within 0.01 cm."""
+    import numpy as np
+
+    from sns_compiler.body.mapping import load_mapping
+    from sns_compiler.yamlio import load_yaml
+
+    mod = _gains()
+    assert 0.0 < mod.DROP < 0.5 and mod.STRIDE == 1.0
+    p = load_yaml(ROOT / "networks" / "simroach2" / "generated" / "gains.yaml")[0]["params"]
+    mp = load_mapping(MAPPING)
+    for leg in LEGS:
+        joints = [j for j in mp.joints if j.startswith(leg + "_")]
+        p0 = mp.model.point(f"{leg}_tarsus")
+        for end, sign in (("aep", 1.0), ("pep", -1.0)):
+            q = {j: float(p[f"{j}_{end}"]) for j in joints}
+            want = p0 + np.array([mod.CENTRE[leg[1]] + sign * mod.STRIDE / 2, 0.0, mod.DROP])
+            assert np.linalg.norm(mp.model.point(f"{leg}_tarsus", q=q) - want) < 0.01, (leg, end)
+
+
+def test_make_gains_refuses_a_stroke_out_of_reach(tmp_path, capsys):
+    """A stride the legs cannot reach: exit 2, one message, nothing written."""
+    mod = _gains()
+    out = tmp_path / "gains.yaml"
+    assert mod.main(["--stride", "6", "--out", str(out)]) == 2
+    assert "out of reach" in capsys.readouterr().err and not out.exists()
+
+
 def test_tuned_gains_reach_the_controllers(net):
     """The PI controller of L2_ThC1 carries the tuned k_P: its P synapse is transmission(k_P) at
     dE = 220 mV, R = 20 mV, G_m = 1 µS: g = 20·k_P/(220 − 20·k_P)."""

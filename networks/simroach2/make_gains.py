@@ -11,8 +11,13 @@ controller capacitance it tuned them with reach the network from one place
 Stroke kinematics (the paper's joint-specific gains, computed offline from the leg's inverse
 kinematics; Szczecinski et al. 2017): per leg, the joint angles that put the tarsus at its AEP and
 its PEP, a stride STRIDE cm ahead of and behind a centre shifted by CENTRE (front legs reach less
-far forward, hind legs less far back within the body's joint limits), at the rest height, solved
-by bounded least squares over the leg's five joints with a small pull towards the rest posture.
+far forward, hind legs less far back within the body's joint limits), with the thorax DROP cm
+below its rest height (the height the body walks at, not the one it stands at), solved by
+bounded least squares over the leg's five joints with a small pull towards the rest posture
+(:func:`sns_compiler.body.scripted_gait.stroke_angles`).
+
+``--stride CM`` and ``--drop CM`` write a variant (to ``--out``) for experiments; the committed
+file is written with the defaults below.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ ROOT = HERE.parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sns_compiler.body.mapping import load_mapping  # noqa: E402
+from sns_compiler.body.scripted_gait import stroke_angles  # noqa: E402
 from sns_compiler.design.common import TuningFile, read_yaml  # noqa: E402
 
 MAPPING = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
@@ -32,35 +38,16 @@ TUNING = ROOT / "bodies" / "simroach2" / "generated" / "tuning.yaml"
 OUT = HERE / "generated" / "gains.yaml"
 STRIDE = 1.0  # cm, foot travel relative to the body in stance
 CENTRE = {"1": -0.15, "2": 0.0, "3": 0.15}  # cm, stride centre ahead of the rest foot position
+DROP = 0.25  # cm: the thorax walks at about 0.95 cm, 0.25 cm below its 1.2 cm rest height (sns walk)
 
 
-def stroke_angles(mp, leg: str) -> dict[str, tuple[float, float]]:
-    """Per joint of ``leg``: (angle at the AEP, angle at the PEP), rad."""
-    import numpy as np
-    from scipy.optimize import least_squares
+def gains_yaml(stride: float = STRIDE, drop: float = DROP) -> str:
+    """The text of ``generated/gains.yaml``, with the legs' strokes of ``stride`` cm solved with
+    the thorax ``drop`` cm below its rest height.
 
-    m = mp.model
-    joints = [j for j in mp.joints if j.startswith(leg + "_")]
-    foot = f"{leg}_tarsus"
-    p0 = m.point(foot)
-    lo = [m.joints[j].lower for j in joints]
-    hi = [m.joints[j].upper for j in joints]
-    out = {}
-    for name, dx in (("aep", CENTRE[leg[1]] + STRIDE / 2), ("pep", CENTRE[leg[1]] - STRIDE / 2)):
-        target = p0 + np.array([dx, 0.0, 0.0])
-
-        def residual(x, target=target):
-            return np.concatenate([m.point(foot, q=dict(zip(joints, x, strict=True))) - target, 0.02 * x])
-
-        sol = least_squares(residual, np.zeros(len(joints)), bounds=(lo, hi), xtol=1e-12, ftol=1e-12)
-        err = float(np.linalg.norm(sol.fun[:3]))
-        if err > 0.01:
-            raise SystemExit(f"{leg}: the {name.upper()} is {err:.3f} cm out of reach")
-        out[name] = sol.x
-    return {j: (float(out["aep"][i]), float(out["pep"][i])) for i, j in enumerate(joints)}
-
-
-def gains_yaml() -> str:
+    Raises:
+        ValueError: a stroke end out of a leg's reach.
+    """
     mp = load_mapping(MAPPING)
     data = read_yaml(TUNING, "tuning.yaml", TuningFile)
     joints = data["joints"]
@@ -84,16 +71,34 @@ def gains_yaml() -> str:
             f"  {j}_min: {J.lower:.10g}  # rad",
             f"  {j}_max: {J.upper:.10g}",
         ]
-    lines.append(f"  # stroke kinematics: stride {STRIDE:g} cm, centres {CENTRE} cm (make_gains.py)")
+    lines.append(f"  # stroke kinematics: stride {stride:g} cm, centres {CENTRE} cm, thorax {drop:g} cm "
+                 "below its rest height (make_gains.py)")
     for leg in ("L1", "L2", "L3", "R1", "R2", "R3"):
-        for j, (aep, pep) in stroke_angles(mp, leg).items():
+        for j, (aep, pep) in stroke_angles(mp, leg, stride, CENTRE[leg[1]], drop).items():
             lines += [f"  {j}_aep: {aep:.6f}", f"  {j}_pep: {pep:.6f}"]
     return "\n".join(lines) + "\n"
 
 
-def main() -> int:
-    OUT.write_text(gains_yaml(), encoding="utf-8")
-    print(f"wrote {OUT}")
+def main(argv: list[str] | None = None) -> int:
+    """Write the gains file (``--out``, default ``generated/gains.yaml``); 2 on a stroke out of
+    reach."""
+    import argparse
+
+    from sns_compiler.fileio import atomic_write_text
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--stride", type=float, default=STRIDE, help=f"stride (cm, default {STRIDE:g})")
+    ap.add_argument("--drop", type=float, default=DROP,
+                    help=f"thorax below its rest height when the strokes are solved (cm, default {DROP:g})")
+    ap.add_argument("--out", type=Path, default=OUT, help="output file (default generated/gains.yaml)")
+    a = ap.parse_args(argv)
+    try:
+        text = gains_yaml(a.stride, a.drop)
+    except ValueError as e:
+        print(f"make_gains: {e}", file=sys.stderr)
+        return 2
+    atomic_write_text(a.out, text)
+    print(f"wrote {a.out}")
     return 0
 
 

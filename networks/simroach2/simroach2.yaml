@@ -14,7 +14,7 @@ params:
   overdrive: {default: 1.5, doc: "Stance target = AEP + overdrive·(PEP − AEP): beyond the PEP, since stance legs reach about half their command."}
   detect: {default: 0.2, doc: "AEP and PEP detected this fraction of ThC1's stroke before its targets."}
   ctr_lift: {default: 0.35, doc: "CTr levation in swing (rad), above its AEP angle."}
-  stance_gain: {default: 0.3, doc: "Stance compliance of every joint (motor neurons shunted to this ratio in stance)."}
+  stance_gain: {default: 0.28, doc: "Stance compliance of every joint (motor neurons shunted to this ratio in stance); docs/walking.md has the walks of 0.26-0.5."}
   tau_stance: {default: "30 ms", doc: "Ramp time constant of the stance commands."}
   tau_swing: {default: "5 ms", doc: "Time constant of the swing commands."}
   g_inf1: {default: "1 uS", doc: "Influence 1: a caudal leg in swing vetoes the rostral leg's swing start."}

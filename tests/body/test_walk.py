@@ -57,7 +57,8 @@ def test_legs_step_in_the_air_with_the_thorax_held(mapping, net):
 
 def test_free_walk_5_s_steps_forward_without_a_flip(walk, mapping):
     """Rig 3: free walking from a stand (walk command at 0.3 s) for 5 s: no flip, forward,
-    every leg stepping (measured: 6.7 cm over 4 s, 2.9-3.9 Hz, duty 0.40-0.57, roll ±10°)."""
+    every leg stepping (measured: 8.4 cm over 4 s, lateral drift 1.2 cm, 3.1-4.6 Hz, duty
+    0.39-0.54, roll -11.1..10.0°)."""
     assert walk.failure is None and walk.sim_time == pytest.approx(5.0)
     feet = [f.name for f in mapping.feet]
     g = summarize(walk.data, feet, t0=1.0)
@@ -68,10 +69,9 @@ def test_free_walk_5_s_steps_forward_without_a_flip(walk, mapping):
     assert -15 < g.roll[0] and g.roll[1] < 15
 
 
-@pytest.mark.xfail(strict=True, reason="left and right legs of a segment are not in antiphase yet "
-                   "(phases 0.79, 0.94, 0.58; docs/walking.md)")
 def test_tripods_alternate_across_segments(walk, mapping):
-    """Within each segment the left and right legs step in antiphase."""
+    """Within each segment the left and right legs step in antiphase, within 0.2 cycles
+    (measured: 0.40, 0.34, 0.50 for the front, middle and hind segments)."""
     feet = [f.name for f in mapping.feet]
     t, stuck = walk.data["t"], walk.data["stuck"]
     w = t >= 1.0
@@ -83,21 +83,21 @@ def test_tripods_alternate_across_segments(walk, mapping):
         assert phase_distance(p, 0.5) < 0.2, (seg, p)
 
 
-@pytest.mark.xfail(strict=True, reason="steady speed 1.7 cm/s, not 18-22 cm/s (docs/walking.md)")
+@pytest.mark.xfail(strict=True, reason="steady speed 2.1 cm/s, not 18-22 cm/s (docs/walking.md)")
 def test_acceptance_speed(walk, mapping):
     g = summarize(walk.data, [f.name for f in mapping.feet], t0=1.0)
     assert 18.0 <= g.speed <= 22.0
 
 
-@pytest.mark.xfail(strict=True, reason="tripod error 0.44 cycles, not within 0.1 (docs/walking.md)")
+@pytest.mark.xfail(strict=True, reason="tripod error 0.48 cycles, not within 0.1 (docs/walking.md)")
 def test_acceptance_tripod(walk, mapping):
     g = summarize(walk.data, [f.name for f in mapping.feet], t0=1.0)
     assert g.tripod_error <= 0.1
     assert set(TRIPODS[0]) | set(TRIPODS[1]) == set(g.phase)
 
 
-@pytest.mark.xfail(strict=True, reason="pitch -25.6..6.7 deg, roll ±10 deg: not within ±6 / ±7 deg "
-                   "(docs/walking.md)")
+@pytest.mark.xfail(strict=True, reason="pitch -17.7..3.4 deg, roll -11.1..10.0 deg: not within ±6 / "
+                   "±7 deg (docs/walking.md)")
 def test_acceptance_attitude(walk, mapping):
     g = summarize(walk.data, [f.name for f in mapping.feet], t0=1.0)
     assert -6 <= g.pitch[0] and g.pitch[1] <= 6 and -7 <= g.roll[0] and g.roll[1] <= 7
