@@ -36,6 +36,17 @@ def data_root() -> Path:
     return checkout
 
 
+def is_installed_data(path: str | Path) -> bool:
+    """Whether ``path`` lies in the data shipped inside the installed package (``sns_compiler/
+    data``, a normal install), which commands must read but never write."""
+    shipped = Path(os.fspath(resources.files("sns_compiler") / "data")).resolve()
+    try:
+        Path(path).resolve().relative_to(shipped)
+    except ValueError:
+        return False
+    return True
+
+
 def library_dir() -> Path:
     """The functional-subnetwork library (``networks/lib``)."""
     return data_root() / "networks" / "lib"

@@ -97,3 +97,19 @@ def test_installed_package_runs_from_anywhere(installed, tmp_path):
                 " print(len(r.t), r.t[-1], r.has_body, len(r.names))"], work)
     n, t_end, body, traces = res.stdout.split()
     assert (int(n), float(t_end), body) == (201, 200.0, "True") and int(traces) > 0  # 1 ms samples, ms
+
+
+def test_design_runs_do_not_write_into_the_installed_package(installed, tmp_path):
+    """Without --out, `sns design` writes beside the body's mapping: in a normal install that is
+    the package itself, so the run is refused (exit 2, nothing written) until --out is given."""
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    sns = str(installed / "sns")
+    res = _run([sns, "design", "posture", "--body", "simroach2"], work)
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert "part of the installed package" in res.stderr and "--out PATH" in res.stderr
+    assert "Traceback" not in res.stderr
+    res = _run([sns, "design", "posture", "--body", "simroach2", "--out", "gen/params.yaml",
+                "--figures", "figs"], work, timeout=1800)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert (work / "gen" / "posture.yaml").is_file()

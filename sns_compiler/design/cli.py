@@ -140,6 +140,15 @@ def _check(args) -> tuple[Path, Path]:
         if not imp:
             raise SNSError.at(None, f"--body {args.body} imports no params file", "give --out PATH")
         out = body.parent / imp
+        from ..resources import is_installed_data
+
+        if is_installed_data(out):
+            raise SNSError.at(
+                None,
+                f"--body {args.body}: its generated parameters ({out}) are part of the installed "
+                "package, which a design run must not change",
+                "--out PATH for the files this run writes (or work in a checkout of the repository)",
+            )
     else:
         out = Path(args.out)
         if out.suffix not in (".yaml", ".yml"):
