@@ -51,6 +51,8 @@ ROOT = Path(__file__).resolve().parents[1]
 #: source file (relative to sns_compiler/) -> the fast test files that cover it
 TARGETS: dict[str, list[str]] = {
     "kernel.py": [
+        "tests/test_kernel_gates.py",
+        "tests/test_kernel_baseline.py",
         "tests/test_kernel_analytic.py",
         "tests/test_reference_crosscheck.py",
         "tests/test_compile.py",
@@ -64,7 +66,47 @@ TARGETS: dict[str, list[str]] = {
         "tests/test_cli.py",
         "tests/lib/test_lib_transmission.py",
     ],
-    "elaborate.py": [
+    "elaborate/core.py": [
+        "tests/test_bad_inputs.py",
+        "tests/test_compile.py",
+        "tests/lib",
+        "tests/test_cli.py",
+        "tests/test_hardening_limits.py",
+        "tests/test_fuzz_structural.py",
+    ],
+    "elaborate/builders.py": [
+        "tests/test_bad_inputs.py",
+        "tests/test_compile.py",
+        "tests/lib",
+        "tests/test_cli.py",
+        "tests/test_hardening_limits.py",
+        "tests/test_fuzz_structural.py",
+    ],
+    "elaborate/quantities.py": [
+        "tests/test_bad_inputs.py",
+        "tests/test_compile.py",
+        "tests/lib",
+        "tests/test_cli.py",
+        "tests/test_hardening_limits.py",
+        "tests/test_fuzz_structural.py",
+    ],
+    "elaborate/synapses.py": [
+        "tests/test_bad_inputs.py",
+        "tests/test_compile.py",
+        "tests/lib",
+        "tests/test_cli.py",
+        "tests/test_hardening_limits.py",
+        "tests/test_fuzz_structural.py",
+    ],
+    "elaborate/references.py": [
+        "tests/test_bad_inputs.py",
+        "tests/test_compile.py",
+        "tests/lib",
+        "tests/test_cli.py",
+        "tests/test_hardening_limits.py",
+        "tests/test_fuzz_structural.py",
+    ],
+    "elaborate/scope.py": [
         "tests/test_bad_inputs.py",
         "tests/test_compile.py",
         "tests/lib",
@@ -83,7 +125,12 @@ TARGETS: dict[str, list[str]] = {
 DEFAULT_SAMPLE: dict[str, int] = {
     "kernel.py": 30,
     "compiler.py": 47,
-    "elaborate.py": 60,
+    "elaborate/core.py": 15,
+    "elaborate/builders.py": 15,
+    "elaborate/quantities.py": 10,
+    "elaborate/synapses.py": 10,
+    "elaborate/references.py": 5,
+    "elaborate/scope.py": 5,
     "units.py": 40,
     "stimuli.py": 40,
     "rules.py": 40,
@@ -92,7 +139,8 @@ DEFAULT_SAMPLE: dict[str, int] = {
 }
 
 #: Survivors judged equivalent (or unreachable), keyed by file:line|kind|after as recorded in the results
-#: JSON (the line of the first run), with the reason.
+#: JSON (the line of the first run), with the reason. Keys naming elaborate.py are of the run before
+#: the elaborator became a package (tools/mutants_report.md); they match no mutant of today's files.
 NOTES: dict[str, str] = {
     "kernel.py:185|const|7": "equivalent: one more scratch row in work_array; the kernel uses rows 0-5 only",
     "compiler.py:352|const|1": "equivalent: the class array of a network without synapses is only read "
