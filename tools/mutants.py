@@ -48,6 +48,16 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
+#: the fast tests of the elaborator package (every module of it)
+ELABORATE_TESTS: list[str] = [
+    "tests/test_bad_inputs.py",
+    "tests/test_compile.py",
+    "tests/lib",
+    "tests/test_cli.py",
+    "tests/test_hardening_limits.py",
+    "tests/test_fuzz_structural.py",
+]
+
 #: source file (relative to sns_compiler/) -> the fast test files that cover it
 TARGETS: dict[str, list[str]] = {
     "kernel.py": [
@@ -66,54 +76,12 @@ TARGETS: dict[str, list[str]] = {
         "tests/test_cli.py",
         "tests/lib/test_lib_transmission.py",
     ],
-    "elaborate/core.py": [
-        "tests/test_bad_inputs.py",
-        "tests/test_compile.py",
-        "tests/lib",
-        "tests/test_cli.py",
-        "tests/test_hardening_limits.py",
-        "tests/test_fuzz_structural.py",
-    ],
-    "elaborate/builders.py": [
-        "tests/test_bad_inputs.py",
-        "tests/test_compile.py",
-        "tests/lib",
-        "tests/test_cli.py",
-        "tests/test_hardening_limits.py",
-        "tests/test_fuzz_structural.py",
-    ],
-    "elaborate/quantities.py": [
-        "tests/test_bad_inputs.py",
-        "tests/test_compile.py",
-        "tests/lib",
-        "tests/test_cli.py",
-        "tests/test_hardening_limits.py",
-        "tests/test_fuzz_structural.py",
-    ],
-    "elaborate/synapses.py": [
-        "tests/test_bad_inputs.py",
-        "tests/test_compile.py",
-        "tests/lib",
-        "tests/test_cli.py",
-        "tests/test_hardening_limits.py",
-        "tests/test_fuzz_structural.py",
-    ],
-    "elaborate/references.py": [
-        "tests/test_bad_inputs.py",
-        "tests/test_compile.py",
-        "tests/lib",
-        "tests/test_cli.py",
-        "tests/test_hardening_limits.py",
-        "tests/test_fuzz_structural.py",
-    ],
-    "elaborate/scope.py": [
-        "tests/test_bad_inputs.py",
-        "tests/test_compile.py",
-        "tests/lib",
-        "tests/test_cli.py",
-        "tests/test_hardening_limits.py",
-        "tests/test_fuzz_structural.py",
-    ],
+    "elaborate/core.py": ELABORATE_TESTS,
+    "elaborate/builders.py": ELABORATE_TESTS,
+    "elaborate/quantities.py": ELABORATE_TESTS,
+    "elaborate/synapses.py": ELABORATE_TESTS,
+    "elaborate/references.py": ELABORATE_TESTS,
+    "elaborate/scope.py": ELABORATE_TESTS,
     "units.py": ["tests/test_units.py", "tests/test_bad_inputs.py", "tests/test_expr.py"],
     "stimuli.py": ["tests/test_cli.py", "tests/test_bad_inputs.py", "tests/test_compile.py"],
     "rules.py": ["tests/test_rules.py", "tests/lib"],
