@@ -378,6 +378,9 @@ inputs:
   slow: {targets: [desc.slow], scale: "20 nA", doc: "1: short stride (slow), 0: full stride."}
   seed_stance: {targets: [leg_L1.aep, leg_L2.aep, leg_L3.aep, leg_R1.aep, leg_R2.aep, leg_R3.aep], scale: "20 nA"}
   seed_swing: {targets: [leg_L1.trigger, leg_R2.trigger, leg_L3.trigger], scale: "20 nA"}
+  # for the re-coordination tests (tests/body/test_walk.py); no stimulus drives them by default
+  seed_swing_all: {targets: [leg_L1.trigger, leg_L2.trigger, leg_L3.trigger, leg_R1.trigger, leg_R2.trigger, leg_R3.trigger], scale: "20 nA", doc: "Every leg starts its swing at once (all legs in one phase)."}
+  hold_stance_L2: {targets: [leg_L2.aep], scale: "20 nA", doc: "While on, holds L2 in stance (its AEP detector held active)."}
 stimuli:
   - {input: seed_stance, kind: pulse, value: 1, start: "0 ms", width: "10 ms"}
   - {input: walk, kind: step, value: 1, start: "300 ms"}

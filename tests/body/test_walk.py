@@ -101,3 +101,63 @@ def test_acceptance_tripod(walk, mapping):
 def test_acceptance_attitude(walk, mapping):
     g = summarize(walk.data, [f.name for f in mapping.feet], t0=1.0)
     assert -6 <= g.pitch[0] and g.pitch[1] <= 6 and -7 <= g.roll[0] and g.roll[1] <= 7
+
+
+HOLD = (2000.0, 200.0)  # L2 held in stance from 2.0 s for 200 ms
+
+
+@pytest.fixture(scope="module")
+def held_walk(mapping, net):
+    """The default walk with L2 held in stance for 200 ms mid-walk (input hold_stance_L2 drives
+    its AEP detector)."""
+    stim = list(net.meta["stimuli"]) + [
+        {"input": "hold_stance_L2", "kind": "pulse", "start": HOLD[0], "width": HOLD[1], "value": 20.0}
+    ]
+    return run_closed_loop(net, mapping, 5000.0, progress=False, stimuli=stim)
+
+
+@pytest.fixture(scope="module")
+def in_phase_walk(mapping, net):
+    """The walk started with every leg swinging at once (seed_swing_all for seed_swing)."""
+    stim = [s if s["input"] != "seed_swing" else dict(s, input="seed_swing_all") for s in net.meta["stimuli"]]
+    return run_closed_loop(net, mapping, 5000.0, progress=False, stimuli=stim)
+
+
+def _three_steps_after(data, feet, t_from: float) -> float:
+    """The time of the third stance onset of L1 after ``t_from`` (s)."""
+    t = data["t"]
+    ons = onsets(t, data["stuck"][:, feet.index("L1")])
+    later = ons[ons > t_from]
+    assert len(later) >= 4, later
+    return float(later[2])
+
+
+def test_a_leg_held_in_stance_stays_stuck_and_the_walk_goes_on(held_walk, mapping):
+    """The re-coordination rig: L2's foot stays stuck for the whole hold, the body does not flip
+    and every leg steps again afterwards."""
+    feet = [f.name for f in mapping.feet]
+    t, stuck = held_walk.data["t"], held_walk.data["stuck"]
+    w = (t >= (HOLD[0] + 20.0) / 1000.0) & (t <= (HOLD[0] + HOLD[1]) / 1000.0)
+    assert stuck[w, feet.index("L2")].all()
+    assert held_walk.failure is None and held_walk.sim_time == pytest.approx(5.0)
+    g = summarize(held_walk.data, feet, t0=(HOLD[0] + HOLD[1]) / 1000.0 + 0.3)
+    assert all(f > 2.0 for f in g.frequency.values())
+
+
+@pytest.mark.xfail(strict=True, reason="tripod error 0.25 cycles from three steps after the 200 ms "
+                   "hold (t >= 2.65 s), not within 0.1 (docs/walking.md)")
+def test_acceptance_recoordination_after_a_held_leg(held_walk, mapping):
+    feet = [f.name for f in mapping.feet]
+    t0 = _three_steps_after(held_walk.data, feet, (HOLD[0] + HOLD[1]) / 1000.0)
+    g = summarize(held_walk.data, feet, t0=t0)
+    assert g.tripod_error <= 0.1
+
+
+@pytest.mark.xfail(strict=True, reason="started with all legs in one phase the body rolls over at "
+                   "2.77 s (docs/walking.md)")
+def test_acceptance_recoordination_from_all_legs_in_phase(in_phase_walk, mapping):
+    feet = [f.name for f in mapping.feet]
+    assert in_phase_walk.failure is None
+    t0 = _three_steps_after(in_phase_walk.data, feet, 0.35)
+    g = summarize(in_phase_walk.data, feet, t0=t0)
+    assert g.tripod_error <= 0.1
