@@ -444,7 +444,9 @@ def _segments(
     if not len(rows):
         return empty
     row_of = np.repeat(np.arange(len(counts)), counts)
-    take = np.isin(row_of, rows) & (syn_w[0] != 0.0)
+    is_row = np.zeros(len(counts), dtype=bool)
+    is_row[rows] = True
+    take = is_row[row_of] & (syn_w[0] != 0.0)
     idx = np.flatnonzero(take)
     g = syn_w[0, idx]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -461,11 +463,13 @@ def _segments(
     run_row = r[run_start]
     runs_per_row = np.bincount(run_row, minlength=len(counts))
     finite = np.ones(len(counts), dtype=bool)
-    np.logical_and.at(finite, r, np.isfinite(E))
+    finite[r[~np.isfinite(E)]] = False
     ok_rows = rows[(runs_per_row[rows] * 4 <= counts[rows]) & finite[rows]]
     if not len(ok_rows):
         return empty
-    keep = np.isin(r, ok_rows)
+    is_ok = np.zeros(len(counts), dtype=bool)
+    is_ok[ok_rows] = True
+    keep = is_ok[r]
     idx, g, E, r, key = idx[keep], g[keep], E[keep], r[keep], key[keep]
     new_run = np.ones(len(idx), dtype=bool)
     new_run[1:] = (r[1:] != r[:-1]) | (key[1:] != key[:-1])

@@ -366,37 +366,32 @@ class BatchedSimulator:
     def advance(self, n_steps: int = 1) -> None:
         """``n_steps`` steps of every variant with the current ``I_ext`` and no stimuli, nothing
         recorded (the entry point for a plant stepped alongside, like ``Simulator.advance``)."""
-        ref = self.nets[0]
-        run_steps_batched(
-            int(n_steps),
-            self.dt,
-            self._V,
-            self.h,
-            self.m,
-            self._taum_row,
-            self._taummax_row,
-            self.nrn,
-            self._I,
-            ref.cls_pre,
-            self.cls_par,
-            ref.indptr,
-            ref.syn_cls,
-            self.syn_w,
-            ref.nap_idx,
-            self.nap_par,
-            self._no_ch,
-            self._no_ptr,
-            self._no_idx,
-            self._no_idx,
-            1,
-            self._no_ch,
-            0,
-            0,
-            self._work,
-            self._acc,
-        )
+        self._step(int(n_steps), self._no_ch, self._no_ptr, self._no_idx, self._no_idx, 1, self._no_ch, 0, 0)
         self.steps += int(n_steps)
         self.t = self.steps * self.dt
+
+    def _step(
+        self,
+        n: int,
+        ch: np.ndarray,
+        ch_ptr: np.ndarray,
+        ch_idx: np.ndarray,
+        rec_idx: np.ndarray,
+        rec_every: int,
+        out: np.ndarray,
+        rows: int,
+        phase: int,
+    ) -> int:
+        """One call of the batched kernel on this state: ``n`` steps with input-channel currents
+        ``ch`` (steps, channels, K), recording ``rec_idx`` into ``out`` from row ``rows``; the
+        number of rows written."""
+        ref = self.nets[0]
+        return run_steps_batched(
+            n, self.dt, self._V, self.h, self.m, self._taum_row, self._taummax_row, self.nrn,
+            self._I, ref.cls_pre, self.cls_par, ref.indptr, ref.syn_cls, self.syn_w, ref.nap_idx,
+            self.nap_par, ch, ch_ptr, ch_idx, rec_idx, rec_every, out, rows, phase, self._work,
+            self._acc,
+        )
 
     def reset(self) -> None:
         """Back to t = 0 for every variant: the state a fresh :class:`Simulator` of each variant
@@ -471,34 +466,7 @@ class BatchedSimulator:
                     for k in range(K):
                         if stims[k]:
                             ch[:, :, k] = channel_currents(stims[k], channels, t_steps, caches[k])
-                got = run_steps_batched(
-                    n,
-                    self.dt,
-                    self._V,
-                    self.h,
-                    self.m,
-                    self._taum_row,
-                    self._taummax_row,
-                    self.nrn,
-                    self._I,
-                    ref.cls_pre,
-                    self.cls_par,
-                    ref.indptr,
-                    ref.syn_cls,
-                    self.syn_w,
-                    ref.nap_idx,
-                    self.nap_par,
-                    ch,
-                    ch_ptr,
-                    ref.ch_idx,
-                    rec_idx,
-                    rec_every,
-                    out,
-                    rows,
-                    phase,
-                    self._work,
-                    self._acc,
-                )
+                got = self._step(n, ch, ch_ptr, ref.ch_idx, rec_idx, rec_every, out, rows, phase)
                 phase = (phase + n) % rec_every
                 rows += got
                 done += n
