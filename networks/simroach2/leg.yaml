@@ -4,7 +4,7 @@
 # stick. docs/walking.md explains each unit and which parts are reconstructed.
 version: 1
 doc: SimRoach2 leg templates (front legs with ThC3, middle and hind legs with TrF).
-imports: [../lib/pi_controller.yaml, ../lib/cpg.yaml, ../lib/stepping.yaml, ../lib/differentiator.yaml]
+imports: [../lib/pi_controller.yaml, ../lib/cpg.yaml, ../lib/stepping.yaml, ../lib/differentiator.yaml, ../lib/height.yaml]
 templates:
   front_leg:
     doc: >-
@@ -54,6 +54,12 @@ templates:
       aep_angle: {default: "thc1_sw - 0.05", doc: "ThC1 angle (rad) of the AEP: swing ends above it."}
       U_pep: {default: "20 mV * (pep_angle - thc1_min) / (thc1_max - thc1_min)", doc: "PEP level of ThC1's perceived position."}
       U_aep: {default: "20 mV * (aep_angle - thc1_min) / (thc1_max - thc1_min)", doc: "AEP level."}
+      hc_kThC2: {default: 0.5, doc: "Height control: addition gain of ThC2 in the leg-length estimate (generated/gains.yaml)."}
+      hc_kCTr: {default: 0.5, doc: "Height control: addition gain of CTr."}
+      hc_ref: {default: "10 mV", doc: "Height control: level of the leg-length neuron at the desired posture."}
+      hc_g: {default: "0.5 uS", doc: "Height control: conductance onto CTr's command per unit of height_gain."}
+      height_gain: {default: 1, doc: "Height control loop gain: the CTr command moves height_gain/|dh/dθ_CTr| rad per cm of height lost.", min: 0, max: 10}
+      height_control: {default: 1, doc: "1: height control on, 0: off.", min: 0, max: 1}
     neuron_types:
       nrn: {C: "5 nF", G_m: "1 uS", E_r: "-60 mV", R: "20 mV"}
     synapse_types:
@@ -67,6 +73,7 @@ templates:
       pulse: {dE: "160 mV", g_max: "1 uS", E_lo: "-60 mV", E_hi: "-57 mV"}
       comply: {dE: "0 mV", g_max: "modulation(c=stance_gain)"}
       steep: {dE: "160 mV", g_max: "transmission(k=1, R=20 mV, dE=160 mV)", E_lo: "-60 mV", E_hi: "-59.5 mV", doc: "A detector's output as a switch: full scale 0.5 mV past its threshold."}
+      hc_out: {dE: "-40 mV", g_max: "height_control * height_gain * hc_g", doc: "Height error -> CTr command, towards depression."}
     neurons:
       load: {type: nrn, doc: "Tarsus load: 1 nA per mN (the mapping's load sensor)."}
       contact: {type: nrn, doc: "Tarsus contact (the mapping's contact sensor)."}
@@ -76,6 +83,7 @@ templates:
       reset: {type: nrn, doc: "Integrator reset: a pulse at every stance/swing switch."}
     instances:
       phase: {template: leg_switch}
+      height: {template: height_control, params: {k1: hc_kThC2, k2: hc_kCTr, U_ref: hc_ref, gate_lo: "160 mV * 14 / 154", gate_width: "160 mV * 15 / 155 - 160 mV * 14 / 154"}}
       edge_stance: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
       edge_swing: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
       # the detectors read ThC1's perceived position through a 'copy' synapse (transmission,
@@ -101,6 +109,12 @@ templates:
       - {from: thc1.pp, to: pep.in, type: copy}
       - {from: thc1.pp, to: aep.in, type: copy}
       - {from: pep.out, to: phase.trigger, type: steep}
+      # height control (paper §2.4.4): leg length from the joints' perceived positions, gated
+      # by the foot's stance AND load (the stance neuron past 14-15 mV, the stick level), onto CTr
+      - {from: thc2.pp, to: height.j1, type: copy}
+      - {from: ctr.pp, to: height.j2, type: copy}
+      - {from: stance, to: height.gate, type: copy}
+      - {from: height.out, to: ctr.cp, type: hc_out}
       - {from: aep.out, to: phase.aep, type: steep}
       - {from: hold, to: phase.stand, type: copy}
       - {from: phase.stance, to: stance, type: stance_phase}
@@ -229,6 +243,13 @@ templates:
       aep_angle: {default: "thc1_sw - 0.05", doc: "ThC1 angle (rad) of the AEP: swing ends above it."}
       U_pep: {default: "20 mV * (pep_angle - thc1_min) / (thc1_max - thc1_min)", doc: "PEP level of ThC1's perceived position."}
       U_aep: {default: "20 mV * (aep_angle - thc1_min) / (thc1_max - thc1_min)", doc: "AEP level."}
+      hc_kThC2: {default: 0.5, doc: "Height control: addition gain of ThC2 in the leg-length estimate (generated/gains.yaml)."}
+      hc_kCTr: {default: 0.5, doc: "Height control: addition gain of CTr."}
+      hc_kFTi: {default: 0.2, doc: "Height control: addition gain of FTi."}
+      hc_ref: {default: "10 mV", doc: "Height control: level of the leg-length neuron at the desired posture."}
+      hc_g: {default: "0.5 uS", doc: "Height control: conductance onto CTr's command per unit of height_gain."}
+      height_gain: {default: 1, doc: "Height control loop gain: the CTr command moves height_gain/|dh/dθ_CTr| rad per cm of height lost.", min: 0, max: 10}
+      height_control: {default: 1, doc: "1: height control on, 0: off.", min: 0, max: 1}
     neuron_types:
       nrn: {C: "5 nF", G_m: "1 uS", E_r: "-60 mV", R: "20 mV"}
     synapse_types:
@@ -242,6 +263,7 @@ templates:
       pulse: {dE: "160 mV", g_max: "1 uS", E_lo: "-60 mV", E_hi: "-57 mV"}
       comply: {dE: "0 mV", g_max: "modulation(c=stance_gain)"}
       steep: {dE: "160 mV", g_max: "transmission(k=1, R=20 mV, dE=160 mV)", E_lo: "-60 mV", E_hi: "-59.5 mV", doc: "A detector's output as a switch: full scale 0.5 mV past its threshold."}
+      hc_out: {dE: "-40 mV", g_max: "height_control * height_gain * hc_g", doc: "Height error -> CTr command, towards depression."}
     neurons:
       load: {type: nrn, doc: "Tarsus load: 1 nA per mN (the mapping's load sensor)."}
       contact: {type: nrn, doc: "Tarsus contact (the mapping's contact sensor)."}
@@ -251,6 +273,7 @@ templates:
       reset: {type: nrn, doc: "Integrator reset: a pulse at every stance/swing switch."}
     instances:
       phase: {template: leg_switch}
+      height: {template: height_control, params: {k1: hc_kThC2, k2: hc_kCTr, k3: hc_kFTi, U_ref: hc_ref, gate_lo: "160 mV * 14 / 154", gate_width: "160 mV * 15 / 155 - 160 mV * 14 / 154"}}
       edge_stance: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
       edge_swing: {template: differentiator, params: {tau_fast: "2 ms", tau_slow: "10 ms", k: 0.5}}
       # the detectors read ThC1's perceived position through a 'copy' synapse (transmission,
@@ -276,6 +299,13 @@ templates:
       - {from: thc1.pp, to: pep.in, type: copy}
       - {from: thc1.pp, to: aep.in, type: copy}
       - {from: pep.out, to: phase.trigger, type: steep}
+      # height control (paper §2.4.4): leg length from the joints' perceived positions, gated
+      # by the foot's stance AND load (the stance neuron past 14-15 mV, the stick level), onto CTr
+      - {from: thc2.pp, to: height.j1, type: copy}
+      - {from: ctr.pp, to: height.j2, type: copy}
+      - {from: fti.pp, to: height.j3, type: copy}
+      - {from: stance, to: height.gate, type: copy}
+      - {from: height.out, to: ctr.cp, type: hc_out}
       - {from: aep.out, to: phase.aep, type: steep}
       - {from: hold, to: phase.stand, type: copy}
       - {from: phase.stance, to: stance, type: stance_phase}

@@ -20,6 +20,8 @@ params:
   g_inf1: {default: "1 uS", doc: "Influence 1: a caudal leg in swing vetoes the rostral leg's swing start."}
   k_inf2: {default: 0.15, doc: "Influence 2: gain of the touch-down pulse onto the receiver's trigger."}
   k_inf3: {default: 0.15, doc: "Influence 3: gain of the stance ramp onto the receiver's trigger."}
+  height_control: {default: 1, doc: "Height control (CTr depression from leg length in loaded stance): 1 on, 0 off.", min: 0, max: 1}
+  height_gain: {default: 1, doc: "Height control loop gain (CTr command per height lost, in units of 1/|dh/dθ_CTr|).", min: 0, max: 10}
   contra: {default: 0.5, doc: "Contralateral influences relative to ipsilateral (Dürr & Ebeling 2005: at most 1/2)."}
 synapse_types:
   copy: {dE: "160 mV", g_max: "transmission(k=1, dE=160 mV)"}
@@ -70,6 +72,12 @@ instances:
       fti_st: "L1_FTi_aep + overdrive * (L1_FTi_pep - L1_FTi_aep)"
       pep_angle: "L1_ThC1_pep + detect * (L1_ThC1_aep - L1_ThC1_pep)"
       aep_angle: "L1_ThC1_aep - detect * (L1_ThC1_aep - L1_ThC1_pep)"
+      hc_kThC2: L1_hc_kThC2
+      hc_kCTr: L1_hc_kCTr
+      hc_ref: L1_hc_ref
+      hc_g: L1_hc_g
+      height_gain: height_gain
+      height_control: height_control
       C_pi: pi_C
       stance_gain: stance_gain
       tau_stance: tau_stance
@@ -114,6 +122,13 @@ instances:
       fti_st: "L2_FTi_aep + overdrive * (L2_FTi_pep - L2_FTi_aep)"
       pep_angle: "L2_ThC1_pep + detect * (L2_ThC1_aep - L2_ThC1_pep)"
       aep_angle: "L2_ThC1_aep - detect * (L2_ThC1_aep - L2_ThC1_pep)"
+      hc_kThC2: L2_hc_kThC2
+      hc_kCTr: L2_hc_kCTr
+      hc_kFTi: L2_hc_kFTi
+      hc_ref: L2_hc_ref
+      hc_g: L2_hc_g
+      height_gain: height_gain
+      height_control: height_control
       C_pi: pi_C
       stance_gain: stance_gain
       tau_stance: tau_stance
@@ -158,6 +173,13 @@ instances:
       fti_st: "L3_FTi_aep + overdrive * (L3_FTi_pep - L3_FTi_aep)"
       pep_angle: "L3_ThC1_pep + detect * (L3_ThC1_aep - L3_ThC1_pep)"
       aep_angle: "L3_ThC1_aep - detect * (L3_ThC1_aep - L3_ThC1_pep)"
+      hc_kThC2: L3_hc_kThC2
+      hc_kCTr: L3_hc_kCTr
+      hc_kFTi: L3_hc_kFTi
+      hc_ref: L3_hc_ref
+      hc_g: L3_hc_g
+      height_gain: height_gain
+      height_control: height_control
       C_pi: pi_C
       stance_gain: stance_gain
       tau_stance: tau_stance
@@ -202,6 +224,12 @@ instances:
       fti_st: "R1_FTi_aep + overdrive * (R1_FTi_pep - R1_FTi_aep)"
       pep_angle: "R1_ThC1_pep + detect * (R1_ThC1_aep - R1_ThC1_pep)"
       aep_angle: "R1_ThC1_aep - detect * (R1_ThC1_aep - R1_ThC1_pep)"
+      hc_kThC2: R1_hc_kThC2
+      hc_kCTr: R1_hc_kCTr
+      hc_ref: R1_hc_ref
+      hc_g: R1_hc_g
+      height_gain: height_gain
+      height_control: height_control
       C_pi: pi_C
       stance_gain: stance_gain
       tau_stance: tau_stance
@@ -246,6 +274,13 @@ instances:
       fti_st: "R2_FTi_aep + overdrive * (R2_FTi_pep - R2_FTi_aep)"
       pep_angle: "R2_ThC1_pep + detect * (R2_ThC1_aep - R2_ThC1_pep)"
       aep_angle: "R2_ThC1_aep - detect * (R2_ThC1_aep - R2_ThC1_pep)"
+      hc_kThC2: R2_hc_kThC2
+      hc_kCTr: R2_hc_kCTr
+      hc_kFTi: R2_hc_kFTi
+      hc_ref: R2_hc_ref
+      hc_g: R2_hc_g
+      height_gain: height_gain
+      height_control: height_control
       C_pi: pi_C
       stance_gain: stance_gain
       tau_stance: tau_stance
@@ -290,6 +325,13 @@ instances:
       fti_st: "R3_FTi_aep + overdrive * (R3_FTi_pep - R3_FTi_aep)"
       pep_angle: "R3_ThC1_pep + detect * (R3_ThC1_aep - R3_ThC1_pep)"
       aep_angle: "R3_ThC1_aep - detect * (R3_ThC1_aep - R3_ThC1_pep)"
+      hc_kThC2: R3_hc_kThC2
+      hc_kCTr: R3_hc_kCTr
+      hc_kFTi: R3_hc_kFTi
+      hc_ref: R3_hc_ref
+      hc_g: R3_hc_g
+      height_gain: height_gain
+      height_control: height_control
       C_pi: pi_C
       stance_gain: stance_gain
       tau_stance: tau_stance

@@ -168,8 +168,8 @@ def report(data: dict[str, np.ndarray], mp: Any, out: Path, res: Any = None) -> 
         The summary as written: simulated time (s), failure, real-time factors and, for runs
         longer than :data:`TRANSIENT_S` + 0.2 s, the gait measures after the transient (speed
         and distance in cm/s and cm, stepping frequency in Hz, duty factor, phase against L1,
-        roll and pitch ranges in degrees), and per joint the number of steps and the mean AEP,
-        PEP and their difference (rad).
+        roll and pitch ranges in degrees, thorax height mean, min and max in cm), and per joint
+        the number of steps and the mean AEP, PEP and their difference (rad).
     """
     feet = [f.name for f in mp.feet]
     t = np.asarray(data["t"])
@@ -187,6 +187,8 @@ def report(data: dict[str, np.ndarray], mp: Any, out: Path, res: Any = None) -> 
             stepping_frequency_hz=g.frequency, duty_factor=g.duty, phase_vs_L1=g.phase,
             tripod_error=g.tripod_error, roll_deg=list(g.roll), pitch_deg=list(g.pitch),
         )
+        h = thorax_height(data, mp)[t >= TRANSIENT_S]
+        summary["thorax_height_cm"] = [float(h.mean()), float(h.min()), float(h.max())]
     else:
         summary["note"] = f"shorter than the {TRANSIENT_S:g} s transient: no gait measures"
     joints = _aep_pep(data, mp, feet)
@@ -196,6 +198,27 @@ def report(data: dict[str, np.ndarray], mp: Any, out: Path, res: Any = None) -> 
 
     fileio.atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=_num) + "\n")
     return summary
+
+
+def thorax_height(data: dict[str, np.ndarray], mp: Any) -> np.ndarray:
+    """Height (cm) above the ground of the thorax frame's origin (the root link's frame, whose
+    rest height is 1.2 cm on SimRoach2), per recorded sample: the recorded base position is the
+    root link's centre of mass, ``p − R·c`` with ``c`` that COM in the link frame and ``R`` the
+    base orientation.
+
+    Args:
+        data: ``base_pos`` (cm) and ``base_orn`` (quaternion xyzw) per sample.
+        mp: the body's mapping (its URDF model's root link and COM).
+    """
+    pos = np.asarray(data["base_pos"], dtype=float)
+    q = np.asarray(data["base_orn"], dtype=float)
+    c = np.asarray(mp.model.links[mp.model.root].com, dtype=float)
+    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    # third row of the rotation matrix of a unit quaternion (x, y, z, w)
+    r31 = 2 * (x * z - w * y)
+    r32 = 2 * (y * z + w * x)
+    r33 = 1 - 2 * (x * x + y * y)
+    return pos[:, 2] - (r31 * c[0] + r32 * c[1] + r33 * c[2])
 
 
 def _num(x: Any) -> Any:
@@ -322,5 +345,8 @@ def _print_summary(s: dict[str, Any], stream=None) -> None:
           + f"; largest tripod error {s['tripod_error']:.2f}")
         p(f"  pitch {s['pitch_deg'][0]:.1f}..{s['pitch_deg'][1]:.1f} deg (cockroach ±4), roll "
           f"{s['roll_deg'][0]:.1f}..{s['roll_deg'][1]:.1f} deg (±7)")
+        if "thorax_height_cm" in s:
+            h = s["thorax_height_cm"]
+            p(f"  thorax height {h[0]:.3f} cm mean ({h[1]:.3f}..{h[2]:.3f}; rest 1.2)")
     elif "note" in s:
         p("  " + s["note"])

@@ -216,3 +216,38 @@ params:
   R3_TrF_pep: 0.021629
   R3_FTi_aep: -0.754881
   R3_FTi_pep: 0.316369
+  # height control: leg length from ThC2, CTr, FTi about the stroke centre 0.25 cm below the rest height (make_gains.py)
+  # L1: dh/dθ (cm/rad) ThC2 -0.7284, CTr -0.5237, FTi 0.0059; S = 1.7120 cm
+  L1_hc_kThC2: 0.510597
+  L1_hc_kCTr: 0.489403
+  L1_hc_ref: "13.431740 mV"
+  L1_hc_g: "0.400550 uS"  # per unit height_gain; err chain 22.129 mV/cm
+  # L2: dh/dθ (cm/rad) ThC2 -1.3681, CTr -1.2066, FTi -0.5432; S = 4.6586 cm
+  L2_hc_kThC2: 0.352396
+  L2_hc_kCTr: 0.414393
+  L2_hc_kFTi: 0.233211
+  L2_hc_ref: "11.426097 mV"
+  L2_hc_g: "0.412603 uS"  # per unit height_gain; err chain 9.328 mV/cm
+  # L3: dh/dθ (cm/rad) ThC2 -2.2735, CTr -2.1059, FTi -1.1117; S = 8.3212 cm
+  L3_hc_kThC2: 0.327867
+  L3_hc_kCTr: 0.404926
+  L3_hc_kFTi: 0.267207
+  L3_hc_ref: "10.983385 mV"
+  L3_hc_g: "0.409563 uS"  # per unit height_gain; err chain 5.429 mV/cm
+  # R1: dh/dθ (cm/rad) ThC2 -0.7284, CTr -0.5237, FTi 0.0059; S = 1.7120 cm
+  R1_hc_kThC2: 0.510597
+  R1_hc_kCTr: 0.489403
+  R1_hc_ref: "13.431740 mV"
+  R1_hc_g: "0.400550 uS"  # per unit height_gain; err chain 22.129 mV/cm
+  # R2: dh/dθ (cm/rad) ThC2 -1.3681, CTr -1.2066, FTi -0.5432; S = 4.6586 cm
+  R2_hc_kThC2: 0.352396
+  R2_hc_kCTr: 0.414393
+  R2_hc_kFTi: 0.233211
+  R2_hc_ref: "11.426097 mV"
+  R2_hc_g: "0.412603 uS"  # per unit height_gain; err chain 9.328 mV/cm
+  # R3: dh/dθ (cm/rad) ThC2 -2.2735, CTr -2.1059, FTi -1.1117; S = 8.3212 cm
+  R3_hc_kThC2: 0.327867
+  R3_hc_kCTr: 0.404926
+  R3_hc_kFTi: 0.267207
+  R3_hc_ref: "10.983385 mV"
+  R3_hc_g: "0.409563 uS"  # per unit height_gain; err chain 5.429 mV/cm
