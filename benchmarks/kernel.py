@@ -4,6 +4,7 @@ All timings are taken in this one process and printed as ratios against the base
 them (the machine is noisy; no absolute time is asserted anywhere). Usage:
 
     python benchmarks/kernel.py [--sizes 100,1000,10000,100000] [--fan-in 100] [--quick]
+                                [--blocked] [--batched]
 """
 
 from __future__ import annotations
@@ -88,6 +89,27 @@ def bench_ours(g: NetworkGraph, steps: int, compact: bool = False) -> float:
     sim = sns.Simulator(net, DT)
     sim.advance(2)  # JIT / cache load
     return steps / best_of(lambda: sim.advance(steps))
+
+
+def bench_blocked(g: NetworkGraph, steps: int, repeats: int = 5) -> tuple[int, float, float, float]:
+    """The long rows' one-block layout against the column-blocked one (the automatic block size),
+    on one network in this process: (blocks, one-block steps/s, blocked steps/s, max |ΔV| mV),
+    CPU time of this thread, the two alternated, best of ``repeats``."""
+    net = compile_graph(g)
+    one = sns.Simulator(net, DT)
+    one.block_classes = max(net.cls_pre.shape[0], 1)  # one block: the per-segment loops
+    one.reload_arrays()
+    blk = sns.Simulator(net, DT)
+    n_blk = blk._net_arrays.blk_sl.shape[0] - 1
+    one.advance(2)
+    blk.advance(2)
+    best = [float("inf"), float("inf")]
+    for _ in range(repeats):
+        for j, sim in enumerate((one, blk)):
+            t0 = time.thread_time()
+            sim.advance(steps)
+            best[j] = min(best[j], time.thread_time() - t0)
+    return n_blk, steps / best[0], steps / best[1], float(np.max(np.abs(one.V - blk.V)))
 
 
 def dense_step_factory(g: NetworkGraph):
@@ -337,17 +359,39 @@ def batched_section(quick: bool = False) -> None:
     )
 
 
+def blocked_section(sizes: list[int], fan_in: int, quick: bool = False) -> None:
+    """One line per network of at least 1e4 neurons: :func:`bench_blocked`."""
+    print(
+        "long rows (> 16 synapses): one block vs the column-blocked layout (kernel.class_blocks), "
+        "1 thread, CPU time, best of 5"
+    )
+    for n in [x for x in sizes if x >= 10000]:
+        g = random_graph(n, fan_in)
+        S = g.n_synapses
+        steps = int(max(5, min(20000, (1e8 if not quick else 2e7) / S)))
+        n_blk, one, blk, diff = bench_blocked(g, steps)
+        print(
+            f"{n:>8} one block {one:9.1f} ({one * S / 1e9:.3f} Gsyn/s)  {max(n_blk, 1)} blocks "
+            f"{blk:9.1f} ({blk * S / 1e9:.3f} Gsyn/s)  ratio {blk / one:5.2f}x  max|ΔV| {diff:.1e} mV",
+            flush=True,
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--sizes", default="100,1000,10000,100000")
     ap.add_argument("--fan-in", type=int, default=100)
     ap.add_argument("--quick", action="store_true", help="fewer steps (for CI smoke runs)")
     ap.add_argument("--batched", action="store_true", help="only the batched-kernel section")
+    ap.add_argument("--blocked", action="store_true", help="only the column-blocked layout's lines")
     args = ap.parse_args()
     if args.batched:
         batched_section(args.quick)
         return
     sizes = [int(s) for s in args.sizes.split(",")]
+    if args.blocked:
+        blocked_section(sizes, args.fan_in, args.quick)
+        return
     print(f"kernel benchmark: {args.fan_in} synapses per neuron, dt = {DT} ms, float64, 1 thread")
     print(
         f"{'N':>8} {'synapses':>10} {'ours steps/s':>13} {'Gsyn/s':>7} {'dense np':>10} {'ratio':>7} "
@@ -365,6 +409,7 @@ def main() -> None:
         sci = bench_py(scipy_step_factory(g), max(3, steps // 5))
         dtxt = f"{dense:10.1f} {ours / dense:6.1f}x" if dense else f"{'(N×N too big)':>17}"
         print(f"{n:>8} {S:>10} {ours:13.1f} {ours * S / 1e9:7.3f} {dtxt} {sci:9.1f} {ours / sci:5.1f}x")
+    blocked_section(sizes, args.fan_in, args.quick)
     print("compact layout (compile_graph(compact=True): float32 weights, 12 B/synapse), 1 thread")
     for n in [x for x in sizes if x >= 10000]:
         g = random_graph(n, args.fan_in)

@@ -32,6 +32,21 @@ of their weights (12 bytes a synapse instead of 20; equal to 1e-12 mV): that cop
 the layout, so a Simulator must be told (:meth:`~sns_compiler.simulator.Simulator.reload_arrays`)
 when such weights are changed in place; every other value is read from the network's arrays at
 each step.
+
+Column-blocked layout of those rows (:func:`class_blocks`, :func:`_blocks`): in a network of more
+than ONE_BLOCK_CLASSES activation classes the activations no longer fit a core's L2 cache (8 bytes
+a class; 512 KB on the machine measured), and the random gathers of a large random network wait on
+L3. Its classes are then cut into the fewest equal blocks of at most BLOCK_CLASSES (128 KB), and
+the per-reversal segments are summed block by block: for each block, every segment's synapses of
+that block, each segment's sum carried over the blocks in a scratch array (``seg_acc``, n_seg
+values, streamed once per block). A segment has only a few synapses in one block, and as many short
+loops would mispredict their ends, so each block's pieces are sorted by length and laid LANES (8)
+side by side in *slices* padded to their longest piece (class n_cls, whose activation is always 0,
+g = 0; 0.01 % more entries in benchmarks/kernel.py's network): one loop per slice, eight
+independent sums. Still 12 bytes a synapse; the block count depends only on the class count
+(deterministic), and the sums are equal to the one-block layout's to 1e-12 mV (another order of
+the same additions). Its positions and classes are unsigned (numba fixes up negative indices of a
+signed type at each access). 1e7 synapses over 1e5 neurons (7 blocks): see benchmarks/kernel.py.
 """
 
 from __future__ import annotations
@@ -71,6 +86,13 @@ WORK_ROWS = 9
 SHORT_ROW = 3
 #: rows of more than this many synapses are summed per reversal potential (12 bytes a synapse)
 SEGMENT_ROW = 16
+#: networks of at most this many activation classes keep one block (the activations, 8 bytes a
+#: class, then fit the 512 KB L2 cache of one core beside the streamed arrays)
+ONE_BLOCK_CLASSES = 32768
+#: above that, the classes are cut into blocks of at most this many (128 KB of activations)
+BLOCK_CLASSES = 16384
+#: segments summed side by side in one slice of the column-blocked layout
+LANES = 8
 
 
 class NetArrays(NamedTuple):
@@ -91,10 +113,16 @@ class NetArrays(NamedTuple):
     long_rows: np.ndarray  # int64: rows of more than SHORT_ROW synapses, summed synapse by synapse
     seg_rows: np.ndarray  # int64: rows of more than SEGMENT_ROW synapses, summed per reversal
     row_seg: np.ndarray  # int64[len(seg_rows)+1]: each such row's segments in seg_ptr
-    seg_ptr: np.ndarray  # int64[n_seg+1]: each segment's synapses in seg_cls, seg_g
+    seg_ptr: np.ndarray  # uint64[n_seg+1]: each segment's synapses in seg_cls, seg_g
     seg_E: np.ndarray  # float64[n_seg]: the reversal potential (mV) shared by a segment
-    seg_cls: np.ndarray  # int32: activation class of each segment synapse
-    seg_g: np.ndarray  # float64: g_max (µS) of each segment synapse
+    seg_cls: np.ndarray  # uint32: activation class of each segment synapse (empty if blocked)
+    seg_g: np.ndarray  # float64: g_max (µS) of each segment synapse (empty if blocked)
+    blk_sl: np.ndarray  # int64[n_blk+1]: each class block's slices (one entry: not blocked)
+    blk_ptr: np.ndarray  # uint64[n_sl+1]: each slice's entries in blk_cls, blk_g (LANES a column)
+    blk_seg: np.ndarray  # int64[LANES·n_sl]: segment of each lane (n_seg: a padding lane)
+    blk_cls: np.ndarray  # uint32: activation class of each entry (n_cls, always 0, for padding)
+    blk_g: np.ndarray  # float64: g_max (µS) of each entry (0 for padding)
+    seg_acc: np.ndarray  # float64[n_seg+1] scratch: Σ g·a (µS) of each segment over the blocks
 
 
 class StateArrays(NamedTuple):
@@ -169,6 +197,23 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     seg_E = net.seg_E
     seg_cls = net.seg_cls
     seg_g = net.seg_g
+    blk_sl = net.blk_sl
+    n_blk = blk_sl.shape[0] - 1
+    blk_ptr = net.blk_ptr
+    blk_seg = net.blk_seg
+    blk_cls = net.blk_cls
+    blk_g = net.blk_g
+    seg_acc = net.seg_acc
+    # unsigned positions and classes in the segment loops: numba fixes up negative indices of a
+    # signed type at every access, which cost a third of their time (benchmarks/kernel.py)
+    u1 = np.uint64(1)
+    u2 = np.uint64(2)
+    u3 = np.uint64(3)
+    u4 = np.uint64(4)
+    u5 = np.uint64(5)
+    u6 = np.uint64(6)
+    u7 = np.uint64(7)
+    u8 = np.uint64(8)
     nap_idx = net.nap_idx
     nap_par = net.nap_par
     C = net.nrn[NRN_C]
@@ -276,28 +321,71 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         # rows of many synapses: Σ g·a·E_syn = Σ_seg E_seg·Σ g·a over runs of one reversal
         # potential, so a synapse streams a class and g (12 bytes, not 20): what bounds a large
         # network's step is memory traffic
-        for r in prange(seg_rows.shape[0]):
-            i = seg_rows[r]
-            gs = 0.0
-            Is = 0.0
-            for sg in range(row_seg[r], row_seg[r + 1]):
-                s = seg_ptr[sg]
-                end = seg_ptr[sg + 1]
-                g0 = g1 = g2 = g3 = 0.0
-                while s + 4 <= end:
-                    g0 += seg_g[s] * act[seg_cls[s]]
-                    g1 += seg_g[s + 1] * act[seg_cls[s + 1]]
-                    g2 += seg_g[s + 2] * act[seg_cls[s + 2]]
-                    g3 += seg_g[s + 3] * act[seg_cls[s + 3]]
-                    s += 4
-                while s < end:
-                    g0 += seg_g[s] * act[seg_cls[s]]
-                    s += 1
-                gseg = (g0 + g1) + (g2 + g3)
-                gs += gseg
-                Is += gseg * seg_E[sg]
-            gsum[i] = gs
-            Isum[i] = Is
+        if n_blk > 0:
+            # column-blocked: the segments' synapses of one class block at a time (its
+            # activations stay in the L2 cache), LANES segments of equal length side by side
+            # per slice; each segment's sum carried over the blocks in seg_acc
+            for sg in prange(seg_acc.shape[0]):
+                seg_acc[sg] = 0.0
+            for b in range(n_blk):
+                # the lanes of one block's slices are distinct segments: no two threads add to
+                # one sum
+                for q in prange(blk_sl[b], blk_sl[b + 1]):
+                    s = blk_ptr[q]
+                    end = blk_ptr[q + 1]
+                    g0 = g1 = g2 = g3 = g4 = g5 = g6 = g7 = 0.0
+                    while s < end:
+                        g0 += blk_g[s] * act[blk_cls[s]]
+                        g1 += blk_g[s + u1] * act[blk_cls[s + u1]]
+                        g2 += blk_g[s + u2] * act[blk_cls[s + u2]]
+                        g3 += blk_g[s + u3] * act[blk_cls[s + u3]]
+                        g4 += blk_g[s + u4] * act[blk_cls[s + u4]]
+                        g5 += blk_g[s + u5] * act[blk_cls[s + u5]]
+                        g6 += blk_g[s + u6] * act[blk_cls[s + u6]]
+                        g7 += blk_g[s + u7] * act[blk_cls[s + u7]]
+                        s += u8
+                    ln = LANES * q
+                    seg_acc[blk_seg[ln]] += g0
+                    seg_acc[blk_seg[ln + 1]] += g1
+                    seg_acc[blk_seg[ln + 2]] += g2
+                    seg_acc[blk_seg[ln + 3]] += g3
+                    seg_acc[blk_seg[ln + 4]] += g4
+                    seg_acc[blk_seg[ln + 5]] += g5
+                    seg_acc[blk_seg[ln + 6]] += g6
+                    seg_acc[blk_seg[ln + 7]] += g7
+            for r in prange(seg_rows.shape[0]):
+                i = seg_rows[r]
+                gs = 0.0
+                Is = 0.0
+                for sg in range(row_seg[r], row_seg[r + 1]):
+                    gseg = seg_acc[sg]
+                    gs += gseg
+                    Is += gseg * seg_E[sg]
+                gsum[i] = gs
+                Isum[i] = Is
+        else:
+            for r in prange(seg_rows.shape[0]):
+                i = seg_rows[r]
+                gs = 0.0
+                Is = 0.0
+                for sg in range(row_seg[r], row_seg[r + 1]):
+                    s = seg_ptr[sg]
+                    end = seg_ptr[sg + 1]
+                    g0 = g1 = g2 = g3 = 0.0
+                    while s + u4 <= end:
+                        g0 += seg_g[s] * act[seg_cls[s]]
+                        g1 += seg_g[s + u1] * act[seg_cls[s + u1]]
+                        g2 += seg_g[s + u2] * act[seg_cls[s + u2]]
+                        g3 += seg_g[s + u3] * act[seg_cls[s + u3]]
+                        s += u4
+                    while s < end:
+                        g0 += seg_g[s] * act[seg_cls[s]]
+                        s += u1
+                    gseg = (g0 + g1) + (g2 + g3)
+                    gs += gseg
+                    Is += gseg * seg_E[sg]
+                gsum[i] = gs
+                Isum[i] = Is
         # membrane: V∞ and the total conductance of every neuron (no branch)
         for i in prange(n):
             G = G_m[i] + gsum[i] + gna[i]
@@ -404,9 +492,11 @@ def net_arrays(
     syn_w: np.ndarray,
     nap_idx: np.ndarray,
     nap_par: np.ndarray,
+    block_classes: int | None = None,
 ) -> NetArrays:
     """The kernel's view of a compiled network: its arrays plus the row layout (first synapse
-    of each row apart; short and long rows listed), computed once."""
+    of each row apart; short and long rows listed; the long rows' class blocks, of
+    ``block_classes`` classes each, by default from :func:`class_blocks`), computed once."""
     n = nrn.shape[1]
     n_cls = cls_pre.shape[0]
     indptr = np.ascontiguousarray(indptr, dtype=np.int64)
@@ -423,10 +513,73 @@ def net_arrays(
     in_seg = np.zeros(n, dtype=bool)
     in_seg[seg[0]] = True
     long_rows = np.flatnonzero((counts > SHORT_ROW) & ~in_seg).astype(np.int64)
+    size = class_blocks(n_cls) if block_classes is None else max(1, int(block_classes))
+    if len(seg[3]) and size < n_cls:
+        blocks = _blocks(seg[2], seg[4], seg[5], n_cls, size)
+        seg = (*seg[:4], seg[4][:0], seg[5][:0])  # the blocked copy replaces them
+    else:
+        blocks = (np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.uint64), np.zeros(0, dtype=np.int64),
+                  np.zeros(0, dtype=np.uint32), np.zeros(0), np.zeros(len(seg[3]) + 1))
     return NetArrays(
         nrn, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_rows(nap_par),
-        first_cls, first_syn, first_w, short_rows, long_rows, *seg,
+        first_cls, first_syn, first_w, short_rows, long_rows, *seg, *blocks,
     )
+
+
+def class_blocks(n_cls: int) -> int:
+    """Classes per block of the column-blocked layout for ``n_cls`` activation classes: all of
+    them (one block: the per-segment loops) up to ONE_BLOCK_CLASSES, else the fewest blocks of
+    at most BLOCK_CLASSES, of equal size."""
+    if n_cls <= ONE_BLOCK_CLASSES:
+        return max(n_cls, 1)
+    n_blk = -(-n_cls // BLOCK_CLASSES)
+    return -(-n_cls // n_blk)
+
+
+def _blocks(
+    seg_ptr: np.ndarray, seg_cls: np.ndarray, seg_g: np.ndarray, n_cls: int, size: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The column-blocked layout of the segments (``seg_ptr`` into ``seg_cls``, ``seg_g``):
+    classes [b·size, (b+1)·size) form block b; within a block, every segment's synapses that
+    fall in it (a *run*, in the segments' order) take one lane, the runs ordered by decreasing
+    length (ties: by segment) and dealt LANES at a time into slices, each padded to its longest
+    run (class n_cls, g = 0); a slice stores its LANES·L entries column by column."""
+    n_seg = len(seg_ptr) - 1
+    n_blk = -(-n_cls // size)
+    seg_of = np.repeat(np.arange(n_seg, dtype=np.int64), np.diff(seg_ptr.astype(np.int64)))
+    blk = seg_cls.astype(np.int64) // size
+    order = np.argsort(blk, kind="stable")  # by block, then (as they were) segment and order
+    key = blk[order] * n_seg + seg_of[order]
+    new_run = np.ones(len(key), dtype=bool)
+    new_run[1:] = key[1:] != key[:-1]
+    run_start = np.flatnonzero(new_run)
+    run_len = np.diff(np.append(run_start, len(key)))
+    run_blk = key[run_start] // n_seg
+    run_seg = key[run_start] - run_blk * n_seg
+    ro = np.lexsort((-run_len, run_blk))  # by block, longest first (stable: then by segment)
+    runs_in = np.bincount(run_blk, minlength=n_blk)
+    first_run = np.concatenate(([0], np.cumsum(runs_in)[:-1]))
+    rank = np.arange(len(ro)) - first_run[run_blk[ro]]
+    sl_in = -(-runs_in // LANES)
+    blk_sl = np.concatenate(([0], np.cumsum(sl_in))).astype(np.int64)
+    sl = blk_sl[run_blk[ro]] + rank // LANES  # slice of each run (sorted order)
+    lane = rank % LANES
+    sl_len = np.zeros(blk_sl[-1], dtype=np.int64)
+    sl_len[sl[lane == 0]] = run_len[ro][lane == 0]  # its first run is its longest
+    blk_ptr = np.concatenate(([0], np.cumsum(LANES * sl_len))).astype(np.int64)
+    blk_seg = np.full(LANES * blk_sl[-1], n_seg, dtype=np.int64)
+    blk_seg[LANES * sl + lane] = run_seg[ro]
+    # each synapse's entry: its run's slice start + LANES·(its place in the run) + its lane
+    run_pos = np.empty(len(ro), dtype=np.int64)
+    run_pos[ro] = blk_ptr[sl] + lane
+    syn_run = np.cumsum(new_run) - 1
+    place = np.arange(len(key)) - run_start[syn_run]
+    pos = run_pos[syn_run] + LANES * place
+    blk_cls = np.full(blk_ptr[-1], n_cls, dtype=np.uint32)
+    blk_g = np.zeros(blk_ptr[-1])
+    blk_cls[pos] = seg_cls[order]
+    blk_g[pos] = seg_g[order]
+    return blk_sl, blk_ptr.astype(np.uint64), blk_seg, blk_cls, blk_g, np.zeros(n_seg + 1)
 
 
 def _segments(
@@ -439,8 +592,8 @@ def _segments(
     (otherwise the per-run cost would exceed the saving) and all its E_syn are finite."""
     counts = np.diff(indptr)
     rows = np.flatnonzero(counts > SEGMENT_ROW)
-    empty = (rows[:0].astype(np.int64), np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
-             np.zeros(0), np.zeros(0, dtype=np.int32), np.zeros(0))
+    empty = (rows[:0].astype(np.int64), np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.uint64),
+             np.zeros(0), np.zeros(0, dtype=np.uint32), np.zeros(0))
     if not len(rows):
         return empty
     row_of = np.repeat(np.arange(len(counts)), counts)
@@ -474,17 +627,17 @@ def _segments(
     new_run = np.ones(len(idx), dtype=bool)
     new_run[1:] = (r[1:] != r[:-1]) | (key[1:] != key[:-1])
     run_start = np.flatnonzero(new_run)
-    seg_ptr = np.append(run_start, len(idx)).astype(np.int64)
+    seg_ptr = np.append(run_start, len(idx)).astype(np.uint64)
     seg_E = E[run_start].astype(np.float64)
     run_row = r[run_start]
     # rows whose synapses all have g = 0 have no run: they still need their sums set (to 0)
     row_seg = np.searchsorted(run_row, ok_rows, side="left").astype(np.int64)
     row_seg = np.append(row_seg, len(run_start)).astype(np.int64)
     return (ok_rows.astype(np.int64), row_seg, seg_ptr, seg_E,
-            np.ascontiguousarray(syn_cls[idx], dtype=np.int32), np.ascontiguousarray(g, dtype=np.float64))
+            np.ascontiguousarray(syn_cls[idx], dtype=np.uint32), np.ascontiguousarray(g, dtype=np.float64))
 
 
-def compiled_net_arrays(net) -> NetArrays:
+def compiled_net_arrays(net, block_classes: int | None = None) -> NetArrays:
     """:func:`net_arrays` of a :class:`~sns_compiler.compiler.CompiledNetwork`."""
     return net_arrays(net.nrn, net.cls_pre, net.cls_par, net.indptr, net.syn_cls, net.syn_w,
-                      net.nap_idx, net.nap_par)
+                      net.nap_idx, net.nap_par, block_classes)

@@ -58,6 +58,9 @@ class Simulator:
         self._V = np.zeros(n)
         self.h = np.zeros(net.nap_idx.shape[0])
         self.m = np.zeros(net.nap_idx.shape[0])
+        #: activation classes per block of the long rows' column-blocked layout (None: as
+        #: :func:`~sns_compiler.kernel.class_blocks` chooses); taken by :meth:`reload_arrays`
+        self.block_classes: int | None = None
         self._net_arrays = compiled_net_arrays(net)
         self._state = state_arrays(self._V, self.h, self.m, self.I_ext, net.cls_pre.shape[0])
         self._entries: dict[tuple, Any] = {}
@@ -69,8 +72,9 @@ class Simulator:
     def reload_arrays(self) -> None:
         """Take the network's arrays again (its values are read at every step, except the copied
         weights of rows with more than ``kernel.SEGMENT_ROW`` synapses, and the row layout):
-        call it after changing ``net.syn_w`` of such a network, or its structure, in place."""
-        self._net_arrays = compiled_net_arrays(self.net)
+        call it after changing ``net.syn_w`` of such a network, or its structure, in place (or
+        ``block_classes``)."""
+        self._net_arrays = compiled_net_arrays(self.net, self.block_classes)
 
     @property
     def V(self) -> np.ndarray:

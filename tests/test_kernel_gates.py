@@ -235,3 +235,153 @@ def test_weights_changed_in_place_are_used_and_copied_ones_after_reload(tmp_path
     assert np.array_equal(bsim._net_arrays.seg_g, before)
     bsim.reload_arrays()
     assert np.array_equal(bsim._net_arrays.seg_g, 2.0 * before)
+
+
+def test_class_blocks_one_block_up_to_the_limit_then_equal_blocks_of_at_most_the_size():
+    from sns_compiler.kernel import BLOCK_CLASSES, ONE_BLOCK_CLASSES, class_blocks
+
+    assert (ONE_BLOCK_CLASSES, BLOCK_CLASSES) == (32768, 16384)
+    assert class_blocks(0) == 1
+    assert class_blocks(600) == 600
+    assert class_blocks(32768) == 32768  # one block
+    assert class_blocks(32769) == 10923  # ceil(32769 / 3): three blocks
+    assert class_blocks(100_000) == 14286  # ceil(1e5 / 7): seven blocks
+
+
+def _blocky_net():
+    """400 neurons whose classes are their indices (thresholds shared): rows 0-99 of 60 random
+    partners from 40-399 with three reversal potentials, rows 100-149 of 30 partners all among
+    200-239 (one block of 40), rows 150-199 of two partners among 0-39 (short rows: a block no
+    long row reaches), rows 200-299 of 20 partners from 40-399 with g = 0 on every fifth."""
+    import dataclasses
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from kernel import random_graph
+
+    from sns_compiler.compiler import compile_graph
+
+    rng = np.random.default_rng(12)
+    pre, post, E = [], [], []
+    for i in range(100):
+        pre.append(np.sort(rng.choice(np.arange(40, 400), 60, replace=False)))
+        post.append(np.full(60, i))
+        E.append(rng.choice([-100.0, -70.0, 0.0], 60))
+    for i in range(100, 150):
+        pre.append(np.sort(rng.choice(np.arange(200, 240), 30, replace=False)))
+        post.append(np.full(30, i))
+        E.append(rng.choice([-100.0, 0.0], 30))
+    for i in range(150, 200):
+        pre.append(np.array([2 * (i - 150) % 40, (2 * (i - 150) + 1) % 40]))
+        post.append(np.full(2, i))
+        E.append(np.array([0.0, -100.0]))
+    for i in range(200, 300):
+        pre.append(np.sort(rng.choice(np.arange(40, 400), 20, replace=False)))
+        post.append(np.full(20, i))
+        E.append(rng.choice([-100.0, 0.0], 20))
+    pre, post, E = np.concatenate(pre), np.concatenate(post), np.concatenate(E)
+    S = len(pre)
+    g_max = rng.uniform(0.0, 0.02, S)
+    g_max[(post >= 200) & (np.arange(S) % 5 == 0)] = 0.0
+    g = random_graph(400, 1, seed=4)
+    g = dataclasses.replace(
+        g, pre=pre, post=post,
+        syn={"g_max": g_max, "E_syn": E, "E_lo": np.full(S, -60.0), "E_hi": np.full(S, -40.0)},
+        syn_type=np.zeros(S, dtype=np.int32), syn_stmt=np.zeros(S, dtype=np.int32),
+    )
+    net = compile_graph(g)
+    assert np.array_equal(net.cls_pre, np.arange(400))
+    return net
+
+
+def test_column_blocked_layout_holds_each_segment_once_block_by_block():
+    net = _blocky_net()
+    one = compiled_net_arrays(net)
+    assert len(one.blk_sl) == 1 and len(one.seg_rows) == 250  # one block: the per-segment loops
+    assert len(np.unique(np.round(one.seg_E, 9))) == 3  # (g·E_syn)/g: E_syn to a few ulp
+    blk = compiled_net_arrays(net, 40)
+    n_seg, lanes = len(blk.seg_E), 8
+    assert len(blk.blk_sl) == 11 and len(blk.seg_g) == 0  # ten blocks of 40 classes
+    assert blk.blk_sl[1] == blk.blk_sl[0]  # block 0 (classes 0-39): only short rows reach it
+    assert np.array_equal(blk.seg_ptr, one.seg_ptr) and np.array_equal(blk.seg_E, one.seg_E)
+    got = [[] for _ in range(n_seg)]
+    blocks_of = [set() for _ in range(n_seg)]
+    for b in range(10):
+        in_block = []
+        for q in range(blk.blk_sl[b], blk.blk_sl[b + 1]):
+            s, end = int(blk.blk_ptr[q]), int(blk.blk_ptr[q + 1])
+            assert (end - s) % lanes == 0 and end > s
+            segs = blk.blk_seg[lanes * q : lanes * q + lanes]
+            for ln, sg in enumerate(segs):
+                cls, w = blk.blk_cls[s + ln : end : lanes], blk.blk_g[s + ln : end : lanes]
+                pad = cls == 400
+                assert np.all(w[pad] == 0.0) and np.all(np.diff(pad.astype(int)) >= 0)  # padding at the end
+                if sg == n_seg:
+                    assert pad.all()
+                    continue
+                in_block.append(sg)
+                assert np.all(cls[~pad] // 40 == b)  # every entry in its block's classes
+                got[sg].append((cls[~pad], w[~pad]))
+                blocks_of[sg].add(b)
+        assert len(in_block) == len(set(in_block))  # a segment once per block
+    for sg in range(n_seg):  # each segment's synapses, block by block in the file's order
+        s, end = int(one.seg_ptr[sg]), int(one.seg_ptr[sg + 1])
+        cls = np.concatenate([c for c, _ in got[sg]])
+        w = np.concatenate([x for _, x in got[sg]])
+        order = np.argsort(one.seg_cls[s:end] // 40, kind="stable")
+        assert np.array_equal(cls, one.seg_cls[s:end][order])
+        assert np.array_equal(w, one.seg_g[s:end][order])
+    rows_one_block = one.seg_rows[(one.seg_rows >= 100) & (one.seg_rows < 150)]
+    assert len(rows_one_block) == 50
+    r = np.searchsorted(one.seg_rows, 120)
+    assert all(blocks_of[sg] == {5} for sg in range(one.row_seg[r], one.row_seg[r + 1]))
+    assert max(len(b) for b in blocks_of) > 5  # and segments spread over many blocks
+
+
+@pytest.mark.parametrize("block_classes", [None, 40, 7, 1])
+def test_column_blocked_rows_match_the_previous_kernel_to_1e_12_mV(block_classes):
+    net = _blocky_net()
+    sim = sns.Simulator(net, dt=0.1)
+    sim.block_classes = block_classes
+    sim.reload_arrays()
+    if block_classes is not None:
+        assert len(sim._net_arrays.blk_sl) - 1 == -(-400 // block_classes)
+    rng = np.random.default_rng(5)
+    sim.I_ext[:] = rng.uniform(0.0, 30.0, 400)
+    V, w = net.V0.copy(), np.zeros((6, 400))
+    w[0] = np.nan
+    e = np.zeros(0, dtype=np.int64)
+    old = _baseline()
+    worst = 0.0
+    for _ in range(10):
+        sim.advance(100)
+        old(100, 0.1, V, np.zeros(0), net.nrn, sim.I_ext, net.cls_pre, net.cls_par, net.indptr,
+            net.syn_cls, net.syn_w, net.nap_idx, net.nap_par[:9], np.zeros((100, 0)),
+            np.zeros(1, dtype=np.int64), e, e, 1, np.zeros((0, 0)), 0, w)
+        worst = max(worst, float(np.abs(sim.V - V).max()))
+    assert worst <= 1e-12
+    assert np.ptp(V) > 5.0
+
+
+def test_column_blocked_parallel_kernel_matches_serial():
+    net = _blocky_net()
+    ser, par = sns.Simulator(net, dt=0.1), sns.Simulator(net, dt=0.1, threads=2)
+    for sim in (ser, par):
+        sim.block_classes = 40
+        sim.reload_arrays()
+        sim.I_ext[:] = 20.0
+        sim.advance(300)
+    assert np.array_equal(ser.V, par.V)
+    assert np.ptp(ser.V) > 1.0
+
+
+def test_column_blocked_weights_are_copied_until_reload():
+    net = _blocky_net()
+    sim = sns.Simulator(net, dt=0.1)
+    sim.block_classes = 40
+    sim.reload_arrays()
+    before = sim._net_arrays.blk_g.copy()
+    net.syn_w *= 2.0
+    assert np.array_equal(sim._net_arrays.blk_g, before)
+    sim.reload_arrays()
+    assert len(sim._net_arrays.blk_sl) == 11  # the block size is kept
+    assert np.array_equal(sim._net_arrays.blk_g, 2.0 * before)
