@@ -33,20 +33,21 @@ the layout, so a Simulator must be told (:meth:`~sns_compiler.simulator.Simulato
 when such weights are changed in place; every other value is read from the network's arrays at
 each step.
 
-Column-blocked layout of those rows (:func:`class_blocks`, :func:`_blocks`): in a network of more
-than ONE_BLOCK_CLASSES activation classes the activations no longer fit a core's L2 cache (8 bytes
-a class; 512 KB on the machine measured), and the random gathers of a large random network wait on
-L3. Its classes are then cut into the fewest equal blocks of at most BLOCK_CLASSES (128 KB), and
-the per-reversal segments are summed block by block: for each block, every segment's synapses of
-that block, each segment's sum carried over the blocks in a scratch array (``seg_acc``, n_seg
-values, streamed once per block). A segment has only a few synapses in one block, and as many short
-loops would mispredict their ends, so each block's pieces are sorted by length and laid LANES (8)
-side by side in *slices* padded to their longest piece (class n_cls, whose activation is always 0,
-g = 0; 0.01 % more entries in benchmarks/kernel.py's network): one loop per slice, eight
-independent sums. Still 12 bytes a synapse; the block count depends only on the class count
-(deterministic), and the sums are equal to the one-block layout's to 1e-12 mV (another order of
-the same additions). Its positions and classes are unsigned (numba fixes up negative indices of a
-signed type at each access). 1e7 synapses over 1e5 neurons (7 blocks): see benchmarks/kernel.py.
+Column-blocked layout of those rows (:func:`class_blocks`, :func:`_blocks`): the activations of
+a large random network (8 bytes a class: 800 KB for 1e5 classes) outgrow a core's caches (here 32
+KB L1, 512 KB L2), and its long rows' random gathers wait on L3. Above ONE_BLOCK_CLASSES classes
+(4096) they are cut into the fewest equal blocks, at least two, of at most BLOCK_CLASSES (16384,
+128 KB), and the per-reversal segments are summed block by block: for each block, every segment's
+synapses in it, each segment's sum carried over the blocks in a scratch array (``seg_acc``, n_seg
+values, streamed once per block). One segment has only a few synapses in one block, and as many
+short loops would mispredict their ends, so each block's pieces are sorted by length and laid
+LANES (8) side by side in *slices*, padded to their longest piece (class n_cls, whose activation
+is always 0, and g = 0; 0.01 % more entries in benchmarks/kernel.py's network): one loop per
+slice, eight independent sums. Still 12 bytes a synapse; the block count depends only on the
+class count (deterministic), the sums equal the one-block layout's to 1e-12 mV (the same
+additions in another order). Positions and classes of both segment layouts are unsigned: numba
+fixes up negative indices of a signed type at every access, which cost a third of the loop. 1e7
+synapses over 1e5 neurons (7 blocks): 0.35 -> 0.7-0.8 Gsyn/s (benchmarks/kernel.py --blocked).
 """
 
 from __future__ import annotations
@@ -86,10 +87,11 @@ WORK_ROWS = 9
 SHORT_ROW = 3
 #: rows of more than this many synapses are summed per reversal potential (12 bytes a synapse)
 SEGMENT_ROW = 16
-#: networks of at most this many activation classes keep one block (the activations, 8 bytes a
-#: class, then fit the 512 KB L2 cache of one core beside the streamed arrays)
-ONE_BLOCK_CLASSES = 32768
-#: above that, the classes are cut into blocks of at most this many (128 KB of activations)
+#: networks of at most this many activation classes keep one block (their activations, 8 bytes
+#: a class, fit the 32 KB L1 data cache of one core)
+ONE_BLOCK_CLASSES = 4096
+#: above that, the classes are cut into two or more blocks of at most this many (128 KB of
+#: activations, a quarter of one core's 512 KB L2 cache)
 BLOCK_CLASSES = 16384
 #: segments summed side by side in one slice of the column-blocked layout
 LANES = 8
@@ -528,11 +530,11 @@ def net_arrays(
 
 def class_blocks(n_cls: int) -> int:
     """Classes per block of the column-blocked layout for ``n_cls`` activation classes: all of
-    them (one block: the per-segment loops) up to ONE_BLOCK_CLASSES, else the fewest blocks of
-    at most BLOCK_CLASSES, of equal size."""
+    them (one block: the per-segment loops) up to ONE_BLOCK_CLASSES, else the fewest blocks, at
+    least two, of at most BLOCK_CLASSES, of equal size (the last one smaller by the rest)."""
     if n_cls <= ONE_BLOCK_CLASSES:
         return max(n_cls, 1)
-    n_blk = -(-n_cls // BLOCK_CLASSES)
+    n_blk = max(2, -(-n_cls // BLOCK_CLASSES))
     return -(-n_cls // n_blk)
 
 

@@ -240,10 +240,12 @@ def test_weights_changed_in_place_are_used_and_copied_ones_after_reload(tmp_path
 def test_class_blocks_one_block_up_to_the_limit_then_equal_blocks_of_at_most_the_size():
     from sns_compiler.kernel import BLOCK_CLASSES, ONE_BLOCK_CLASSES, class_blocks
 
-    assert (ONE_BLOCK_CLASSES, BLOCK_CLASSES) == (32768, 16384)
+    assert (ONE_BLOCK_CLASSES, BLOCK_CLASSES) == (4096, 16384)
     assert class_blocks(0) == 1
     assert class_blocks(600) == 600
-    assert class_blocks(32768) == 32768  # one block
+    assert class_blocks(4096) == 4096  # one block
+    assert class_blocks(4097) == 2049  # at least two blocks: ceil(4097 / 2)
+    assert class_blocks(32768) == 16384  # two full blocks
     assert class_blocks(32769) == 10923  # ceil(32769 / 3): three blocks
     assert class_blocks(100_000) == 14286  # ceil(1e5 / 7): seven blocks
 
