@@ -487,7 +487,8 @@ def run_closed_loop(
             simulator step that differs from the mapping's neural step, a ``record_every`` that
             is not a multiple of the steps per physics step, a ``record`` name that is not a
             neuron, a recording larger than the ``record_bytes`` limit, or a video that cannot
-            be made (no ffmpeg, no H.264 encoder when ``"h264"`` is asked for, ffmpeg failing).
+            be made (no ffmpeg, no H.264 encoder when ``"h264"`` is asked for, ffmpeg failing,
+            a mapping whose ``time.engine`` is not PyBullet).
     """
     from ..progress import Progress
     from ..recording import body_recording, output_format
@@ -496,6 +497,10 @@ def run_closed_loop(
     if out is not None:
         output_format(out, "--out")
     mp = mapping if isinstance(mapping, Mapping) else load_mapping(mapping)
+    if video is not None and mp.engine != "pybullet":
+        # frames are rendered by PyBullet's TinyRenderer from its own client
+        raise SNSError.at(Loc("--video"), f"a video needs the PyBullet engine (the mapping's time.engine "
+                          f"is '{mp.engine}')", "time.engine: pybullet, or no --video")
     if simulator is None:
         import sns_compiler as sns
 

@@ -6,7 +6,8 @@ computed parameters (``import: generated/params.yaml``, written by the design to
 * ``time``: ``physics`` and ``neural`` steps and the solver's ``solver_iterations``; the neural
   step must divide the physics step (``physics = k·neural``, k an integer): k neural steps run
   per physics step, with sensor currents and motor-neuron voltages held over the physics step
-  (as AnimatLab does);
+  (as AnimatLab does); ``engine`` picks the physics engine (``pybullet``, the default, or
+  ``mujoco``, the optional backend of :mod:`sns_compiler.body.mujoco_world`);
 * ``world``: friction, the sticky-foot force cap, gravity;
 * ``stop``: when a closed-loop run is stopped as failed: ``max_tilt`` (roll or pitch) and the
   thorax ``height`` band;
@@ -156,12 +157,14 @@ class MapJoint(_Model):
 class TimeCfg(_Model):
     """The ``time`` section: the physics step and the neural step (quantity strings; the neural
     step must divide the physics step), the solver's iterations per step and PyBullet's substeps
-    per physics step."""
+    per physics step, and the physics engine (``pybullet``, the default, or ``mujoco``: the
+    optional MuJoCo backend, :mod:`sns_compiler.body.mujoco_world`)."""
 
     physics: Q
     neural: Q
     solver_iterations: int = Field(default=30, ge=1, le=1000)
     engine_substeps: int = Field(default=1, ge=1, le=100)
+    engine: Literal["pybullet", "mujoco"] = "pybullet"
 
 
 class WorldCfg(_Model):
@@ -358,6 +361,7 @@ class Mapping:
         feet: the feet and their stick rules.
         neuron_locs: every neuron the mapping names → where it is first named (to report a
             name the network lacks).
+        engine: the physics engine, ``"pybullet"`` or ``"mujoco"`` (``time.engine``).
     """
 
     file: str
@@ -380,6 +384,7 @@ class Mapping:
     sensors: list[ResolvedSensor]
     feet: list[ResolvedFoot]
     neuron_locs: dict[str, Loc] = field(default_factory=dict)
+    engine: str = "pybullet"  # physics engine: "pybullet" or "mujoco" (time.engine)
 
     # ---- building ------------------------------------------------------------------------------
     def muscle_set(self) -> MuscleSet:
@@ -425,11 +430,17 @@ class Mapping:
             base_height: height [cm] of the base link frame (None: feet on the ground).
 
         Returns:
-            A ``sns_compiler.body.world.WorldSettings``.
+            A ``sns_compiler.body.world.WorldSettings``; with ``engine: mujoco`` a
+            ``sns_compiler.body.mujoco_world.MujocoSettings`` (the same fields and MuJoCo's).
         """
         from .world import WorldSettings
 
-        return WorldSettings(
+        cls = WorldSettings
+        if self.engine == "mujoco":
+            from .mujoco_world import MujocoSettings
+
+            cls = MujocoSettings
+        return cls(
             dt=self.dt_physics_ms * 1e-3,  # PyBullet's time unit: s (CGS)
             solver_iterations=self.solver_iterations,
             engine_substeps=self.engine_substeps,
@@ -443,8 +454,8 @@ class Mapping:
     def build_body(self, fixed_base: bool = False, base_height: float | None = None):
         """A :class:`sns_compiler.body.world.MusculoskeletalBody` for this mapping.
 
-        Starts a PyBullet world (see ``world_settings``) with the URDF, its muscles and passive
-        elements.
+        Starts a PyBullet world, or a MuJoCo one with ``engine: mujoco`` (see
+        ``world_settings``), with the URDF, its muscles and passive elements.
 
         Args:
             fixed_base: hold the thorax fixed in the air (a rig for single legs).
@@ -456,12 +467,18 @@ class Mapping:
         from .world import BodyWorld, MusculoskeletalBody
 
         feet = {f.name: f.link for f in self.feet} or None
-        world = BodyWorld(self.model, self.world_settings(fixed_base, base_height), feet=feet)
+        engine: Any = BodyWorld
+        body: Any = MusculoskeletalBody
+        if self.engine == "mujoco":
+            from .mujoco_world import MujocoBody, MujocoWorld
+
+            engine, body = MujocoWorld, MujocoBody
+        world = engine(self.model, self.world_settings(fixed_base, base_height), feet=feet)
         if world.joints != self.joints:
             raise SNSError.at(
                 Loc(self.file), "actuated joints differ from the body's", "every revolute joint of the URDF"
             )
-        return MusculoskeletalBody(world, self.muscle_set(), self.passive_set())
+        return body(world, self.muscle_set(), self.passive_set())
 
 
 # ---- loading ---------------------------------------------------------------------------------
@@ -591,6 +608,7 @@ def load_mapping(path: str | Path) -> Mapping:
         sensors=sensors,
         feet=feet,
         neuron_locs=cx.neuron_locs,
+        engine=mf.time.engine,
     )
 
 
