@@ -458,6 +458,39 @@ def compiled_entry(kernel, args: tuple):
         return kernel
 
 
+#: compiled entry points by (kernel, argument fingerprint), shared by all simulators
+_ENTRIES: dict[tuple, object] = {}
+
+
+def _fingerprint(x) -> object:
+    """What numba's type of ``x`` depends on, found cheaply: an array's dtype, dimensions,
+    contiguity, writeability and alignment; a (named) tuple's class and fields; else the type."""
+    if isinstance(x, np.ndarray):  # flags: C_CONTIGUOUS 0x1, F_CONTIGUOUS 0x2, ALIGNED 0x100, WRITEABLE 0x400
+        return (x.dtype.str, x.ndim, x.flags.num & 0x503)
+    if isinstance(x, tuple):
+        return (type(x), *(_fingerprint(v) for v in x))
+    return type(x)
+
+
+def call_kernel(kernel, args: tuple, entries: dict, key: tuple):
+    """``kernel(*args)`` through its compiled entry point: the caller's ``entries[key]`` (``key``
+    from the argument types that vary between its calls), else the one of this process for the
+    arguments' :func:`_fingerprint`, else the dispatcher's (compiling if need be), found once.
+    numba's dispatcher types a namedtuple of arrays in Python at each call (≈50 µs), and finding
+    the entry point from its types takes ≈0.5 ms: a closed loop calling a few steps at a time, or
+    a sweep making many short-lived simulators, would pay them every time."""
+    entry = entries.get(key)
+    if entry is None:
+        fp = (kernel, _fingerprint(args))
+        entry = _ENTRIES.get(fp)
+        if entry is None:
+            out = kernel(*args)
+            entries[key] = _ENTRIES[fp] = compiled_entry(kernel, args)
+            return out
+        entries[key] = entry
+    return entry(*args)
+
+
 def work_array(n_neurons: int, n_classes: int) -> np.ndarray:
     """Float scratch space for :func:`run_steps`: zeroed (g_Na of non-NaP neurons and channel
     currents of non-targets stay 0) but for the decay cache, which starts empty (NaN)."""

@@ -8,6 +8,10 @@ k is contiguous. Each variant's arithmetic is the serial kernel's (:mod:`sns_com
 operation for operation (same partial sums, same order), so its trajectory is the one a
 :class:`~sns_compiler.simulator.Simulator` computes, bit for bit.
 
+The kernel takes the serial kernel's bundles: a :class:`~sns_compiler.kernel.NetArrays` of the
+shared structure with the values stacked (:func:`batched_net_arrays`), a :class:`BatchedState`
+of the (N, K) arrays and a :class:`~sns_compiler.kernel.StepInputs`.
+
 :class:`BatchedSimulator` is the user-facing class: K compiled networks in, K
 :class:`~sns_compiler.simulator.Recording` out. Units: mV, nA, µS, nF, ms.
 """
@@ -16,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -39,6 +43,8 @@ from .kernel import (
     NRN_GM,
     NRN_GMER,
     NRN_IBIAS,
+    NetArrays,
+    StepInputs,
 )
 from .simulator import Recording, Simulator
 from .stimuli import channel_currents
@@ -66,7 +72,36 @@ def structure_difference(a: CompiledNetwork, b: CompiledNetwork) -> str:
     return ""
 
 
-def _batched_steps(
+class BatchedState(NamedTuple):
+    """What the batched kernel updates in place: the state of K variants, variant fastest."""
+
+    V: np.ndarray  # (N, K) membrane potentials (mV)
+    h: np.ndarray  # (n_nap, K) NaP inactivation
+    m: np.ndarray  # (n_nap, K) NaP activation (= m∞(V) where τ_m = τ_m,max = 0)
+    I_ext: np.ndarray  # (N, K) external current (nA), read only
+    work: np.ndarray  # (6, max(N, n_cls), K) float scratch, from batched_work
+    acc: np.ndarray  # (8, K) scratch for the partial sums
+
+
+def batched_net_arrays(
+    ref: CompiledNetwork, nrn: np.ndarray, cls_par: np.ndarray, syn_w: np.ndarray, nap_par: np.ndarray
+) -> NetArrays:
+    """A :class:`~sns_compiler.kernel.NetArrays` of K variants of ``ref``: its structure arrays
+    (``cls_pre``, ``indptr``, ``syn_cls``, ``nap_idx``) with the variants' values stacked along a
+    last axis: ``nrn`` (4, N, K), ``cls_par`` (2, n_cls, K), ``syn_w`` (2, S, K) or (2, S, 1)
+    when all variants share their weights, ``nap_par`` (rows, n_nap, K). The batched kernel
+    sums every row synapse by synapse, so the serial kernel's row layout is left empty."""
+    i64 = np.zeros(0, dtype=np.int64)
+    return NetArrays(
+        nrn, ref.cls_pre, cls_par, ref.indptr, ref.syn_cls, syn_w, ref.nap_idx, nap_par,
+        np.zeros(0, dtype=np.int32), i64, np.zeros((2, 0)), i64, i64, i64, np.zeros(1, dtype=np.int64),
+        np.zeros(1, dtype=np.uint64), np.zeros(0), np.zeros(0, dtype=np.uint32), np.zeros(0),
+        np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.uint64), i64, np.zeros(0, dtype=np.uint32),
+        np.zeros(0), np.zeros(1),
+    )
+
+
+def _batched_core(
     n_steps: int,
     dt: float,
     V: np.ndarray,
@@ -94,7 +129,10 @@ def _batched_steps(
     work: np.ndarray,
     acc: np.ndarray,
 ) -> int:
-    """Advance all K variants ``n_steps``; returns the number of rows written to ``rec_out``.
+    """The body of :func:`run_steps_batched`, on the bundles' arrays one by one: numba keeps
+    each array argument's data pointer and strides at hand through the loops, while reading them
+    from a bundle's fields in the loops made the CPG's step 20 % slower (measured at K = 1).
+    Advances all K variants ``n_steps``; returns the number of rows written to ``rec_out``.
 
     Shapes (K variants last): ``V`` (N, K) mV, ``h`` and ``m`` (n_nap, K) NaP gates (``m`` is
     a state where τ_m = ``nap_par[taum_row]`` > 0 or τ_m,max = ``nap_par[taummax_row]`` > 0, with
@@ -286,6 +324,40 @@ def _batched_steps(
     return rows
 
 
+
+_core = njit(cache=True, nogil=True)(_batched_core)
+
+
+def _batched_steps(
+    n_steps: int,
+    dt: float,
+    net: NetArrays,
+    st: BatchedState,
+    inp: StepInputs,
+    taum_row: int,
+    taummax_row: int,
+    rec_every: int,
+    row0: int,
+    rec_phase: int,
+) -> int:
+    """Advance all K variants ``n_steps`` of ``dt`` ms; returns the number of rows written to
+    ``inp.rec_out``.
+
+    ``net`` from :func:`batched_net_arrays` (values with the variants last), ``st`` the
+    :class:`BatchedState`; ``inp`` as the serial kernel's, with K last or first: ``ch_vals``
+    (n_steps, n_ch, K) nA, ``rec_out`` (K, rows, n_rec) mV, written from row ``row0`` on (each
+    variant's recording contiguous); ``rec_phase`` counts the steps since the last recorded row.
+    ``m`` is a state where τ_m = ``nap_par[taum_row]`` > 0 or τ_m,max = ``nap_par[taummax_row]``
+    > 0 (ms), with τ_m(V) = τ_m,max·m∞·√z_m, else m∞(V); a row -1: the network has no such
+    parameter. The arithmetic per variant is that of :func:`sns_compiler.kernel.run_steps`.
+    """
+    return _core(
+        n_steps, dt, st.V, st.h, st.m, taum_row, taummax_row, net.nrn, st.I_ext, net.cls_pre,
+        net.cls_par, net.indptr, net.syn_cls, net.syn_w, net.nap_idx, net.nap_par, inp.ch_vals,
+        inp.ch_ptr, inp.ch_idx, inp.rec_idx, rec_every, inp.rec_out, row0, rec_phase, st.work, st.acc,
+    )
+
+
 run_steps_batched = njit(cache=True, nogil=True)(_batched_steps)
 run_steps_batched.__doc__ = _batched_steps.__doc__
 
@@ -348,6 +420,10 @@ class BatchedSimulator:
         self._no_idx = np.zeros(0, dtype=np.int64)
         self._work = batched_work(n, ref.cls_pre.shape[0], self.K)
         self._acc = np.zeros((8, self.K))
+        self._net = batched_net_arrays(ref, self.nrn, self.cls_par, self.syn_w, self.nap_par)
+        self._state = BatchedState(self._V, self.h, self.m, self._I, self._work, self._acc)
+        self._entries: dict[tuple, Any] = {}
+        self._no_inputs = StepInputs(self._no_ch, self._no_ptr, self._no_idx, self._no_idx, self._no_ch)
         self.reset()
 
     @property
@@ -366,32 +442,23 @@ class BatchedSimulator:
     def advance(self, n_steps: int = 1) -> None:
         """``n_steps`` steps of every variant with the current ``I_ext`` and no stimuli, nothing
         recorded (the entry point for a plant stepped alongside, like ``Simulator.advance``)."""
-        self._step(int(n_steps), self._no_ch, self._no_ptr, self._no_idx, self._no_idx, 1, self._no_ch, 0, 0)
-        self.steps += int(n_steps)
+        n = int(n_steps)
+        args = (n, self.dt, self._net, self._state, self._no_inputs, self._taum_row, self._taummax_row,
+                1, 0, 0)
+        _kernel.call_kernel(run_steps_batched, args, self._entries, ())
+        self.steps += n
         self.t = self.steps * self.dt
 
-    def _step(
-        self,
-        n: int,
-        ch: np.ndarray,
-        ch_ptr: np.ndarray,
-        ch_idx: np.ndarray,
-        rec_idx: np.ndarray,
-        rec_every: int,
-        out: np.ndarray,
-        rows: int,
-        phase: int,
-    ) -> int:
-        """One call of the batched kernel on this state: ``n`` steps with input-channel currents
-        ``ch`` (steps, channels, K), recording ``rec_idx`` into ``out`` from row ``rows``; the
-        number of rows written."""
-        ref = self.nets[0]
-        return run_steps_batched(
-            n, self.dt, self._V, self.h, self.m, self._taum_row, self._taummax_row, self.nrn,
-            self._I, ref.cls_pre, self.cls_par, ref.indptr, ref.syn_cls, self.syn_w, ref.nap_idx,
-            self.nap_par, ch, ch_ptr, ch_idx, rec_idx, rec_every, out, rows, phase, self._work,
-            self._acc,
-        )
+    def _step(self, n: int, inputs: StepInputs, rec_every: int, rows: int, phase: int) -> int:
+        """One call of the batched kernel on this state: ``n`` steps with the input-channel
+        currents and recording target ``inputs`` (``ch_vals`` (steps, channels, K) nA, ``rec_out``
+        (K, rows, n_rec) mV, written from row ``rows`` on); the number of rows written."""
+        args = (n, self.dt, self._net, self._state, inputs, self._taum_row, self._taummax_row,
+                rec_every, rows, phase)
+        # the compiled entry point of these argument types, found once (kernel.call_kernel)
+        ch, out = inputs.ch_vals, inputs.rec_out
+        key = (ch.ndim, out.ndim, ch.flags.c_contiguous, out.flags.c_contiguous)
+        return _kernel.call_kernel(run_steps_batched, args, self._entries, key)
 
     def reset(self) -> None:
         """Back to t = 0 for every variant: the state a fresh :class:`Simulator` of each variant
@@ -466,7 +533,7 @@ class BatchedSimulator:
                     for k in range(K):
                         if stims[k]:
                             ch[:, :, k] = channel_currents(stims[k], channels, t_steps, caches[k])
-                got = self._step(n, ch, ch_ptr, ref.ch_idx, rec_idx, rec_every, out, rows, phase)
+                got = self._step(n, StepInputs(ch, ch_ptr, ref.ch_idx, rec_idx, out), rec_every, rows, phase)
                 phase = (phase + n) % rec_every
                 rows += got
                 done += n

@@ -20,7 +20,7 @@ from .gates import h_inf, m_inf
 from .graph import name_matcher
 from .kernel import (
     StepInputs,
-    compiled_entry,
+    call_kernel,
     compiled_net_arrays,
     parallel_run_steps,
     run_steps,
@@ -75,6 +75,7 @@ class Simulator:
         call it after changing ``net.syn_w`` of such a network, or its structure, in place (or
         ``block_classes``)."""
         self._net_arrays = compiled_net_arrays(self.net, self.block_classes)
+        self._entries.clear()  # the arrays' types may have changed with them
 
     @property
     def V(self) -> np.ndarray:
@@ -127,16 +128,9 @@ class Simulator:
     ) -> int:
         inputs = StepInputs(ch_vals, ch_ptr, ch_idx, rec_idx, rec_out)
         args = (n_steps, self.dt, self._net_arrays, self._state, inputs, rec_every, phase)
-        # the compiled entry point of these argument types, found once: numba's dispatcher
-        # types a namedtuple of arrays in Python (≈3 µs a call), which a closed loop calling a few
-        # steps per physics step would pay every time
+        # the compiled entry point of these argument types, found once (kernel.call_kernel)
         key = (ch_vals.ndim, rec_out.ndim, ch_vals.flags.c_contiguous, rec_out.flags.c_contiguous)
-        entry = self._entries.get(key)
-        if entry is None:
-            rows = self._kernel(*args)
-            self._entries[key] = compiled_entry(self._kernel, args)
-            return rows
-        return entry(*args)
+        return call_kernel(self._kernel, args, self._entries, key)
 
     def set_stimuli(self, stimuli: list[dict[str, Any]] | None) -> None:
         """Stimuli that :meth:`advance` applies on top of ``I_ext`` (closed loop with a body).
