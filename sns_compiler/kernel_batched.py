@@ -129,9 +129,9 @@ def _batched_core(
     work: np.ndarray,
     acc: np.ndarray,
 ) -> int:
-    """The body of :func:`run_steps_batched`, on the bundles' arrays one by one: numba keeps
-    each array argument's data pointer and strides at hand through the loops, while reading them
-    from a bundle's fields in the loops made the CPG's step 20 % slower (measured at K = 1).
+    """The body of :func:`run_steps_batched`, on the bundles' arrays one by one: the same body
+    taking the bundles (and reading their fields into locals first) compiled to a 20 % slower
+    step of the CPG at K = 1 (measured; the cause in numba's code was not traced).
     Advances all K variants ``n_steps``; returns the number of rows written to ``rec_out``.
 
     Shapes (K variants last): ``V`` (N, K) mV, ``h`` and ``m`` (n_nap, K) NaP gates (``m`` is
