@@ -161,3 +161,49 @@ def test_acceptance_recoordination_from_all_legs_in_phase(in_phase_walk, mapping
     t0 = _three_steps_after(in_phase_walk.data, feet, 0.35)
     g = summarize(in_phase_walk.data, feet, t0=t0)
     assert g.tripod_error <= 0.1
+
+
+# ---- height control (paper §2.4.4; docs/walking.md) -------------------------------------------
+
+DESIRED_HEIGHT = 0.95  # cm: the thorax frame at the rest height 1.2 cm less make_gains.HEIGHT_DROP
+STANCE_GAINS = (0.26, 0.28, 0.30, 0.32, 0.34, 0.36)  # the walk is chaotic: judged over six walks
+
+
+@pytest.fixture(scope="module")
+def height_walks(mapping):
+    """(height_control, stance_gain) -> the 5 s walk."""
+    return {(on, sg): run_closed_loop(sns.compile_file(NET, {"height_control": on, "stance_gain": sg}),
+                                      mapping, 5000.0, progress=False)
+            for on in (1, 0) for sg in STANCE_GAINS}
+
+
+def _height_rms(res, mapping) -> float:
+    """RMS distance (cm) of the thorax frame's height from DESIRED_HEIGHT over t >= 1 s (up to
+    0.3 s before a failure)."""
+    from sns_compiler.body.walk import thorax_height
+
+    t = res.data["t"]
+    w = (t >= 1.0) & (t <= (t[-1] - 0.3 if res.failure else t[-1]))
+    if w.sum() < 100:
+        return float("nan")
+    h = thorax_height(res.data, mapping)[w]
+    return float(np.sqrt(np.mean((h - DESIRED_HEIGHT) ** 2)))
+
+
+def test_height_control_brings_the_thorax_closer_to_its_desired_height(height_walks, mapping):
+    """Over the six walks at stance_gain 0.26-0.36, the thorax height's RMS distance from the
+    desired 0.95 cm is smaller with height control on than off (mean over the walks that last
+    past 1.3 s); the figures are printed."""
+    rms = {k: _height_rms(r, mapping) for k, r in height_walks.items()}
+    print("\n  thorax height RMS from 0.95 cm (outcome), per stance_gain:")
+    for sg in STANCE_GAINS:
+        cells = []
+        for on in (1, 0):
+            r = height_walks[on, sg]
+            cells.append(f"{'on' if on else 'off'} {rms[on, sg]:.3f} ({'flip/fall' if r.failure else '5 s'} "
+                         f"{r.sim_time:.2f} s)")
+        print(f"  {sg:.2f}: " + ", ".join(cells))
+    mean = {on: float(np.nanmean([rms[on, sg] for sg in STANCE_GAINS])) for on in (1, 0)}
+    fails = {on: sum(height_walks[on, sg].failure is not None for sg in STANCE_GAINS) for on in (1, 0)}
+    print(f"  mean: on {mean[1]:.3f} cm ({fails[1]} of 6 fail), off {mean[0]:.3f} cm ({fails[0]} of 6 fail)")
+    assert mean[1] < mean[0]
