@@ -581,18 +581,11 @@ def _blocks(
     run (class n_cls, g = 0); a slice stores its LANES·L entries column by column."""
     n_seg = len(seg_ptr) - 1
     n_blk = -(-n_cls // size)
-    seg_of = np.repeat(np.arange(n_seg, dtype=np.int64), np.diff(seg_ptr.astype(np.int64)))
-    blk = seg_cls.astype(np.int64) // size
-    order = np.argsort(blk, kind="stable")  # by block, then (as they were) segment and order
-    key = blk[order] * n_seg + seg_of[order]
-    new_run = np.ones(len(key), dtype=bool)
-    new_run[1:] = key[1:] != key[:-1]
-    run_start = np.flatnonzero(new_run)
-    run_len = np.diff(np.append(run_start, len(key)))
-    run_blk = key[run_start] // n_seg
-    run_seg = key[run_start] - run_blk * n_seg
+    order, run_start, run_blk, run_seg, runs_in = _block_order(
+        seg_ptr.astype(np.int64), seg_cls, size, n_blk
+    )
+    run_len = np.diff(np.append(run_start, len(order)))
     ro = np.lexsort((-run_len, run_blk))  # by block, longest first (stable: then by segment)
-    runs_in = np.bincount(run_blk, minlength=n_blk)
     first_run = np.concatenate(([0], np.cumsum(runs_in)[:-1]))
     rank = np.arange(len(ro)) - first_run[run_blk[ro]]
     sl_in = -(-runs_in // LANES)
@@ -604,17 +597,65 @@ def _blocks(
     blk_ptr = np.concatenate(([0], np.cumsum(LANES * sl_len))).astype(np.int64)
     blk_seg = np.full(LANES * blk_sl[-1], n_seg, dtype=np.int64)
     blk_seg[LANES * sl + lane] = run_seg[ro]
-    # each synapse's entry: its run's slice start + LANES·(its place in the run) + its lane
-    run_pos = np.empty(len(ro), dtype=np.int64)
+    run_pos = np.empty(len(ro), dtype=np.int64)  # each run's first entry: slice start + lane
     run_pos[ro] = blk_ptr[sl] + lane
-    syn_run = np.cumsum(new_run) - 1
-    place = np.arange(len(key)) - run_start[syn_run]
-    pos = run_pos[syn_run] + LANES * place
     blk_cls = np.full(blk_ptr[-1], n_cls, dtype=np.uint32)
     blk_g = np.zeros(blk_ptr[-1])
-    blk_cls[pos] = seg_cls[order]
-    blk_g[pos] = seg_g[order]
+    _fill_blocks(order, run_start, run_len, run_pos, seg_cls, seg_g, blk_cls, blk_g)
     return blk_sl, blk_ptr.astype(np.uint64), blk_seg, blk_cls, blk_g, np.zeros(n_seg + 1)
+
+
+@njit(cache=True)
+def _block_order(seg_ptr, seg_cls, size, n_blk):  # pragma: no cover - compiled
+    """The segments' synapses by block (stable: by segment and order within one), as indices
+    (``order``), and their runs: start in ``order``, block and segment of each, runs per block."""
+    n_seg = seg_ptr.shape[0] - 1
+    n_syn = seg_cls.shape[0]
+    syn_in = np.zeros(n_blk + 1, dtype=np.int64)
+    runs_in = np.zeros(n_blk, dtype=np.int64)
+    last = np.full(n_blk, -1, dtype=np.int64)
+    for sg in range(n_seg):
+        for s in range(seg_ptr[sg], seg_ptr[sg + 1]):
+            b = np.int64(seg_cls[s]) // size
+            syn_in[b + 1] += 1
+            if last[b] != sg:
+                last[b] = sg
+                runs_in[b] += 1
+    syn_at = np.cumsum(syn_in)[:n_blk]
+    run_at = np.zeros(n_blk, dtype=np.int64)
+    for b in range(1, n_blk):
+        run_at[b] = run_at[b - 1] + runs_in[b - 1]
+    n_run = run_at[n_blk - 1] + runs_in[n_blk - 1] if n_blk else 0
+    order = np.empty(n_syn, dtype=np.int64)
+    run_start = np.empty(n_run, dtype=np.int64)
+    run_blk = np.empty(n_run, dtype=np.int64)
+    run_seg = np.empty(n_run, dtype=np.int64)
+    last[:] = -1
+    for sg in range(n_seg):
+        for s in range(seg_ptr[sg], seg_ptr[sg + 1]):
+            b = np.int64(seg_cls[s]) // size
+            if last[b] != sg:
+                last[b] = sg
+                r = run_at[b]
+                run_at[b] += 1
+                run_start[r] = syn_at[b]
+                run_blk[r] = b
+                run_seg[r] = sg
+            order[syn_at[b]] = s
+            syn_at[b] += 1
+    return order, run_start, run_blk, run_seg, runs_in
+
+
+@njit(cache=True)
+def _fill_blocks(order, run_start, run_len, run_pos, seg_cls, seg_g, blk_cls, blk_g):  # pragma: no cover
+    """Each run's synapses into its lane: entry run_pos + LANES·(place in the run)."""
+    for r in range(run_start.shape[0]):
+        p = run_pos[r]
+        s0 = run_start[r]
+        for j in range(run_len[r]):
+            s = order[s0 + j]
+            blk_cls[p + LANES * j] = seg_cls[s]
+            blk_g[p + LANES * j] = seg_g[s]
 
 
 def _segments(
