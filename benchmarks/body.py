@@ -16,6 +16,12 @@ Per physics step, thread CPU time (µs) of: engine (stepSimulation), glue (sensi
 gather, foot rule, fused torques, sending torques), neural (the network's steps) and recording;
 then the real-time factor as CPU time and as wall time. Best of ``--repeat`` runs by CPU time
 (the machine is shared: wall time varies with load, CPU time much less).
+
+MuJoCo engine (when ``mujoco`` is installed; ``--no-mujoco`` skips it): the engine's cost per
+0.5 ms step against PyBullet's at the mapping's settings, interleaved in one process, then the
+same cases on MuJoCo (``time.engine: mujoco``, one engine substep) at 0.5 ms and 1 ms physics
+steps (1 ms with MuJoCo's own joint damping and soft foot constraints, the only settings that
+stand at 1 ms; docs/closed-loop.md, "The MuJoCo engine").
 """
 
 from __future__ import annotations
@@ -78,7 +84,7 @@ class _BaselineSim:
         s.t += n * s.dt
 
 
-def _make_loop(mp, net, stuck_contact, baseline):
+def _make_loop(mp, net, stuck_contact, baseline, extra=None):
     import sns_compiler as sns
 
     sim = sns.Simulator(net, dt=mp.dt_neural)
@@ -87,7 +93,8 @@ def _make_loop(mp, net, stuck_contact, baseline):
     orig = mp.world_settings
 
     def settings(fixed_base=False, base_height=None):
-        return dataclasses.replace(orig(fixed_base, base_height), stuck_contact=stuck_contact)
+        return dataclasses.replace(orig(fixed_base, base_height), stuck_contact=stuck_contact,
+                                   **(extra or {}))
 
     mp.world_settings = settings  # type: ignore[method-assign]
     try:
@@ -99,13 +106,14 @@ def _make_loop(mp, net, stuck_contact, baseline):
     return loop
 
 
-def run_case(mp, net, n, stuck_contact=False, baseline=False):
-    """(µs per physics step of each section, CPU real-time factor, wall real-time factor)."""
+def run_case(mp, net, n, stuck_contact=False, baseline=False, extra=None):
+    """(µs per physics step of each section, CPU real-time factor, wall real-time factor);
+    ``extra``: further world settings (the MuJoCo engine's)."""
     every = max(1, int(round(1.0 / mp.dt_physics_ms)))
     if net is None:
-        loop = _body_only(mp, stuck_contact)
+        loop = _body_only(mp, stuck_contact, extra)
     else:
-        loop = _make_loop(mp, net, stuck_contact, baseline)
+        loop = _make_loop(mp, net, stuck_contact, baseline, extra)
     rec = BodyRecorder(loop, n // every + 2)
     loop.step()  # compile
     acc = np.zeros(3)
@@ -154,11 +162,12 @@ class _NoSim:
         pass
 
 
-def _body_only(mp, stuck_contact):
+def _body_only(mp, stuck_contact, extra=None):
     orig = mp.world_settings
 
     def settings(fixed_base=False, base_height=None):
-        return dataclasses.replace(orig(fixed_base, base_height), stuck_contact=stuck_contact)
+        return dataclasses.replace(orig(fixed_base, base_height), stuck_contact=stuck_contact,
+                                   **(extra or {}))
 
     mp.world_settings = settings  # type: ignore[method-assign]
     try:
@@ -174,6 +183,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=1.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo engine's lines")
     args = ap.parse_args(argv)
     import sns_compiler as sns
 
@@ -203,7 +213,80 @@ def main(argv=None):
                   + f" {tot:8.1f} {1 / rtf_cpu:8.3f} {rtf_cpu:8.2f} {rtf_wall:8.2f}")
             rows.append((name, label, per, rtf_cpu, rtf_wall))
         print(f"{'':28s} {'ratio':8s} default/old real-time factor (CPU): {res['default'] / res['old']:.1f}x")
+    if args.no_mujoco:
+        return 0
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        print("\nMuJoCo engine: not installed (pip install 'sns-compiler[mujoco]'), skipped")
+        return 0
+    mujoco_cases(mp_new, nets, args)
     return 0
+
+
+def mujoco_mapping(mp, dt_ms):
+    """The mapping on the MuJoCo engine at a physics step of ``dt_ms`` (one engine substep, the
+    mapping's neural step)."""
+    return dataclasses.replace(mp, engine="mujoco", engine_substeps=1, dt_physics_ms=dt_ms,
+                               substeps=int(round(dt_ms / mp.dt_neural)))
+
+
+# MuJoCo at 1 ms stands only with its own (implicit) joint damping and MuJoCo's default soft foot
+# constraints (docs/closed-loop.md, "The MuJoCo engine")
+MUJOCO_SETTINGS = {0.5: {}, 1.0: {"joint_damping": "mujoco", "eq_solimp": 0.95}}
+
+
+def engine_step_costs(mp, blocks=20, steps=200):
+    """Per physics step thread CPU time (µs) of the engine alone, PyBullet at the mapping's
+    settings against MuJoCo at 0.5 ms, interleaved in blocks of ``steps`` steps (feet stuck,
+    muscles at rest): (PyBullet median, MuJoCo median, the per-block ratios' median)."""
+    bodies = []
+    for m in (mp, mujoco_mapping(mp, mp.dt_physics_ms)):
+        body = m.build_body()
+        for f in body.world.foot_names:
+            body.world.stick(f)
+        V = np.full(len(m.muscles), m.motor_rest)
+        for _ in range(200):  # settle
+            body.step(V)
+        bodies.append((body, V))
+    per = [[], []]
+    for _ in range(blocks):
+        for i, (body, V) in enumerate(bodies):
+            w = body.world
+            t_eng = 0.0
+            for _ in range(steps):
+                body.compute_torques(V)
+                w.apply_torques(body.tau)
+                t0 = time.thread_time()
+                w.step()
+                t_eng += time.thread_time() - t0
+            per[i].append(t_eng / steps * 1e6)
+    for body, _ in bodies:
+        body.world.close()
+    pb_us, mj_us = np.array(per[0]), np.array(per[1])
+    return float(np.median(pb_us)), float(np.median(mj_us)), float(np.median(pb_us / mj_us))
+
+
+def mujoco_cases(mp_new, nets, args):
+    """The MuJoCo engine's lines: its engine cost against PyBullet's, then the closed loop at
+    0.5 and 1 ms physics steps."""
+    pb_us, mj_us, ratio = engine_step_costs(mp_new)
+    print(f"\nengine alone, interleaved (20 blocks of 200 steps, median µs of thread CPU per "
+          f"{mp_new.dt_physics_ms:g} ms step): PyBullet {pb_us:.1f} ({mp_new.engine_substeps} substeps, "
+          f"{mp_new.solver_iterations} iterations), MuJoCo {mj_us:.1f}; PyBullet/MuJoCo {ratio:.1f}x")
+    head = (f"{'case':28s} {'settings':8s} " + " ".join(f"{s:>9s}" for s in SECTIONS)
+            + f" {'µs/step':>8s} {'s/sim s':>8s} {'RTF cpu':>8s} {'RTF wall':>8s}")
+    print("\nMuJoCo engine, per physics step, µs of thread CPU time\n" + head)
+    for name, net in nets.items():
+        for dt_ms, extra in MUJOCO_SETTINGS.items():
+            mp = mujoco_mapping(mp_new, dt_ms)
+            n = int(round(args.seconds * 1e3 / mp.dt_physics_ms))
+            runs = [run_case(mp, net, n, extra=extra) for _ in range(args.repeat)]
+            per, rtf_cpu, rtf_wall = max(runs, key=lambda r: r[1])
+            tot = sum(per.values())
+            label = f"mj {dt_ms:g}ms"
+            print(f"{name:28s} {label:8s} " + " ".join(f"{per[s]:9.1f}" for s in SECTIONS)
+                  + f" {tot:8.1f} {1 / rtf_cpu:8.3f} {rtf_cpu:8.2f} {rtf_wall:8.2f}")
 
 
 if __name__ == "__main__":

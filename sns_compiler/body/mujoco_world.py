@@ -87,6 +87,18 @@ class MujocoSettings(WorldSettings):
             its coefficients go to MuJoCo's ``dof_damping`` (refreshed every
             ``damper_refresh`` steps), which ``implicitfast`` integrates implicitly with the
             whole body and its constraints; the recorded torque then lacks the damper's part.
+        foot_cap: False (default): a stuck foot is tied to the world, its force uncapped.
+            True: the foot is tied to an anchor, a small body on three slide joints along the
+            world axes whose dry friction (``frictionloss``) is ``foot_max_force``: the force
+            is capped per axis as in PyBullet, but a slip is permanent (the anchor stays where
+            it slid), whereas PyBullet's capped constraint pulls the foot back to its pivot once
+            the force falls below the cap. Measured on the scripted tripod (10 Hz, 0.1 ms): the
+            uncapped tie walks 94 % of PyBullet's reference distance, the anchors 57 %.
+        anchor_mass: mass [g] of each anchor (it moves only while its foot slips).
+        noslip_iterations: iterations of MuJoCo's no-slip pass, which solves the dry friction
+            (the anchors' and the floor's) again without the soft solver's regularisation.
+            Without it an anchor of mass m creeps under a force f at about 1e-4·f·dt/m (measured
+            0.6 mm in 1 s of standing for 1 mg anchors); with it the anchors hold (1e-14 cm/s).
     """
 
     timeconst: float = 0.002  # s
@@ -96,6 +108,9 @@ class MujocoSettings(WorldSettings):
     impratio: float = 10.0
     integrator: str = "implicitfast"
     joint_damping: str = "kernel"
+    foot_cap: bool = False
+    anchor_mass: float = 1e-3  # g
+    noslip_iterations: int = 3
 
 
 def _quat_xyzw(q_wxyz: np.ndarray) -> np.ndarray:
@@ -203,6 +218,7 @@ class MujocoWorld:
         spec.option.impratio = s.impratio
         spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
         spec.option.iterations = s.solver_iterations
+        spec.option.noslip_iterations = s.noslip_iterations
         root = spec.body(m.root)
         root.pos = [0.0, 0.0, z0]
         if not s.fixed_base:
@@ -217,12 +233,29 @@ class MujocoWorld:
             if g.name != "floor":
                 g.contype, g.conaffinity = 1, 0  # the body collides with the floor only
                 g.friction = [s.friction, 0.0, 0.0]
+        capped = s.foot_cap and np.isfinite(s.foot_max_force)
         for f, link in feet.items():
+            other = "world"
+            if capped:
+                # the anchor: a point mass on x, y, z slides (dry friction = the cap while stuck),
+                # gravity compensated so that it stays put while its foot is free
+                other = f"anchor_{f}"
+                a = spec.worldbody.add_body()
+                a.name = other
+                a.explicitinertial = True
+                a.mass = s.anchor_mass
+                a.inertia = [s.anchor_mass * 1e-4] * 3  # g·cm² (a 0.1 mm point; no rotation dof)
+                a.gravcomp = 1.0
+                for axis, ax in zip("xyz", np.eye(3)):
+                    j = a.add_joint()
+                    j.name = f"anchor_{f}_{axis}"
+                    j.type = mujoco.mjtJoint.mjJNT_SLIDE
+                    j.axis = ax
             eq = spec.add_equality()
             eq.name = f"stick_{f}"
             eq.type = mujoco.mjtEq.mjEQ_CONNECT
             eq.objtype = mujoco.mjtObj.mjOBJ_BODY
-            eq.name1, eq.name2 = link, "world"
+            eq.name1, eq.name2 = link, other
             eq.active = False
         self.mj_model = mm = spec.compile()
         mm.geom_solref[:] = (s.timeconst, 1.0)
@@ -230,6 +263,8 @@ class MujocoWorld:
         mm.eq_solref[:] = (s.timeconst, 1.0)
         mm.eq_solimp[:, 0:2] = s.eq_solimp
         mm.jnt_solref[:] = (s.timeconst, 1.0)
+        mm.dof_solref[:] = (s.timeconst, 1.0)  # the anchors' dry friction
+        mm.dof_solimp[:, 0:2] = s.eq_solimp
         self.mj_data = d = mujoco.MjData(mm)
 
         name = mujoco.mj_id2name
@@ -261,7 +296,13 @@ class MujocoWorld:
         self._floor = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_GEOM, "floor")
         self._eq = np.array([mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_EQUALITY, f"stick_{f}")
                              for f in self.foot_names], dtype=np.int64)
-        self._held: list[int] = []  # weld equality ids of hold_link (none by default)
+        self._capped = capped
+        if capped:  # per foot: the anchor's 3 qpos and dof addresses
+            aj = [[jnames[f"anchor_{f}_{a}"] for a in "xyz"] for f in self.foot_names]
+            self._anchor_q = np.array([[mm.jnt_qposadr[j] for j in js] for js in aj], dtype=np.int64)
+            self._anchor_d = np.array([[mm.jnt_dofadr[j] for j in js] for js in aj], dtype=np.int64)
+        self._eq_foot = np.zeros(mm.neq, dtype=np.int64)  # equality id -> foot index
+        self._eq_foot[self._eq] = np.arange(len(self._eq))
         self.constraints: dict[str, int | None] = {f: None for f in self.foot_names}
         self._stuck_count = 0
         self.stuck_mask = np.zeros(len(self.foot_names), dtype=bool)
@@ -273,7 +314,9 @@ class MujocoWorld:
         self.steps = 0
         self._substeps = max(1, s.engine_substeps)
         self._M = np.zeros((mm.nv, mm.nv))
-        self.total_mass = float(mm.body_mass.sum())
+        self._body_ids = np.array(sorted(self.link_index.values()), dtype=np.int64)
+        self._dofs = np.flatnonzero(np.isin(mm.dof_bodyid, self._body_ids))  # the body's dofs
+        self.total_mass = float(mm.body_mass[self._body_ids].sum())
         mujoco.mj_forward(mm, d)
         self._kin_fresh = True
         self.read_joints()
@@ -375,7 +418,13 @@ class MujocoWorld:
         b, e = self._foot_body[i], int(self._eq[i])
         R = d.xmat[b].reshape(3, 3)
         m.eq_data[e, 0:3] = R.T @ (d.xipos[b] - d.xpos[b])  # the tarsus centre in its body frame
-        m.eq_data[e, 3:6] = d.xipos[b]  # ... and in the world
+        if self._capped:  # the anchor is moved to the tarsus centre, at rest
+            d.qpos[self._anchor_q[i]] = d.xipos[b]
+            d.qvel[self._anchor_d[i]] = 0.0
+            m.dof_frictionloss[self._anchor_d[i]] = self.settings.foot_max_force
+            m.eq_data[e, 3:6] = 0.0
+        else:
+            m.eq_data[e, 3:6] = d.xipos[b]  # the tarsus centre in the world
         d.eq_active[e] = 1
         self.constraints[foot] = e
         self.stuck_mask[i] = True
@@ -390,11 +439,24 @@ class MujocoWorld:
             return
         i = self.foot_names.index(foot)
         self.mj_data.eq_active[e] = 0
+        if self._capped:
+            self.mj_model.dof_frictionloss[self._anchor_d[i]] = 0.0
+            self.mj_data.qvel[self._anchor_d[i]] = 0.0
         self.constraints[foot] = None
         self.stuck_mask[i] = False
         if not self.settings.stuck_contact and self._foot_geom[i] >= 0:
             self.mj_model.geom_contype[self._foot_geom[i]] = 1
             self._stuck_count -= 1
+
+    def anchor_position(self, foot: str) -> np.ndarray | None:
+        """Where [cm] a stuck foot is tied (its anchor, which slides beyond the force cap), or
+        None for a free foot."""
+        e = self.constraints[foot]
+        if e is None:
+            return None
+        if self._capped:
+            return self.mj_data.qpos[self._anchor_q[self.foot_names.index(foot)]].copy()
+        return self.mj_model.eq_data[e, 3:6].copy()
 
     def is_stuck(self, foot: str) -> bool:
         """Whether ``foot`` is glued to the ground now."""
@@ -412,20 +474,15 @@ class MujocoWorld:
             out = np.zeros((len(self.foot_names), 3))
         else:
             out[:] = 0.0
-        if self._stuck_count == 0 and not self.stuck_mask.any():
-            return out
         d = self.mj_data
         ne = d.ne
         if ne == 0:
             return out
-        ids = d.efc_id[:ne]
-        f = d.efc_force[:ne]
-        # equality rows come first, in equality-id order, 3 per connect (6 per weld)
-        for i, e in enumerate(self._eq):
-            if self.stuck_mask[i]:
-                rows = np.flatnonzero(ids == e)
-                if rows.size == 3:
-                    out[i] = f[rows]
+        # the equality rows come first: 3 per active connect, in equality-id order (the stick
+        # constraints are the model's only equalities)
+        ids = d.efc_id[0:ne:3]
+        out[self._eq_foot[ids]] = d.efc_force[:ne].reshape(-1, 3)
+        out[~self.stuck_mask] = 0.0  # released since the step
         return out
 
     def contact_forces(self, out: np.ndarray | None = None) -> np.ndarray:
@@ -489,8 +546,10 @@ class MujocoWorld:
         mj.mj_forward(m, d)
         self._kin_fresh = True
         mj.mj_fullM(m, d, self._M)
-        ke = 0.5 * float(d.qvel @ self._M @ d.qvel)
-        pe = float(np.sum(m.body_mass * d.xipos[:, 2])) * self.settings.gravity
+        v = d.qvel[self._dofs]
+        ke = 0.5 * float(v @ self._M[np.ix_(self._dofs, self._dofs)] @ v)
+        bs = self._body_ids
+        pe = float(np.sum(m.body_mass[bs] * d.xipos[bs, 2])) * self.settings.gravity
         return ke, pe
 
     def close(self) -> None:

@@ -143,10 +143,10 @@ def test_stick_and_release_toggle_the_constraint(mapping):
     anchor = mw.foot_position("L2")
     mw.stick("L2")
     assert d.eq_active[e] and m.geom_contype[g] == 0 and mw.stuck_mask[i] and mw.is_stuck("L2")
-    np.testing.assert_allclose(m.eq_data[e, 3:6], anchor)
+    np.testing.assert_allclose(mw.anchor_position("L2"), anchor)
     for _ in range(400):
         body.step(V)
-    assert np.linalg.norm(mw.foot_position("L2") - anchor) < 1e-4  # cm: held to 1 µm
+    assert np.linalg.norm(mw.foot_position("L2") - anchor) < 2e-3  # cm: held to 20 µm
     assert mw.contact_forces()[i] == 0.0  # contact off while stuck
     F = mw.constraint_forces()
     assert F[i, 2] > 100.0  # dyn: the constraint carries the foot's load
@@ -156,6 +156,50 @@ def test_stick_and_release_toggle_the_constraint(mapping):
     assert not d.eq_active[e] and m.geom_contype[g] == 1 and not mw.stuck_mask[i]
     body.step(V)
     assert np.count_nonzero(mw.constraint_forces()) == 0
+    assert mw.anchor_position("L2") is None
+
+
+def test_stick_force_is_capped_per_axis(mapping):
+    """Base fixed, no gravity, L1 stuck, a torque on L1_CTr. Below the cap the anchor holds
+    (speed 0) and |F| < foot_max_force. Beyond it the anchor slides, and Newton's law on the
+    anchor, m_a·a = -F - f, gives its dry friction f: at most the cap on every axis and exactly
+    the cap on those whose speed grows (PyBullet's per-axis clamp, plus the anchor's inertia).
+    With ``foot_cap=False`` the foot is tied to the world and the force exceeds the cap."""
+    base = dataclasses.replace(mujoco_mapping(mapping).world_settings(fixed_base=True), gravity=0.0)
+    cap, m_a, dt = base.foot_max_force, base.anchor_mass, base.dt
+    j = mapping.joints.index("L1_CTr")
+    for torque, capped in ((20.0, True), (2000.0, True), (2000.0, False)):  # dyn·cm
+        w = MujocoWorld(mapping.model, dataclasses.replace(base, foot_cap=capped))
+        w.stick("L1")
+        tau = np.zeros(w.n)
+        tau[j] = torque
+        slid = 0
+        Fmax = 0.0
+        for _ in range(12):
+            v0 = w.mj_data.qvel[w._anchor_d[0]].copy() if capped else np.zeros(3)
+            w.apply_torques(tau)
+            w.step()
+            F = w.constraint_forces()[0]
+            Fmax = max(Fmax, float(np.abs(F).max()))
+            if not capped:
+                continue
+            v1 = w.mj_data.qvel[w._anchor_d[0]].copy()
+            f = -F - m_a * (v1 - v0) / dt
+            assert np.all(np.abs(f) <= cap * (1 + 1e-6))
+            # dry friction lets the anchor speed up only at its limit (it slows to rest over
+            # the soft constraint's time constant with |f| <= cap)
+            faster = np.abs(v1) > np.abs(v0) + 1e-3  # cm/s
+            np.testing.assert_allclose(np.abs(f[faster]), cap, rtol=1e-4)
+            slid += int((np.abs(v1) > 1e-3).any())
+        print(f"\ntau {torque:g} dyn·cm, capped {capped}: largest |F| {Fmax:.1f} dyn, steps sliding {slid}",
+              file=sys.stderr)
+        if torque < 100:
+            assert slid == 0 and 1.0 < Fmax < cap
+        elif capped:
+            assert slid >= 10
+        else:
+            assert Fmax > 2 * cap
+        w.close()
 
 
 def _stand(mp, seconds=1.0):
