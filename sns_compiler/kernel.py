@@ -45,7 +45,7 @@ LANES (8) side by side in *slices*, padded to their longest piece (class n_cls, 
 is always 0, and g = 0; 0.01 % more entries in benchmarks/kernel.py's network): one loop per
 slice, eight independent sums. Still 12 bytes a synapse; the block count depends only on the
 class count (deterministic), the sums equal the one-block layout's to 1e-12 mV (the same
-additions in another order). Positions and classes of both segment layouts are unsigned: numba
+additions in another order). Positions and classes in every synapse loop are unsigned: numba
 fixes up negative indices of a signed type at every access, which cost a third of the loop. 1e7
 synapses over 1e5 neurons (7 blocks): 0.35 -> 0.7-0.8 Gsyn/s (benchmarks/kernel.py --blocked).
 """
@@ -103,12 +103,12 @@ class NetArrays(NamedTuple):
     nrn: np.ndarray  # (4, N): C (nF), G_m (µS), G_m·E_r (nA), I_bias (nA)
     cls_pre: np.ndarray  # int32[n_cls]: presynaptic neuron of each activation class
     cls_par: np.ndarray  # (2, n_cls): E_lo (mV), 1/(E_hi − E_lo) (1/mV)
-    indptr: np.ndarray  # int64[N+1]: CSR row pointers (synapses by postsynaptic neuron)
-    syn_cls: np.ndarray  # int32[S]: activation class of each synapse
+    indptr: np.ndarray  # uint64[N+1]: CSR row pointers (synapses by postsynaptic neuron; a view)
+    syn_cls: np.ndarray  # uint32[S]: activation class of each synapse (a view of the int32)
     syn_w: np.ndarray  # (2, S): g_max (µS), g_max·E_syn (nA)
     nap_idx: np.ndarray  # int64[n_nap]: neurons with a persistent sodium channel
     nap_par: np.ndarray  # (NAP_ROWS, n_nap): G, E_Na, S_m, E_m, K_m, S_h, E_h, K_h, τ_h,max, τ_m
-    first_cls: np.ndarray  # int32[N]: class of each row's first synapse (n_cls if the row is empty)
+    first_cls: np.ndarray  # uint32[N]: class of each row's first synapse (n_cls if the row is empty)
     first_syn: np.ndarray  # int64[N]: that synapse's index into syn_w (0 for an empty row)
     first_w: np.ndarray  # (2, N): its g_max and g_max·E_syn, copied from syn_w at each call
     short_rows: np.ndarray  # int64: rows of 2..SHORT_ROW synapses
@@ -206,8 +206,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     blk_cls = net.blk_cls
     blk_g = net.blk_g
     seg_acc = net.seg_acc
-    # unsigned positions and classes in the segment loops: numba fixes up negative indices of a
-    # signed type at every access, which cost a third of their time (benchmarks/kernel.py)
+    # unsigned positions and classes in the synapse loops: numba fixes up negative indices of a
+    # signed type at every access, which cost a third of the long rows' time
     u1 = np.uint64(1)
     u2 = np.uint64(2)
     u3 = np.uint64(3)
@@ -285,7 +285,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             i = short_rows[r]
             gs = gsum[i]
             Is = Isum[i]
-            for s in range(indptr[i] + 1, indptr[i + 1]):
+            for s in range(indptr[i] + u1, indptr[i + 1]):
                 a0 = act[syn_cls[s]]
                 gs += syn_g[s] * a0
                 Is += syn_gE[s] * a0
@@ -299,25 +299,25 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             # (a fixed order: results are bit-identical from run to run)
             g0 = g1 = g2 = g3 = 0.0
             e0 = e1 = e2 = e3 = 0.0
-            while s + 4 <= end:
+            while s + u4 <= end:
                 a0 = act[syn_cls[s]]
-                a1 = act[syn_cls[s + 1]]
-                a2 = act[syn_cls[s + 2]]
-                a3 = act[syn_cls[s + 3]]
+                a1 = act[syn_cls[s + u1]]
+                a2 = act[syn_cls[s + u2]]
+                a3 = act[syn_cls[s + u3]]
                 g0 += syn_g[s] * a0
-                g1 += syn_g[s + 1] * a1
-                g2 += syn_g[s + 2] * a2
-                g3 += syn_g[s + 3] * a3
+                g1 += syn_g[s + u1] * a1
+                g2 += syn_g[s + u2] * a2
+                g3 += syn_g[s + u3] * a3
                 e0 += syn_gE[s] * a0
-                e1 += syn_gE[s + 1] * a1
-                e2 += syn_gE[s + 2] * a2
-                e3 += syn_gE[s + 3] * a3
-                s += 4
+                e1 += syn_gE[s + u1] * a1
+                e2 += syn_gE[s + u2] * a2
+                e3 += syn_gE[s + u3] * a3
+                s += u4
             while s < end:
                 a0 = act[syn_cls[s]]
                 g0 += syn_g[s] * a0
                 e0 += syn_gE[s] * a0
-                s += 1
+                s += u1
             gsum[i] = (g0 + g1) + (g2 + g3)
             Isum[i] = (e0 + e1) + (e2 + e3)
         # rows of many synapses: Σ g·a·E_syn = Σ_seg E_seg·Σ g·a over runs of one reversal
@@ -538,7 +538,7 @@ def net_arrays(
     counts = np.diff(indptr)
     has = counts > 0
     first = indptr[:-1][has]
-    first_cls = np.full(n, n_cls, dtype=np.int32)
+    first_cls = np.full(n, n_cls, dtype=np.uint32)
     first_cls[has] = syn_cls[first]
     first_syn = np.zeros(n, dtype=np.int64)
     first_syn[has] = first
@@ -555,8 +555,11 @@ def net_arrays(
     else:
         blocks = (np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.uint64), np.zeros(0, dtype=np.int64),
                   np.zeros(0, dtype=np.uint32), np.zeros(0), np.zeros(len(seg[3]) + 1))
+    # the kernel reads positions and classes unsigned (views: the same memory, so a structure
+    # changed in place is seen as before)
+    syn_cls_u = np.ascontiguousarray(syn_cls, dtype=np.int32).view(np.uint32)
     return NetArrays(
-        nrn, cls_pre, cls_par, indptr, syn_cls, syn_w, nap_idx, nap_rows(nap_par),
+        nrn, cls_pre, cls_par, indptr.view(np.uint64), syn_cls_u, syn_w, nap_idx, nap_rows(nap_par),
         first_cls, first_syn, first_w, short_rows, long_rows, *seg, *blocks,
     )
 
