@@ -19,9 +19,10 @@ then the real-time factor as CPU time and as wall time. Best of ``--repeat`` run
 
 MuJoCo engine (when ``mujoco`` is installed; ``--no-mujoco`` skips it): the engine's cost per
 0.5 ms step against PyBullet's at the mapping's settings, interleaved in one process, then the
-same cases on MuJoCo (``time.engine: mujoco``, one engine substep) at 0.5 ms and 1 ms physics
-steps (1 ms with MuJoCo's own joint damping and soft foot constraints, the only settings that
-stand at 1 ms; docs/closed-loop.md, "The MuJoCo engine").
+same cases on MuJoCo (``time.engine: mujoco``, one engine substep): ``mj 0.5`` its defaults at
+0.5 ms; ``mj 0.5f`` and ``mj 1f`` the fast settings (MuJoCo's own joint damping, soft foot
+constraints: the only ones that stand at 1 ms) at 0.5 and 1 ms (docs/closed-loop.md, "The MuJoCo
+engine").
 """
 
 from __future__ import annotations
@@ -231,9 +232,12 @@ def mujoco_mapping(mp, dt_ms):
                                substeps=int(round(dt_ms / mp.dt_neural)))
 
 
-# MuJoCo at 1 ms stands only with its own (implicit) joint damping and MuJoCo's default soft foot
-# constraints (docs/closed-loop.md, "The MuJoCo engine")
-MUJOCO_SETTINGS = {0.5: {}, 1.0: {"joint_damping": "mujoco", "eq_solimp": 0.95}}
+# (label, physics step in ms, world settings): the engine's defaults (hard foot constraints, the
+# kernel's damper, as with PyBullet), and the "fast" settings, MuJoCo's own implicit joint damping
+# and its default soft foot constraints, the only ones that stand at 1 ms (docs/closed-loop.md,
+# "The MuJoCo engine")
+FAST = {"joint_damping": "mujoco", "eq_solimp": 0.95}
+MUJOCO_SETTINGS = (("mj 0.5", 0.5, {}), ("mj 0.5f", 0.5, FAST), ("mj 1f", 1.0, FAST))
 
 
 def engine_step_costs(mp, blocks=20, steps=200):
@@ -278,13 +282,12 @@ def mujoco_cases(mp_new, nets, args):
             + f" {'µs/step':>8s} {'s/sim s':>8s} {'RTF cpu':>8s} {'RTF wall':>8s}")
     print("\nMuJoCo engine, per physics step, µs of thread CPU time\n" + head)
     for name, net in nets.items():
-        for dt_ms, extra in MUJOCO_SETTINGS.items():
+        for label, dt_ms, extra in MUJOCO_SETTINGS:
             mp = mujoco_mapping(mp_new, dt_ms)
             n = int(round(args.seconds * 1e3 / mp.dt_physics_ms))
             runs = [run_case(mp, net, n, extra=extra) for _ in range(args.repeat)]
             per, rtf_cpu, rtf_wall = max(runs, key=lambda r: r[1])
             tot = sum(per.values())
-            label = f"mj {dt_ms:g}ms"
             print(f"{name:28s} {label:8s} " + " ".join(f"{per[s]:9.1f}" for s in SECTIONS)
                   + f" {tot:8.1f} {1 / rtf_cpu:8.3f} {rtf_cpu:8.2f} {rtf_wall:8.2f}")
 

@@ -243,3 +243,89 @@ def test_hold_link_is_refused(mapping):
     w = MujocoWorld(mapping.model, mujoco_mapping(mapping).world_settings(fixed_base=True, base_height=3.0))
     with pytest.raises(SNSError):
         w.hold_link("L1_tibia")
+
+
+# ---- the scripted tripod: MuJoCo at 0.5 ms against its 0.1 ms reference, and both engines ----
+def _tripod(mp, tmp):
+    """The scripted tripod (10 Hz, straight 0.5 cm strokes solved 0.2 cm below the rest
+    height), 3 s from all feet stuck; metrics over t >= 1 s (cm, degrees)."""
+    import sns_compiler as sns
+    from sns_compiler.body.closed_loop import run_closed_loop
+    from sns_compiler.body.scripted_gait import tripod_network
+
+    f = tmp / f"tripod_{mp.engine}_{mp.dt_physics_ms:g}.yaml"
+    f.write_text(tripod_network(mp, 10.0, stride=0.5, drop=0.2, duration_ms=3000.0))
+    res = run_closed_loop(sns.compile_file(f), mp, 3000.0, stick_at_start=True, progress=False)
+    d = res.data
+    sel = d["t"] >= 1.0
+    pos = d["base_pos"][sel]
+    eul = np.degrees([euler_from_quaternion(o) for o in d["base_orn"][sel]])
+    return {"failure": res.failure, "height": float(pos[:, 2].mean()), "roll": float(np.abs(eul[:, 0]).max()),
+            "pitch_min": float(eul[:, 1].min()), "pitch_max": float(eul[:, 1].max()),
+            "distance": float(pos[-1, 0] - pos[0, 0])}
+
+
+def _reference(mp):
+    """The fine-step reference: physics 0.1 ms, neural 0.05 ms, one engine substep (and, for
+    PyBullet, 50 solver iterations), as in tests/body/test_fidelity.py."""
+    return dataclasses.replace(mp, dt_physics_ms=0.1, dt_neural=0.05, substeps=2, solver_iterations=50,
+                               engine_substeps=1)
+
+
+@pytest.mark.slow
+def test_tripod_at_half_a_millisecond_against_the_fine_step_and_pybullet(mapping, tmp_path):
+    """Measured (3 s, t >= 1 s; height cm, roll and pitch degrees, distance cm in 2 s):
+
+    | | MuJoCo 0.5 ms | MuJoCo 0.1 ms | PyBullet default | PyBullet 0.1 ms |
+    |---|---|---|---|---|
+    | height | 0.866 | 0.926 | 0.883 | 0.921 |
+    | largest roll | 4.39 | 2.63 | 4.28 | 2.56 |
+    | pitch | -14.26…-0.73 | -8.10…-4.52 | -12.28…-1.95 | -8.54…-4.32 |
+    | distance | 12.25 | 13.61 | 15.34 | 14.48 |
+
+    Tolerances from these: MuJoCo's two steps within 8 % in height, 2.5° in roll, 7° in the
+    pitch extremes, distance 75-125 % (a 0.5 ms step loses as much with PyBullet: 4 % height,
+    1.7° roll, 3.7° pitch); the two engines' references within 2 % in height, 0.5° roll, 1°
+    pitch, distance 85-115 %."""
+    mj = mujoco_mapping(mapping)
+    runs = {"MuJoCo 0.5 ms": _tripod(mj, tmp_path), "MuJoCo 0.1 ms": _tripod(_reference(mj), tmp_path),
+            "PyBullet default": _tripod(mapping, tmp_path),
+            "PyBullet 0.1 ms": _tripod(_reference(mapping), tmp_path)}
+    for k, v in runs.items():
+        print(f"\n{k:17s} " + ", ".join(f"{a} {b:.3f}" if isinstance(b, float) else f"{a} {b}"
+                                         for a, b in v.items()), file=sys.stderr)
+    assert all(v["failure"] is None for v in runs.values())
+    for a, b, h, r, p, lo, hi in (("MuJoCo 0.5 ms", "MuJoCo 0.1 ms", 0.08, 2.5, 7.0, 0.75, 1.25),
+                                  ("MuJoCo 0.1 ms", "PyBullet 0.1 ms", 0.02, 0.5, 1.0, 0.85, 1.15)):
+        x, ref = runs[a], runs[b]
+        assert x["height"] == pytest.approx(ref["height"], rel=h)
+        assert abs(x["roll"] - ref["roll"]) <= r
+        assert abs(x["pitch_min"] - ref["pitch_min"]) <= p
+        assert abs(x["pitch_max"] - ref["pitch_max"]) <= p
+        assert lo * ref["distance"] <= x["distance"] <= hi * ref["distance"]
+
+
+@pytest.mark.slow
+def test_fast_settings_at_one_millisecond_against_their_fine_step(mapping, tmp_path):
+    """MuJoCo's own implicit joint damping and soft foot constraints (the only settings that
+    stand at 1 ms: with the kernel's damper, or near-hard foot constraints, 1 ms diverges) at
+    1 ms against the same settings at 0.1 ms. Measured (3 s, t >= 1 s): height 0.923 vs 0.932 cm,
+    largest roll 1.91 vs 1.83°, pitch -6.49…-4.81 vs -6.90…-4.87°, distance 12.63 vs 13.04 cm.
+    Tolerances: height 2 %, roll 0.5°, pitch 1°, distance 90-110 %."""
+    fast = {"joint_damping": "mujoco", "eq_solimp": 0.95}
+
+    def with_fast(mp):
+        orig = mp.world_settings
+        mp.world_settings = lambda fixed_base=False, base_height=None: dataclasses.replace(
+            orig(fixed_base, base_height), **fast)
+        return mp
+
+    one = with_fast(mujoco_mapping(mapping, dt_physics_ms=1.0, substeps=10))
+    ref = with_fast(_reference(mujoco_mapping(mapping)))
+    x, r = _tripod(one, tmp_path), _tripod(ref, tmp_path)
+    print(f"\n1 ms   {x}\n0.1 ms {r}", file=sys.stderr)
+    assert x["failure"] is None and r["failure"] is None
+    assert x["height"] == pytest.approx(r["height"], rel=0.02)
+    assert abs(x["roll"] - r["roll"]) <= 0.5
+    assert abs(x["pitch_min"] - r["pitch_min"]) <= 1.0 and abs(x["pitch_max"] - r["pitch_max"]) <= 1.0
+    assert 0.9 * r["distance"] <= x["distance"] <= 1.1 * r["distance"]
