@@ -20,19 +20,23 @@ How the body is built (docs/closed-loop.md, "The MuJoCo engine"):
   tolerance, usually after 1-3), friction ``settings.friction`` (condim 3: sliding only).
 * Only the floor and the body collide (no self-collision, as in PyBullet's default).
 * Contacts, joint limits and the foot constraints are soft in MuJoCo: each takes ``solref =
-  (settings.timeconst, 1)``, a time constant in s that does not depend on the step.
+  (settings.timeconst, 1)``, a time constant in s that does not depend on the step, and the
+  feet and contacts an impedance near 1 (``eq_solimp``, ``contact_solimp``), an elliptic cone,
+  ``impratio`` 10 and a no-slip pass, so that stuck and free feet hold as in PyBullet.
 * Sticky feet: six ``connect`` equality constraints (ball joints from the tarsus centre to the
   world), inactive until :meth:`MujocoWorld.stick` moves the world anchor to the foot and
   activates one. While a foot is stuck its sphere's contact with the floor is off (as in
   ``BodyWorld``); its load is the constraint's vertical force.
 
 Differences from PyBullet (measured in tests/body/test_mujoco_world.py and docs/closed-loop.md):
-PyBullet's stick constraint is capped at ``foot_max_force`` per axis (the foot slips beyond);
-a MuJoCo equality constraint has no force limit, so nothing is capped here (the closed loop's
-saturation counter still counts the foot-steps at which a constraint force reaches the cap).
-Contacts and constraints are soft (time constant ``timeconst``) instead of PyBullet's
-ERP-corrected hard rows. The kinematic arrays MuJoCo computes in a step are those of the
-state before the step; the pose queries here compute the current one (as PyBullet reports).
+PyBullet's stick constraint is capped at ``foot_max_force`` per axis; a MuJoCo equality
+constraint has no force limit, so by default nothing is capped (the closed loop's saturation
+counter still counts the foot-steps at which a constraint force reaches the cap).
+``foot_cap=True`` caps it through sliding anchors, but their slips are permanent where
+PyBullet's foot returns to its pivot. Contacts and constraints are soft (time constant
+``timeconst``) instead of PyBullet's ERP-corrected rows. The kinematic arrays MuJoCo computes
+in a step are those of the state before the step; the pose queries here compute the current
+one (as PyBullet reports). ``hold_link`` and video are PyBullet's only.
 """
 
 from __future__ import annotations
@@ -67,7 +71,7 @@ def import_mujoco():
 class MujocoSettings(WorldSettings):
     """Settings of a :class:`MujocoWorld`: those of ``WorldSettings`` (``solver_iterations`` is
     MuJoCo's iteration cap, ``engine_substeps`` the MuJoCo steps per physics step with the
-    torques held, ``foot_max_force`` is not enforced: see the module docstring) and:
+    torques held, ``foot_max_force`` is enforced only with ``foot_cap``) and:
 
     Attributes:
         timeconst: time constant [s] of the soft contacts, joint limits and foot constraints
@@ -123,7 +127,7 @@ def principal_frame(inertia: np.ndarray) -> np.ndarray:
     rotation nearest the identity). PyBullet reports a base's orientation in this frame."""
     _, V = np.linalg.eigh(inertia)
     order = [int(np.argmax(np.abs(V[i]))) for i in range(3)]
-    if len(set(order)) < 3:  # ties (an axis-symmetric inertia): the identity is principal too
+    if len(set(order)) < 3:  # no axis-by-axis match (repeated moments): the identity is kept
         return np.array([1.0, 0.0, 0.0, 0.0])
     R = V[:, order]
     R = R * np.sign(np.diag(R))
@@ -219,6 +223,9 @@ class MujocoWorld:
         spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
         spec.option.iterations = s.solver_iterations
         spec.option.noslip_iterations = s.noslip_iterations
+        # a diverging state stays non-finite (the closed loop's check stops the run) instead of
+        # MuJoCo's default of silently resetting it to the initial pose
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         root = spec.body(m.root)
         root.pos = [0.0, 0.0, z0]
         if not s.fixed_base:

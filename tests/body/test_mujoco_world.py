@@ -329,3 +329,24 @@ def test_fast_settings_at_one_millisecond_against_their_fine_step(mapping, tmp_p
     assert abs(x["roll"] - r["roll"]) <= 0.5
     assert abs(x["pitch_min"] - r["pitch_min"]) <= 1.0 and abs(x["pitch_max"] - r["pitch_max"]) <= 1.0
     assert 0.9 * r["distance"] <= x["distance"] <= 1.1 * r["distance"]
+
+
+def test_a_diverging_state_stays_non_finite(mapping):
+    """At 1 ms with the kernel's damper and near-hard foot constraints the stand diverges
+    (docs/closed-loop.md); the state must then turn non-finite, as the closed loop's check
+    expects, instead of MuJoCo silently resetting it to the initial pose."""
+    mp = mujoco_mapping(mapping, dt_physics_ms=1.0, substeps=10)
+    body = mp.build_body()
+    w = body.world
+    for f in w.foot_names:
+        w.stick(f)
+    V = np.full(len(mp.muscles), mp.motor_rest)
+    finite = True
+    for _ in range(1000):
+        body.step(V)
+        q, _ = w.read_joints()
+        if not np.isfinite(q).all():
+            finite = False
+            break
+    assert not finite
+    assert not np.isfinite(w.tilt()).all()
