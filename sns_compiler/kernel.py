@@ -476,9 +476,9 @@ def call_kernel(kernel, args: tuple, entries: dict, key: tuple):
     """``kernel(*args)`` through its compiled entry point: the caller's ``entries[key]`` (``key``
     from the argument types that vary between its calls), else the one of this process for the
     arguments' :func:`_fingerprint`, else the dispatcher's (compiling if need be), found once.
-    numba's dispatcher types a namedtuple of arrays in Python at each call (≈50 µs), and finding
-    the entry point from its types takes ≈0.5 ms: a closed loop calling a few steps at a time, or
-    a sweep making many short-lived simulators, would pay them every time."""
+    numba's dispatcher types the bundles in Python at each call (≈16 µs on a 10-neuron network),
+    and finding the entry point from their types takes ≈0.4 ms: a closed loop calling a few steps
+    at a time, or a sweep making many short-lived simulators, would pay them every time."""
     entry = entries.get(key)
     if entry is None:
         fp = (kernel, _fingerprint(args))

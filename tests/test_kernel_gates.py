@@ -387,3 +387,28 @@ def test_column_blocked_weights_are_copied_until_reload():
     sim.reload_arrays()
     assert len(sim._net_arrays.blk_sl) == 11  # the block size is kept
     assert np.array_equal(sim._net_arrays.blk_g, 2.0 * before)
+
+
+def test_entry_points_are_shared_only_between_arguments_of_the_same_types():
+    from sns_compiler.kernel import _fingerprint
+
+    a = np.zeros((3, 4))
+    ro = a.copy()
+    ro.flags.writeable = False
+    same = [np.ones((3, 4)), (np.zeros((3, 4)),)]
+    assert _fingerprint(a) == _fingerprint(same[0])
+    others = [a.T, a[:, ::2], a.astype(np.float32), a.reshape(12), ro, a.astype(np.int64)]
+    prints = {_fingerprint(x) for x in others}
+    assert len(prints) == len(others) and _fingerprint(a) not in prints
+    assert _fingerprint((a, 1, 0.5)) != _fingerprint((a, 1.0, 0.5))  # an int is not a float
+    # two networks of one layout share the compiled entry; each still gets its own results
+    net = _blocky_net()
+    sims = [sns.Simulator(net, dt=0.1) for _ in range(2)]
+    sims[1].I_ext[:] = 10.0
+    for sim in sims:
+        sim.advance(100)
+    assert np.abs(sims[0].V - sims[1].V).max() > 1.0
+    ref = sns.Simulator(net, dt=0.1)
+    ref.I_ext[:] = 10.0
+    ref.run(10.0)  # another call path (recording): another entry
+    assert np.array_equal(ref.V, sims[1].V)
