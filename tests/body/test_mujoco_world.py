@@ -331,10 +331,11 @@ def test_fast_settings_at_one_millisecond_against_their_fine_step(mapping, tmp_p
     assert 0.9 * r["distance"] <= x["distance"] <= 1.1 * r["distance"]
 
 
-def test_a_diverging_state_stays_non_finite(mapping):
+def test_a_diverging_state_stays_non_finite(mapping, tmp_path, monkeypatch):
     """At 1 ms with the kernel's damper and near-hard foot constraints the stand diverges
     (docs/closed-loop.md); the state must then turn non-finite, as the closed loop's check
     expects, instead of MuJoCo silently resetting it to the initial pose."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT here
     mp = mujoco_mapping(mapping, dt_physics_ms=1.0, substeps=10)
     body = mp.build_body()
     w = body.world
