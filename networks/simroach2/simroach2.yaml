@@ -20,7 +20,7 @@ params:
   g_inf1: {default: "1 uS", doc: "Influence 1: a caudal leg in swing vetoes the rostral leg's swing start."}
   k_inf2: {default: 0.15, doc: "Influence 2: gain of the touch-down pulse onto the receiver's trigger."}
   k_inf3: {default: 0.15, doc: "Influence 3: gain of the stance ramp onto the receiver's trigger."}
-  height_control: {default: 1, doc: "Height control (CTr depression from leg length in loaded stance): 1 on, 0 off.", min: 0, max: 1}
+  height_control: {default: 0, doc: "Height control (CTr depression from leg length in loaded stance): 1 on, 0 off (the default: on, it did not help and more walks failed; docs/walking.md).", min: 0, max: 1}
   height_gain: {default: 1, doc: "Height control loop gain (CTr command per height lost, in units of 1/|dh/dθ_CTr|).", min: 0, max: 10}
   contra: {default: 0.5, doc: "Contralateral influences relative to ipsilateral (Dürr & Ebeling 2005: at most 1/2)."}
 synapse_types:
