@@ -321,8 +321,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             gsum[i] = (g0 + g1) + (g2 + g3)
             Isum[i] = (e0 + e1) + (e2 + e3)
         # rows of many synapses: Σ g·a·E_syn = Σ_seg E_seg·Σ g·a over runs of one reversal
-        # potential, so a synapse streams a class and g (12 bytes, not 20): what bounds a large
-        # network's step is memory traffic
+        # potential, so a synapse streams a class and g (12 bytes, not 20): memory traffic and
+        # the gathers' cache misses bound a large network's step
         if n_blk > 0:
             # column-blocked: the segments' synapses of one class block at a time (its
             # activations stay in the L2 cache), LANES segments of equal length side by side
