@@ -126,6 +126,16 @@ def solve_leg(
             best = cand
     assert best is not None
     _, fx, x, res = best
+    feasible = abs(g(x) - h_des) < 1e-8
+    # SLSQP's own flag is not enough: started at the optimum with a constraint residual of
+    # roundoff size (1.6e-11 cm for SimRoach2's front legs), scipy >= 1.16 runs into its iteration
+    # limit without moving. A feasible point that meets the first-order (KKT) conditions is the
+    # solution whatever the flag says.
+    kkt = kkt_residual(f_grad(x), g_grad(x), x)
+    optimal = bool(res.success) or kkt < KKT_TOL
+    message = str(res.message)
+    if optimal and not res.success:
+        message += f"; KKT residual {kkt:.1e}: optimal"
     return LegPosture(
         leg or foot,
         foot,
@@ -136,10 +146,32 @@ def solve_leg(
         lb + span * x,
         fx,
         g(x),
-        bool(res.success) and abs(g(x) - h_des) < 1e-8,
+        feasible and optimal,
         int(res.nit),
-        str(res.message),
+        message,
     )
+
+
+#: largest first-order residual |∇f − λ∇g| over the free variables taken as optimal (x units)
+KKT_TOL = 1e-8
+
+
+def kkt_residual(df: np.ndarray, dg: np.ndarray, x: np.ndarray, bound_tol: float = 1e-9) -> float:
+    """First-order optimality residual of min f subject to g = h and 0 ≤ x ≤ 1 at ``x``.
+
+    Variables at a bound whose gradient of f points out of the box are held by the bound and
+    left out; over the others, λ is the least-squares multiplier of ∇f = λ∇g and the residual is
+    the largest component of ∇f − λ∇g (0 at a KKT point). ``df``, ``dg``: the gradients of f and g.
+    """
+    at_lo = (x <= bound_tol) & (df > 0)
+    at_hi = (x >= 1.0 - bound_tol) & (df < 0)
+    free = ~(at_lo | at_hi)
+    if not free.any():
+        return 0.0
+    a, b = df[free], dg[free]
+    gg = float(b @ b)
+    lam = float(a @ b) / gg if gg > 0 else 0.0
+    return float(np.abs(a - lam * b).max())
 
 
 def nearest_limit(postures: list[LegPosture]) -> tuple[str, float, str]:

@@ -379,3 +379,14 @@ def test_tune_resumes_from_partial(generated, tmp_path, monkeypatch):
     data = tu.run_tune(b, out, tmp_path, workers=1, joints="L1_FTi", budget=20, refine=0, log=lines.append)
     assert data["joints"]["L1_FTi"]["eq8_tuned"] == entry["eq8_tuned"]
     assert any("resuming" in s for s in lines)
+
+
+def test_kkt_residual_by_hand():
+    """∇f = λ∇g exactly (λ = 2): residual 0; ∇f = (1, 0), ∇g = (0, 1) at an interior point:
+    λ = 0, residual 1; the same with x₁ at its lower bound and ∂f/∂x₁ > 0 (held by the bound):
+    only x₂ is free, ∇f₂ = 0 = 0·∇g₂, residual 0; at the upper bound with ∂f/∂x₁ > 0 the bound
+    does not hold it: residual 1."""
+    assert po.kkt_residual(np.array([2.0, -4.0, 1.0]), np.array([1.0, -2.0, 0.5]), np.full(3, 0.5)) == 0.0
+    assert po.kkt_residual(np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([0.5, 0.5])) == 1.0
+    assert po.kkt_residual(np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([0.0, 0.5])) == 0.0
+    assert po.kkt_residual(np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([1.0, 0.5])) == 1.0
