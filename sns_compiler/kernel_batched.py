@@ -55,6 +55,12 @@ TAUM_ROW = int(getattr(_kernel, "NAP_TAUM", -1))
 TAUMMAX_ROW = int(getattr(_kernel, "NAP_TAUMMAX", -1))
 #: arrays that must be identical for two compiled networks to share one batch
 STRUCTURE_FIELDS = ("indptr", "syn_cls", "cls_pre", "nap_idx", "ch_ptr", "ch_idx")
+#: rows of the float scratch (see :func:`_batched_core`): decay cache's exponent, channel
+#: currents, g_Na, g_Na·E_Na, activations, decay factors, V∞, the decay factors' exponents
+WORK_ROWS = 8
+#: rows of the NaP stages' scratch: the m∞ and h∞ exponents (then their exps), τ_h, −dt/τ_h
+#: (then its exp), τ_m, −dt/τ_m (then its exp), m∞, h∞
+NAP_WORK_ROWS = 8
 
 
 def structure_difference(a: CompiledNetwork, b: CompiledNetwork) -> str:
@@ -79,8 +85,10 @@ class BatchedState(NamedTuple):
     h: np.ndarray  # (n_nap, K) NaP inactivation
     m: np.ndarray  # (n_nap, K) NaP activation (= m∞(V) where τ_m = τ_m,max = 0)
     I_ext: np.ndarray  # (N, K) external current (nA), read only
-    work: np.ndarray  # (6, max(N, n_cls), K) float scratch, from batched_work
+    work: np.ndarray  # (WORK_ROWS, max(N, n_cls), K) float scratch, from batched_work
+    nwork: np.ndarray  # (NAP_WORK_ROWS, max(n_nap, 1), K) float scratch of the NaP stages
     acc: np.ndarray  # (8, K) scratch for the partial sums
+    iwork: np.ndarray  # int64[N + K] scratch
 
 
 def batched_net_arrays(
@@ -127,7 +135,9 @@ def _batched_core(
     row0: int,
     rec_phase: int,
     work: np.ndarray,
+    nwork: np.ndarray,
     acc: np.ndarray,
+    iwork: np.ndarray,
 ) -> int:
     """The body of :func:`run_steps_batched`, on the bundles' arrays one by one: the same body
     taking the bundles (and reading their fields into locals first) compiled to a 20 % slower
@@ -142,8 +152,18 @@ def _batched_core(
     variants share their weights (then read once per synapse), ``nap_par``
     (rows, n_nap, K), ``ch_vals`` (n_steps, n_ch, K) nA, ``rec_out`` (K, rows, n_rec), written
     from row ``row0`` on (each variant's recording contiguous).
-    ``work`` is (6, max(N, n_cls), K) from :func:`batched_work`, ``acc`` (8, K) scratch for the
-    partial sums. The arithmetic per variant is that of :func:`sns_compiler.kernel.run_steps`.
+    Scratch from :func:`batched_work`: ``work`` (WORK_ROWS, max(N, n_cls), K), ``nwork``
+    (NAP_WORK_ROWS, max(n_nap, 1), K), ``acc`` (8, K) for the partial sums, ``iwork``
+    int64[N·K + N]. The arithmetic per variant is that of :func:`sns_compiler.kernel.run_steps`.
+
+    Each step in stages, so that the loops over k without an exponential vectorise across the
+    variants and the exponentials (libm's, scalar, as the serial kernel's) run in tight loops of
+    their own: the activations; the NaP gates' exponents, their exps, the gates' steady states,
+    g_Na and the exponents of the gates' updates; the synaptic sums, V∞ and the exponent of the
+    decay factor of every neuron; the exps of the gates' updates and of the decay factors; then
+    h, m and V. A NaP neuron's G changes at every step (g_Na does), so its decay factor is
+    computed at every step; the other neurons' are cached (exact: recomputed where the exponent
+    changed, the changed ones listed without a branch).
     """
     n = V.shape[0]
     K = V.shape[1]
@@ -157,6 +177,16 @@ def _batched_core(
     gnaE = work[3]
     act = work[4]
     decay = work[5]
+    vinf = work[6]
+    xd = work[7]
+    e_m = nwork[0]  # S_m·(E_m − V), then its exp
+    e_h = nwork[1]
+    tau_h = nwork[2]
+    u_h = nwork[3]  # −dt/τ_h, then its exp
+    tau_m = nwork[4]
+    u_m = nwork[5]
+    minf_a = nwork[6]
+    hinf_a = nwork[7]
     g0 = acc[0]
     g1 = acc[1]
     g2 = acc[2]
@@ -174,17 +204,35 @@ def _batched_core(
     I_bias = nrn[NRN_IBIAS]
     lo = cls_par[0]
     inv = cls_par[1]
+    # neurons whose decay factor is cached (no NaP channel) and the changed entries' list
+    cached = iwork[:n]
+    changed = iwork[n:]
+    for i in range(n):
+        cached[i] = 1
+    for q in range(n_nap):
+        cached[nap_idx[q]] = 0
+    # does any variant have an m-gate state (τ_m or τ_m,max > 0)?
+    has_m = False
+    for q in range(n_nap):
+        for k in range(K):
+            tm = nap_par[taum_row, q, k] if taum_row >= 0 else 0.0
+            tmm = nap_par[taummax_row, q, k] if taummax_row >= 0 else 0.0
+            if tm > 0.0 or tmm > 0.0:
+                has_m = True
     rows = 0
     for step in range(n_steps):
         for c in range(n_cls):
-            p = cls_pre[c]
+            Vp = V[cls_pre[c]]
+            lo_c = lo[c]
+            inv_c = inv[c]
+            act_c = act[c]
             for k in range(K):
-                x = (V[p, k] - lo[c, k]) * inv[c, k]
+                x = (Vp[k] - lo_c[k]) * inv_c[k]
                 if x < 0.0:
                     x = 0.0
                 elif x > 1.0:
                     x = 1.0
-                act[c, k] = x
+                act_c[k] = x
         if n_ch > 0:
             for j in range(ch_ptr[n_ch]):
                 for k in range(K):
@@ -194,138 +242,216 @@ def _batched_core(
                     t = ch_idx[j]
                     for k in range(K):
                         I_ch[t, k] += ch_vals[step, c, k]
-        # persistent sodium: the loops over k are split so that the exponentials (libm calls,
-        # the same as the serial kernel's) stand apart and the rest vectorises
+        # persistent sodium: the gates' exponents, their exps (a loop of exps only), then
+        # g_Na from the previous gates, the steady states and the exponents of the updates
+        for q in range(n_nap):
+            Vi = V[nap_idx[q]]
+            for k in range(K):
+                e_m[q, k] = nap_par[NAP_SM, q, k] * (nap_par[NAP_EM, q, k] - Vi[k])
+                e_h[q, k] = nap_par[NAP_SH, q, k] * (nap_par[NAP_EH, q, k] - Vi[k])
+        for q in range(n_nap):
+            for k in range(K):
+                e_m[q, k] = np.exp(e_m[q, k])
+                e_h[q, k] = np.exp(e_h[q, k])
         for q in range(n_nap):
             i = nap_idx[q]
             for k in range(K):
-                Vi = V[i, k]
-                e0[k] = nap_par[NAP_SM, q, k] * (nap_par[NAP_EM, q, k] - Vi)
-                e1[k] = nap_par[NAP_SH, q, k] * (nap_par[NAP_EH, q, k] - Vi)
-            for k in range(K):
-                e0[k] = np.exp(e0[k])
-                e1[k] = np.exp(e1[k])
-            for k in range(K):
-                zm = nap_par[NAP_KM, q, k] * e0[k]
+                zm = nap_par[NAP_KM, q, k] * e_m[q, k]
                 minf = 1.0 / (1.0 + zm)
-                tau_m = nap_par[taum_row, q, k] if taum_row >= 0 else 0.0
-                tau_m_max = nap_par[taummax_row, q, k] if taummax_row >= 0 else 0.0
-                mq = m[q, k] if (tau_m > 0.0 or tau_m_max > 0.0) else minf
+                mq = m[q, k] if has_m else minf
+                if has_m:
+                    tm = nap_par[taum_row, q, k] if taum_row >= 0 else 0.0
+                    tmm = nap_par[taummax_row, q, k] if taummax_row >= 0 else 0.0
+                    if not (tm > 0.0 or tmm > 0.0):
+                        mq = minf
+                    if tmm > 0.0:  # τ_m(V) of τ_h's form; 0 where z_m underflows
+                        tm = tmm * minf * np.sqrt(zm)
+                    tau_m[q, k] = tm
+                    u_m[q, k] = -dt / tm
                 g = nap_par[NAP_G, q, k] * mq * h[q, k]
                 gna[i, k] = g
                 gnaE[i, k] = g * nap_par[NAP_E, q, k]
-                z = nap_par[NAP_KH, q, k] * e1[k]
+                z = nap_par[NAP_KH, q, k] * e_h[q, k]
                 hinf = 1.0 / (1.0 + z)
                 tau = nap_par[NAP_TAU, q, k] * hinf * np.sqrt(z)
-                g0[k] = minf
-                g1[k] = mq
-                g2[k] = hinf
-                g3[k] = tau
-                if tau_m_max > 0.0:  # τ_m(V) of τ_h's form; 0 where z_m underflows
-                    tau_m = tau_m_max * minf * np.sqrt(zm)
-                e2[k] = tau_m
-            for k in range(K):
-                tau = g3[k]
-                if tau > 0.0:
-                    h[q, k] = g2[k] + (h[q, k] - g2[k]) * np.exp(-dt / tau)
-                else:  # z underflowed (V far below E_h): h jumps to h∞
-                    h[q, k] = g2[k]
-                tau_m = e2[k]
-                if tau_m > 0.0:
-                    m[q, k] = g0[k] + (g1[k] - g0[k]) * np.exp(-dt / tau_m)
-                else:
-                    m[q, k] = g0[k]
+                minf_a[q, k] = minf
+                hinf_a[q, k] = hinf
+                tau_h[q, k] = tau
+                u_h[q, k] = -dt / tau
+        # synaptic sums, V∞ and the exponent of the decay factor, neuron by neuron
         for i in range(n):
             s = indptr[i]
             end = indptr[i + 1]
             for k in range(K):
                 g0[k] = 0.0
-                g1[k] = 0.0
-                g2[k] = 0.0
-                g3[k] = 0.0
                 e0[k] = 0.0
-                e1[k] = 0.0
-                e2[k] = 0.0
-                e3[k] = 0.0
-            while s + 4 <= end:
-                c0 = syn_cls[s]
-                c1 = syn_cls[s + 1]
-                c2 = syn_cls[s + 2]
-                c3 = syn_cls[s + 3]
-                if shared:  # one weight for all variants: read once per synapse
-                    w0 = syn_g[s, 0]
-                    w1 = syn_g[s + 1, 0]
-                    w2 = syn_g[s + 2, 0]
-                    w3 = syn_g[s + 3, 0]
-                    f0 = syn_gE[s, 0]
-                    f1 = syn_gE[s + 1, 0]
-                    f2 = syn_gE[s + 2, 0]
-                    f3 = syn_gE[s + 3, 0]
-                    for k in range(K):
-                        a0 = act[c0, k]
-                        a1 = act[c1, k]
-                        a2 = act[c2, k]
-                        a3 = act[c3, k]
-                        g0[k] += w0 * a0
-                        g1[k] += w1 * a1
-                        g2[k] += w2 * a2
-                        g3[k] += w3 * a3
-                        e0[k] += f0 * a0
-                        e1[k] += f1 * a1
-                        e2[k] += f2 * a2
-                        e3[k] += f3 * a3
-                else:
-                    for k in range(K):
-                        a0 = act[c0, k]
-                        a1 = act[c1, k]
-                        a2 = act[c2, k]
-                        a3 = act[c3, k]
-                        g0[k] += syn_g[s, k] * a0
-                        g1[k] += syn_g[s + 1, k] * a1
-                        g2[k] += syn_g[s + 2, k] * a2
-                        g3[k] += syn_g[s + 3, k] * a3
-                        e0[k] += syn_gE[s, k] * a0
-                        e1[k] += syn_gE[s + 1, k] * a1
-                        e2[k] += syn_gE[s + 2, k] * a2
-                        e3[k] += syn_gE[s + 3, k] * a3
-                s += 4
-            while s < end:
-                c0 = syn_cls[s]
-                kw = 0 if shared else 1
+            if end - s >= 4:
                 for k in range(K):
-                    a0 = act[c0, k]
-                    g0[k] += syn_g[s, k * kw] * a0
-                    e0[k] += syn_gE[s, k * kw] * a0
-                s += 1
-            # membrane: V∞ and the exponent (vectorised), the decay factor where G changed
-            # (libm exp, as the serial kernel), then V
+                    g1[k] = 0.0
+                    g2[k] = 0.0
+                    g3[k] = 0.0
+                    e1[k] = 0.0
+                    e2[k] = 0.0
+                    e3[k] = 0.0
+                while s + 4 <= end:
+                    a0 = act[syn_cls[s]]
+                    a1 = act[syn_cls[s + 1]]
+                    a2 = act[syn_cls[s + 2]]
+                    a3 = act[syn_cls[s + 3]]
+                    if shared:  # one weight for all variants: read once per synapse
+                        w0 = syn_g[s, 0]
+                        w1 = syn_g[s + 1, 0]
+                        w2 = syn_g[s + 2, 0]
+                        w3 = syn_g[s + 3, 0]
+                        f0 = syn_gE[s, 0]
+                        f1 = syn_gE[s + 1, 0]
+                        f2 = syn_gE[s + 2, 0]
+                        f3 = syn_gE[s + 3, 0]
+                        for k in range(K):
+                            g0[k] += w0 * a0[k]
+                            g1[k] += w1 * a1[k]
+                            g2[k] += w2 * a2[k]
+                            g3[k] += w3 * a3[k]
+                            e0[k] += f0 * a0[k]
+                            e1[k] += f1 * a1[k]
+                            e2[k] += f2 * a2[k]
+                            e3[k] += f3 * a3[k]
+                    else:
+                        w0v = syn_g[s]
+                        w1v = syn_g[s + 1]
+                        w2v = syn_g[s + 2]
+                        w3v = syn_g[s + 3]
+                        f0v = syn_gE[s]
+                        f1v = syn_gE[s + 1]
+                        f2v = syn_gE[s + 2]
+                        f3v = syn_gE[s + 3]
+                        for k in range(K):
+                            g0[k] += w0v[k] * a0[k]
+                            g1[k] += w1v[k] * a1[k]
+                            g2[k] += w2v[k] * a2[k]
+                            g3[k] += w3v[k] * a3[k]
+                            e0[k] += f0v[k] * a0[k]
+                            e1[k] += f1v[k] * a1[k]
+                            e2[k] += f2v[k] * a2[k]
+                            e3[k] += f3v[k] * a3[k]
+                    s += 4
+                while s < end:
+                    a0 = act[syn_cls[s]]
+                    if shared:
+                        w0 = syn_g[s, 0]
+                        f0 = syn_gE[s, 0]
+                        for k in range(K):
+                            g0[k] += w0 * a0[k]
+                            e0[k] += f0 * a0[k]
+                    else:
+                        w0v = syn_g[s]
+                        f0v = syn_gE[s]
+                        for k in range(K):
+                            g0[k] += w0v[k] * a0[k]
+                            e0[k] += f0v[k] * a0[k]
+                    s += 1
+                for k in range(K):
+                    g0[k] = (g0[k] + g1[k]) + (g2[k] + g3[k])
+                    e0[k] = (e0[k] + e1[k]) + (e2[k] + e3[k])
+            else:
+                # fewer than four synapses: the partial sums 1-3 stay 0, and x + 0 + 0 = x + 0
+                while s < end:
+                    a0 = act[syn_cls[s]]
+                    if shared:
+                        w0 = syn_g[s, 0]
+                        f0 = syn_gE[s, 0]
+                        for k in range(K):
+                            g0[k] += w0 * a0[k]
+                            e0[k] += f0 * a0[k]
+                    else:
+                        w0v = syn_g[s]
+                        f0v = syn_gE[s]
+                        for k in range(K):
+                            g0[k] += w0v[k] * a0[k]
+                            e0[k] += f0v[k] * a0[k]
+                    s += 1
+                for k in range(K):
+                    g0[k] = g0[k] + 0.0
+                    e0[k] = e0[k] + 0.0
+            Gm_i = G_m[i]
+            GmEr_i = GmEr[i]
+            gna_i = gna[i]
+            gnaE_i = gnaE[i]
+            Iext_i = I_ext[i]
+            Ib_i = I_bias[i]
+            Ich_i = I_ch[i]
+            C_i = C[i]
+            vinf_i = vinf[i]
+            xd_i = xd[i]
             for k in range(K):
-                gs = (g0[k] + g1[k]) + (g2[k] + g3[k])
-                Is = (e0[k] + e1[k]) + (e2[k] + e3[k])
-                G = G_m[i, k] + gs + gna[i, k]
-                Itot = GmEr[i, k] + Is + gnaE[i, k] + ((I_ext[i, k] + I_bias[i, k]) + I_ch[i, k])
-                g0[k] = Itot / G
-                g1[k] = -G * dt / C[i, k]
+                G = Gm_i[k] + g0[k] + gna_i[k]
+                Itot = GmEr_i[k] + e0[k] + gnaE_i[k] + ((Iext_i[k] + Ib_i[k]) + Ich_i[k])
+                vinf_i[k] = Itot / G
+                xd_i[k] = -G * dt / C_i[k]
+        # the exps of the gates' updates and of the decay factors
+        for q in range(n_nap):
             for k in range(K):
-                x = g1[k]
-                if x != x_prev[i, k]:
-                    x_prev[i, k] = x
-                    decay[i, k] = np.exp(x)
+                u_h[q, k] = np.exp(u_h[q, k])
+        if has_m:
+            for q in range(n_nap):
+                for k in range(K):
+                    u_m[q, k] = np.exp(u_m[q, k])
+        for q in range(n_nap):
+            i = nap_idx[q]
             for k in range(K):
-                Vinf = g0[k]
-                V[i, k] = Vinf + (V[i, k] - Vinf) * decay[i, k]
+                decay[i, k] = np.exp(xd[i, k])
+        for i in range(n):
+            if cached[i]:
+                xd_i = xd[i]
+                xp_i = x_prev[i]
+                n_changed = 0
+                for k in range(K):
+                    changed[n_changed] = k
+                    n_changed += xd_i[k] != xp_i[k]
+                dec_i = decay[i]
+                for j in range(n_changed):
+                    k = changed[j]
+                    x = xd_i[k]
+                    xp_i[k] = x
+                    dec_i[k] = np.exp(x)
+        # the new state
+        for q in range(n_nap):
+            for k in range(K):
+                hinf = hinf_a[q, k]
+                # τ_h = 0 where z underflowed (V far below E_h): h jumps to h∞
+                h[q, k] = hinf + (h[q, k] - hinf) * u_h[q, k] if tau_h[q, k] > 0.0 else hinf
+        if has_m:
+            for q in range(n_nap):
+                for k in range(K):
+                    minf = minf_a[q, k]
+                    m[q, k] = minf + (m[q, k] - minf) * u_m[q, k] if tau_m[q, k] > 0.0 else minf
+        else:
+            for q in range(n_nap):
+                for k in range(K):
+                    m[q, k] = minf_a[q, k]
+        for i in range(n):
+            Vi = V[i]
+            vinf_i = vinf[i]
+            dec_i = decay[i]
+            for k in range(K):
+                Vinf = vinf_i[k]
+                Vi[k] = Vinf + (Vi[k] - Vinf) * dec_i[k]
         rec_phase += 1
         if n_rec > 0 and rec_phase >= rec_every:
             rec_phase = 0
             for r in range(n_rec):
+                Vr = V[rec_idx[r]]
                 for k in range(K):
-                    rec_out[k, row0 + rows, r] = V[rec_idx[r], k]
+                    rec_out[k, row0 + rows, r] = Vr[k]
             rows += 1
     return rows
 
 
-
-_core = njit(cache=True, nogil=True)(_batched_core)
+# error_model="numpy": a division by zero gives ±inf (IEEE) instead of a test and an exception
+# in every division, which kept the loops over the variants from vectorising; the exponent of
+# a gate update with τ = 0 is then -inf, and its exp is not used (the gate jumps to its steady
+# state, as in the serial kernel)
+_core = njit(cache=True, nogil=True, error_model="numpy")(_batched_core)
 
 
 def _batched_steps(
@@ -354,7 +480,8 @@ def _batched_steps(
     return _core(
         n_steps, dt, st.V, st.h, st.m, taum_row, taummax_row, net.nrn, st.I_ext, net.cls_pre,
         net.cls_par, net.indptr, net.syn_cls, net.syn_w, net.nap_idx, net.nap_par, inp.ch_vals,
-        inp.ch_ptr, inp.ch_idx, inp.rec_idx, rec_every, inp.rec_out, row0, rec_phase, st.work, st.acc,
+        inp.ch_ptr, inp.ch_idx, inp.rec_idx, rec_every, inp.rec_out, row0, rec_phase, st.work, st.nwork,
+        st.acc, st.iwork,
     )
 
 
@@ -362,11 +489,14 @@ run_steps_batched = njit(cache=True, nogil=True)(_batched_steps)
 run_steps_batched.__doc__ = _batched_steps.__doc__
 
 
-def batched_work(n_neurons: int, n_classes: int, k: int) -> np.ndarray:
-    """Scratch for :func:`run_steps_batched`: zeroed but for the decay cache (NaN: empty)."""
-    w = np.zeros((6, max(n_neurons, n_classes, 1), k), dtype=np.float64)
+def batched_work(
+    n_neurons: int, n_classes: int, n_nap: int, k: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Scratch for :func:`run_steps_batched`: ``work``, zeroed but for the decay cache (NaN:
+    empty), ``nwork`` of the NaP stages and the int64 ``iwork``."""
+    w = np.zeros((WORK_ROWS, max(n_neurons, n_classes, 1), k), dtype=np.float64)
     w[0] = np.nan
-    return w
+    return w, np.zeros((NAP_WORK_ROWS, max(n_nap, 1), k)), np.zeros(n_neurons + k, dtype=np.int64)
 
 
 def _stack(arrays: list[np.ndarray]) -> np.ndarray:
@@ -418,10 +548,11 @@ class BatchedSimulator:
         self._no_ch = np.zeros((0, 0, self.K))
         self._no_ptr = np.zeros(1, dtype=np.int64)
         self._no_idx = np.zeros(0, dtype=np.int64)
-        self._work = batched_work(n, ref.cls_pre.shape[0], self.K)
+        self._work, self._nwork, self._iwork = batched_work(n, ref.cls_pre.shape[0], self.h.shape[0], self.K)
         self._acc = np.zeros((8, self.K))
         self._net = batched_net_arrays(ref, self.nrn, self.cls_par, self.syn_w, self.nap_par)
-        self._state = BatchedState(self._V, self.h, self.m, self._I, self._work, self._acc)
+        self._state = BatchedState(self._V, self.h, self.m, self._I, self._work, self._nwork, self._acc,
+                                   self._iwork)
         self._entries: dict[tuple, Any] = {}
         self._no_inputs = StepInputs(self._no_ch, self._no_ptr, self._no_idx, self._no_idx, self._no_ch)
         self.reset()
