@@ -500,8 +500,13 @@ def batched_work(
 
 
 def _stack(arrays: list[np.ndarray]) -> np.ndarray:
-    """K arrays of one shape -> one float64 array with K as the last (contiguous) axis."""
-    return np.ascontiguousarray(np.stack([np.asarray(a, dtype=np.float64) for a in arrays], axis=-1))
+    """K arrays of one shape -> one float64 array with K as the last (contiguous) axis (one
+    array repeated where all K are the same object)."""
+    a0 = np.asarray(arrays[0], dtype=np.float64)
+    if all(a is arrays[0] for a in arrays):
+        return np.ascontiguousarray(np.repeat(a0[..., None], len(arrays), axis=-1))
+    both = np.array(arrays, dtype=np.float64)  # (K, ...): one copy in C, then K moved last
+    return both.transpose((*range(1, both.ndim), 0)).copy()
 
 
 class BatchedSimulator:
@@ -625,8 +630,10 @@ class BatchedSimulator:
         if not steps_f <= fileio.limit("steps"):
             raise fileio.limit_error(None, "steps", f"a run of {duration:g} ms at dt = {self.dt:g} ms")
         n_steps = int(round(steps_f))
-        probe = Simulator(ref, self.dt)
-        rec_idx = probe.record_indices(record if record is not None else ref.meta.get("record") or None)
+        # the simulator's name matching, without building a simulator
+        rec_idx = Simulator.record_indices(
+            _Names(ref), record if record is not None else ref.meta.get("record") or None  # type: ignore[arg-type]
+        )
         rec_every = max(1, min(int(record_every), n_steps + 1))
         n_rows = n_steps // rec_every
         need = (n_rows + 1) * (len(rec_idx) * K + 1) * 8
@@ -756,13 +763,24 @@ def _initial_gates_all(
     V = V0[nets[0].nap_idx]
     h = h_inf(nap_par, V)
     m = m_inf(nap_par, V)
-    for k, net in enumerate(nets):
-        for given, gate in ((getattr(net, "nap_h0", None), h), (getattr(net, "nap_m0", None), m)):
+    for attr, gate in (("nap_h0", h), ("nap_m0", m)):
+        # variants of one compiled network share their arrays: each distinct one is read once
+        by_id: dict[int, tuple[np.ndarray, list[int]]] = {}
+        for k, net in enumerate(nets):
+            given = getattr(net, attr, None)
             if given is not None and len(given) == gate.shape[0]:
-                set_ = ~np.isnan(given)
-                if set_.any():
-                    gate[set_, k] = given[set_]
+                by_id.setdefault(id(given), (given, []))[1].append(k)
+        for given, ks in by_id.values():
+            set_ = ~np.isnan(given)
+            if set_.any():
+                gate[np.ix_(set_, ks)] = np.asarray(given)[set_][:, None]
     return h, m
+
+
+class _Names(NamedTuple):
+    """What :meth:`Simulator.record_indices` reads of a simulator: its network."""
+
+    net: CompiledNetwork
 
 
 def _escape(name: str) -> str:
