@@ -109,6 +109,26 @@ def batched_net_arrays(
     )
 
 
+@njit(inline="always", error_model="numpy")
+def _tail(s, end, K, shared, syn_cls, syn_g, syn_gE, act, g0, e0):  # pragma: no cover - compiled
+    """Synapses ``s`` to ``end`` added one by one to the first partial sums ``g0``, ``e0``."""
+    while s < end:
+        c0 = syn_cls[s]
+        if shared:
+            w0 = syn_g[s, 0]
+            f0 = syn_gE[s, 0]
+            for k in range(K):
+                a0 = act[c0, k]
+                g0[k] += w0 * a0
+                e0[k] += f0 * a0
+        else:
+            for k in range(K):
+                a0 = act[c0, k]
+                g0[k] += syn_g[s, k] * a0
+                e0[k] += syn_gE[s, k] * a0
+        s += 1
+
+
 def _batched_core(
     n_steps: int,
     dt: float,
@@ -222,17 +242,14 @@ def _batched_core(
     rows = 0
     for step in range(n_steps):
         for c in range(n_cls):
-            Vp = V[cls_pre[c]]
-            lo_c = lo[c]
-            inv_c = inv[c]
-            act_c = act[c]
+            p = cls_pre[c]
             for k in range(K):
-                x = (Vp[k] - lo_c[k]) * inv_c[k]
+                x = (V[p, k] - lo[c, k]) * inv[c, k]
                 if x < 0.0:
                     x = 0.0
                 elif x > 1.0:
                     x = 1.0
-                act_c[k] = x
+                act[c, k] = x
         if n_ch > 0:
             for j in range(ch_ptr[n_ch]):
                 for k in range(K):
@@ -245,10 +262,10 @@ def _batched_core(
         # persistent sodium: the gates' exponents, their exps (a loop of exps only), then
         # g_Na from the previous gates, the steady states and the exponents of the updates
         for q in range(n_nap):
-            Vi = V[nap_idx[q]]
+            i = nap_idx[q]
             for k in range(K):
-                e_m[q, k] = nap_par[NAP_SM, q, k] * (nap_par[NAP_EM, q, k] - Vi[k])
-                e_h[q, k] = nap_par[NAP_SH, q, k] * (nap_par[NAP_EH, q, k] - Vi[k])
+                e_m[q, k] = nap_par[NAP_SM, q, k] * (nap_par[NAP_EM, q, k] - V[i, k])
+                e_h[q, k] = nap_par[NAP_SH, q, k] * (nap_par[NAP_EH, q, k] - V[i, k])
         for q in range(n_nap):
             for k in range(K):
                 e_m[q, k] = np.exp(e_m[q, k])
@@ -294,10 +311,10 @@ def _batched_core(
                     e2[k] = 0.0
                     e3[k] = 0.0
                 while s + 4 <= end:
-                    a0 = act[syn_cls[s]]
-                    a1 = act[syn_cls[s + 1]]
-                    a2 = act[syn_cls[s + 2]]
-                    a3 = act[syn_cls[s + 3]]
+                    c0 = syn_cls[s]
+                    c1 = syn_cls[s + 1]
+                    c2 = syn_cls[s + 2]
+                    c3 = syn_cls[s + 3]
                     if shared:  # one weight for all variants: read once per synapse
                         w0 = syn_g[s, 0]
                         w1 = syn_g[s + 1, 0]
@@ -308,86 +325,48 @@ def _batched_core(
                         f2 = syn_gE[s + 2, 0]
                         f3 = syn_gE[s + 3, 0]
                         for k in range(K):
-                            g0[k] += w0 * a0[k]
-                            g1[k] += w1 * a1[k]
-                            g2[k] += w2 * a2[k]
-                            g3[k] += w3 * a3[k]
-                            e0[k] += f0 * a0[k]
-                            e1[k] += f1 * a1[k]
-                            e2[k] += f2 * a2[k]
-                            e3[k] += f3 * a3[k]
+                            a0 = act[c0, k]
+                            a1 = act[c1, k]
+                            a2 = act[c2, k]
+                            a3 = act[c3, k]
+                            g0[k] += w0 * a0
+                            g1[k] += w1 * a1
+                            g2[k] += w2 * a2
+                            g3[k] += w3 * a3
+                            e0[k] += f0 * a0
+                            e1[k] += f1 * a1
+                            e2[k] += f2 * a2
+                            e3[k] += f3 * a3
                     else:
-                        w0v = syn_g[s]
-                        w1v = syn_g[s + 1]
-                        w2v = syn_g[s + 2]
-                        w3v = syn_g[s + 3]
-                        f0v = syn_gE[s]
-                        f1v = syn_gE[s + 1]
-                        f2v = syn_gE[s + 2]
-                        f3v = syn_gE[s + 3]
                         for k in range(K):
-                            g0[k] += w0v[k] * a0[k]
-                            g1[k] += w1v[k] * a1[k]
-                            g2[k] += w2v[k] * a2[k]
-                            g3[k] += w3v[k] * a3[k]
-                            e0[k] += f0v[k] * a0[k]
-                            e1[k] += f1v[k] * a1[k]
-                            e2[k] += f2v[k] * a2[k]
-                            e3[k] += f3v[k] * a3[k]
+                            a0 = act[c0, k]
+                            a1 = act[c1, k]
+                            a2 = act[c2, k]
+                            a3 = act[c3, k]
+                            g0[k] += syn_g[s, k] * a0
+                            g1[k] += syn_g[s + 1, k] * a1
+                            g2[k] += syn_g[s + 2, k] * a2
+                            g3[k] += syn_g[s + 3, k] * a3
+                            e0[k] += syn_gE[s, k] * a0
+                            e1[k] += syn_gE[s + 1, k] * a1
+                            e2[k] += syn_gE[s + 2, k] * a2
+                            e3[k] += syn_gE[s + 3, k] * a3
                     s += 4
-                while s < end:
-                    a0 = act[syn_cls[s]]
-                    if shared:
-                        w0 = syn_g[s, 0]
-                        f0 = syn_gE[s, 0]
-                        for k in range(K):
-                            g0[k] += w0 * a0[k]
-                            e0[k] += f0 * a0[k]
-                    else:
-                        w0v = syn_g[s]
-                        f0v = syn_gE[s]
-                        for k in range(K):
-                            g0[k] += w0v[k] * a0[k]
-                            e0[k] += f0v[k] * a0[k]
-                    s += 1
+                _tail(s, end, K, shared, syn_cls, syn_g, syn_gE, act, g0, e0)
                 for k in range(K):
                     g0[k] = (g0[k] + g1[k]) + (g2[k] + g3[k])
                     e0[k] = (e0[k] + e1[k]) + (e2[k] + e3[k])
             else:
                 # fewer than four synapses: the partial sums 1-3 stay 0, and x + 0 + 0 = x + 0
-                while s < end:
-                    a0 = act[syn_cls[s]]
-                    if shared:
-                        w0 = syn_g[s, 0]
-                        f0 = syn_gE[s, 0]
-                        for k in range(K):
-                            g0[k] += w0 * a0[k]
-                            e0[k] += f0 * a0[k]
-                    else:
-                        w0v = syn_g[s]
-                        f0v = syn_gE[s]
-                        for k in range(K):
-                            g0[k] += w0v[k] * a0[k]
-                            e0[k] += f0v[k] * a0[k]
-                    s += 1
+                _tail(s, end, K, shared, syn_cls, syn_g, syn_gE, act, g0, e0)
                 for k in range(K):
                     g0[k] = g0[k] + 0.0
                     e0[k] = e0[k] + 0.0
-            Gm_i = G_m[i]
-            GmEr_i = GmEr[i]
-            gna_i = gna[i]
-            gnaE_i = gnaE[i]
-            Iext_i = I_ext[i]
-            Ib_i = I_bias[i]
-            Ich_i = I_ch[i]
-            C_i = C[i]
-            vinf_i = vinf[i]
-            xd_i = xd[i]
             for k in range(K):
-                G = Gm_i[k] + g0[k] + gna_i[k]
-                Itot = GmEr_i[k] + e0[k] + gnaE_i[k] + ((Iext_i[k] + Ib_i[k]) + Ich_i[k])
-                vinf_i[k] = Itot / G
-                xd_i[k] = -G * dt / C_i[k]
+                G = G_m[i, k] + g0[k] + gna[i, k]
+                Itot = GmEr[i, k] + e0[k] + gnaE[i, k] + ((I_ext[i, k] + I_bias[i, k]) + I_ch[i, k])
+                vinf[i, k] = Itot / G
+                xd[i, k] = -G * dt / C[i, k]
         # the exps of the gates' updates and of the decay factors
         for q in range(n_nap):
             for k in range(K):
@@ -402,18 +381,15 @@ def _batched_core(
                 decay[i, k] = np.exp(xd[i, k])
         for i in range(n):
             if cached[i]:
-                xd_i = xd[i]
-                xp_i = x_prev[i]
                 n_changed = 0
                 for k in range(K):
                     changed[n_changed] = k
-                    n_changed += xd_i[k] != xp_i[k]
-                dec_i = decay[i]
+                    n_changed += xd[i, k] != x_prev[i, k]
                 for j in range(n_changed):
                     k = changed[j]
-                    x = xd_i[k]
-                    xp_i[k] = x
-                    dec_i[k] = np.exp(x)
+                    x = xd[i, k]
+                    x_prev[i, k] = x
+                    decay[i, k] = np.exp(x)
         # the new state
         for q in range(n_nap):
             for k in range(K):
@@ -430,19 +406,16 @@ def _batched_core(
                 for k in range(K):
                     m[q, k] = minf_a[q, k]
         for i in range(n):
-            Vi = V[i]
-            vinf_i = vinf[i]
-            dec_i = decay[i]
             for k in range(K):
-                Vinf = vinf_i[k]
-                Vi[k] = Vinf + (Vi[k] - Vinf) * dec_i[k]
+                Vinf = vinf[i, k]
+                V[i, k] = Vinf + (V[i, k] - Vinf) * decay[i, k]
         rec_phase += 1
         if n_rec > 0 and rec_phase >= rec_every:
             rec_phase = 0
             for r in range(n_rec):
-                Vr = V[rec_idx[r]]
+                ir = rec_idx[r]
                 for k in range(K):
-                    rec_out[k, row0 + rows, r] = Vr[k]
+                    rec_out[k, row0 + rows, r] = V[ir, k]
             rows += 1
     return rows
 
