@@ -26,9 +26,21 @@ from .spec import value_text, variant_key
 from .table import read_table, write_table
 
 #: weight bytes of one batch (K variants × 16 B per synapse) above which variants whose weights
-#: differ are not batched together: benchmarks/kernel.py measured 1.2x at K = 8 and 0.6x at
-#: K = 64 for 1e5 synapses (12.8 and 102 MB of weights)
-WEIGHT_BYTES = 16 * 2**20
+#: differ are not batched together. benchmarks/kernel.py on 2026-12-23 (own weights, rows of 10
+#: synapses, K separate runs = 1): 1e3 synapses 1.39x at K = 16 (256 KB), 2.19x at K = 64 (1 MB);
+#: 1e4 synapses 1.19x at K = 16 (2.5 MB), 1.03x at K = 32 (5 MB), 0.89x at K = 8; 3e4 synapses
+#: (rows of 30) 0.76-0.86x, 1e5 (rows of 100) 0.54-0.63x at K = 8 and 64
+WEIGHT_BYTES = 4 * 2**20
+#: variants with weights of their own are not batched at all where a row has more synapses than
+#: this (kernel.SEGMENT_ROW: the serial kernel sums such rows per reversal potential, 12 B a
+#: synapse, the batched one per synapse and variant): measured 0.5-0.86x at K = 8 and 64 for
+#: rows of 30 and 100 synapses, at 2.5 MB of weights too
+OWN_WEIGHT_ROW = 16
+#: networks of at least this many synapses run batches of fewer than MIN_BATCH variants as
+#: separate runs: measured 0.39-0.85x at K = 2 and 4 (1e3-1e5 synapses, shared weights), 1.05-1.44x
+#: at K = 8 (rows of 10); the CPG (2 synapses) gains 1.01x at K = 2, 1.69x at K = 4
+MIN_BATCH_SYNAPSES = 1000
+MIN_BATCH = 8
 
 
 @dataclass
@@ -129,6 +141,11 @@ def _fail(row: dict[str, Any], exc: BaseException | str) -> dict[str, Any]:
     return row
 
 
+def _longest_row(net: Any) -> int:
+    """The most synapses onto one neuron of a compiled network."""
+    return int(np.diff(net.indptr).max()) if len(net.indptr) > 1 else 0
+
+
 def _open_loop(
     job: SweepJob, measures: list[Measure], built: list[tuple[int, dict[str, float], Any, list, float]]
 ) -> list[dict[str, Any]]:
@@ -141,16 +158,30 @@ def _open_loop(
     for item in built:
         grp = groups[-1] if groups else None
         if grp and len(grp) < job.batch and not structure_difference(grp[0][2], item[2]):
-            # variants with weights of their own stream K·16 bytes per synapse: far beyond the
-            # cache that is slower than separate runs (benchmarks/kernel.py), so such batches stay small
-            ref_w = grp[0][2].syn_w
-            varies = own_weights[-1] or not np.array_equal(item[2].syn_w, ref_w)
-            if not varies or (len(grp) + 1) * 16 * ref_w.shape[1] <= WEIGHT_BYTES:
+            # variants with weights of their own stream K·16 bytes per synapse: beyond the caches,
+            # or on long rows, that is slower than separate runs (benchmarks/kernel.py), so such
+            # batches stay small or are not made
+            ref = grp[0][2]
+            varies = own_weights[-1] or not np.array_equal(item[2].syn_w, ref.syn_w)
+            if not varies or (
+                (len(grp) + 1) * 16 * ref.syn_w.shape[1] <= WEIGHT_BYTES
+                and _longest_row(ref) <= OWN_WEIGHT_ROW
+            ):
                 grp.append(item)
                 own_weights[-1] = varies
                 continue
         groups.append([item])
         own_weights.append(False)
+    # small batches of larger networks are slower than separate runs: split them
+    groups = [
+        part
+        for grp in groups
+        for part in (
+            [grp]
+            if len(grp) >= MIN_BATCH or grp[0][2].syn_w.shape[1] < MIN_BATCH_SYNAPSES
+            else [[item] for item in grp]
+        )
+    ]
     for grp in groups:
         t0 = time.perf_counter()
         try:

@@ -202,3 +202,39 @@ def test_initial_gates_given_in_the_network_are_used():
     np.testing.assert_array_equal(b.h, np.array([s.h for s in sims]).T)
     assert b.h[0, 0] == 0.2 and b.h[1, 1] == 0.9
     _assert_equal(b.run(500.0), [s.run(500.0) for s in sims])
+
+
+def test_the_sweep_batches_only_where_the_batched_kernel_pays(tmp_path, monkeypatch):
+    """sweep.runner: variants with weights of their own on rows longer than OWN_WEIGHT_ROW run
+    separately, and so do batches of fewer than MIN_BATCH variants of a network of at least
+    MIN_BATCH_SYNAPSES synapses (benchmarks/kernel.py measured both slower than separate runs);
+    the rows are the same either way."""
+    from sns_compiler import kernel_batched
+    from sns_compiler.sweep import runner
+
+    net = compile_file(_dense_network(tmp_path, k=36))
+    assert max(np.diff(net.indptr)) > runner.OWN_WEIGHT_ROW
+    assert net.n_synapses >= runner.MIN_BATCH_SYNAPSES
+    sizes: list[int] = []
+    real = kernel_batched.BatchedSimulator
+
+    class Spy(real):
+        def __init__(self, nets, dt=None):
+            sizes.append(len(nets))
+            super().__init__(nets, dt)
+
+    monkeypatch.setattr(kernel_batched, "BatchedSimulator", Spy)
+    job = runner.SweepJob(network="", measures=[], duration=20.0, units={}, net_params=[], record=["*"])
+
+    def rows(nets):
+        sizes.clear()
+        built = [(j, {"j": float(j)}, n, [], 0.0) for j, n in enumerate(nets)]
+        return [(r["variant"], r["status"]) for r in runner._open_loop(job, [], built)]
+
+    own = [dataclasses.replace(net, syn_w=net.syn_w * (1 + 0.1 * j)) for j in range(9)]
+    shared = [dataclasses.replace(net, V0=net.V0 + j) for j in range(9)]
+    assert rows(own) == [(j, "ok") for j in range(9)] and sizes == []
+    assert rows(shared) == [(j, "ok") for j in range(9)] and sizes == [9]
+    assert rows(shared[:3]) == [(j, "ok") for j in range(3)] and sizes == []
+    monkeypatch.setattr(runner, "MIN_BATCH_SYNAPSES", net.n_synapses + 1)  # a smaller network
+    assert rows(shared[:3]) == [(j, "ok") for j in range(3)] and sizes == [3]
