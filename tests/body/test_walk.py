@@ -32,11 +32,6 @@ def net():
     return sns.compile_file(NET)
 
 
-@pytest.fixture(scope="module")
-def walk(mapping, net):
-    return run_closed_loop(net, mapping, 5000.0, progress=False)
-
-
 def test_legs_step_in_the_air_with_the_thorax_held(mapping, net):
     """Rig 1: thorax held 3 cm up, feet free: every leg cycles between its swing and stance
     targets (the IK postures of generated/gains.yaml), switched by its own AEP and PEP detectors
@@ -79,7 +74,8 @@ def _walk_summary(stance_gain: float) -> dict:
     lr = [phase_distance(relative_phase(ons["L" + s], ons["R" + s]), 0.5) for s in "123"]
     return {"stance_gain": stance_gain, "failure": res.failure, "t_end": res.sim_time,
             "distance": g.distance, "drift": g.lateral_drift, "frequency": dict(g.frequency),
-            "duty": dict(g.duty), "roll": tuple(g.roll), "left_right": lr}
+            "duty": dict(g.duty), "roll": tuple(g.roll), "pitch": tuple(g.pitch), "speed": g.speed,
+            "tripod_error": g.tripod_error, "phased": sorted(g.phase), "left_right": lr}
 
 
 @pytest.fixture(scope="module")
@@ -88,10 +84,12 @@ def ensemble():
 
     with ProcessPoolExecutor(max_workers=2) as pool:
         out = list(pool.map(_walk_summary, ENSEMBLE))
-    print("\n  stance_gain  outcome        distance  drift  roll         left-right phase (1, 2, 3)")
+    print("\n  stance_gain  outcome        distance  drift  speed  tripod  pitch          roll         "
+          "left-right phase (1, 2, 3)")
     for r in out:
         outcome = "5 s" if r["failure"] is None else f"fails {r['t_end']:.2f} s"
         print(f"  {r['stance_gain']:.5f}    {outcome:13s}  {r['distance']:6.2f}  {r['drift']:+5.2f}  "
+              f"{r['speed']:5.2f}  {r['tripod_error']:5.2f}  {r['pitch'][0]:+5.1f}..{r['pitch'][1]:+5.1f}  "
               f"{r['roll'][0]:+5.1f}..{r['roll'][1]:+5.1f}  " + " ".join(f"{x:.2f}" for x in r["left_right"]))
     return out
 
@@ -124,24 +122,27 @@ def test_tripods_alternate_across_segments(ensemble):
     assert np.all(med < 0.25), med
 
 
-@pytest.mark.xfail(strict=True, reason="steady speed 2.1 cm/s, not 18-22 cm/s (docs/walking.md)")
-def test_acceptance_speed(walk, mapping):
-    g = summarize(walk.data, [f.name for f in mapping.feet], t0=1.0)
-    assert 18.0 <= g.speed <= 22.0
+@pytest.mark.xfail(strict=True, reason="0.9-1.4 cm/s over the ensemble's 5 s walks, 2 of 8 fail before "
+                   "5 s; not 18-22 cm/s (docs/walking.md)")
+def test_acceptance_speed(ensemble):
+    """Every walk of the ensemble lasts 5 s at a steady 18-22 cm/s (paper: just below 20)."""
+    assert all(r["failure"] is None and 18.0 <= r["speed"] <= 22.0 for r in ensemble)
 
 
-@pytest.mark.xfail(strict=True, reason="tripod error 0.48 cycles, not within 0.1 (docs/walking.md)")
-def test_acceptance_tripod(walk, mapping):
-    g = summarize(walk.data, [f.name for f in mapping.feet], t0=1.0)
-    assert g.tripod_error <= 0.1
-    assert set(TRIPODS[0]) | set(TRIPODS[1]) == set(g.phase)
+@pytest.mark.xfail(strict=True, reason="tripod error 0.24-0.48 cycles over the ensemble, not within 0.1 "
+                   "(docs/walking.md)")
+def test_acceptance_tripod(ensemble):
+    """Every walk of the ensemble keeps the tripods within 0.1 cycles."""
+    assert all(r["failure"] is None and r["tripod_error"] <= 0.1 for r in ensemble)
+    assert all(set(r["phased"]) == set(TRIPODS[0]) | set(TRIPODS[1]) for r in ensemble)
 
 
-@pytest.mark.xfail(strict=True, reason="pitch -17.7..3.4 deg, roll -11.1..10.0 deg: not within ±6 / "
-                   "±7 deg (docs/walking.md)")
-def test_acceptance_attitude(walk, mapping):
-    g = summarize(walk.data, [f.name for f in mapping.feet], t0=1.0)
-    assert -6 <= g.pitch[0] and g.pitch[1] <= 6 and -7 <= g.roll[0] and g.roll[1] <= 7
+@pytest.mark.xfail(strict=True, reason="pitch -20..+10.5 deg, roll -17..+14 deg over the ensemble "
+                   "(before a flip): not within ±6 / ±7 deg (docs/walking.md)")
+def test_acceptance_attitude(ensemble):
+    """Every walk of the ensemble keeps pitch within ±6° and roll within ±7°."""
+    assert all(r["failure"] is None and -6 <= r["pitch"][0] and r["pitch"][1] <= 6
+               and -7 <= r["roll"][0] and r["roll"][1] <= 7 for r in ensemble)
 
 
 HOLD = (2000.0, 200.0)  # L2 held in stance from 2.0 s for 200 ms
