@@ -311,14 +311,18 @@ def test_every_writer_goes_through_fileio():
     "args",
     [
         ["lib", "figures", "--out", "/dev/null"],
-        ["design", "posture", "--figures", "/dev/null"],
+        ["design", "posture", "--figures", "/dev/null", "--out", "TMP/params.yaml"],
     ],
     ids=["lib-figures", "design-figures"],
 )
 def test_output_directories_that_are_not_directories(tmp_path, args):
+    """A file or a system path given as an output directory is refused before anything is
+    written (the design stage's own output, posture.yaml beside --out, included)."""
     f = tmp_path / "plain"
     f.write_text("keep")
+    args = [a.replace("TMP", str(tmp_path)) for a in args]
     for target in ("/dev/null", str(f)):
         err = _clean(sns(*[target if a == "/dev/null" else a for a in args]))
         assert "system path" in err or "exists and is not a directory" in err, err
     assert f.read_text() == "keep"
+    assert not (tmp_path / "posture.yaml").exists()

@@ -153,7 +153,11 @@ def _check(args) -> tuple[Path, Path]:
         out = Path(args.out)
         if out.suffix not in (".yaml", ".yml"):
             raise SNSError.at(None, f"--out {args.out}", "a .yaml file path")
-    return out, Path(args.figures)
+    from .. import fileio
+
+    # checked (and created) before any stage writes its files: a bad --figures must not leave
+    # a stage's output half written
+    return out, fileio.output_directory(args.figures, "--figures")
 
 
 def _pi_params(items: list[str]) -> dict[str, str]:
