@@ -1,5 +1,5 @@
 # Fresh machine: `make demo` or `make test`. Both create .venv when it is missing, with the extras
-# the tests exercise (API reference, progress bars, pandas/Parquet tables); not the peers.
+# the tests exercise (API reference, progress bars, pandas/Parquet tables, the MuJoCo engine); not the peers.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -12,7 +12,7 @@ $(BIN)/python:
 
 $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e ".[test,video,dask,docs,progress,pandas,sweep]"
+	$(BIN)/pip install -q -e ".[test,video,dask,docs,progress,pandas,sweep,mujoco]"
 	touch $(STAMP)
 
 demo: $(STAMP)
