@@ -331,6 +331,19 @@ def bench_sweep_pipeline(path: str, k: int, duration: float) -> tuple[float, flo
     return k / (c1 - c0), k / (c2 - c1)
 
 
+def sweep_rule_lines() -> None:
+    """The measurements behind sns_compiler.sweep.runner's batching rule (WEIGHT_BYTES,
+    OWN_WEIGHT_ROW, MIN_BATCH): own weights on rows of 10 and 30 synapses, small batches."""
+    print("the sweep's batching rule (sns_compiler/sweep/runner.py), 50 ms runs, best of 3:")
+    for n, fan, ks in ((100, 10, (8, 16, 64)), (1000, 10, (8, 16, 32, 64)), (1000, 30, (8, 64))):
+        net = compile_graph(random_graph(n, fan, seed=5))
+        bench_batched(net, f"{n * fan:.0e} syn (rows of {fan}), own w", ks, 50.0, ["n0", "n1"], repeats=3)
+    for n, fan in ((100, 10), (1000, 10), (1000, 100)):
+        net = compile_graph(random_graph(n, fan, seed=5))
+        label = f"{n * fan:.0e} syn (rows of {fan}), shared"
+        bench_batched(net, label, (2, 4, 8, 16, 32), 50.0, ["n0", "n1"], weights=False, repeats=3)
+
+
 def batched_section(quick: bool = False) -> None:
     """The batched kernel against K separate Simulator runs: the CPG and a 1e5-synapse network."""
     root = Path(__file__).resolve().parents[1]
@@ -350,6 +363,8 @@ def batched_section(quick: bool = False) -> None:
     ks = (1, 8, 64) if not quick else (1, 8)
     bench_batched(big, "1e5 syn, weights vary", ks, 20.0 if not quick else 5.0, ["n0", "n1"])
     bench_batched(big, "1e5 syn, weights shared", ks, 20.0 if not quick else 5.0, ["n0", "n1"], weights=False)
+    if not quick:
+        sweep_rule_lines()
     k = 64 if not quick else 8
     sep, bat = bench_sweep_pipeline(hc, k, 1000.0)
     print(

@@ -37,10 +37,12 @@ WEIGHT_BYTES = 4 * 2**20
 #: rows of 30 and 100 synapses, at 2.5 MB of weights too
 OWN_WEIGHT_ROW = 16
 #: networks of at least this many synapses run batches of fewer than MIN_BATCH variants as
-#: separate runs: measured 0.39-0.85x at K = 2 and 4 (1e3-1e5 synapses, shared weights), 1.05-1.44x
-#: at K = 8 (rows of 10); the CPG (2 synapses) gains 1.01x at K = 2, 1.69x at K = 4
+#: separate runs (benchmarks/kernel.py, 50 ms runs, separate runs = 1): shared weights at K = 2
+#: and 4 0.36-0.96x (1e3-1e5 synapses), at K = 8 1.03-1.20x on rows of 10 but 0.67-0.82x on
+#: rows of 100 (0.94-0.98x at K = 16 and 32, 1.45-2.07x at K = 64), own weights at K = 8 on 1e4
+#: synapses 0.89-0.91x; the CPG (2 synapses) gains 1.01x at K = 2, 1.69x at K = 4
 MIN_BATCH_SYNAPSES = 1000
-MIN_BATCH = 8
+MIN_BATCH = 16
 
 
 @dataclass

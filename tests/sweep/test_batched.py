@@ -231,10 +231,11 @@ def test_the_sweep_batches_only_where_the_batched_kernel_pays(tmp_path, monkeypa
         built = [(j, {"j": float(j)}, n, [], 0.0) for j, n in enumerate(nets)]
         return [(r["variant"], r["status"]) for r in runner._open_loop(job, [], built)]
 
-    own = [dataclasses.replace(net, syn_w=net.syn_w * (1 + 0.1 * j)) for j in range(9)]
-    shared = [dataclasses.replace(net, V0=net.V0 + j) for j in range(9)]
-    assert rows(own) == [(j, "ok") for j in range(9)] and sizes == []
-    assert rows(shared) == [(j, "ok") for j in range(9)] and sizes == [9]
+    k = runner.MIN_BATCH
+    own = [dataclasses.replace(net, syn_w=net.syn_w * (1 + 0.1 * j)) for j in range(k)]
+    shared = [dataclasses.replace(net, V0=net.V0 + j) for j in range(k)]
+    assert rows(own) == [(j, "ok") for j in range(k)] and sizes == []
+    assert rows(shared) == [(j, "ok") for j in range(k)] and sizes == [k]
     assert rows(shared[:3]) == [(j, "ok") for j in range(3)] and sizes == []
     monkeypatch.setattr(runner, "MIN_BATCH_SYNAPSES", net.n_synapses + 1)  # a smaller network
     assert rows(shared[:3]) == [(j, "ok") for j in range(3)] and sizes == [3]
