@@ -45,6 +45,15 @@ class Axis:
     text: str = ""  # the spec as given
 
 
+def _decimal(v: float) -> float:
+    """``v`` rounded to 15 significant digits: a grid value lo + j·X (or linspace's) carries
+    the roundoff of its sum in the 16th-17th digit (0.2799 + 2·5e-5 = 0.27999999999999997);
+    rounded, it is the number its decimal spelling names (0.28), as a user who writes the grid
+    expects, and the same as a value given in a list. 15 digits is the most that every double
+    keeps through decimal and back."""
+    return float(f"{float(v):.15g}")
+
+
 def _err(col: int, message: str, expected: str, flag: str = "--param") -> SNSError:
     return SNSError.at(Loc(flag, 1, col), message, expected)
 
@@ -141,6 +150,8 @@ def parse_param(item: str, flag: str = "--param") -> Axis:
             values = np.linspace(lo, hi, n) if n > 1 else np.array([lo])
         values[0] = lo
         values[-1] = hi if n > 1 else lo
+        if m.group(1) != "log":
+            values = [_decimal(v) for v in values]
         return Axis(name, [float(v) for v in values], unit, text=spec)
     if step_item is not None:
         if not (step > 0 and math.isfinite(step)):
@@ -152,7 +163,7 @@ def parse_param(item: str, flag: str = "--param") -> Axis:
         n = int(math.floor((hi - lo) / step * (1 + 1e-12) + 1e-9)) + 1
         if n > MAX_VARIANTS:
             raise _err(kcol + 4, f"{n:,} points", f"at most {MAX_VARIANTS:,} points", flag)
-        return Axis(name, [float(lo + j * step) for j in range(n)], unit, text=spec)
+        return Axis(name, [_decimal(lo + j * step) for j in range(n)], unit, text=spec)
     raise _err(kcol, f"unknown range kind '{kind}'", "linN, logN or stepX (e.g. lin10, log20, step0.5)", flag)
 
 

@@ -11,6 +11,16 @@ from sns_compiler.errors import SNSError
 from sns_compiler.sweep.spec import combine, parse_param, parse_sample, value_text, variant_key
 
 
+def test_grid_values_are_the_decimals_they_spell():
+    """0.2799 + 2·5e-5 is 0.27999999999999997 in floating point; the grid gives 0.28 exactly (as a
+    list would), and 0:1:lin11 gives 0.3 at index 3 (linspace: 0.30000000000000004)."""
+    v = parse_param("a=0.2799:0.28025:step0.00005").values
+    assert v == [0.2799, 0.27995, 0.28, 0.28005, 0.2801, 0.28015, 0.2802, 0.28025]
+    assert parse_param("a=0:1:lin11").values[3] == 0.3
+    assert parse_param("a=0:1:step0.3").values == [0.0, 0.3, 0.6, 0.9]
+    assert parse_param("a=0.001:1000:log7").values[0] == 0.001
+
+
 def test_list_lin_log_step_values():
     assert parse_param("a=1,2,5").values == [1.0, 2.0, 5.0]
     assert parse_param("a=0:1:lin5").values == [0.0, 0.25, 0.5, 0.75, 1.0]
