@@ -660,10 +660,18 @@ class BatchedSimulator:
             & np.isfinite(self.h).all(axis=0)
             & np.isfinite(self.m).all(axis=0)
         )
-        E_r, R = ref.E_r[rec_idx], ref.R[rec_idx]
+        # each variant's times, E_r and R: rows of one array each (made in one copy, not K)
+        ts = np.repeat(t[None], K, axis=0)
+        E_rs, Rs = (
+            np.repeat(getattr(ref, f)[rec_idx][None], K, axis=0)
+            if all(getattr(n, f) is getattr(ref, f) for n in self.nets)
+            else np.array([getattr(n, f)[rec_idx] for n in self.nets], dtype=np.float64)
+            for f in ("E_r", "R")
+        )
+        finite_k = finite.tolist()
         for k in range(K):
             net = self.nets[k]
-            if complete and not finite[k]:
+            if complete and not finite_k[k]:
                 sim = Simulator(net, self.dt)
                 sim.set_state(V=start_V[:, k], h=start_h[:, k])
                 if hasattr(sim, "m"):
@@ -679,19 +687,8 @@ class BatchedSimulator:
                     )
                 )
                 continue
-            recs.append(
-                Recording(
-                    t.copy(),
-                    list(names),
-                    out[k, :rows],
-                    {
-                        "E_r": E_r.copy() if net.E_r is ref.E_r else net.E_r[rec_idx].copy(),
-                        "R": R.copy() if net.R is ref.R else net.R[rec_idx].copy(),
-                    },
-                    complete,
-                    "",
-                )
-            )
+            meta = {"E_r": E_rs[k], "R": Rs[k], "dt": np.array(self.dt), "record_every": np.array(rec_every)}
+            recs.append(Recording(ts[k], list(names), out[k, :rows], meta, complete, ""))
         return recs
 
     def t_of_rows(self, start_steps: int, rows: int, rec_every: int) -> np.ndarray:
@@ -738,11 +735,16 @@ def _initial_gates_all(
     m = m_inf(nap_par, V)
     for attr, gate in (("nap_h0", h), ("nap_m0", m)):
         # variants of one compiled network share their arrays: each distinct one is read once
+        first = getattr(nets[0], attr, None)
         by_id: dict[int, tuple[np.ndarray, list[int]]] = {}
-        for k, net in enumerate(nets):
-            given = getattr(net, attr, None)
-            if given is not None and len(given) == gate.shape[0]:
-                by_id.setdefault(id(given), (given, []))[1].append(k)
+        if all(getattr(net, attr, None) is first for net in nets):
+            if first is not None and len(first) == gate.shape[0]:
+                by_id[id(first)] = (first, list(range(len(nets))))
+        else:
+            for k, net in enumerate(nets):
+                given = getattr(net, attr, None)
+                if given is not None and len(given) == gate.shape[0]:
+                    by_id.setdefault(id(given), (given, []))[1].append(k)
         for given, ks in by_id.values():
             set_ = ~np.isnan(given)
             if set_.any():

@@ -33,6 +33,9 @@ def _assert_equal(batched, separate):
         assert b.V.shape == s.V.shape
         assert np.max(np.abs(b.V - s.V)) <= TOL
         assert b.complete == s.complete and b.nonfinite == s.nonfinite
+        assert b.meta.keys() == s.meta.keys()
+        for key in s.meta:
+            np.testing.assert_array_equal(b.meta[key], s.meta[key])
 
 
 def test_half_centre_variants_with_their_own_stimuli():
