@@ -240,6 +240,12 @@ def _batched_core(
             if tm > 0.0 or tmm > 0.0:
                 has_m = True
     rows = 0
+    # recorded rows are staged (row, neuron, variant: one step's values contiguous) and written
+    # to each variant's contiguous recording a block of rows at a time: written straight, every
+    # step touched K cache lines of rec_out (measured 5 of 55 ns per variant-step, CPG, K = 64)
+    n_stage = max(1, min(64, 32768 // max(1, n_rec * K)))
+    stage = np.empty((n_stage if n_rec > 0 else 0, n_rec, K))
+    staged = 0
     for step in range(n_steps):
         for c in range(n_cls):
             p = cls_pre[c]
@@ -415,9 +421,25 @@ def _batched_core(
             for r in range(n_rec):
                 ir = rec_idx[r]
                 for k in range(K):
-                    rec_out[k, row0 + rows, r] = V[ir, k]
-            rows += 1
+                    stage[staged, r, k] = V[ir, k]
+            staged += 1
+            if staged == n_stage:
+                _unstage(stage, staged, rec_out, row0 + rows)
+                rows += staged
+                staged = 0
+    if staged > 0:
+        _unstage(stage, staged, rec_out, row0 + rows)
+        rows += staged
     return rows
+
+
+@njit(inline="always")
+def _unstage(stage, staged, rec_out, row):  # pragma: no cover - compiled
+    """Rows 0..staged of ``stage`` (rows, n_rec, K) into ``rec_out`` (K, rows, n_rec) from ``row`` on."""
+    for k in range(stage.shape[2]):
+        for j in range(staged):
+            for r in range(stage.shape[1]):
+                rec_out[k, row + j, r] = stage[j, r, k]
 
 
 # error_model="numpy": a division by zero gives ±inf (IEEE) instead of a test and an exception
@@ -638,9 +660,9 @@ class BatchedSimulator:
         try:
             while done < n_steps:
                 n = min(chunk_steps, n_steps - done)
-                t_steps = (self.steps + np.arange(n)) * self.dt
                 ch = np.zeros((n, n_ch, K)) if any_stim else self._no_ch
                 if any_stim:
+                    t_steps = (self.steps + np.arange(n)) * self.dt
                     for k in range(K):
                         if stims[k]:
                             ch[:, :, k] = channel_currents(stims[k], channels, t_steps, caches[k])
