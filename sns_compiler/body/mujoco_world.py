@@ -49,7 +49,7 @@ import numpy as np
 
 from ..errors import Loc, SNSError
 from .urdf_model import URDFModel, load_urdf
-from .world import MusculoskeletalBody, WorldSettings, _default_feet, _sphere_radius
+from .world import MusculoskeletalBody, WorldSettings, _default_feet, spawn_height
 
 _COMPILER = ('<mujoco><compiler discardvisual="true" fusestatic="false" balanceinertia="false" '
              'strippath="false" angle="radian" autolimits="true"/></mujoco>')
@@ -195,13 +195,7 @@ class MujocoWorld:
         self.model = m = urdf if isinstance(urdf, URDFModel) else load_urdf(urdf)
         feet = feet if feet is not None else _default_feet(m)
         self.foot_names = list(feet)
-        radius = 0.0  # as BodyWorld: the foot radius is only looked up when the feet are placed
-        if s.base_height is None:
-            zs = [m.point(link)[2] for link in feet.values()]
-            radius = _sphere_radius(m.file, list(feet.values()))
-            z0 = -min(zs) + radius if zs else 1.0
-        else:
-            z0 = s.base_height
+        z0, radius = spawn_height(m, feet, s.base_height)  # as BodyWorld places it
         self.spawn_height = z0
         self.foot_radius = radius
 

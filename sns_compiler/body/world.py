@@ -128,13 +128,7 @@ class BodyWorld:
         m = self.model
         feet = feet if feet is not None else _default_feet(m)
         self.foot_names = list(feet)
-        radius = 0.0
-        if s.base_height is None:
-            zs = [m.point(link)[2] for link in feet.values()]
-            radius = _sphere_radius(m.file, list(feet.values()))
-            z0 = -min(zs) + radius if zs else 1.0
-        else:
-            z0 = s.base_height
+        z0, radius = spawn_height(m, feet, s.base_height)
         self.spawn_height = z0
         self.body = pb.loadURDF(
             str(m.file),
@@ -418,6 +412,18 @@ def _rot_ke(orn, w, inertia_diag) -> float:
 def _default_feet(model: URDFModel) -> dict[str, str]:
     """Links named '<leg>_tarsus' -> {leg: link}."""
     return {name[: -len("_tarsus")]: name for name in model.links if name.endswith("_tarsus")}
+
+
+def spawn_height(model: URDFModel, feet: dict[str, str], base_height: float | None) -> tuple[float, float]:
+    """(height [cm] to place the base link frame at, the feet's sphere radius [cm]).
+
+    ``base_height`` None: the lowest foot's sphere rests on the ground (the radius is looked up
+    only then, 0 otherwise); else ``base_height`` itself."""
+    if base_height is not None:
+        return base_height, 0.0
+    zs = [model.point(link)[2] for link in feet.values()]
+    radius = _sphere_radius(model.file, list(feet.values()))
+    return (-min(zs) + radius if zs else 1.0), radius
 
 
 def _sphere_radius(file: str, links: list[str]) -> float:
