@@ -31,16 +31,18 @@ from .table import read_table, write_table
 #: 1e4 synapses 1.19x at K = 16 (2.5 MB), 1.03x at K = 32 (5 MB), 0.89x at K = 8; 3e4 synapses
 #: (rows of 30) 0.76-0.86x, 1e5 (rows of 100) 0.54-0.63x at K = 8 and 64
 WEIGHT_BYTES = 4 * 2**20
-#: variants with weights of their own are not batched at all where a row has more synapses than
-#: this (kernel.SEGMENT_ROW: the serial kernel sums such rows per reversal potential, 12 B a
-#: synapse, the batched one per synapse and variant): measured 0.5-0.86x at K = 8 and 64 for
-#: rows of 30 and 100 synapses, at 2.5 MB of weights too
-OWN_WEIGHT_ROW = 16
+#: rows of more synapses than this (kernel.SEGMENT_ROW) the serial kernel sums per reversal
+#: potential (12 B a synapse), the batched one per synapse and variant. Variants with weights of
+#: their own are then not batched at all (measured 0.57-0.90x at K = 8 and 64 on rows of 30 and
+#: 100 synapses), and those that share them only in batches of LONG_ROW_MIN_BATCH or more
+#: (rows of 100: 0.65-0.72x at K = 8, 0.87-0.93x at K = 32, 1.37-1.97x at K = 64)
+LONG_ROW = 16
+LONG_ROW_MIN_BATCH = 64
 #: networks of at least this many synapses run batches of fewer than MIN_BATCH variants as
 #: separate runs (benchmarks/kernel.py, 50 ms runs, separate runs = 1): shared weights at K = 2
-#: and 4 0.36-0.96x (1e3-1e5 synapses), at K = 8 1.03-1.20x on rows of 10 but 0.67-0.82x on
-#: rows of 100 (0.94-0.98x at K = 16 and 32, 1.45-2.07x at K = 64), own weights at K = 8 on 1e4
-#: synapses 0.89-0.91x; the CPG (2 synapses) gains 1.01x at K = 2, 1.69x at K = 4
+#: and 4 0.36-0.96x (1e3-1e5 synapses), at K = 8 1.03-1.24x on rows of 10; own weights at K = 8
+#: on 1e4 synapses 0.88-0.94x, at K = 16 1.13-1.25x; the CPG (2 synapses) gains 1.01x at K = 2,
+#: 1.69x at K = 4
 MIN_BATCH_SYNAPSES = 1000
 MIN_BATCH = 16
 
@@ -148,6 +150,15 @@ def _longest_row(net: Any) -> int:
     return int(np.diff(net.indptr).max()) if len(net.indptr) > 1 else 0
 
 
+def _pays(grp: list) -> bool:
+    """Whether a batch of these variants (items of :func:`_open_loop`) is faster than separate
+    runs: a network of fewer than MIN_BATCH_SYNAPSES synapses, or enough variants."""
+    net = grp[0][2]
+    if net.syn_w.shape[1] < MIN_BATCH_SYNAPSES:
+        return True
+    return len(grp) >= (LONG_ROW_MIN_BATCH if _longest_row(net) > LONG_ROW else MIN_BATCH)
+
+
 def _open_loop(
     job: SweepJob, measures: list[Measure], built: list[tuple[int, dict[str, float], Any, list, float]]
 ) -> list[dict[str, Any]]:
@@ -167,7 +178,7 @@ def _open_loop(
             varies = own_weights[-1] or not np.array_equal(item[2].syn_w, ref.syn_w)
             if not varies or (
                 (len(grp) + 1) * 16 * ref.syn_w.shape[1] <= WEIGHT_BYTES
-                and _longest_row(ref) <= OWN_WEIGHT_ROW
+                and _longest_row(ref) <= LONG_ROW
             ):
                 grp.append(item)
                 own_weights[-1] = varies
@@ -175,15 +186,7 @@ def _open_loop(
         groups.append([item])
         own_weights.append(False)
     # small batches of larger networks are slower than separate runs: split them
-    groups = [
-        part
-        for grp in groups
-        for part in (
-            [grp]
-            if len(grp) >= MIN_BATCH or grp[0][2].syn_w.shape[1] < MIN_BATCH_SYNAPSES
-            else [[item] for item in grp]
-        )
-    ]
+    groups = [part for grp in groups for part in ([grp] if _pays(grp) else [[item] for item in grp])]
     for grp in groups:
         t0 = time.perf_counter()
         try:

@@ -208,16 +208,18 @@ def test_initial_gates_given_in_the_network_are_used():
 
 
 def test_the_sweep_batches_only_where_the_batched_kernel_pays(tmp_path, monkeypatch):
-    """sweep.runner: variants with weights of their own on rows longer than OWN_WEIGHT_ROW run
-    separately, and so do batches of fewer than MIN_BATCH variants of a network of at least
-    MIN_BATCH_SYNAPSES synapses (benchmarks/kernel.py measured both slower than separate runs);
-    the rows are the same either way."""
+    """sweep.runner: on rows longer than LONG_ROW, variants with weights of their own run
+    separately and shared-weight batches need LONG_ROW_MIN_BATCH variants; batches of fewer than
+    MIN_BATCH variants of a network of at least MIN_BATCH_SYNAPSES synapses run separately
+    (benchmarks/kernel.py measured all these slower than separate runs); the rows are the same."""
     from sns_compiler import kernel_batched
     from sns_compiler.sweep import runner
 
-    net = compile_file(_dense_network(tmp_path, k=36))
-    assert max(np.diff(net.indptr)) > runner.OWN_WEIGHT_ROW
-    assert net.n_synapses >= runner.MIN_BATCH_SYNAPSES
+    long_rows = compile_file(_dense_network(tmp_path, k=36))
+    (tmp_path / "short").mkdir()
+    short_rows = compile_file(_dense_network(tmp_path / "short", k=7))
+    assert long_rows.n_synapses >= runner.MIN_BATCH_SYNAPSES
+    assert max(np.diff(long_rows.indptr)) > runner.LONG_ROW >= max(np.diff(short_rows.indptr))
     sizes: list[int] = []
     real = kernel_batched.BatchedSimulator
 
@@ -227,18 +229,27 @@ def test_the_sweep_batches_only_where_the_batched_kernel_pays(tmp_path, monkeypa
             super().__init__(nets, dt)
 
     monkeypatch.setattr(kernel_batched, "BatchedSimulator", Spy)
-    job = runner.SweepJob(network="", measures=[], duration=20.0, units={}, net_params=[], record=["*"])
+    job = runner.SweepJob(network="", measures=[], duration=5.0, units={}, net_params=[], record=["*"])
 
-    def rows(nets):
+    def batches(net, k, own):
         sizes.clear()
+        nets = [
+            dataclasses.replace(net, syn_w=net.syn_w * (1 + 0.1 * j) if own else net.syn_w, V0=net.V0 + j)
+            for j in range(k)
+        ]
         built = [(j, {"j": float(j)}, n, [], 0.0) for j, n in enumerate(nets)]
-        return [(r["variant"], r["status"]) for r in runner._open_loop(job, [], built)]
+        rows = runner._open_loop(job, [], built)
+        assert [(r["variant"], r["status"]) for r in rows] == [(j, "ok") for j in range(k)]
+        return list(sizes)
 
-    k = runner.MIN_BATCH
-    own = [dataclasses.replace(net, syn_w=net.syn_w * (1 + 0.1 * j)) for j in range(k)]
-    shared = [dataclasses.replace(net, V0=net.V0 + j) for j in range(k)]
-    assert rows(own) == [(j, "ok") for j in range(k)] and sizes == []
-    assert rows(shared) == [(j, "ok") for j in range(k)] and sizes == [k]
-    assert rows(shared[:3]) == [(j, "ok") for j in range(3)] and sizes == []
-    monkeypatch.setattr(runner, "MIN_BATCH_SYNAPSES", net.n_synapses + 1)  # a smaller network
-    assert rows(shared[:3]) == [(j, "ok") for j in range(3)] and sizes == [3]
+    big, small = runner.LONG_ROW_MIN_BATCH, runner.MIN_BATCH
+    assert batches(long_rows, big, own=True) == []
+    assert batches(long_rows, big, own=False) == [big]
+    assert batches(long_rows, small, own=False) == []
+    # the short-row network taken as one of at least MIN_BATCH_SYNAPSES synapses
+    monkeypatch.setattr(runner, "MIN_BATCH_SYNAPSES", short_rows.n_synapses)
+    assert batches(short_rows, small, own=True) == [small]
+    assert batches(short_rows, small, own=False) == [small]
+    assert batches(short_rows, small - 1, own=False) == []
+    monkeypatch.setattr(runner, "MIN_BATCH_SYNAPSES", short_rows.n_synapses + 1)  # a smaller network
+    assert batches(short_rows, 3, own=False) == [3]
