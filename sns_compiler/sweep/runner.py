@@ -25,24 +25,24 @@ from .measures import Measure, Walk, evaluate, parse_measure, result_of
 from .spec import value_text, variant_key
 from .table import read_table, write_table
 
+# The rule below: where benchmarks/kernel.py --batched (six runs on 2026-12-23, ratios of
+# variants per second against K separate Simulator runs, 50 ms runs) found batching faster.
 #: weight bytes of one batch (K variants × 16 B per synapse) above which variants whose weights
-#: differ are not batched together. benchmarks/kernel.py on 2026-12-23 (own weights, rows of 10
-#: synapses, K separate runs = 1): 1e3 synapses 1.39x at K = 16 (256 KB), 2.19x at K = 64 (1 MB);
-#: 1e4 synapses 1.19x at K = 16 (2.5 MB), 1.03x at K = 32 (5 MB), 0.89x at K = 8; 3e4 synapses
-#: (rows of 30) 0.76-0.86x, 1e5 (rows of 100) 0.54-0.63x at K = 8 and 64
+#: differ are not batched together (rows of 10 synapses: 1e3 synapses 1.42-1.48x at K = 16,
+#: 1.46-1.86x at K = 64 (1 MB); 1e4 synapses 1.13-1.25x at K = 16 and 32 (2.5 and 5 MB),
+#: 0.86-1.26x at K = 64 (10 MB))
 WEIGHT_BYTES = 4 * 2**20
 #: rows of more synapses than this (kernel.SEGMENT_ROW) the serial kernel sums per reversal
 #: potential (12 B a synapse), the batched one per synapse and variant. Variants with weights of
-#: their own are then not batched at all (measured 0.57-0.90x at K = 8 and 64 on rows of 30 and
-#: 100 synapses), and those that share them only in batches of LONG_ROW_MIN_BATCH or more
-#: (rows of 100: 0.65-0.72x at K = 8, 0.87-0.93x at K = 32, 1.37-1.97x at K = 64)
+#: their own are then not batched at all (rows of 30: 0.57-0.90x at K = 8 and 64; rows of 100,
+#: 20 ms runs: 0.39-0.66x), and those that share them only in batches of LONG_ROW_MIN_BATCH or
+#: more (rows of 100: 0.65-0.72x at K = 8, 0.85-0.93x at K = 16 and 32, 1.37-1.97x at K = 64)
 LONG_ROW = 16
 LONG_ROW_MIN_BATCH = 64
 #: networks of at least this many synapses run batches of fewer than MIN_BATCH variants as
-#: separate runs (benchmarks/kernel.py, 50 ms runs, separate runs = 1): shared weights at K = 2
-#: and 4 0.36-0.96x (1e3-1e5 synapses), at K = 8 1.03-1.24x on rows of 10; own weights at K = 8
-#: on 1e4 synapses 0.88-0.94x, at K = 16 1.13-1.25x; the CPG (2 synapses) gains 1.01x at K = 2,
-#: 1.69x at K = 4
+#: separate runs: shared weights 0.37-0.95x at K = 2 and 4 (1e3-1e5 synapses), 1.02-1.23x at
+#: K = 8 on rows of 10; own weights at K = 8 0.89-0.91x on 1e4 synapses, 0.90-1.09x on 1e3; the
+#: CPG (2 synapses) gains 1.01x at K = 2, 1.69x at K = 4 (1 s runs, one run)
 MIN_BATCH_SYNAPSES = 1000
 MIN_BATCH = 16
 
