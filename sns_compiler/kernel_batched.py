@@ -174,7 +174,7 @@ def _batched_core(
     from row ``row0`` on (each variant's recording contiguous).
     Scratch from :func:`batched_work`: ``work`` (WORK_ROWS, max(N, n_cls), K), ``nwork``
     (NAP_WORK_ROWS, max(n_nap, 1), K), ``acc`` (8, K) for the partial sums, ``iwork``
-    int64[N·K + N]. The arithmetic per variant is that of :func:`sns_compiler.kernel.run_steps`.
+    int64[N + K]. The arithmetic per variant is that of :func:`sns_compiler.kernel.run_steps`.
 
     Each step in stages, so that the loops over k without an exponential vectorise across the
     variants and the exponentials (libm's, scalar, as the serial kernel's) run in tight loops of
