@@ -9,6 +9,8 @@ computed parameters (``import: generated/params.yaml``, written by the design to
   (as AnimatLab does); ``engine`` picks the physics engine (``pybullet``, the default, or
   ``mujoco``, the optional backend of :mod:`sns_compiler.body.mujoco_world`);
 * ``world``: friction, the sticky-foot force cap, gravity;
+* ``mujoco`` (with ``engine: mujoco`` only): the MuJoCo engine's ``joint_damping`` (``kernel`` or
+  ``mujoco``), ``foot_solimp``, ``contact_solimp`` and ``timeconst`` (:class:`MujocoCfg`);
 * ``stop``: when a closed-loop run is stopped as failed: ``max_tilt`` (roll or pitch) and the
   thorax ``height`` band;
 * ``motor_rest``: the motor-neuron voltage used for muscles bound to no neuron;
@@ -167,6 +169,20 @@ class TimeCfg(_Model):
     engine: Literal["pybullet", "mujoco"] = "pybullet"
 
 
+class MujocoCfg(_Model):
+    """The ``mujoco`` section (with ``time.engine: mujoco`` only): the MuJoCo engine's own
+    settings (sns_compiler.body.mujoco_world.MujocoSettings, docs/closed-loop.md, "The MuJoCo
+    engine"). ``joint_damping: mujoco`` lets MuJoCo integrate the passive damping implicitly in
+    its constrained solve (stable at 1 ms) instead of the project's implicit damper torque;
+    ``foot_solimp`` is the foot constraints' impedance (0.9999 near-hard, as PyBullet's; 0.95,
+    MuJoCo's default, soft: the walking network needs it at 0.5 ms)."""
+
+    joint_damping: Literal["kernel", "mujoco"] = "kernel"
+    foot_solimp: float = Field(default=0.9999, gt=0.0, lt=1.0)
+    contact_solimp: float = Field(default=0.9999, gt=0.0, lt=1.0)
+    timeconst: Q = "2 ms"
+
+
 class WorldCfg(_Model):
     """The ``world`` section: the ground's friction coefficient, the largest force a sticky foot
     holds (per axis) and gravity."""
@@ -249,6 +265,7 @@ class MappingFile(_Model):
     import_: str | None = Field(default=None, alias="import")
     time: TimeCfg
     world: WorldCfg = Field(default_factory=WorldCfg)
+    mujoco: MujocoCfg | None = None
     stop: StopCfg = Field(default_factory=StopCfg)
     motor_rest: Q = "-60 mV"
     muscle_defaults: HillParams = Field(default_factory=HillParams)
@@ -385,6 +402,8 @@ class Mapping:
     feet: list[ResolvedFoot]
     neuron_locs: dict[str, Loc] = field(default_factory=dict)
     engine: str = "pybullet"  # physics engine: "pybullet" or "mujoco" (time.engine)
+    #: MujocoSettings fields from the ``mujoco`` section (engine: mujoco only; s for timeconst)
+    mujoco: dict[str, Any] = field(default_factory=dict)
 
     # ---- building ------------------------------------------------------------------------------
     def muscle_set(self) -> MuscleSet:
@@ -440,7 +459,11 @@ class Mapping:
             from .mujoco_world import MujocoSettings
 
             cls = MujocoSettings
+            extra = dict(self.mujoco)
+        else:
+            extra = {}
         return cls(
+            **extra,
             dt=self.dt_physics_ms * 1e-3,  # PyBullet's time unit: s (CGS)
             solver_iterations=self.solver_iterations,
             engine_substeps=self.engine_substeps,
@@ -585,6 +608,7 @@ def load_mapping(path: str | Path) -> Mapping:
     passive = _resolve_passive(cx)
     feet = _resolve_feet(cx)
     sensors = _resolve_sensors(cx)
+    mujoco = _resolve_mujoco(cx)
     cx.err.raise_if_any()
 
     return Mapping(
@@ -609,6 +633,7 @@ def load_mapping(path: str | Path) -> Mapping:
         feet=feet,
         neuron_locs=cx.neuron_locs,
         engine=mf.time.engine,
+        mujoco=mujoco,
     )
 
 
@@ -676,6 +701,26 @@ def _resolve_stop(cx: _Load) -> tuple[float | None, tuple[float, float] | None]:
                        "[lower, upper] with lower < upper")
         band = (_to_body(h[0], "length"), _to_body(h[1], "length"))
     return max_tilt, band
+
+
+def _resolve_mujoco(cx: _Load) -> dict[str, Any]:
+    """``mujoco``: MujocoSettings fields (timeconst in s); an error with another engine."""
+    m, marks = cx.mf.mujoco, cx.marks
+    if m is None:
+        return {}
+    if cx.mf.time.engine != "mujoco":
+        cx.err.add(marks.loc(("mujoco",), key=True), "a 'mujoco' section with time.engine "
+                   f"'{cx.mf.time.engine}'", "time.engine: mujoco, or no 'mujoco' section")
+        return {}
+    tc = cx.quantity(m.timeconst, "time", marks.loc(("mujoco", "timeconst")), "mujoco.timeconst")
+    if tc is not None and not tc > 0:
+        cx.err.add(marks.loc(("mujoco", "timeconst")), f"timeconst {m.timeconst} is not positive",
+                   "a time > 0")
+    out: dict[str, Any] = {"joint_damping": m.joint_damping, "eq_solimp": m.foot_solimp,
+                           "contact_solimp": m.contact_solimp}
+    if tc is not None:
+        out["timeconst"] = tc * 1e-3  # ms -> s, MuJoCo's (and PyBullet's) time unit here
+    return out
 
 
 def _resolve_world(cx: _Load) -> tuple[float | None, float | None]:

@@ -121,6 +121,7 @@ CASES = [
     ("negative_foot_cap.yaml", 5, 25, "foot_max_force -0.02 N is not positive"),
     ("huge_physics_step.yaml", 4, 17, "physics step 1e6 s is out of range"),
     ("huge_substeps.yaml", 4, 33, "gives 100000000 neural steps per physics step"),
+    ("mujoco_section_pybullet.yaml", 5, 1, "a 'mujoco' section with time.engine 'pybullet'"),
 ]
 
 

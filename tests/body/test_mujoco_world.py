@@ -59,6 +59,32 @@ def test_mapping_selects_the_engine(mapping, tmp_path):
     assert "engine" in str(e.value)
 
 
+def test_mujoco_section_reaches_the_settings(mapping, tmp_path):
+    """``mujoco: {joint_damping: mujoco, foot_solimp: 0.95, timeconst: "4 ms"}`` gives
+    MujocoSettings(joint_damping="mujoco", eq_solimp=0.95, timeconst=0.004 s), the other fields
+    at their defaults; a foot_solimp outside (0, 1) is refused at its line."""
+    text = MAPPING.read_text()
+    base = MAPPING.parent
+    text = text.replace("body: simroach2.urdf", f"body: {base / 'simroach2.urdf'}")
+    text = text.replace("import: generated/params.yaml", f"import: {base / 'generated' / 'params.yaml'}")
+    text = text.replace('  physics: "0.5 ms"', '  physics: "0.5 ms"\n  engine: mujoco')
+    good = tmp_path / "mj.yaml"
+    good.write_text(text + '\nmujoco: {joint_damping: mujoco, foot_solimp: 0.95, timeconst: "4 ms"}\n')
+    ws = load_mapping(good).world_settings()
+    assert (ws.joint_damping, ws.eq_solimp, ws.contact_solimp) == ("mujoco", 0.95, 0.9999)
+    assert ws.timeconst == pytest.approx(0.004, rel=1e-12)
+    default = tmp_path / "mj0.yaml"
+    default.write_text(text)
+    ws0 = load_mapping(default).world_settings()
+    assert (ws0.joint_damping, ws0.eq_solimp, ws0.timeconst) == ("kernel", 0.9999, 0.002)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text + "\nmujoco: {foot_solimp: 1.5}\n")
+    with pytest.raises(SNSError) as e:
+        load_mapping(bad)
+    d = e.value.diagnostics[0]
+    assert "foot_solimp" in d.message and d.loc.line == len(text.splitlines()) + 2
+
+
 def test_same_joints_feet_masses_kinematics_and_mass_matrix(mapping):
     """Joint order and names, feet, mass, spawn height, base pose (PyBullet reports the base in
     its principal-axis frame), foot positions and the joint block of the mass matrix at a bent
