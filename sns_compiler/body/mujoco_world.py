@@ -56,7 +56,9 @@ _COMPILER = ('<mujoco><compiler discardvisual="true" fusestatic="false" balancei
 
 
 def import_mujoco():
-    """The ``mujoco`` module, or one clear SNSError when it is not installed."""
+    """The ``mujoco`` module, or one clear SNSError when it is not installed. MuJoCo's warnings
+    (e.g. "Nan, Inf or huge value in QACC", as a run diverges) go to standard error, prefixed
+    ``mujoco:``, instead of into a MUJOCO_LOG.TXT file in the working directory."""
     try:
         import mujoco
     except ImportError as exc:  # pragma: no cover - depends on the environment
@@ -64,7 +66,16 @@ def import_mujoco():
             Loc("time.engine"), f"the MuJoCo engine needs the 'mujoco' package ({exc})",
             "pip install 'sns-compiler[mujoco]', or time.engine: pybullet",
         ) from None
+    if mujoco.get_mju_user_warning() is not _warn_to_stderr:
+        mujoco.set_mju_user_warning(_warn_to_stderr)
     return mujoco
+
+
+def _warn_to_stderr(text: str) -> None:
+    """MuJoCo's warning handler: one line on standard error."""
+    import sys
+
+    print(f"mujoco: {text.strip()}", file=sys.stderr, flush=True)
 
 
 @dataclass

@@ -357,11 +357,12 @@ def test_fast_settings_at_one_millisecond_against_their_fine_step(mapping, tmp_p
     assert 0.9 * r["distance"] <= x["distance"] <= 1.1 * r["distance"]
 
 
-def test_a_diverging_state_stays_non_finite(mapping, tmp_path, monkeypatch):
+def test_a_diverging_state_stays_non_finite(mapping, tmp_path, monkeypatch, capfd):
     """At 1 ms with the kernel's damper and near-hard foot constraints the stand diverges
     (docs/closed-loop.md); the state must then turn non-finite, as the closed loop's check
-    expects, instead of MuJoCo silently resetting it to the initial pose."""
-    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT here
+    expects, instead of MuJoCo silently resetting it to the initial pose. MuJoCo's warning goes
+    to standard error, not into a MUJOCO_LOG.TXT in the working directory."""
+    monkeypatch.chdir(tmp_path)
     mp = mujoco_mapping(mapping, dt_physics_ms=1.0, substeps=10)
     body = mp.build_body()
     w = body.world
@@ -377,3 +378,5 @@ def test_a_diverging_state_stays_non_finite(mapping, tmp_path, monkeypatch):
             break
     assert not finite
     assert not np.isfinite(w.tilt()).all()
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert "mujoco: " in capfd.readouterr().err
