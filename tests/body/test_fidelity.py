@@ -67,12 +67,26 @@ def _gait(mp, freq, tmp):
             "pitch_max": float(eul[:, 1].max()), "distance": float(pos[-1, 0] - pos[0, 0])}
 
 
+def _gait_job(job: tuple[float, bool, str]) -> dict:
+    """One gait of the fixture in a worker process: (frequency, reference?, tmp dir)."""
+    freq, ref, tmp = job
+    mp = load_mapping(MAPPING)
+    return _gait(reference(mp) if ref else mp, freq, Path(tmp) / ("ref" if ref else "default"))
+
+
 @pytest.fixture(scope="module")
-def gaits(mapping, tmp_path_factory):
+def gaits(tmp_path_factory):
+    from concurrent.futures import ProcessPoolExecutor
+
     tmp = tmp_path_factory.mktemp("fidelity")
+    for sub in ("ref", "default"):
+        (tmp / sub).mkdir()
+    jobs = [(freq, ref, str(tmp)) for freq in (6.0, 10.0) for ref in (False, True)]
+    with ProcessPoolExecutor(max_workers=2) as pool:  # four independent runs, two cores
+        res = dict(zip(jobs, pool.map(_gait_job, jobs), strict=True))
     out = {}
     for freq in (6.0, 10.0):
-        out[freq] = (_gait(mapping, freq, tmp), _gait(reference(mapping), freq, tmp))
+        out[freq] = (res[freq, False, str(tmp)], res[freq, True, str(tmp)])
         print(f"\n{freq:g} Hz default  {out[freq][0]}\n{freq:g} Hz reference {out[freq][1]}", file=sys.stderr)
     return out
 
