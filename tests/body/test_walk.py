@@ -145,6 +145,45 @@ def test_acceptance_attitude(ensemble):
                and -7 <= r["roll"][0] and r["roll"][1] <= 7 for r in ensemble)
 
 
+WALK_OFF = 2.0  # s: the walk command of the stand -> walk -> stand run ends here
+
+
+@pytest.fixture(scope="module")
+def stand_walk_stand(mapping, net):
+    """Standing, the walk command from 0.3 to 2.0 s (input ``walk``), standing again to 3.5 s."""
+    stim = [s if s["input"] != "walk" else
+            {"input": "walk", "kind": "pulse", "start": 300.0, "width": WALK_OFF * 1e3 - 300.0, "value": 20.0}
+            for s in net.meta["stimuli"]]
+    return run_closed_loop(net, mapping, 3500.0, progress=False, stimuli=stim)
+
+
+def test_stand_then_walk_on_command(stand_walk_stand, mapping):
+    """Stand -> walk: with the command on (0.3-2.0 s) every leg steps (at least three stance
+    onsets between 0.5 and 2.0 s; measured 4-7) and the body goes forward (measured 2.48 cm by
+    2.0 s), without a flip up to 2.5 s."""
+    r = stand_walk_stand
+    t, stuck, x = r.data["t"], r.data["stuck"], r.data["base_pos"][:, 0]
+    assert r.failure is None or r.sim_time > WALK_OFF + 0.5, r.failure
+    for i, f in enumerate(m.name for m in mapping.feet):
+        ons = onsets(t, stuck[:, i])
+        assert ((ons > 0.5) & (ons < WALK_OFF)).sum() >= 3, f
+    assert x[np.searchsorted(t, WALK_OFF)] - x[0] > 1.0
+
+
+@pytest.mark.xfail(strict=True, reason="after the walk command ends at 2.0 s the legs go on cycling: "
+                   "1-5 new stances after 2.3 s, feet stuck only 15-68 % of the time after 2.5 s "
+                   "(docs/walking.md)")
+def test_walk_then_stand_on_command(stand_walk_stand, mapping):
+    """Walk -> stand: from 0.5 s after the command ends every foot is stuck (at least 95 % of the
+    time) and no leg starts a new stance after 0.3 s."""
+    r = stand_walk_stand
+    assert r.failure is None
+    t, stuck = r.data["t"], r.data["stuck"]
+    for i in range(stuck.shape[1]):
+        assert stuck[t > WALK_OFF + 0.5, i].mean() >= 0.95
+        assert (onsets(t, stuck[:, i]) > WALK_OFF + 0.3).sum() == 0
+
+
 HOLD = (2000.0, 200.0)  # L2 held in stance from 2.0 s for 200 ms
 
 
