@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..kernel import compiled_entry
+from ..kernel import call_kernel
 from .engine import pb
 from .muscles import JointTorques, MuscleSet, PassiveSet, body_torques, implicit_damper_matrix, passive_step
 from .units import GRAVITY
@@ -468,7 +468,7 @@ class MusculoskeletalBody:
         self.dissipated = 0.0  # energy removed by the passive damper (erg), if tracked
         self.track_dissipation = False  # set True to account ``dissipated`` (costs ~2 µs/step)
         self._tau_damp_prev = np.zeros(n)
-        self._entry = None  # body_torques' compiled entry point, found at the first step
+        self._entries: dict = {}  # body_torques' compiled entry point (kernel.call_kernel)
         self._V_checked = None  # the last voltage array found plain (checked once, not per step)
         self._qd_prev = np.zeros(n)
         world.read_joints()
@@ -503,13 +503,9 @@ class MusculoskeletalBody:
             else:
                 V = np.array(V, dtype=np.float64)
         args = (q, qd, V, w.settings.dt, m.params, m.state, p.params, p.tension, self.torques)
-        if self._entry is not None:
-            self._entry(*args)
-        else:
-            body_torques(*args)
-            # numba's dispatcher types the bundles (namedtuples) in Python on every call
-            # (≈5 µs a step); the compiled entry point of these argument types skips that
-            self._entry = compiled_entry(body_torques, args)
+        # through its compiled entry point, shared by every body of the process: numba's
+        # dispatcher would type the bundles (namedtuples) in Python on every call (≈5 µs a step)
+        call_kernel(body_torques, args, self._entries, ())
         if self.track_dissipation:
             self._tau_damp_prev[:] = self.tau_damp
             self._qd_prev[:] = qd

@@ -68,7 +68,7 @@ def test_torques_do_not_depend_on_how_the_voltages_are_passed():
             for other in (b, c):
                 np.testing.assert_array_equal(a.tau, other.tau)
                 np.testing.assert_array_equal(a.muscles.tension, other.muscles.tension)
-        assert a._entry is not None and np.any(a.tau != 0.0)
+        assert a._entries.get(()) is not None and np.any(a.tau != 0.0)
     finally:
         for body in (a, b, c):
             body.world.close()
