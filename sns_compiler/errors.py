@@ -73,6 +73,11 @@ class SNSError(Exception):
         self.diagnostics: list[Diagnostic] = list(diagnostics)
         super().__init__("\n".join(str(d) for d in self.diagnostics))
 
+    def __reduce__(self):
+        """Pickled as its diagnostics (a worker process's error reaches the parent whole; the
+        default, the message string, would be rebuilt as one diagnostic per character)."""
+        return (type(self), (self.diagnostics,))
+
     @classmethod
     def at(cls, loc: Loc | None, message: str, expected: str = "", *notes: str) -> SNSError:
         """An error of one diagnostic: ``SNSError.at(Loc("net.yaml", 3, 5), "unknown key 'x'",
