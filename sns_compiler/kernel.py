@@ -82,7 +82,7 @@ from .fields import (
 )
 
 #: rows of the float scratch array (see :func:`work_array`)
-WORK_ROWS = 9
+WORK_ROWS = 12
 #: rows of at most this many synapses are summed in the short-row passes
 SHORT_ROW = 3
 #: rows of more than this many synapses are summed per reversal potential (12 bytes a synapse)
@@ -95,6 +95,10 @@ ONE_BLOCK_CLASSES = 4096
 BLOCK_CLASSES = 16384
 #: segments summed side by side in one slice of the column-blocked layout
 LANES = 8
+
+
+_NO_PTR = np.zeros(1, dtype=np.uint64)
+_NO_IDX = np.zeros(0, dtype=np.uint32)
 
 
 class NetArrays(NamedTuple):
@@ -125,6 +129,10 @@ class NetArrays(NamedTuple):
     blk_cls: np.ndarray  # uint32: activation class of each entry (n_cls, always 0, for padding)
     blk_g: np.ndarray  # float64: g_max (µS) of each entry (0 for padding)
     seg_acc: np.ndarray  # float64[n_seg+1] scratch: Σ g·a (µS) of each segment over the blocks
+    pre_ptr: np.ndarray = _NO_PTR  # uint64[N+1]: each neuron's classes in pre_cls
+    pre_cls: np.ndarray = _NO_IDX  # uint32[n_cls]: the classes, by presynaptic neuron
+    post_ptr: np.ndarray = _NO_PTR  # uint64[n_cls+1]: each class's rows in post_idx
+    post_idx: np.ndarray = _NO_IDX  # uint32: the rows (postsynaptic neurons) of a class, each once
 
 
 class StateArrays(NamedTuple):
@@ -135,7 +143,7 @@ class StateArrays(NamedTuple):
     m: np.ndarray  # (n_nap,) NaP activation (= m∞(V) where τ_m = 0)
     I_ext: np.ndarray  # (N,) external current (nA), read only
     work: np.ndarray  # (WORK_ROWS, N + n_cls + 1) float scratch, from work_array
-    iwork: np.ndarray  # int64[N] scratch
+    iwork: np.ndarray  # int64[4·N + 3] scratch
     cache_dt: np.ndarray  # (1,) the step (ms) the cached decay factors were made for
 
 
@@ -230,6 +238,176 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         G_prev[:] = np.nan
         st.cache_dt[0] = dt
     rows = 0
+    if seg_rows.shape[0] == 0:  # no row summed per reversal potential: the event-driven steps
+        Vinf = work[9]
+        nap_V = work[10]
+        nap_still = work[11]
+        pre_ptr = net.pre_ptr
+        pre_cls = net.pre_cls
+        post_ptr = net.post_ptr
+        post_idx = net.post_idx
+        mark = st.iwork[:n]
+        lists = st.iwork[n:].view(np.uint64)
+        todo = lists[: n + 1]
+        moved = lists[n + 1 : 2 * n + 2]
+        moved_new = lists[2 * n + 2 : 3 * n + 3]
+        n_moved = 0
+        for i in range(n):
+            mark[i] = -1
+        for k in range(n_steps):
+            nd = 0
+            if k == 0:
+                # the first step of a call recomputes everything from the network's arrays (values
+                # changed in place, the state set, I_ext: all taken as at every step)
+                for c in range(n_cls):
+                    x = (V[cls_pre[c]] - cls_lo[c]) * cls_inv[c]
+                    act[c] = min(max(x, 0.0), 1.0)
+                for i in range(n):
+                    todo[i] = i
+                    mark[i] = 0
+                nd = n
+            else:
+                # only the classes of neurons whose V moved; the rows of a class whose activation
+                # changed are to be summed again (each neuron listed once: mark holds the step)
+                for j in range(n_moved):
+                    i = moved[j]
+                    Vi = V[i]
+                    for t in range(pre_ptr[i], pre_ptr[i + u1]):
+                        c = pre_cls[t]
+                        x = (Vi - cls_lo[c]) * cls_inv[c]
+                        a = min(max(x, 0.0), 1.0)
+                        p0 = post_ptr[c]
+                        p1 = post_ptr[c + u1]
+                        if a == act[c]:
+                            p1 = p0
+                        act[c] = a
+                        for t2 in range(p0, p1):
+                            p = post_idx[t2]
+                            todo[nd] = p
+                            nd += mark[p] != k
+                            mark[p] = k
+            if n_ch > 0:
+                for j in range(ch_ptr[n_ch]):
+                    I_ch[ch_idx[j]] = 0.0
+                for c in range(n_ch):
+                    v = ch_vals[k, c]
+                    for j in range(ch_ptr[c], ch_ptr[c + 1]):
+                        I_ch[ch_idx[j]] += v
+                for j in range(ch_ptr[n_ch]):
+                    p = ch_idx[j]
+                    todo[nd] = p
+                    nd += mark[p] != k
+                    mark[p] = k
+            for q in range(n_nap):
+                i = nap_idx[q]
+                Vi = V[i]
+                # a gate pair at rest at an unchanged V stays as it is, and so does g_Na
+                if k > 0 and Vi == nap_V[q] and nap_still[q] != 0.0:
+                    continue
+                nap_V[q] = Vi
+                zm = nap_par[NAP_KM, q] * np.exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi))
+                minf = 1.0 / (1.0 + zm)
+                tau_m = nap_par[NAP_TAUM, q]
+                tau_m_max = nap_par[NAP_TAUMMAX, q]
+                mq = m[q] if (tau_m > 0.0 or tau_m_max > 0.0) else minf
+                hq = h[q]
+                g = nap_par[NAP_G, q] * mq * hq
+                gna[i] = g
+                gnaE[i] = g * nap_par[NAP_E, q]
+                z = nap_par[NAP_KH, q] * np.exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
+                hinf = 1.0 / (1.0 + z)
+                tau = nap_par[NAP_TAU, q] * hinf * np.sqrt(z)
+                if tau > 0.0:
+                    hn = hinf + (hq - hinf) * np.exp(-dt / tau)
+                else:
+                    hn = hinf
+                if tau_m_max > 0.0:
+                    tau_m = tau_m_max * minf * np.sqrt(zm)
+                if tau_m > 0.0:
+                    mn = minf + (mq - minf) * np.exp(-dt / tau_m)
+                else:
+                    mn = minf
+                h[q] = hn
+                nap_still[q] = 1.0 if (hn == hq and mn == m[q]) else 0.0
+                m[q] = mn
+                todo[nd] = i
+                nd += mark[i] != k
+                mark[i] = k
+            # the listed neurons: their rows summed as the passes below sum them, V∞ and the
+            # decay factor (exp only where G changed)
+            for j in range(nd):
+                i = todo[j]
+                s = indptr[i]
+                end = indptr[i + u1]
+                if end - s <= u3:
+                    gs = 0.0
+                    Is = 0.0
+                    if s < end:
+                        a0 = act[syn_cls[s]]
+                        gs = syn_g[s] * a0
+                        Is = syn_gE[s] * a0
+                        s += u1
+                        while s < end:
+                            a0 = act[syn_cls[s]]
+                            gs += syn_g[s] * a0
+                            Is += syn_gE[s] * a0
+                            s += u1
+                else:
+                    g0 = g1 = g2 = g3 = 0.0
+                    e0 = e1 = e2 = e3 = 0.0
+                    while s + u4 <= end:
+                        a0 = act[syn_cls[s]]
+                        a1 = act[syn_cls[s + u1]]
+                        a2 = act[syn_cls[s + u2]]
+                        a3 = act[syn_cls[s + u3]]
+                        g0 += syn_g[s] * a0
+                        g1 += syn_g[s + u1] * a1
+                        g2 += syn_g[s + u2] * a2
+                        g3 += syn_g[s + u3] * a3
+                        e0 += syn_gE[s] * a0
+                        e1 += syn_gE[s + u1] * a1
+                        e2 += syn_gE[s + u2] * a2
+                        e3 += syn_gE[s + u3] * a3
+                        s += u4
+                    while s < end:
+                        a0 = act[syn_cls[s]]
+                        g0 += syn_g[s] * a0
+                        e0 += syn_gE[s] * a0
+                        s += u1
+                    gs = (g0 + g1) + (g2 + g3)
+                    Is = (e0 + e1) + (e2 + e3)
+                G = G_m[i] + gs + gna[i]
+                Itot = GmEr[i] + Is + gnaE[i] + ((I_ext[i] + I_bias[i]) + I_ch[i])
+                Vinf[i] = Itot / G
+                if G != G_prev[i]:
+                    G_prev[i] = G
+                    decay[i] = np.exp(-G * dt / C[i])
+            # V moves where V∞ or the decay may have changed and where it moved last step; a
+            # neuron at rest at unchanged V∞ and decay stays where it is
+            na = nd
+            for j in range(n_moved):
+                i = moved[j]
+                todo[na] = i
+                na += mark[i] != k
+                mark[i] = k
+            nm = 0
+            for j in range(na):
+                i = todo[j]
+                Vo = V[i]
+                vi = Vinf[i]
+                Vn = vi + (Vo - vi) * decay[i]
+                V[i] = Vn
+                moved_new[nm] = i
+                nm += Vn != Vo
+            moved, moved_new = moved_new, moved
+            n_moved = nm
+            rec_phase += 1
+            if n_rec > 0 and rec_phase >= rec_every:
+                rec_phase = 0
+                for r in range(n_rec):
+                    inp.rec_out[rows, r] = V[inp.rec_idx[r]]
+                rows += 1
+        return rows
     # each row's first synapse, contiguous for the steps of this call, taken from syn_w now (so
     # weights changed in place between calls are used)
     if syn_g.shape[0] > 0:
@@ -505,7 +683,7 @@ def state_arrays(
     """A :class:`StateArrays` over the given state vectors, with fresh scratch space."""
     n = V.shape[0]
     return StateArrays(
-        V, h, m, I_ext, work_array(n, n_classes), np.zeros(max(n, 1), dtype=np.int64), np.full(1, np.nan)
+        V, h, m, I_ext, work_array(n, n_classes), np.zeros(4 * n + 3, dtype=np.int64), np.full(1, np.nan)
     )
 
 
@@ -558,9 +736,17 @@ def net_arrays(
     # the kernel reads positions and classes unsigned (views: the same memory, so a structure
     # changed in place is seen as before)
     syn_cls_u = np.ascontiguousarray(syn_cls, dtype=np.int32).view(np.uint32)
+    # the event-driven steps' maps: classes by presynaptic neuron, rows by class
+    pre_cls = np.argsort(cls_pre, kind="stable").astype(np.uint32)
+    pre_ptr = np.searchsorted(cls_pre[pre_cls], np.arange(n + 1)).astype(np.uint64)
+    row_of = np.repeat(np.arange(n, dtype=np.int64), counts)
+    pairs = np.unique(np.asarray(syn_cls, dtype=np.int64) * max(n, 1) + row_of) if len(row_of) else row_of
+    post_idx = (pairs % max(n, 1)).astype(np.uint32)
+    post_ptr = np.searchsorted(pairs // max(n, 1), np.arange(n_cls + 1)).astype(np.uint64)
     return NetArrays(
         nrn, cls_pre, cls_par, indptr.view(np.uint64), syn_cls_u, syn_w, nap_idx, nap_rows(nap_par),
         first_cls, first_syn, first_w, short_rows, long_rows, *seg, *blocks,
+        pre_ptr, pre_cls, post_ptr, post_idx,
     )
 
 
