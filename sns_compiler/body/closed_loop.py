@@ -454,7 +454,9 @@ def run_closed_loop(
         duration_ms: simulated time (ms), rounded to whole physics steps.
         out: where to save the recording (atomically; .npz or .csv by the extension,
             docs/recording.md); None saves nothing.
-        video: where to write a video (.mp4 or .gif; needs ffmpeg); None for none.
+        video: where to write a video (.mp4 or .gif; needs ffmpeg); None for none. Frames are
+            rendered headless by PyBullet's TinyRenderer with either engine (a MuJoCo run
+            through a kinematic PyBullet copy of the body: :mod:`sns_compiler.body.render`).
         record_every_ms: the sampling interval (ms, rounded to physics steps) when
             ``record_every`` is not given.
         progress: print progress with an ETA and the real-time factor, then a summary line.
@@ -487,8 +489,7 @@ def run_closed_loop(
             simulator step that differs from the mapping's neural step, a ``record_every`` that
             is not a multiple of the steps per physics step, a ``record`` name that is not a
             neuron, a recording larger than the ``record_bytes`` limit, or a video that cannot
-            be made (no ffmpeg, no H.264 encoder when ``"h264"`` is asked for, ffmpeg failing,
-            a mapping whose ``time.engine`` is not PyBullet).
+            be made (no ffmpeg, no H.264 encoder when ``"h264"`` is asked for, ffmpeg failing).
     """
     from ..progress import Progress
     from ..recording import body_recording, output_format
@@ -497,10 +498,6 @@ def run_closed_loop(
     if out is not None:
         output_format(out, "--out")
     mp = mapping if isinstance(mapping, Mapping) else load_mapping(mapping)
-    if video is not None and mp.engine != "pybullet":
-        # frames are rendered by PyBullet's TinyRenderer from its own client
-        raise SNSError.at(Loc("--video"), f"a video needs the PyBullet engine (the mapping's time.engine "
-                          f"is '{mp.engine}')", "time.engine: pybullet, or no --video")
     if simulator is None:
         import sns_compiler as sns
 
@@ -791,7 +788,9 @@ class _TimeLabel:
 
 
 class _VideoWriter:
-    """Headless frames (TinyRenderer) with a camera following the body, piped to ffmpeg.
+    """Headless frames (TinyRenderer, :mod:`sns_compiler.body.render`) with a camera following
+    the body, piped to ffmpeg; a world of another engine is drawn through a kinematic PyBullet
+    copy of its body, made at the first frame.
 
     ``codec``: "auto" (H.264 when the ffmpeg found has an encoder for it, else MPEG-4 part 2),
     "h264" (an error if unavailable) or "mpeg4"; ``overlay`` stamps the simulated time."""
@@ -805,6 +804,7 @@ class _VideoWriter:
                 "ffmpeg on PATH or the imageio-ffmpeg package",
             )
         self.size = size
+        self.viewer = None  # the kinematic PyBullet copy of a body without a PyBullet client
         # written like every other output (sns_compiler.fileio): ffmpeg writes a temporary beside
         # the target, which replaces the target only when the video is complete
         self.path = fileio.check_output(path, flag)
@@ -850,27 +850,22 @@ class _VideoWriter:
         )
 
     def frame(self, world) -> None:
-        import pybullet as pb
+        """Render ``world`` now (its own PyBullet client, or a kinematic PyBullet copy of its body
+        for another engine) and send the frame to ffmpeg."""
+        from .render import PoseViewer, render
 
-        pos, _ = world.base_pose()
-        target = [float(pos[0]), float(pos[1]), 0.6]
-        view = pb.computeViewMatrixFromYawPitchRoll(
-            target, 9.0, 45.0, -25.0, 0.0, 2, physicsClientId=world.client
-        )
-        proj = pb.computeProjectionMatrixFOV(
-            45.0, self.size[0] / self.size[1], 0.1, 100.0, physicsClientId=world.client
-        )
-        img = pb.getCameraImage(
-            self.size[0], self.size[1], view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=world.client
-        )
-        rgba = np.asarray(img[2], dtype=np.uint8).reshape(self.size[1], self.size[0], 4)
-        rgb = np.ascontiguousarray(rgba[:, :, :3])
+        if getattr(world, "client", None) is None and self.viewer is None:
+            self.viewer = PoseViewer(world)
+        rgb = render(world, self.size, self.viewer)
         if self.label is not None:
             self.label.stamp(rgb, float(world.t))
         self.proc.stdin.write(rgb.tobytes())
 
     def close(self) -> None:
         """Finish the video and put it in place (the temporary is removed if ffmpeg failed)."""
+        if self.viewer is not None:
+            self.viewer.close()
+            self.viewer = None
         if self.proc.stdin:
             self.proc.stdin.close()
         code = self.proc.wait()
