@@ -23,6 +23,8 @@ How the body is built (docs/closed-loop.md, "The MuJoCo engine"):
   (settings.timeconst, 1)``, a time constant in s that does not depend on the step, and the
   feet and contacts an impedance near 1 (``eq_solimp``, ``contact_solimp``), an elliptic cone,
   ``impratio`` 10 and a no-slip pass, so that stuck and free feet hold as in PyBullet.
+* Rigs: one inactive ``weld`` equality per link to the world (after the feet's, so the feet
+  keep equality ids 0..5), anchored and activated by :meth:`MujocoWorld.hold_link`.
 * Sticky feet: six ``connect`` equality constraints (ball joints from the tarsus centre to the
   world), inactive until :meth:`MujocoWorld.stick` moves the world anchor to the foot and
   activates one. While a foot is stuck its sphere's contact with the floor is off (as in
@@ -36,7 +38,11 @@ counter still counts the foot-steps at which a constraint force reaches the cap)
 PyBullet's foot returns to its pivot. Contacts and constraints are soft (time constant
 ``timeconst``) instead of PyBullet's ERP-corrected rows. The kinematic arrays MuJoCo computes
 in a step are those of the state before the step; the pose queries here compute the current
-one (as PyBullet reports). ``hold_link`` and video are PyBullet's only.
+one (as PyBullet reports). ``hold_link`` is a ``weld`` equality of the link to the world (one
+per link, built inactive; the feet's impedance and time constant), so a held link gives a little
+under load where PyBullet's fixed constraint is rigid (tests/body/test_mujoco_world.py measures
+it). Video frames are drawn by PyBullet's TinyRenderer from a kinematic PyBullet copy of the
+body (:mod:`sns_compiler.body.render`).
 """
 
 from __future__ import annotations
@@ -186,7 +192,8 @@ class MujocoWorld:
         settings, model, joints, jidx, n, foot_names, stuck_mask, spawn_height, total_mass,
         foot_radius, t, steps: as in ``BodyWorld`` (``jidx`` are MuJoCo joint ids).
         mj_model, mj_data: MuJoCo's model and data.
-        client: None (no PyBullet client; video needs the PyBullet engine).
+        client: None (no PyBullet client; a video draws a kinematic PyBullet copy of the body).
+        held: the links held by :meth:`hold_link`, in the order they were first held.
     """
 
     client = None
@@ -269,6 +276,16 @@ class MujocoWorld:
             eq.objtype = mujoco.mjtObj.mjOBJ_BODY
             eq.name1, eq.name2 = link, other
             eq.active = False
+        # one weld per link to the world, inactive until hold_link anchors and activates it
+        # (added after the feet: the stick constraints keep equality ids 0..n_feet-1, so their
+        # rows come first in the constraint arrays)
+        for link in m.links:
+            eq = spec.add_equality()
+            eq.name = f"hold_{link}"
+            eq.type = mujoco.mjtEq.mjEQ_WELD
+            eq.objtype = mujoco.mjtObj.mjOBJ_BODY
+            eq.name1, eq.name2 = link, "world"
+            eq.active = False
         self.mj_model = mm = spec.compile()
         mm.geom_solref[:] = (s.timeconst, 1.0)
         mm.geom_solimp[:, 0:2] = s.contact_solimp
@@ -313,6 +330,9 @@ class MujocoWorld:
             aj = [[jnames[f"anchor_{f}_{a}"] for a in "xyz"] for f in self.foot_names]
             self._anchor_q = np.array([[mm.jnt_qposadr[j] for j in js] for js in aj], dtype=np.int64)
             self._anchor_d = np.array([[mm.jnt_dofadr[j] for j in js] for js in aj], dtype=np.int64)
+        self._hold_eq = {ln: mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_EQUALITY, f"hold_{ln}")
+                         for ln in m.links}
+        self.held: list[str] = []  # the links held (hold_link), in the order they were held
         self._eq_foot = np.zeros(mm.neq, dtype=np.int64)  # equality id -> foot index
         self._eq_foot[self._eq] = np.arange(len(self._eq))
         self.constraints: dict[str, int | None] = {f: None for f in self.foot_names}
@@ -487,11 +507,11 @@ class MujocoWorld:
         else:
             out[:] = 0.0
         d = self.mj_data
-        ne = d.ne
-        if ne == 0:
+        # the equality rows come first, in equality-id order: 3 per active connect (the stick
+        # constraints, ids 0..n_feet-1), then 6 per active weld (the held links)
+        ne = d.ne - 6 * len(self.held)
+        if ne <= 0:
             return out
-        # the equality rows come first: 3 per active connect, in equality-id order (the stick
-        # constraints are the model's only equalities)
         ids = d.efc_id[0:ne:3]
         out[self._eq_foot[ids]] = d.efc_force[:ne].reshape(-1, 3)
         out[~self.stuck_mask] = 0.0  # released since the step
@@ -546,9 +566,27 @@ class MujocoWorld:
         return self.contact_forces() + np.abs(self.constraint_forces()[:, 2])
 
     def hold_link(self, link: str) -> int:
-        """Not offered by the MuJoCo engine (rigs that hold links use the PyBullet engine)."""
-        raise SNSError.at(Loc("time.engine"), f"hold_link('{link}') needs the PyBullet engine",
-                          "time.engine: pybullet for rigs that hold links")
+        """Fix a link to the world where it is (a rig: e.g. hold a joint's child link while
+        the base is fixed, for isometric tests): the link's ``weld`` equality to the world is
+        anchored at its centre of mass and orientation now and activated (hard, with the feet's
+        ``eq_solimp`` and ``timeconst``). Returns the constraint id (MuJoCo's equality id).
+        Holding a held link again re-anchors it where it is."""
+        e = self._hold_eq[link]
+        b = self.link_index[link]
+        self._kinematics()
+        m, d = self.mj_model, self.mj_data
+        # the weld's error is (x_b + R_b·data[3:6]) - data[0:3] in position and
+        # q_b ⊗ data[6:10] against the world's identity in orientation: zero now
+        m.eq_data[e, 0:3] = d.xipos[b]  # the COM in the world
+        m.eq_data[e, 3:6] = m.body_ipos[b]  # the COM in the link frame
+        qinv = np.zeros(4)
+        self._mj.mju_negQuat(qinv, d.xquat[b])
+        m.eq_data[e, 6:10] = qinv
+        m.eq_data[e, 10] = 1.0  # torquescale: the rotation rows as the translation ones
+        d.eq_active[e] = 1
+        if link not in self.held:
+            self.held.append(link)
+        return int(e)
 
     # ---- energy ---------------------------------------------------------------------------------
     def mechanical_energy(self) -> tuple[float, float]:

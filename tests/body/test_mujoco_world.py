@@ -256,19 +256,177 @@ def test_body_stands_within_two_percent_of_pybullet(mapping):
     np.testing.assert_allclose(loads_mj, loads_pb, rtol=0.05)
 
 
-def test_video_needs_pybullet(mapping, tmp_path):
-    from sns_compiler.body.closed_loop import run_closed_loop
+def test_video_works_on_mujoco(mapping, tmp_path):
+    """A MuJoCo closed loop writes its video (the bench network, 60 ms at 50 fps: 3 frames of
+    160x120), headless through PyBullet's TinyRenderer; the frames decode
+    and show the body (tests/body/test_video_engines.py compares them with PyBullet's)."""
+    from sns_compiler.body.closed_loop import find_ffmpeg, run_closed_loop
 
-    with pytest.raises(SNSError) as e:
-        run_closed_loop(None, mujoco_mapping(mapping), 1.0, video=tmp_path / "v.mp4", progress=False)
-    assert "PyBullet" in str(e.value) and "--video" in str(e.value)
-    assert not (tmp_path / "v.mp4").exists()
+    exe = find_ffmpeg()
+    if exe is None:
+        pytest.skip("no ffmpeg (install imageio-ffmpeg)")
+    import sns_compiler as sns
+
+    net = sns.compile_file(ROOT / "bodies" / "simroach2" / "bench" / "simroach2_size.yaml")
+    video = tmp_path / "v.mp4"
+    res = run_closed_loop(net, mujoco_mapping(mapping), 60.0, video=video, video_fps=50,
+                          video_size=(160, 120), progress=False)
+    assert res.failure is None and res.video == video and video.stat().st_size > 0
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    reader = imageio_ffmpeg.read_frames(str(video))
+    meta = next(reader)
+    frames = [np.frombuffer(f, np.uint8).reshape(120, 160, 3) for f in reader]
+    assert tuple(meta["size"]) == (160, 120) and len(frames) == 3
+    # the dark-brown body over the light ground: many dark pixels below the time label
+    dark = (frames[-1][20:].astype(int).sum(axis=2) < 300).sum()
+    assert dark > 300
 
 
-def test_hold_link_is_refused(mapping):
-    w = MujocoWorld(mapping.model, mujoco_mapping(mapping).world_settings(fixed_base=True, base_height=3.0))
-    with pytest.raises(SNSError):
-        w.hold_link("L1_tibia")
+def _link_pose(w, link):
+    """(COM position [cm], 3x3 rotation) of a link in either engine."""
+    if isinstance(w, MujocoWorld):
+        w._kinematics()
+        b = w.link_index[link]
+        return w.mj_data.xipos[b].copy(), w.mj_data.xmat[b].reshape(3, 3).copy()
+    from sns_compiler.body.engine import pb
+
+    li = w.link_index[link]
+    if li == -1:
+        p, o = pb.getBasePositionAndOrientation(w.body, physicsClientId=w.client)
+    else:
+        p, o = pb.getLinkState(w.body, li, computeForwardKinematics=1, physicsClientId=w.client)[:2]
+    return np.array(p), np.array(pb.getMatrixFromQuaternion(o)).reshape(3, 3)
+
+
+def test_held_link_stays_put_while_the_body_moves(mapping):
+    """Free body 3 cm up, L1's tibia held, the right legs' motor neurons at -45 mV: the body
+    hangs and swings from the tibia (the thorax moves 1.5 cm in 0.3 s) while the tibia's COM
+    stays within 8.4e-4 cm and its frame turns at most 4.4e-3 (rotation-matrix entries): the
+    soft weld's give under the whole body's swinging weight. A stuck foot's force is still read
+    from its own rows (the weld's 6 come after them)."""
+    body = mujoco_mapping(mapping).build_body(base_height=3.0)
+    w = body.world
+    try:
+        cid = w.hold_link("L1_tibia")
+        assert cid == mujoco.mj_name2id(w.mj_model, mujoco.mjtObj.mjOBJ_EQUALITY, "hold_L1_tibia")
+        assert w.held == ["L1_tibia"] and w.mj_data.eq_active[cid] == 1
+        p0, R0 = _link_pose(w, "L1_tibia")
+        b0 = w.base_pose()[0]
+        V = np.full(len(mapping.muscles), mapping.motor_rest)
+        V[[k for k, mu in enumerate(mapping.muscles) if mu.name.startswith("R")]] = -45.0  # mV
+        dp = dr = moved = 0.0
+        for _ in range(600):  # 0.3 s
+            body.step(V)
+            p, R = _link_pose(w, "L1_tibia")
+            dp, dr = max(dp, np.abs(p - p0).max()), max(dr, np.abs(R - R0).max())
+            moved = max(moved, float(np.linalg.norm(w.base_pose()[0] - b0)))
+        print(f"\nheld L1_tibia: COM within {dp:.3g} cm, rotation within {dr:.3g}; thorax moved "
+              f"{moved:.3f} cm", file=sys.stderr)
+        assert np.isfinite(w.read_joints()[0]).all()
+        assert moved > 1.0 and dp < 2e-3 and dr < 1e-2
+        # a foot stuck as well: its force comes from its connect rows, not the weld's
+        w.stick("R2")
+        for _ in range(20):
+            body.step(V)
+        d = w.mj_data
+        rows = [r for r in range(d.ne) if d.efc_id[r] == w.constraints["R2"]]
+        assert len(rows) == 3 and d.ne == 9
+        f = w.constraint_forces()
+        np.testing.assert_array_equal(f[w.foot_names.index("R2")], d.efc_force[rows])
+        assert np.count_nonzero(f) == 3
+        assert w.hold_link("L1_tibia") == cid and w.held == ["L1_tibia"]  # re-anchored, one weld
+    finally:
+        w.close()
+
+
+def test_isometric_rig_holds_the_joint_on_mujoco(mapping):
+    """tests/body/test_rigs.py's isometric rig on MuJoCo (base fixed, L2_CTr's parent and child
+    held, its extensor's motor neuron stepped from rest to -40 mV): the muscle length stays within
+    2e-5 cm (measured 1.6e-5: the welds' give, time constant 2 ms; PyBullet 6e-10) and the
+    tension reaches the analytic isometric value within 1e-5 (measured 2e-7)."""
+    from sns_compiler.body.muscles import isometric_tension, stimulus_tension
+
+    body = mujoco_mapping(mapping).build_body(fixed_base=True, base_height=3.0)
+    w = body.world
+    try:
+        J = mapping.model.joints["L2_CTr"]
+        w.hold_link(J.parent)
+        w.hold_link(J.child)
+        ms = body.muscles
+        m = [k for k, mu in enumerate(mapping.muscles) if mu.name == "L2_CTr.extensor"][0]
+        V = np.full(len(mapping.muscles), mapping.motor_rest)
+        for _ in range(300):
+            body.step(V)
+        V[m] = -40.0
+        dxs = []
+        for _ in range(300):
+            body.step(V)
+            dxs.append(ms.length[m] - ms.L_rest[m])
+        dx = float(np.mean(dxs))
+        A = max(0.0, 1 - dx**2 / ms.l_width[m] ** 2) * stimulus_tension(
+            -40.0, ms.T_max[m], ms.S_m[m], ms.x_off[m], ms.y_off[m])
+        T_ss = isometric_tension(ms.k_se[m], ms.k_pe[m], dx, A)
+        print(f"\nisometric L2_CTr on MuJoCo: length within {np.ptp(dxs):.3g} cm, T/T_ss - 1 = "
+              f"{ms.T[m] / T_ss - 1:.2e}", file=sys.stderr)
+        assert np.ptp(dxs) < 2e-5
+        assert ms.T[m] == pytest.approx(T_ss, rel=1e-5)
+    finally:
+        w.close()
+
+
+def _one_leg(mp, held: bool):
+    """The thorax-held one-leg rig: the body 3 cm up (feet in the air), the thorax held by
+    hold_link (or, held False, the base fixed), L1's extensors then flexors at -58 mV in turns of
+    100 ms from 50 ms on, the other motor neurons at rest; 0.4 s. Joint angles every 1 ms."""
+    body = mp.build_body(base_height=3.0, fixed_base=not held)
+    w = body.world
+    try:
+        if held:
+            w.hold_link(mp.model.root)
+        L1 = [k for k, mu in enumerate(mp.muscles) if mu.name.startswith("L1_")]
+        ext = [k for k in L1 if mp.muscles[k].name.endswith(".extensor")]
+        flx = [k for k in L1 if mp.muscles[k].name.endswith(".flexor")]
+        V = np.full(len(mp.muscles), mp.motor_rest)
+        dt = w.settings.dt
+        qs = []
+        for k in range(int(round(0.4 / dt))):
+            t = k * dt
+            V[:] = mp.motor_rest
+            if t > 0.05:
+                V[ext if int(t // 0.1) % 2 == 0 else flx] = -58.0  # mV
+            body.step(V)
+            if k % 2 == 1:
+                qs.append(w.read_joints()[0].copy())
+        return np.array(qs), _link_pose(w, mp.model.root)[0]
+    finally:
+        w.close()
+
+
+def test_thorax_held_one_leg_rig_as_on_pybullet(mapping):
+    """The thorax-held one-leg rig on both engines. On each, holding the thorax with hold_link
+    gives the fixed-base run (joint angles within 1e-6 rad; measured 9e-8 MuJoCo, 7e-10
+    PyBullet) with the thorax put (3 cm up within 1e-6 cm); MuJoCo's L1 angles follow
+    PyBullet's within 0.005 rad over swings of 0.02-0.15 rad (measured 0.0027, ThC3), the other
+    legs within 1e-3 (measured 1.2e-4)."""
+    mj = mujoco_mapping(mapping)
+    L1 = [i for i, n in enumerate(mapping.joints) if n.startswith("L1_")]
+    rest = [i for i in range(len(mapping.joints)) if i not in L1]
+    runs = {}
+    for name, mp in (("pybullet", mapping), ("mujoco", mj)):
+        q_held, thorax = _one_leg(mp, held=True)
+        q_fixed, thorax_fixed = _one_leg(mp, held=False)
+        d = np.abs(q_held - q_fixed).max()
+        print(f"\n{name}: held vs fixed base {d:.2g} rad; thorax {thorax} (fixed {thorax_fixed})",
+              file=sys.stderr)
+        assert d < 1e-6
+        np.testing.assert_allclose(thorax, thorax_fixed, rtol=0, atol=1e-6)
+        runs[name] = q_held
+    qp, qm = runs["pybullet"], runs["mujoco"]
+    diff = np.abs(qm - qp)
+    print(f"MuJoCo vs PyBullet L1: max {diff[:, L1].max(axis=0).round(4)} rad, swing "
+          f"{np.ptp(qp[:, L1], axis=0).round(3)}; other legs {diff[:, rest].max():.2g}", file=sys.stderr)
+    assert np.ptp(qp[:, L1], axis=0).min() > 0.015  # the leg does swing
+    assert diff[:, L1].max() < 0.005 and diff[:, rest].max() < 1e-3
 
 
 # ---- the scripted tripod: MuJoCo at 0.5 ms against its 0.1 ms reference, and both engines ----
