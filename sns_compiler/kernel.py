@@ -52,6 +52,7 @@ synapses over 1e5 neurons (7 blocks): 0.35 -> 0.7-0.8 Gsyn/s (benchmarks/kernel.
 
 from __future__ import annotations
 
+import itertools
 import types
 from typing import NamedTuple
 
@@ -82,7 +83,7 @@ from .fields import (
 )
 
 #: rows of the float scratch array (see :func:`work_array`)
-WORK_ROWS = 12
+WORK_ROWS = 16
 #: rows of at most this many synapses are summed in the short-row passes
 SHORT_ROW = 3
 #: rows of more than this many synapses are summed per reversal potential (12 bytes a synapse)
@@ -98,6 +99,10 @@ LANES = 8
 
 
 _NO_PTR = np.zeros(1, dtype=np.uint64)
+_NO_SNAP = np.zeros(0)
+_NO_IDENT = np.zeros(2, dtype=np.int64)
+#: ids of the network bundles and states, pairing a state's caches with one network's
+_IDS = itertools.count(1)
 _NO_IDX = np.zeros(0, dtype=np.uint32)
 
 
@@ -129,6 +134,8 @@ class NetArrays(NamedTuple):
     blk_cls: np.ndarray  # uint32: activation class of each entry (n_cls, always 0, for padding)
     blk_g: np.ndarray  # float64: g_max (µS) of each entry (0 for padding)
     seg_acc: np.ndarray  # float64[n_seg+1] scratch: Σ g·a (µS) of each segment over the blocks
+    snap: np.ndarray = _NO_SNAP  # float64: the parameters as the last call saw them (NaN: none)
+    ident: np.ndarray = _NO_IDENT  # int64[2]: this bundle's id, the state it was last used with
     pre_ptr: np.ndarray = _NO_PTR  # uint64[N+1]: each neuron's classes in pre_cls
     pre_cls: np.ndarray = _NO_IDX  # uint32[n_cls]: the classes, by presynaptic neuron
     post_ptr: np.ndarray = _NO_PTR  # uint64[n_cls+1]: each class's rows in post_idx
@@ -143,7 +150,7 @@ class StateArrays(NamedTuple):
     m: np.ndarray  # (n_nap,) NaP activation (= m∞(V) where τ_m = 0)
     I_ext: np.ndarray  # (N,) external current (nA), read only
     work: np.ndarray  # (WORK_ROWS, N + n_cls + 1) float scratch, from work_array
-    iwork: np.ndarray  # int64[4·N + 3] scratch
+    iwork: np.ndarray  # int64[4·N + 8] scratch, from iwork_array
     cache_dt: np.ndarray  # (1,) the step (ms) the cached decay factors were made for
 
 
@@ -155,6 +162,27 @@ class StepInputs(NamedTuple):
     ch_idx: np.ndarray  # int64: target neurons of each channel
     rec_idx: np.ndarray  # int64[n_rec]: recorded neurons
     rec_out: np.ndarray  # (rows, n_rec): recorded V (mV), one row every rec_every steps
+
+
+@njit(inline="always")
+def _sync(x, snap, o):  # pragma: no cover - compiled
+    """Whether ``x`` differs from ``snap[o : o + len(x)]`` (NaN: always), which then takes it."""
+    y = snap[o : o + x.shape[0]]
+    d = 0
+    for i in range(x.shape[0]):
+        d |= x[i] != y[i]  # (a branch-free form that vectorises)
+    if d:
+        y[:] = x
+    return d != 0
+
+
+@njit(inline="always")
+def _differs(x, y, n):  # pragma: no cover - compiled
+    """Whether the first ``n`` values of ``x`` and ``y`` differ (NaN: always)."""
+    d = 0
+    for i in range(n):
+        d |= x[i] != y[i]
+    return d != 0
 
 
 def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepInputs,
@@ -234,7 +262,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     ch_ptr = inp.ch_ptr
     ch_idx = inp.ch_idx
     act[n_cls] = 0.0  # the class of empty rows
-    if st.cache_dt[0] != dt:  # the decay factors were made for another step: forget them
+    dt_same = st.cache_dt[0] == dt
+    if not dt_same:  # the decay factors were made for another step: forget them
         G_prev[:] = np.nan
         st.cache_dt[0] = dt
     rows = 0
@@ -246,17 +275,79 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         pre_cls = net.pre_cls
         post_ptr = net.post_ptr
         post_idx = net.post_idx
-        mark = st.iwork[:n]
-        lists = st.iwork[n:].view(np.uint64)
+        V_was = work[12]
+        I_was = work[13]
+        h_was = work[14]
+        m_was = work[15]
+        iw = st.iwork
+        meta = iw[4 * n + 3 :]  # this state's id, the network's last used, n_moved, step, parity
+        mark = iw[:n]
+        lists = iw[n : 4 * n + 3].view(np.uint64)
         todo = lists[: n + 1]
-        moved = lists[n + 1 : 2 * n + 2]
-        moved_new = lists[2 * n + 2 : 3 * n + 3]
-        n_moved = 0
-        for i in range(n):
-            mark[i] = -1
+        if meta[4] == 0:
+            moved = lists[n + 1 : 2 * n + 2]
+            moved_new = lists[2 * n + 2 : 3 * n + 3]
+        else:
+            moved = lists[2 * n + 2 : 3 * n + 3]
+            moved_new = lists[n + 1 : 2 * n + 2]
+        snap = net.snap
+        ident = net.ident
+        if n_steps <= 0:
+            meta[1] = 0  # (the step may have been changed, G_prev forgotten): recompute next time
+            return 0
+        # the steps go on from the last call's caches where they are still those of this network
+        # and state: the same pair as last time, the step as it was, every parameter unchanged
+        # (compared with the network's copy of them); otherwise the first step recomputes all
+        full = meta[1] != ident[0] or ident[1] != meta[0] or not dt_same
+        o = 0
+        full |= _sync(C, snap, o)
+        o += n
+        full |= _sync(G_m, snap, o)
+        o += n
+        full |= _sync(GmEr, snap, o)
+        o += n
+        full |= _sync(I_bias, snap, o)
+        o += n
+        full |= _sync(cls_lo, snap, o)
+        o += n_cls
+        full |= _sync(cls_inv, snap, o)
+        o += n_cls
+        full |= _sync(syn_g, snap, o)
+        o += syn_g.shape[0]
+        full |= _sync(syn_gE, snap, o)
+        o += syn_g.shape[0]
+        for r in range(NAP_ROWS):
+            full |= _sync(nap_par[r], snap, o)
+            o += n_nap
+        meta[1] = ident[0]
+        ident[1] = meta[0]
+        n_moved = meta[2]
+        stamp = meta[3]
+        nd0 = 0
+        if not full:
+            # what changed since the last call: V (set from outside) moves, I_ext makes its
+            # neuron's V∞ be found again, gates set from outside are taken up
+            stamp += 1
+            if _differs(V, V_was, n):
+                for j in range(n_moved):
+                    mark[moved[j]] = stamp
+                for i in range(n):
+                    if not V[i] == V_was[i]:
+                        moved[n_moved] = i
+                        n_moved += mark[i] != stamp
+                        mark[i] = stamp
+            if _differs(I_ext, I_was, n):
+                for i in range(n):
+                    if I_ext[i] != I_was[i]:
+                        todo[nd0] = i
+                        nd0 += 1
+            for q in range(n_nap):
+                if h[q] != h_was[q] or m[q] != m_was[q]:
+                    nap_still[q] = 0.0
         for k in range(n_steps):
             nd = 0
-            if k == 0:
+            stamp += 1
+            if k == 0 and full:
                 # the first step of a call recomputes everything from the network's arrays (values
                 # changed in place, the state set, I_ext: all taken as at every step)
                 for c in range(n_cls):
@@ -264,9 +355,15 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                     act[c] = min(max(x, 0.0), 1.0)
                 for i in range(n):
                     todo[i] = i
-                    mark[i] = 0
+                    mark[i] = stamp
                 nd = n
+                n_moved = 0
             else:
+                if k == 0:
+                    for j in range(nd0):
+                        p = todo[j]
+                        mark[p] = stamp
+                    nd = nd0
                 # only the classes of neurons whose V moved; the rows of a class whose activation
                 # changed are to be summed again (each neuron listed once: mark holds the step)
                 for j in range(n_moved):
@@ -284,8 +381,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                         for t2 in range(p0, p1):
                             p = post_idx[t2]
                             todo[nd] = p
-                            nd += mark[p] != k
-                            mark[p] = k
+                            nd += mark[p] != stamp
+                            mark[p] = stamp
             if n_ch > 0:
                 for j in range(ch_ptr[n_ch]):
                     I_ch[ch_idx[j]] = 0.0
@@ -296,13 +393,13 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 for j in range(ch_ptr[n_ch]):
                     p = ch_idx[j]
                     todo[nd] = p
-                    nd += mark[p] != k
-                    mark[p] = k
+                    nd += mark[p] != stamp
+                    mark[p] = stamp
             for q in range(n_nap):
                 i = nap_idx[q]
                 Vi = V[i]
                 # a gate pair at rest at an unchanged V stays as it is, and so does g_Na
-                if k > 0 and Vi == nap_V[q] and nap_still[q] != 0.0:
+                if not (k == 0 and full) and Vi == nap_V[q] and nap_still[q] != 0.0:
                     continue
                 nap_V[q] = Vi
                 zm = nap_par[NAP_KM, q] * np.exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi))
@@ -331,8 +428,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 nap_still[q] = 1.0 if (hn == hq and mn == m[q]) else 0.0
                 m[q] = mn
                 todo[nd] = i
-                nd += mark[i] != k
-                mark[i] = k
+                nd += mark[i] != stamp
+                mark[i] = stamp
             # the listed neurons: their rows summed as the passes below sum them, V∞ and the
             # decay factor (exp only where G changed)
             for j in range(nd):
@@ -388,8 +485,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             for j in range(n_moved):
                 i = moved[j]
                 todo[na] = i
-                na += mark[i] != k
-                mark[i] = k
+                na += mark[i] != stamp
+                mark[i] = stamp
             nm = 0
             for j in range(na):
                 i = todo[j]
@@ -400,6 +497,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 moved_new[nm] = i
                 nm += Vn != Vo
             moved, moved_new = moved_new, moved
+            meta[4] ^= 1
             n_moved = nm
             rec_phase += 1
             if n_rec > 0 and rec_phase >= rec_every:
@@ -407,7 +505,17 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 for r in range(n_rec):
                     inp.rec_out[rows, r] = V[inp.rec_idx[r]]
                 rows += 1
+        meta[2] = n_moved
+        meta[3] = stamp
+        for i in range(n):
+            V_was[i] = V[i]
+            I_was[i] = I_ext[i]
+        for q in range(n_nap):
+            h_was[q] = h[q]
+            m_was[q] = m[q]
         return rows
+    if st.iwork.shape[0] >= 4 * n + 8:
+        st.iwork[4 * n + 4] = 0  # these steps overwrite the event-driven steps' caches
     # each row's first synapse, contiguous for the steps of this call, taken from syn_w now (so
     # weights changed in place between calls are used)
     if syn_g.shape[0] > 0:
@@ -683,8 +791,15 @@ def state_arrays(
     """A :class:`StateArrays` over the given state vectors, with fresh scratch space."""
     n = V.shape[0]
     return StateArrays(
-        V, h, m, I_ext, work_array(n, n_classes), np.zeros(4 * n + 3, dtype=np.int64), np.full(1, np.nan)
+        V, h, m, I_ext, work_array(n, n_classes), iwork_array(n), np.full(1, np.nan)
     )
+
+
+def iwork_array(n_neurons: int) -> np.ndarray:
+    """Integer scratch space for :func:`run_steps`, with an id of its own (no caches yet)."""
+    iw = np.zeros(4 * n_neurons + 8, dtype=np.int64)
+    iw[4 * n_neurons + 3] = next(_IDS)
+    return iw
 
 
 def nap_rows(nap_par: np.ndarray) -> np.ndarray:
@@ -746,7 +861,8 @@ def net_arrays(
     return NetArrays(
         nrn, cls_pre, cls_par, indptr.view(np.uint64), syn_cls_u, syn_w, nap_idx, nap_rows(nap_par),
         first_cls, first_syn, first_w, short_rows, long_rows, *seg, *blocks,
-        pre_ptr, pre_cls, post_ptr, post_idx,
+        np.full(4 * n + 2 * n_cls + 2 * syn_w.shape[1] + NAP_ROWS * len(nap_idx), np.nan),
+        np.array([next(_IDS), 0], dtype=np.int64), pre_ptr, pre_cls, post_ptr, post_idx,
     )
 
 
