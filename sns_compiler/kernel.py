@@ -83,7 +83,7 @@ from .fields import (
 )
 
 #: rows of the float scratch array (see :func:`work_array`)
-WORK_ROWS = 16
+WORK_ROWS = 17
 #: rows of at most this many synapses are summed in the short-row passes
 SHORT_ROW = 3
 #: rows of more than this many synapses are summed per reversal potential (12 bytes a synapse)
@@ -263,9 +263,13 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     ch_idx = inp.ch_idx
     act[n_cls] = 0.0  # the class of empty rows
     dt_same = st.cache_dt[0] == dt
-    if not dt_same:  # the decay factors were made for another step: forget them
+    # the decay factors were made for another step, or for capacitances since changed in place:
+    # forget them
+    C_was = work[16]
+    if not dt_same or _differs(C, C_was, n):
         G_prev[:] = np.nan
         st.cache_dt[0] = dt
+        C_was[:n] = C
     rows = 0
     if seg_rows.shape[0] == 0:  # no row summed per reversal potential: the event-driven steps
         Vinf = work[9]
@@ -782,6 +786,7 @@ def work_array(n_neurons: int, n_classes: int) -> np.ndarray:
     currents of non-targets stay 0) but for the decay cache, which starts empty (NaN)."""
     w = np.zeros((WORK_ROWS, max(n_neurons, n_classes + 1, 1)), dtype=np.float64)
     w[0] = np.nan  # no decay factor cached yet
+    w[16] = np.nan  # nor the capacitances it was made with
     return w
 
 

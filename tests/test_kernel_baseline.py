@@ -70,3 +70,70 @@ def test_bit_identical_to_the_baseline_kernel(network):
     old, h_old = _run_old(_baseline(), net, dts, I_ext, ch)
     assert np.array_equal(new, old) and np.array_equal(h_new, h_old)
     assert np.ptp(new[-1]) > 1.0  # the network did something
+
+
+def test_event_driven_steps_follow_every_change_between_calls():
+    """The event-driven steps (a network without per-reversal rows) carry their caches from call
+    to call: calls of 0..7 steps, with V, h, I_ext, every parameter array and dt changed in place
+    between some of them, and two states sharing one network bundle, stay bit-identical to the
+    baseline kernel, which caches nothing."""
+    net = sns.compile_file(ROOT / "benchmarks/networks/walking_size.yaml")
+    kernel = _baseline()
+    rng = np.random.default_rng(11)
+    n = net.n_neurons
+    arrays = compiled_net_arrays(net)
+    assert len(arrays.seg_rows) == 0  # the event-driven steps
+    e = np.zeros(0, dtype=np.int64)
+    idx = np.arange(3, n, 11, dtype=np.int64)
+    ch_ptr = np.array([0, len(idx)], dtype=np.int64)
+    sim = sns.Simulator(net, dt=0.1)
+    states, refs = [], []
+    for _ in range(2):
+        I_ext = rng.uniform(0.0, 6.0, n) * (rng.random(n) < 0.3)
+        states.append(state_arrays(net.V0.copy(), sim.h.copy(), sim.m.copy(), I_ext, net.cls_pre.shape[0]))
+        w = np.zeros((6, max(n, net.cls_pre.shape[0], 1)))
+        w[0] = np.nan
+        refs.append([net.V0.copy(), sim.h.copy(), I_ext.copy(), w])
+    nrn0, cls0, syn0, nap0 = net.nrn.copy(), net.cls_par.copy(), net.syn_w.copy(), net.nap_par.copy()
+    kinds = ["V", "h", "I_ext", "nrn", "cls_par", "syn_w", "nap_par", "dt", "restore"]
+    seen = set()
+    dt = 0.1
+    try:
+        for call in range(600):
+            which = call % 2 if call >= 300 else 0  # the second state joins half-way
+            st, (V, h, I_ext, w) = states[which], refs[which]
+            kind = None
+            if rng.random() < 0.25:
+                kind = kinds[rng.integers(len(kinds))]
+                seen.add(kind)
+                j = rng.integers(n, size=3)
+                if kind == "V":
+                    st.V[j] = V[j] = rng.uniform(-80, -20, 3)
+                elif kind == "h" and len(h):
+                    q = rng.integers(len(h))
+                    st.h[q] = h[q] = rng.random()
+                elif kind == "I_ext":
+                    st.I_ext[j] = I_ext[j] = rng.uniform(0, 6, 3)
+                elif kind == "nrn":
+                    net.nrn[rng.integers(4), j] *= rng.uniform(0.8, 1.2, 3)
+                elif kind == "cls_par":
+                    net.cls_par[0, rng.integers(net.cls_par.shape[1])] += rng.uniform(-3, 3)
+                elif kind == "syn_w":
+                    net.syn_w[:, rng.integers(net.syn_w.shape[1])] *= rng.uniform(0.5, 1.5)
+                elif kind == "nap_par":
+                    net.nap_par[0, rng.integers(net.nap_par.shape[1])] *= rng.uniform(0.9, 1.1)
+                elif kind == "dt":
+                    dt = 0.05 if dt == 0.1 else 0.1
+                else:
+                    net.nrn[:], net.cls_par[:], net.syn_w[:], net.nap_par[:] = nrn0, cls0, syn0, nap0
+            k = int(rng.integers(8))
+            ch_vals = rng.uniform(-2, 4, (k, 1))
+            run_steps(k, dt, arrays, st, StepInputs(ch_vals, ch_ptr, idx, e, np.zeros((0, 0))), 1, 0)
+            kernel(k, dt, V, h, net.nrn, I_ext, net.cls_pre, net.cls_par, net.indptr, net.syn_cls,
+                   net.syn_w, net.nap_idx, net.nap_par[:9], ch_vals, ch_ptr, idx, e, 1, np.zeros((0, 0)), 0,
+                   w)
+            assert np.array_equal(st.V, V) and np.array_equal(st.h, h), (call, kind, np.abs(st.V - V).max())
+    finally:
+        net.nrn[:], net.cls_par[:], net.syn_w[:], net.nap_par[:] = nrn0, cls0, syn0, nap0
+    assert seen == set(kinds)
+    assert np.ptp(states[0].V) > 1.0

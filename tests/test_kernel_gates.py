@@ -412,3 +412,42 @@ def test_entry_points_are_shared_only_between_arguments_of_the_same_types():
     ref.I_ext[:] = 10.0
     ref.run(10.0)  # another call path (recording): another entry
     assert np.array_equal(ref.V, sims[1].V)
+
+
+
+@pytest.mark.parametrize("tau_m, tau_m_max", [(0.0, 0.0), (3.0, 0.0), (0.0, 4.0)])
+def test_event_driven_steps_take_up_gates_set_between_calls(tmp_path, tau_m, tau_m_max):
+    """The event-driven steps skip a NaP neuron whose gates rest at an unchanged V, and carry
+    that over calls: m, h and V set on a neuron at rest between calls of 0..7 steps are taken
+    up, bit-identical to fresh state arrays at every call (which recompute everything)."""
+    from sns_compiler.kernel import StepInputs, run_steps, state_arrays
+
+    net = _one_nap(tmp_path, tau_m, tau_m_max=tau_m_max)
+    arrays = compiled_net_arrays(net)
+    assert len(arrays.seg_rows) == 0
+    sim = sns.Simulator(net, dt=0.1)
+    I_ext = np.zeros(1)
+    st = state_arrays(net.V0.copy(), sim.h.copy(), sim.m.copy(), I_ext, 0)
+    e = np.zeros(0, dtype=np.int64)
+    rng = np.random.default_rng(5)
+
+    def run(k: int, fresh: bool) -> None:
+        inp = StepInputs(np.zeros((k, 0)), np.zeros(1, dtype=np.int64), e, e, np.zeros((0, 0)))
+        ref = state_arrays(st.V.copy(), st.h.copy(), st.m.copy(), I_ext, 0)
+        before = (st.V.copy(), st.h.copy(), st.m.copy())
+        run_steps(k, 0.1, arrays, st, inp, 1, 0)
+        if fresh:
+            run_steps(k, 0.1, compiled_net_arrays(net), ref, inp, 1, 0)
+            assert np.array_equal(st.V, ref.V) and np.array_equal(st.h, ref.h) and np.array_equal(st.m, ref.m)
+        return before
+
+    for what in ("m", "h", "V", "m", "h", "V"):
+        run(300_000, False)  # to rest: V, h and m repeat bit for bit
+        V, h, m = run(5, True)
+        assert np.array_equal(V, st.V) and np.array_equal(h, st.h) and np.array_equal(m, st.m)
+        getattr(st, what)[0] = rng.uniform(-70, -30) if what == "V" else rng.random()
+        moved = 0
+        for _ in range(30):
+            V, h, m = run(int(rng.integers(8)), True)
+            moved += not (np.array_equal(h, st.h) and np.array_equal(m, st.m))
+        assert moved > 20 or (what == "m" and tau_m == tau_m_max == 0.0)  # (m instantaneous)
