@@ -12,7 +12,7 @@ $(BIN)/python:
 
 $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e ".[test,video,dask,docs,progress,pandas,sweep,mujoco]"
+	$(BIN)/pip install -q -e ".[test,video,dask,docs,progress,pandas,sweep]"
 	touch $(STAMP)
 
 demo: $(STAMP)

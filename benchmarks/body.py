@@ -2,27 +2,24 @@
 
     .venv/bin/python benchmarks/body.py [--seconds 1.0] [--repeat 3]
 
-Settings (both in this one process, same machine state):
-  old      physics 0.1 ms, neural 0.05 ms, 50 solver iterations, stuck feet keep their ground
-           contact, and the neural kernel before the single-pass rewrite
-           (benchmarks/kernel_baseline.py): the loop as it stood before the 0.5 ms defaults;
-  default  the mapping's settings (bodies/simroach2/simroach2.yaml: 0.5 ms, 0.1 ms, 10
-           iterations), stuck feet without ground contact, the current kernel.
+Settings (all in this one process, same machine state):
+  old       PyBullet, physics 0.1 ms, neural 0.05 ms, 50 solver iterations, stuck feet keep their
+            ground contact, and the neural kernel before the single-pass rewrite
+            (benchmarks/kernel_baseline.py): the loop as it stood before the 0.5 ms defaults;
+  pybullet  PyBullet at its 0.5 ms settings (two 0.25 ms engine substeps, 30 iterations, stuck
+            feet without contact, the current kernel): the defaults until MuJoCo became the body's
+            engine;
+  default   the mapping's settings (bodies/simroach2/simroach2.yaml: MuJoCo, physics 0.5 ms,
+            neural 0.1 ms, MuJoCo's implicit joint damping), the current kernel.
 Cases: the body alone (muscles at rest voltage), the 996-neuron benchmark network
 (bodies/simroach2/bench) and the walking-sized synthetic network (benchmarks/networks:
 1,098 neurons, 1,350 synapses, 60 NaP), feet stuck, recording every 1 ms as ``sns run`` does.
 
-Per physics step, thread CPU time (µs) of: engine (stepSimulation), glue (sensing, motor-neuron
-gather, foot rule, fused torques, sending torques), neural (the network's steps) and recording;
-then the real-time factor as CPU time and as wall time. Best of ``--repeat`` runs by CPU time
-(the machine is shared: wall time varies with load, CPU time much less).
-
-MuJoCo engine (when ``mujoco`` is installed; ``--no-mujoco`` skips it): the engine's cost per
-0.5 ms step against PyBullet's at the mapping's settings, interleaved in one process, then the
-same cases on MuJoCo (``time.engine: mujoco``, one engine substep): ``mj 0.5`` its defaults at
-0.5 ms; ``mj 0.5f`` and ``mj 1f`` the fast settings (MuJoCo's own joint damping, soft foot
-constraints: the only ones that stand at 1 ms) at 0.5 and 1 ms (docs/closed-loop.md, "The MuJoCo
-engine").
+Per physics step, thread CPU time (µs) of: engine (the engine's step), glue (sensing,
+motor-neuron gather, foot rule, fused torques, sending torques), neural (the network's steps)
+and recording; then the real-time factor as CPU time and as wall time. Best of ``--repeat`` runs
+by CPU time (the machine is shared: wall time varies with load, CPU time much less). Then the
+engines alone, interleaved: PyBullet at its 0.5 ms settings against MuJoCo at the mapping's.
 """
 
 from __future__ import annotations
@@ -50,9 +47,16 @@ NETWORKS = {
 SECTIONS = ("engine", "glue", "neural", "recording")
 
 
+def pybullet_settings(mp):
+    """The mapping on PyBullet at its 0.5 ms settings: two 0.25 ms engine substeps (with one,
+    stance legs lose their propulsion; docs/closed-loop.md, "Fidelity")."""
+    return mp.on_engine("pybullet")
+
+
 def old_settings(mp):
-    """The mapping with the settings of the loop before the 0.5 ms defaults."""
-    return dataclasses.replace(mp, dt_physics_ms=0.1, dt_neural=0.05, substeps=2, solver_iterations=50)
+    """The mapping with the settings of the loop before the 0.5 ms defaults (PyBullet)."""
+    return dataclasses.replace(mp, engine="pybullet", engine_substeps=1, dt_physics_ms=0.1, dt_neural=0.05,
+                               substeps=2, solver_iterations=50)
 
 
 class _BaselineSim:
@@ -184,27 +188,28 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=1.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo engine's lines")
     args = ap.parse_args(argv)
     import sns_compiler as sns
 
     mp_new = load_mapping(MAPPING)
+    mp_pb = pybullet_settings(mp_new)
     mp_old = old_settings(mp_new)
     nets = {"body alone": None} | {k: sns.compile_file(v) for k, v in NETWORKS.items()}
     print(f"SimRoach2: {len(mp_new.joints)} joints, {len(mp_new.muscles)} muscles, 6 feet stuck; "
           f"{args.seconds:g} s simulated per run, best of {args.repeat} by CPU time")
-    print(f"  old:     physics {mp_old.dt_physics_ms:g} ms, neural {mp_old.dt_neural:g} ms, "
-          f"{mp_old.solver_iterations} iterations, stuck feet in contact, previous kernel")
-    print(f"  default: physics {mp_new.dt_physics_ms:g} ms, neural {mp_new.dt_neural:g} ms, "
-          f"{mp_new.solver_iterations} iterations, stuck feet without contact")
+    for label, mp, what in (("old", mp_old, "stuck feet in contact, previous kernel"),
+                            ("pybullet", mp_pb, "stuck feet without contact"),
+                            ("default", mp_new, "the mapping's settings")):
+        print(f"  {label + ':':9s} {mp.engine}, physics {mp.dt_physics_ms:g} ms ({mp.engine_substeps} engine "
+              f"substep{'s' if mp.engine_substeps > 1 else ''}), neural {mp.dt_neural:g} ms, "
+              f"{mp.solver_iterations} iterations, {what}")
     head = (f"{'case':28s} {'settings':8s} " + " ".join(f"{s:>9s}" for s in SECTIONS)
             + f" {'µs/step':>8s} {'s/sim s':>8s} {'RTF cpu':>8s} {'RTF wall':>8s}")
     print("\nper physics step, µs of thread CPU time\n" + head)
-    rows = []
     for name, net in nets.items():
         res = {}
         for label, mp, kw in (("old", mp_old, {"stuck_contact": True, "baseline": True}),
-                              ("default", mp_new, {})):
+                              ("pybullet", mp_pb, {}), ("default", mp_new, {})):
             n = int(round(args.seconds * 1e3 / mp.dt_physics_ms))
             runs = [run_case(mp, net, n, **kw) for _ in range(args.repeat)]
             per, rtf_cpu, rtf_wall = max(runs, key=lambda r: r[1])
@@ -212,40 +217,22 @@ def main(argv=None):
             tot = sum(per.values())
             print(f"{name:28s} {label:8s} " + " ".join(f"{per[s]:9.1f}" for s in SECTIONS)
                   + f" {tot:8.1f} {1 / rtf_cpu:8.3f} {rtf_cpu:8.2f} {rtf_wall:8.2f}")
-            rows.append((name, label, per, rtf_cpu, rtf_wall))
-        print(f"{'':28s} {'ratio':8s} default/old real-time factor (CPU): {res['default'] / res['old']:.1f}x")
-    if args.no_mujoco:
-        return 0
-    try:
-        import mujoco  # noqa: F401
-    except ImportError:
-        print("\nMuJoCo engine: not installed (pip install 'sns-compiler[mujoco]'), skipped")
-        return 0
-    mujoco_cases(mp_new, nets, args)
+        r_old, r_pb = res["default"] / res["old"], res["default"] / res["pybullet"]
+        print(f"{'':28s} {'ratio':8s} real-time factor (CPU): default/old {r_old:.1f}x, "
+              f"default/pybullet {r_pb:.2f}x")
+    pb_us, mj_us, ratio = engine_step_costs(mp_pb, mp_new)
+    print(f"\nengine alone, interleaved (20 blocks of 200 steps, median µs of thread CPU per "
+          f"{mp_new.dt_physics_ms:g} ms step): PyBullet {pb_us:.1f} ({mp_pb.engine_substeps} substeps, "
+          f"{mp_pb.solver_iterations} iterations), MuJoCo {mj_us:.1f}; PyBullet/MuJoCo {ratio:.1f}x")
     return 0
 
 
-def mujoco_mapping(mp, dt_ms):
-    """The mapping on the MuJoCo engine at a physics step of ``dt_ms`` (one engine substep, the
-    mapping's neural step)."""
-    return dataclasses.replace(mp, engine="mujoco", engine_substeps=1, dt_physics_ms=dt_ms,
-                               substeps=int(round(dt_ms / mp.dt_neural)))
-
-
-# (label, physics step in ms, world settings): the engine's defaults (hard foot constraints, the
-# kernel's damper, as with PyBullet), and the "fast" settings, MuJoCo's own implicit joint damping
-# and its default soft foot constraints, the only ones that stand at 1 ms (docs/closed-loop.md,
-# "The MuJoCo engine")
-FAST = {"joint_damping": "mujoco", "eq_solimp": 0.95}
-MUJOCO_SETTINGS = (("mj 0.5", 0.5, {}), ("mj 0.5f", 0.5, FAST), ("mj 1f", 1.0, FAST))
-
-
-def engine_step_costs(mp, blocks=20, steps=200):
-    """Per physics step thread CPU time (µs) of the engine alone, PyBullet at the mapping's
-    settings against MuJoCo at 0.5 ms, interleaved in blocks of ``steps`` steps (feet stuck,
-    muscles at rest): (PyBullet median, MuJoCo median, the per-block ratios' median)."""
+def engine_step_costs(mp_pb, mp_mj, blocks=20, steps=200):
+    """Per physics step thread CPU time (µs) of the engine alone, PyBullet against MuJoCo,
+    interleaved in blocks of ``steps`` steps (feet stuck, muscles at rest): (PyBullet median,
+    MuJoCo median, the per-block ratios' median)."""
     bodies = []
-    for m in (mp, mujoco_mapping(mp, mp.dt_physics_ms)):
+    for m in (mp_pb, mp_mj):
         body = m.build_body()
         for f in body.world.foot_names:
             body.world.stick(f)
@@ -269,27 +256,6 @@ def engine_step_costs(mp, blocks=20, steps=200):
         body.world.close()
     pb_us, mj_us = np.array(per[0]), np.array(per[1])
     return float(np.median(pb_us)), float(np.median(mj_us)), float(np.median(pb_us / mj_us))
-
-
-def mujoco_cases(mp_new, nets, args):
-    """The MuJoCo engine's lines: its engine cost against PyBullet's, then the closed loop at
-    0.5 and 1 ms physics steps."""
-    pb_us, mj_us, ratio = engine_step_costs(mp_new)
-    print(f"\nengine alone, interleaved (20 blocks of 200 steps, median µs of thread CPU per "
-          f"{mp_new.dt_physics_ms:g} ms step): PyBullet {pb_us:.1f} ({mp_new.engine_substeps} substeps, "
-          f"{mp_new.solver_iterations} iterations), MuJoCo {mj_us:.1f}; PyBullet/MuJoCo {ratio:.1f}x")
-    head = (f"{'case':28s} {'settings':8s} " + " ".join(f"{s:>9s}" for s in SECTIONS)
-            + f" {'µs/step':>8s} {'s/sim s':>8s} {'RTF cpu':>8s} {'RTF wall':>8s}")
-    print("\nMuJoCo engine, per physics step, µs of thread CPU time\n" + head)
-    for name, net in nets.items():
-        for label, dt_ms, extra in MUJOCO_SETTINGS:
-            mp = mujoco_mapping(mp_new, dt_ms)
-            n = int(round(args.seconds * 1e3 / mp.dt_physics_ms))
-            runs = [run_case(mp, net, n, extra=extra) for _ in range(args.repeat)]
-            per, rtf_cpu, rtf_wall = max(runs, key=lambda r: r[1])
-            tot = sum(per.values())
-            print(f"{name:28s} {label:8s} " + " ".join(f"{per[s]:9.1f}" for s in SECTIONS)
-                  + f" {tot:8.1f} {1 / rtf_cpu:8.3f} {rtf_cpu:8.2f} {rtf_wall:8.2f}")
 
 
 if __name__ == "__main__":

@@ -11,13 +11,18 @@ time:
   # the PI neurons' fastest time constant is C/G_m = 2 ms: 0.1 ms is 1/20 of it
   # (docs/design.md, 'Neural step')
   neural: "0.1 ms"
-  # 30 iterations give the same test gait as 50 to 3 digits; 10 lose half the stance
-  # propulsion of the 6 Hz test gait (tests/body/test_fidelity.py; docs/closed-loop.md)
+  # MuJoCo: one 0.5 ms step costs a ninth of PyBullet's two 0.25 ms substeps, and the
+  # scripted test gait walks 94-97 % of its 0.1 ms reference's distance (PyBullet at its
+  # best settings 60-64 %). docs/closed-loop.md, 'The MuJoCo engine'
+  engine: mujoco
+  # at most 30 Newton iterations a step: in the walk MuJoCo stops at its tolerance after 7
+  # on average (17 at most)
   solver_iterations: 30
-  # PyBullet steps each 0.5 ms step as two of 0.25 ms (torques held): with one, stance
-  # legs lose their propulsion in the scripted test gait (distance 0.2 % of the 0.1 ms
-  # reference's); with two, 60-73 % of it. docs/closed-loop.md, 'Fidelity'
-  engine_substeps: 2
+  engine_substeps: 1
+# the passive damping integrated implicitly by MuJoCo (with the kernel's explicit damper
+# torque the walking network diverges at 0.5 ms); foot constraints of impedance 0.99:
+# the passive stand equals its 0.1 ms reference (docs/closed-loop.md, 'Default settings')
+mujoco: {joint_damping: mujoco, foot_solimp: 0.99}
 world:
   friction: 1.0
   foot_max_force: "0.02 N"

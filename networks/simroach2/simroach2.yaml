@@ -422,7 +422,7 @@ inputs:
   seed_swing: {targets: [leg_L1.trigger, leg_R2.trigger, leg_L3.trigger], scale: "20 nA"}
   # for the re-coordination tests (tests/body/test_walk.py); no stimulus drives them by default
   seed_swing_all: {targets: [leg_L1.trigger, leg_L2.trigger, leg_L3.trigger, leg_R1.trigger, leg_R2.trigger, leg_R3.trigger], scale: "20 nA", doc: "Every leg starts its swing at once (all legs in one phase)."}
-  hold_stance_L2: {targets: [leg_L2.aep], scale: "20 nA", doc: "While on, holds L2 in stance (its AEP detector held active)."}
+  hold_stance_L2: {targets: [leg_L2.aep, leg_L2.phase.stand], scale: "20 nA", doc: "While on, holds L2 in stance: its AEP detector held active (a swinging leg lands) and its swing trigger vetoed as by the stand command (a leg at its PEP does not lift)."}
 stimuli:
   - {input: seed_stance, kind: pulse, value: 1, start: "0 ms", width: "10 ms"}
   - {input: walk, kind: step, value: 1, start: "300 ms"}

@@ -41,7 +41,7 @@ Inside, every time is in ms.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -440,6 +440,20 @@ class Mapping:
             rows.append((idx[j], pr, cr0, ax, p["k_pass"], p["c_pass"], p["x_rest"]))
         cols = list(zip(*rows))
         return PassiveSet(*cols)
+
+    def on_engine(self, engine: str) -> Mapping:
+        """This mapping on the physics engine ``engine`` (``"pybullet"`` or ``"mujoco"``), with
+        the settings that engine needs at this physics step: PyBullet two engine substeps (with
+        one, stance legs lose their propulsion at 0.5 ms; docs/closed-loop.md, "Fidelity"),
+        MuJoCo one and its own defaults (no ``mujoco`` section). The mapping itself if it is on
+        ``engine`` already. For comparing engines on one body (tests, benchmarks/body.py)."""
+        if engine == self.engine:
+            return self
+        if engine == "pybullet":
+            return replace(self, engine="pybullet", engine_substeps=2, mujoco={})
+        if engine == "mujoco":
+            return replace(self, engine="mujoco", engine_substeps=1, mujoco={})
+        raise ValueError(f"unknown engine {engine!r}: 'pybullet' or 'mujoco'")
 
     def world_settings(self, fixed_base: bool = False, base_height: float | None = None):
         """The settings of the PyBullet world for this mapping (its step in s, CGS units).

@@ -1,7 +1,7 @@
 """MuJoCo world for an insect-scale body: the same interface as the PyBullet ``BodyWorld``.
 
-A mapping selects it with ``time.engine: mujoco`` (optional extra ``mujoco``:
-``pip install sns-compiler[mujoco]``). :class:`MujocoWorld` offers every method and attribute
+A mapping selects it with ``time.engine: mujoco`` (SimRoach2's mapping does; ``mujoco`` is a
+core dependency). :class:`MujocoWorld` offers every method and attribute
 that :class:`sns_compiler.body.world.MusculoskeletalBody`, the closed loop and its recorder use,
 in the same units (cm, g, s, dyn, rad), the same joint order (the URDF's actuated revolute
 joints) and the same foot order, so the muscles, passive elements and the implicit damper
@@ -39,7 +39,7 @@ PyBullet's foot returns to its pivot. Contacts and constraints are soft (time co
 ``timeconst``) instead of PyBullet's ERP-corrected rows. The kinematic arrays MuJoCo computes
 in a step are those of the state before the step; the pose queries here compute the current
 one (as PyBullet reports). ``hold_link`` is a ``weld`` equality of the link to the world (one
-per link, built inactive; the feet's impedance and time constant), so a held link gives a little
+per link, built inactive; the feet's time constant, impedance ``hold_solimp``), so a held link gives a little
 under load where PyBullet's fixed constraint is rigid (tests/body/test_mujoco_world.py measures
 it). Video frames are drawn by PyBullet's TinyRenderer from a kinematic PyBullet copy of the
 body (:mod:`sns_compiler.body.render`).
@@ -70,7 +70,7 @@ def import_mujoco():
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise SNSError.at(
             Loc("time.engine"), f"the MuJoCo engine needs the 'mujoco' package ({exc})",
-            "pip install 'sns-compiler[mujoco]', or time.engine: pybullet",
+            "pip install 'mujoco>=4.2' (a dependency of sns-compiler), or time.engine: pybullet",
         ) from None
     if mujoco.get_mju_user_warning() is not _warn_to_stderr:
         mujoco.set_mju_user_warning(_warn_to_stderr)
@@ -97,6 +97,8 @@ class MujocoSettings(WorldSettings):
             constraint). MuJoCo's default 0.9-0.95 lets a stuck foot of these light legs
             creep 0.2 mm under its load and the thorax stand 3 % low; 0.9999 holds it to 0.5 µm.
         contact_solimp: impedance d of the floor contacts (``solimp[0:2]``).
+        hold_solimp: impedance d of the rigs' welds (:meth:`MujocoWorld.hold_link`): a held
+            link is a rig's fixture, kept hard whatever the feet's impedance.
         cone: ``"elliptic"`` (a Coulomb cone) or ``"pyramidal"`` (MuJoCo's default).
         impratio: ratio of the friction rows' impedance to the normal's (MuJoCo's default 1).
             Soft friction lets a loaded free foot creep: standing on free feet for 1 s at
@@ -124,6 +126,7 @@ class MujocoSettings(WorldSettings):
 
     timeconst: float = 0.002  # s
     eq_solimp: float = 0.9999  # impedance of the foot constraints (1: hard)
+    hold_solimp: float = 0.9999  # impedance of the hold_link welds
     contact_solimp: float = 0.9999  # impedance of the floor contacts (1: hard)
     cone: str = "elliptic"
     impratio: float = 10.0
@@ -291,6 +294,7 @@ class MujocoWorld:
         mm.geom_solimp[:, 0:2] = s.contact_solimp
         mm.eq_solref[:] = (s.timeconst, 1.0)
         mm.eq_solimp[:, 0:2] = s.eq_solimp
+        mm.eq_solimp[mm.eq_type == mujoco.mjtEq.mjEQ_WELD, 0:2] = s.hold_solimp
         mm.jnt_solref[:] = (s.timeconst, 1.0)
         mm.dof_solref[:] = (s.timeconst, 1.0)  # the anchors' dry friction
         mm.dof_solimp[:, 0:2] = s.eq_solimp

@@ -1,25 +1,25 @@
 """Fidelity of the default closed-loop settings against a fine-step reference.
 
-Default: physics 0.5 ms (two PyBullet substeps), neural 0.1 ms, 30 solver iterations
-(bodies/simroach2/simroach2.yaml). Reference: physics 0.1 ms (one substep), neural 0.05 ms,
-50 iterations: the loop as it was before the defaults changed.
+Default: the mapping's (bodies/simroach2/simroach2.yaml): MuJoCo, physics 0.5 ms (one engine
+step), neural 0.1 ms, at most 30 solver iterations, MuJoCo's implicit joint damping, foot
+constraints of impedance 0.99. Reference: the same body and engine settings at physics 0.1 ms,
+neural 0.05 ms, 50 iterations.
 
 The scripted tripod (sns_compiler.body.scripted_gait: ThC1 ±0.2 rad, CTr levation 0.35 rad, the
 tuned PI controllers, feet stuck in stance) at 6 and 10 Hz, 5 s, compared over t ≥ 1 s.
-Measured (default vs reference):
+Measured (default vs reference, 2026-12-24):
 
 | | 6 Hz | 10 Hz |
 |---|---|---|
-| thorax height (mean) | 0.898 vs 0.894 cm (0.5 %) | 0.910 vs 0.929 cm (2.1 %) |
-| largest roll | 4.0 vs 3.3° | 1.8 vs 1.5° |
-| pitch range | −11.1…−2.4 vs −9.8…−4.1° | −8.5…−3.5 vs −7.5…−4.7° |
-| forward distance, 4 s | 2.63 vs 4.36 cm (60 %) | 4.60 vs 7.17 cm (64 %) |
+| thorax height (mean) | 0.926 vs 0.932 cm (0.7 %) | 0.950 vs 0.957 cm (0.7 %) |
+| largest roll | 4.12 vs 3.94° | 1.82 vs 1.48° |
+| pitch range | −9.50…−3.58 vs −9.88…−3.41° | −6.72…−4.48 vs −6.83…−4.31° |
+| forward distance, 4 s | 5.90 vs 5.99 cm (98 %) | 7.33 vs 7.80 cm (94 %) |
 
-Tolerances, set from these: height 3 %, largest |roll| 1.5°, pitch extremes 2.5°, distance
-50–150 % of the reference. The distance is the weak point of a 0.5 ms step: with one engine
-substep it falls to 0.2–7 % of the reference, with 10 solver iterations (at two substeps) to
-29 % at 6 Hz; hence the defaults' two substeps and 30 iterations (docs/closed-loop.md,
-"Fidelity").
+Tolerances, set from these: height 2 %, largest |roll| 1°, pitch extremes 1°, distance 85-115 %
+of the reference. (PyBullet, the defaults until 2026-12-24, at two 0.25 ms substeps and 30
+iterations reached only 60-64 % of its reference's distance, with tolerances of 3 %, 1.5°, 2.5°
+and 50-150 %; docs/closed-loop.md, "Fidelity".) The passive stand: 1.0834 cm at both steps.
 """
 
 from __future__ import annotations
@@ -101,17 +101,17 @@ def test_scripted_tripod_runs_5_s_without_a_flip(gaits, freq):
 @pytest.mark.parametrize("freq", [6.0, 10.0])
 def test_height_roll_pitch_match_the_reference(gaits, freq):
     new, ref = gaits[freq]
-    assert new["height"] == pytest.approx(ref["height"], rel=0.03)
-    assert abs(new["roll"] - ref["roll"]) < 1.5
-    assert abs(new["pitch_min"] - ref["pitch_min"]) < 2.5
-    assert abs(new["pitch_max"] - ref["pitch_max"]) < 2.5
+    assert new["height"] == pytest.approx(ref["height"], rel=0.02)
+    assert abs(new["roll"] - ref["roll"]) < 1.0
+    assert abs(new["pitch_min"] - ref["pitch_min"]) < 1.0
+    assert abs(new["pitch_max"] - ref["pitch_max"]) < 1.0
 
 
 @pytest.mark.parametrize("freq", [6.0, 10.0])
-def test_distance_within_half_of_the_reference(gaits, freq):
+def test_distance_within_15_percent_of_the_reference(gaits, freq):
     new, ref = gaits[freq]
     assert ref["distance"] > 1.0  # the reference gait does move the body forward
-    assert 0.5 * ref["distance"] < new["distance"] < 1.5 * ref["distance"]
+    assert 0.85 * ref["distance"] < new["distance"] < 1.15 * ref["distance"]
 
 
 def test_passive_stand_height_within_1_percent(mapping):

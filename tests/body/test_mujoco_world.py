@@ -1,6 +1,6 @@
 """The MuJoCo engine (sns_compiler.body.mujoco_world) against PyBullet's BodyWorld and by hand.
 
-Skipped when the optional ``mujoco`` package is missing (``pip install 'sns-compiler[mujoco]'``).
+``mujoco`` is a core dependency (SimRoach2's engine); the module is skipped only where it is missing.
 """
 
 from __future__ import annotations
@@ -31,20 +31,38 @@ MAPPING = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
 
 @pytest.fixture(scope="module")
 def mapping():
-    return load_mapping(MAPPING)
+    """The shipped mapping on PyBullet (its other engine), against which MuJoCo is compared."""
+    return load_mapping(MAPPING).on_engine("pybullet")
 
 
 def mujoco_mapping(mp, **kw):
-    """The mapping on the MuJoCo engine, one engine substep (MuJoCo needs no more)."""
-    return dataclasses.replace(mp, engine="mujoco", engine_substeps=1, **kw)
+    """The mapping on the MuJoCo engine with MuJoCo's own defaults (the kernel's damper, hard
+    foot constraints: the same model as PyBullet's), one engine substep."""
+    return dataclasses.replace(mp.on_engine("mujoco"), **kw)
 
 
-def test_mapping_selects_the_engine(mapping, tmp_path):
-    assert mapping.engine == "pybullet"
-    text = MAPPING.read_text()
+def _text_without_engine() -> str:
+    """The shipped mapping's text with absolute paths and without its ``engine: mujoco`` line and
+    ``mujoco`` section (so: PyBullet, the schema's default engine)."""
     base = MAPPING.parent
+    lines = [ln for ln in MAPPING.read_text().splitlines()
+             if ln.strip() != "engine: mujoco" and not ln.startswith("mujoco:")]
+    text = "\n".join(lines) + "\n"
     text = text.replace("body: simroach2.urdf", f"body: {base / 'simroach2.urdf'}")
-    text = text.replace("import: generated/params.yaml", f"import: {base / 'generated' / 'params.yaml'}")
+    return text.replace("import: generated/params.yaml", f"import: {base / 'generated' / 'params.yaml'}")
+
+
+def test_mapping_selects_the_engine(tmp_path):
+    shipped = load_mapping(MAPPING)
+    assert shipped.engine == "mujoco" and shipped.engine_substeps == 1
+    assert (shipped.mujoco["joint_damping"], shipped.mujoco["eq_solimp"]) == ("mujoco", 0.99)
+    assert shipped.on_engine("pybullet").engine == "pybullet"
+    assert shipped.on_engine("pybullet").engine_substeps == 2
+    assert shipped.on_engine("mujoco") is shipped
+    text = _text_without_engine()
+    plain = tmp_path / "pb.yaml"
+    plain.write_text(text)
+    assert load_mapping(plain).engine == "pybullet"  # the schema's default
     good = tmp_path / "mj.yaml"
     good.write_text(text.replace('  physics: "0.5 ms"', '  physics: "0.5 ms"\n  engine: mujoco'))
     mp = load_mapping(good)
@@ -63,11 +81,7 @@ def test_mujoco_section_reaches_the_settings(mapping, tmp_path):
     """``mujoco: {joint_damping: mujoco, foot_solimp: 0.95, timeconst: "4 ms"}`` gives
     MujocoSettings(joint_damping="mujoco", eq_solimp=0.95, timeconst=0.004 s), the other fields
     at their defaults; a foot_solimp outside (0, 1) is refused at its line."""
-    text = MAPPING.read_text()
-    base = MAPPING.parent
-    text = text.replace("body: simroach2.urdf", f"body: {base / 'simroach2.urdf'}")
-    text = text.replace("import: generated/params.yaml", f"import: {base / 'generated' / 'params.yaml'}")
-    text = text.replace('  physics: "0.5 ms"', '  physics: "0.5 ms"\n  engine: mujoco')
+    text = _text_without_engine().replace('  physics: "0.5 ms"', '  physics: "0.5 ms"\n  engine: mujoco')
     good = tmp_path / "mj.yaml"
     good.write_text(text + '\nmujoco: {joint_damping: mujoco, foot_solimp: 0.95, timeconst: "4 ms"}\n')
     ws = load_mapping(good).world_settings()

@@ -20,7 +20,10 @@ MAPPING = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
 
 @pytest.fixture(scope="module")
 def mapping():
-    return load_mapping(MAPPING)
+    """The shipped mapping on PyBullet: these rigs check the muscle, spring and damper code
+    (the kernel's damper) on the PyBullet engine; their MuJoCo twins are in
+    tests/body/test_mujoco_world.py."""
+    return load_mapping(MAPPING).on_engine("pybullet")
 
 
 def _rest(mapping):

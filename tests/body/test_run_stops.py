@@ -20,7 +20,24 @@ MAPPING = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
 
 @pytest.fixture(scope="module")
 def mapping():
-    return load_mapping(MAPPING)
+    """The shipped mapping on PyBullet: its stick constraints are capped at world.foot_max_force,
+    so the fighting stand below saturates them and rolls over. MuJoCo's foot constraints have no
+    cap (docs/closed-loop.md, "The MuJoCo engine") and hold the same stand."""
+    return load_mapping(MAPPING).on_engine("pybullet")
+
+
+def _pybullet_mapping_file(tmp_path: Path) -> Path:
+    """The shipped mapping file on PyBullet (without its engine line and mujoco section), for
+    the command line."""
+    base = MAPPING.parent
+    lines = [ln for ln in MAPPING.read_text().splitlines()
+             if ln.strip() != "engine: mujoco" and not ln.startswith("mujoco:")]
+    text = "\n".join(lines).replace("engine_substeps: 1", "engine_substeps: 2") + "\n"
+    text = text.replace("body: simroach2.urdf", f"body: {base / 'simroach2.urdf'}")
+    text = text.replace("import: generated/params.yaml", f"import: {base / 'generated' / 'params.yaml'}")
+    path = tmp_path / "pybullet.yaml"
+    path.write_text(text)
+    return path
 
 
 def _fighting_stand(mapping, path: Path) -> Path:
@@ -58,7 +75,9 @@ def test_flip_stops_the_run_and_keeps_the_recording(mapping, tmp_path):
 def test_cli_exit_code_of_a_failed_run(mapping, tmp_path, capsys):
     net = _fighting_stand(mapping, tmp_path / "fight.yaml")
     out = tmp_path / "run.npz"
-    args = argparse.Namespace(network=str(net), body=str(MAPPING), out=str(out), video=None, param=None,
+    body = _pybullet_mapping_file(tmp_path)
+    assert load_mapping(body).engine == "pybullet"
+    args = argparse.Namespace(network=str(net), body=str(body), out=str(out), video=None, param=None,
                               stim=None)
     # the CLI does not stick the feet at start: the stance neurons do, on touching feet
     assert run_closed_loop_cli(args, 3000.0, None) == EXIT_FAILED == 3

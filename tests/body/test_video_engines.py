@@ -8,7 +8,6 @@ Frames are captured with a fake ffmpeg (no encoder needed); skipped without ``mu
 
 from __future__ import annotations
 
-import dataclasses
 import io
 from pathlib import Path
 
@@ -32,11 +31,13 @@ SIZE = (320, 240)
 
 @pytest.fixture(scope="module")
 def mapping():
-    return load_mapping(MAPPING)
+    """The shipped mapping on PyBullet (its other engine): the frames' reference."""
+    return load_mapping(MAPPING).on_engine("pybullet")
 
 
 def mujoco_mapping(mp):
-    return dataclasses.replace(mp, engine="mujoco", engine_substeps=1)
+    """The mapping on MuJoCo with MuJoCo's own defaults."""
+    return mp.on_engine("mujoco")
 
 
 def _reference_frame(world, size):

@@ -14,11 +14,11 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.398786 N
+      T_max: 0.365075 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00717265 N
+      y_off: -0.00656632 N
     extensor:
       parent_point:
       - 0.765954 cm
@@ -29,11 +29,11 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 1.04753 N
+      T_max: 1.02364 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0188411 N
+      y_off: -0.0184114 N
     passive:
       k_pass: 1035.11 N/m
       c_pass: 9.402 N*s/m
@@ -49,11 +49,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.239233 N
+      T_max: 0.230694 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00430289 N
+      y_off: -0.00414931 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -64,11 +64,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.710278 N
+      T_max: 0.775135 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0127752 N
+      y_off: -0.0139417 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 2.83677 N*s/m
@@ -84,11 +84,11 @@ joints:
       - 0.0362414 cm
       - 0.0205212 cm
       rest_length: 0.305941 cm
-      T_max: 0.237966 N
+      T_max: 0.178984 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00428011 N
+      y_off: -0.00321924 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -99,11 +99,11 @@ joints:
       - 0.0362414 cm
       - 0.0205212 cm
       rest_length: 0.305941 cm
-      T_max: 0.908355 N
+      T_max: 0.953634 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0163379 N
+      y_off: -0.0171523 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 1.56476 N*s/m
@@ -119,11 +119,11 @@ joints:
       - 0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.311527 N
+      T_max: 0.304277 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00560319 N
+      y_off: -0.00547279 N
     extensor:
       parent_point:
       - 0.157808 cm
@@ -134,11 +134,11 @@ joints:
       - 0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.255088 N
+      T_max: 0.237709 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00458807 N
+      y_off: -0.00427548 N
     passive:
       k_pass: 846.098 N/m
       c_pass: 4.85651 N*s/m
@@ -154,11 +154,11 @@ joints:
       - 0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.107719 N
+      T_max: 0.102727 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00193746 N
+      y_off: -0.00184767 N
     extensor:
       parent_point:
       - 0.637701 cm
@@ -169,11 +169,11 @@ joints:
       - 0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.081118 N
+      T_max: 0.0759809 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00145901 N
+      y_off: -0.00136661 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 1.08171 N*s/m
@@ -189,11 +189,11 @@ joints:
       - 0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.517494 N
+      T_max: 0.475431 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00930776 N
+      y_off: -0.0085512 N
     extensor:
       parent_point:
       - -0.17457 cm
@@ -204,11 +204,11 @@ joints:
       - 0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.971402 N
+      T_max: 1.07472 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0174718 N
+      y_off: -0.0193301 N
     passive:
       k_pass: 1679.63 N/m
       c_pass: 17.1379 N*s/m
@@ -224,11 +224,11 @@ joints:
       - 0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.345018 N
+      T_max: 0.343344 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00620557 N
+      y_off: -0.00617546 N
     extensor:
       parent_point:
       - 0.298858 cm
@@ -239,11 +239,11 @@ joints:
       - 0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.909808 N
+      T_max: 0.881889 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.016364 N
+      y_off: -0.0158618 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 6.04696 N*s/m
@@ -259,11 +259,11 @@ joints:
       - 0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.551398 N
+      T_max: 0.546431 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00991756 N
+      y_off: -0.00982822 N
     extensor:
       parent_point:
       - -0.0134141 cm
@@ -274,11 +274,11 @@ joints:
       - 0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.439799 N
+      T_max: 0.409003 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00791032 N
+      y_off: -0.00735641 N
     passive:
       k_pass: 1490.62 N/m
       c_pass: 11.3703 N*s/m
@@ -294,11 +294,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.0896086 N
+      T_max: 0.0874579 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00161172 N
+      y_off: -0.00157304 N
     extensor:
       parent_point:
       - 0.290143 cm
@@ -309,11 +309,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.278181 N
+      T_max: 0.32644 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00500342 N
+      y_off: -0.00587142 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 1.94212 N*s/m
@@ -329,11 +329,11 @@ joints:
       - 0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.327004 N
+      T_max: 0.29747 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00588156 N
+      y_off: -0.00535036 N
     extensor:
       parent_point:
       - -0.0731228 cm
@@ -344,11 +344,11 @@ joints:
       - 0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.239367 N
+      T_max: 0.22338 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00430531 N
+      y_off: -0.00401776 N
     passive:
       k_pass: 630.974 N/m
       c_pass: 3.31058 N*s/m
@@ -364,11 +364,11 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.760962 N
+      T_max: 0.734422 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0136868 N
+      y_off: -0.0132095 N
     extensor:
       parent_point:
       - -0.965954 cm
@@ -379,11 +379,11 @@ joints:
       - 0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.63869 N
+      T_max: 0.626603 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0114876 N
+      y_off: -0.0112702 N
     passive:
       k_pass: 2932.83 N/m
       c_pass: 36.9154 N*s/m
@@ -399,11 +399,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.467441 N
+      T_max: 0.400279 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00840749 N
+      y_off: -0.0071995 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -414,11 +414,11 @@ joints:
       - 0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.913727 N
+      T_max: 0.76678 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0164345 N
+      y_off: -0.0137915 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 15.0179 N*s/m
@@ -434,11 +434,11 @@ joints:
       - 0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 1.04713 N
+      T_max: 1.02468 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0188339 N
+      y_off: -0.0184301 N
     extensor:
       parent_point:
       - -0.0910946 cm
@@ -449,11 +449,11 @@ joints:
       - 0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.790237 N
+      T_max: 0.75569 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0142134 N
+      y_off: -0.013592 N
     passive:
       k_pass: 2722.83 N/m
       c_pass: 29.343 N*s/m
@@ -469,11 +469,11 @@ joints:
       - -0.00669713 cm
       - 0.0590885 cm
       rest_length: 0.305941 cm
-      T_max: 0.293308 N
+      T_max: 0.264485 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0052755 N
+      y_off: -0.00475708 N
     extensor:
       parent_point:
       - 0.117396 cm
@@ -484,11 +484,11 @@ joints:
       - -0.00669713 cm
       - 0.0590885 cm
       rest_length: 0.305941 cm
-      T_max: 0.859064 N
+      T_max: 0.87854 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0154513 N
+      y_off: -0.0158016 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 4.40388 N*s/m
@@ -504,11 +504,11 @@ joints:
       - 0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.792153 N
+      T_max: 0.773148 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0142478 N
+      y_off: -0.013906 N
     extensor:
       parent_point:
       - -0.889203 cm
@@ -519,11 +519,11 @@ joints:
       - 0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.576044 N
+      T_max: 0.524978 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0103608 N
+      y_off: -0.00944236 N
     passive:
       k_pass: 1392.48 N/m
       c_pass: 9.40648 N*s/m
@@ -539,11 +539,11 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.398786 N
+      T_max: 0.365075 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00717265 N
+      y_off: -0.00656632 N
     extensor:
       parent_point:
       - 0.765954 cm
@@ -554,11 +554,11 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 1.04753 N
+      T_max: 1.02364 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0188411 N
+      y_off: -0.0184114 N
     passive:
       k_pass: 1035.11 N/m
       c_pass: 9.402 N*s/m
@@ -574,11 +574,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.239233 N
+      T_max: 0.230694 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00430289 N
+      y_off: -0.00414931 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -589,11 +589,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.710278 N
+      T_max: 0.775135 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0127752 N
+      y_off: -0.0139417 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 2.83677 N*s/m
@@ -609,11 +609,11 @@ joints:
       - -0.0362414 cm
       - 0.0205212 cm
       rest_length: 0.305941 cm
-      T_max: 0.237966 N
+      T_max: 0.178984 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00428011 N
+      y_off: -0.00321924 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -624,11 +624,11 @@ joints:
       - -0.0362414 cm
       - 0.0205212 cm
       rest_length: 0.305941 cm
-      T_max: 0.908355 N
+      T_max: 0.953634 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0163379 N
+      y_off: -0.0171523 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 1.56476 N*s/m
@@ -644,11 +644,11 @@ joints:
       - -0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.311527 N
+      T_max: 0.304277 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00560319 N
+      y_off: -0.00547279 N
     extensor:
       parent_point:
       - 0.157808 cm
@@ -659,11 +659,11 @@ joints:
       - -0.0379813 cm
       - -0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.255088 N
+      T_max: 0.237709 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00458807 N
+      y_off: -0.00427548 N
     passive:
       k_pass: 846.098 N/m
       c_pass: 4.85651 N*s/m
@@ -679,11 +679,11 @@ joints:
       - -0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.107719 N
+      T_max: 0.102727 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00193746 N
+      y_off: -0.00184767 N
     extensor:
       parent_point:
       - 0.637701 cm
@@ -694,11 +694,11 @@ joints:
       - -0.00946982 cm
       - -0.0581632 cm
       rest_length: 0.305941 cm
-      T_max: 0.081118 N
+      T_max: 0.0759809 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00145901 N
+      y_off: -0.00136661 N
     passive:
       k_pass: 207.022 N/m
       c_pass: 1.08171 N*s/m
@@ -714,11 +714,11 @@ joints:
       - -0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.517494 N
+      T_max: 0.475431 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00930776 N
+      y_off: -0.0085512 N
     extensor:
       parent_point:
       - -0.17457 cm
@@ -729,11 +729,11 @@ joints:
       - -0.0204431 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.971402 N
+      T_max: 1.07472 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0174718 N
+      y_off: -0.0193301 N
     passive:
       k_pass: 1679.63 N/m
       c_pass: 17.1379 N*s/m
@@ -749,11 +749,11 @@ joints:
       - -0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.345018 N
+      T_max: 0.343344 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00620557 N
+      y_off: -0.00617546 N
     extensor:
       parent_point:
       - 0.298858 cm
@@ -764,11 +764,11 @@ joints:
       - -0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.909808 N
+      T_max: 0.881889 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.016364 N
+      y_off: -0.0158618 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 6.04696 N*s/m
@@ -784,11 +784,11 @@ joints:
       - -0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.551398 N
+      T_max: 0.546431 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00991756 N
+      y_off: -0.00982822 N
     extensor:
       parent_point:
       - -0.0134141 cm
@@ -799,11 +799,11 @@ joints:
       - -0.0597717 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.439799 N
+      T_max: 0.409003 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00791032 N
+      y_off: -0.00735641 N
     passive:
       k_pass: 1490.62 N/m
       c_pass: 11.3703 N*s/m
@@ -819,11 +819,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.0896086 N
+      T_max: 0.0874579 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00161172 N
+      y_off: -0.00157304 N
     extensor:
       parent_point:
       - 0.290143 cm
@@ -834,11 +834,11 @@ joints:
       - 0 cm
       - 0.06 cm
       rest_length: 0.305941 cm
-      T_max: 0.278181 N
+      T_max: 0.32644 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00500342 N
+      y_off: -0.00587142 N
     passive:
       k_pass: 335.926 N/m
       c_pass: 1.94212 N*s/m
@@ -854,11 +854,11 @@ joints:
       - -0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.327004 N
+      T_max: 0.29747 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00588156 N
+      y_off: -0.00535036 N
     extensor:
       parent_point:
       - -0.0731228 cm
@@ -869,11 +869,11 @@ joints:
       - -0.0361298 cm
       - -0.047798 cm
       rest_length: 0.305941 cm
-      T_max: 0.239367 N
+      T_max: 0.22338 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00430531 N
+      y_off: -0.00401776 N
     passive:
       k_pass: 630.974 N/m
       c_pass: 3.31058 N*s/m
@@ -889,11 +889,11 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.760962 N
+      T_max: 0.734422 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0136868 N
+      y_off: -0.0132095 N
     extensor:
       parent_point:
       - -0.965954 cm
@@ -904,11 +904,11 @@ joints:
       - -0.0131908 cm
       - -0.0563816 cm
       rest_length: 0.305941 cm
-      T_max: 0.63869 N
+      T_max: 0.626603 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0114876 N
+      y_off: -0.0112702 N
     passive:
       k_pass: 2932.83 N/m
       c_pass: 36.9154 N*s/m
@@ -924,11 +924,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.467441 N
+      T_max: 0.400279 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.00840749 N
+      y_off: -0.0071995 N
     extensor:
       parent_point:
       - 0.192836 cm
@@ -939,11 +939,11 @@ joints:
       - -0.0385673 cm
       - 0 cm
       rest_length: 0.305941 cm
-      T_max: 0.913727 N
+      T_max: 0.76678 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0164345 N
+      y_off: -0.0137915 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 15.0179 N*s/m
@@ -959,11 +959,11 @@ joints:
       - -0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 1.04713 N
+      T_max: 1.02468 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0188339 N
+      y_off: -0.0184301 N
     extensor:
       parent_point:
       - -0.0910946 cm
@@ -974,11 +974,11 @@ joints:
       - -0.0379813 cm
       - 0.0104189 cm
       rest_length: 0.305941 cm
-      T_max: 0.790237 N
+      T_max: 0.75569 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0142134 N
+      y_off: -0.013592 N
     passive:
       k_pass: 2722.83 N/m
       c_pass: 29.343 N*s/m
@@ -994,11 +994,11 @@ joints:
       - 0.00669713 cm
       - 0.0590885 cm
       rest_length: 0.305941 cm
-      T_max: 0.293308 N
+      T_max: 0.264485 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0052755 N
+      y_off: -0.00475708 N
     extensor:
       parent_point:
       - 0.117396 cm
@@ -1009,11 +1009,11 @@ joints:
       - 0.00669713 cm
       - 0.0590885 cm
       rest_length: 0.305941 cm
-      T_max: 0.859064 N
+      T_max: 0.87854 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0154513 N
+      y_off: -0.0158016 N
     passive:
       k_pass: 586.569 N/m
       c_pass: 4.40388 N*s/m
@@ -1029,11 +1029,11 @@ joints:
       - -0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.792153 N
+      T_max: 0.773148 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0142478 N
+      y_off: -0.013906 N
     extensor:
       parent_point:
       - -0.889203 cm
@@ -1044,11 +1044,11 @@ joints:
       - -0.0312362 cm
       - -0.0351929 cm
       rest_length: 0.305941 cm
-      T_max: 0.576044 N
+      T_max: 0.524978 N
       l_width: 0.100961 cm
       S_m: 0.4 /mV
       x_off: -50 mV
-      y_off: -0.0103608 N
+      y_off: -0.00944236 N
     passive:
       k_pass: 1392.48 N/m
       c_pass: 9.40648 N*s/m

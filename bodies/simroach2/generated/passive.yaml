@@ -10,7 +10,7 @@ joints:
     zeta: 2.0
     floored: false
   L1_ThC1:
-    tau_weight: 3.17384e-26 N*m
+    tau_weight: 5.10326e-27 N*m
     k_joint: 7.16614e-05 N*m/rad
     c_joint: 9.81958e-07 N*m*s/rad
     I_eff: 8.4097e-10 kg*m^2
@@ -80,7 +80,7 @@ joints:
     zeta: 2.0
     floored: false
   L3_ThC1:
-    tau_weight: 1.92071e-24 N*m
+    tau_weight: 1.26341e-27 N*m
     k_joint: 0.000203043 N*m/rad
     c_joint: 5.1985e-06 N*m*s/rad
     I_eff: 8.31857e-09 kg*m^2
@@ -94,7 +94,7 @@ joints:
     zeta: 2.0
     floored: false
   L3_TrF:
-    tau_weight: 1.67641e-14 N*m
+    tau_weight: -2.15684e-17 N*m
     k_joint: 0.000203043 N*m/rad
     c_joint: 1.52442e-06 N*m*s/rad
     I_eff: 7.15324e-10 kg*m^2
@@ -115,7 +115,7 @@ joints:
     zeta: 2.0
     floored: false
   R1_ThC1:
-    tau_weight: 3.17384e-26 N*m
+    tau_weight: 5.10326e-27 N*m
     k_joint: 7.16614e-05 N*m/rad
     c_joint: 9.81958e-07 N*m*s/rad
     I_eff: 8.4097e-10 kg*m^2
@@ -185,7 +185,7 @@ joints:
     zeta: 2.0
     floored: false
   R3_ThC1:
-    tau_weight: 1.92071e-24 N*m
+    tau_weight: 1.26341e-27 N*m
     k_joint: 0.000203043 N*m/rad
     c_joint: 5.1985e-06 N*m*s/rad
     I_eff: 8.31857e-09 kg*m^2
@@ -199,7 +199,7 @@ joints:
     zeta: 2.0
     floored: false
   R3_TrF:
-    tau_weight: 1.67641e-14 N*m
+    tau_weight: -2.15684e-17 N*m
     k_joint: 0.000203043 N*m/rad
     c_joint: 1.52442e-06 N*m*s/rad
     I_eff: 7.15324e-10 kg*m^2

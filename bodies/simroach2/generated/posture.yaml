@@ -3,14 +3,14 @@ generated_by: sns design posture
 h_des: 1.2 cm
 solver: scipy.optimize.minimize SLSQP (eqs. 6-7, equality constraint g(x) = h_des)
 nearest_limit:
-  joint: L3_TrF
+  joint: L3_CTr
   distance_x: 0.5
-  side: upper
+  side: lower
 legs:
   L1:
     f: -1.0
     g: 1.2 cm
-    iterations: 19
+    iterations: 200
   L2:
     f: -1.0
     g: 1.2 cm
@@ -18,11 +18,11 @@ legs:
   L3:
     f: -1.0
     g: 1.2 cm
-    iterations: 7
+    iterations: 200
   R1:
     f: -1.0
     g: 1.2 cm
-    iterations: 19
+    iterations: 200
   R2:
     f: -1.0
     g: 1.2 cm
@@ -30,11 +30,11 @@ legs:
   R3:
     f: -1.0
     g: 1.2 cm
-    iterations: 7
+    iterations: 200
 joints:
   L1_ThC2:
     x: 0.5
-    theta: 1.1524e-11 rad
+    theta: 1.85296e-12 rad
   L1_ThC1:
     x: 0.5
     theta: 0 rad
@@ -43,10 +43,10 @@ joints:
     theta: 0 rad
   L1_CTr:
     x: 0.5
-    theta: 1.40485e-11 rad
+    theta: 2.69262e-12 rad
   L1_FTi:
     x: 0.5
-    theta: 4.1267e-12 rad
+    theta: 8.99725e-13 rad
   L2_ThC2:
     x: 0.5
     theta: 0 rad
@@ -64,22 +64,22 @@ joints:
     theta: 0 rad
   L3_ThC2:
     x: 0.5
-    theta: 2.24675e-11 rad
+    theta: -1.64724e-12 rad
   L3_ThC1:
     x: 0.5
-    theta: -6.81735e-10 rad
+    theta: 0 rad
   L3_CTr:
     x: 0.5
-    theta: 1.69343e-10 rad
+    theta: -2.71871e-12 rad
   L3_TrF:
     x: 0.5
-    theta: 3.98728e-10 rad
+    theta: 0 rad
   L3_FTi:
     x: 0.5
-    theta: -4.40186e-10 rad
+    theta: -2.17248e-12 rad
   R1_ThC2:
     x: 0.5
-    theta: 1.1524e-11 rad
+    theta: 1.85296e-12 rad
   R1_ThC1:
     x: 0.5
     theta: 0 rad
@@ -88,10 +88,10 @@ joints:
     theta: 0 rad
   R1_CTr:
     x: 0.5
-    theta: 1.40485e-11 rad
+    theta: 2.69262e-12 rad
   R1_FTi:
     x: 0.5
-    theta: 4.1267e-12 rad
+    theta: 8.99725e-13 rad
   R2_ThC2:
     x: 0.5
     theta: 0 rad
@@ -109,16 +109,16 @@ joints:
     theta: 0 rad
   R3_ThC2:
     x: 0.5
-    theta: 2.24675e-11 rad
+    theta: -1.64724e-12 rad
   R3_ThC1:
     x: 0.5
-    theta: -6.81735e-10 rad
+    theta: 0 rad
   R3_CTr:
     x: 0.5
-    theta: 1.69343e-10 rad
+    theta: -2.71871e-12 rad
   R3_TrF:
     x: 0.5
-    theta: 3.98728e-10 rad
+    theta: 0 rad
   R3_FTi:
     x: 0.5
-    theta: -4.40186e-10 rad
+    theta: -2.17248e-12 rad

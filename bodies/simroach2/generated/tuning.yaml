@@ -4,20 +4,20 @@ budget: 400
 refine: 30
 pi_params:
   C: 2 nF
-wall_time_s: 290.1
+wall_time_s: 120.1
 workers: 2
-pi_library_sha1: 1d1755a3cf2180d75adc972794bd8f5720ec3403
+pi_library_sha1: 6316295db8c6738b24a3e1c90e2d3982e5d98efa
 joints:
   L1_ThC2:
-    G_syn_P: 0.0846569 uS
-    G_syn_I: 1.60322 uS
-    T_max_ext: 1.04753 N
-    T_max_flx: 0.398786 N
+    G_syn_P: 0.104512 uS
+    G_syn_I: 1.48202 uS
+    T_max_ext: 1.02364 N
+    T_max_flx: 0.365075 N
     g_int: 0.01 uS
-    k_P: 0.85854
-    k_I: 6.77447
-    peak_tension_ext: 0.166075 N
-    peak_tension_flx: 0.185585 N
+    k_P: 1.04085
+    k_I: 6.56812
+    peak_tension_ext: 0.283878 N
+    peak_tension_flx: 0.200604 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -29,63 +29,63 @@ joints:
       T_max_ext: 1.02364 N
       T_max_flx: 0.365075 N
       eq8_1dof: 1877.616
-      eq8_pybullet: 8551.099
+      eq8_pybullet: 1921.339
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 401
     eq8_start: 253683.756
-    eq8_start_pybullet: 252991.203
-    eq8_tuned: 29525.349
-    eq8_pybullet: 2956.665
+    eq8_start_pybullet: 253679.791
+    eq8_tuned: 1877.616
+    eq8_pybullet: 1921.339
     steps_1dof:
-    - rise: 0.016012
-      overshoot: 12.0019
-      settling: 0.093
-    - rise: 0.013074
-      overshoot: 31.3523
-      settling: 0.15369
-    - rise: 0.024307
-      overshoot: 6.2163
-      settling: 0.09
-    - rise: 0.031107
-      overshoot: 5.4188
-      settling: 0.1025
+    - rise: 0.019207
+      overshoot: 0.2317
+      settling: 0.036
+    - rise: 0.019743
+      overshoot: 1.9776
+      settling: 0.0505
+    - rise: 0.017722
+      overshoot: 1.9237
+      settling: 0.0325
+    - rise: 0.04099
+      overshoot: 0.0421
+      settling: 0.061
     steps_pybullet:
-    - rise: 0.015483
-      overshoot: 0.0
-      settling: 0.053
-    - rise: 0.017758
-      overshoot: 1.153
-      settling: 0.0455
-    - rise: 0.015294
-      overshoot: 0.0
-      settling: 0.0545
-    - rise: 0.038655
-      overshoot: 0.0
-      settling: 0.0645
+    - rise: 0.019207
+      overshoot: 0.0389
+      settling: 0.0365
+    - rise: 0.019787
+      overshoot: 1.5326
+      settling: 0.0515
+    - rise: 0.01745
+      overshoot: 0.8038
+      settling: 0.0325
+    - rise: 0.040962
+      overshoot: 0.0474
+      settling: 0.061
     summary_1dof:
-      rise_max: 0.031107
-      overshoot_max: 31.352314
-      settling_max: 0.15369
+      rise_max: 0.04099
+      overshoot_max: 1.977583
+      settling_max: 0.061
     summary_pybullet:
-      rise_max: 0.038655
-      overshoot_max: 1.152952
-      settling_max: 0.0645
-    seconds_tune: 15.2
-    seconds_pybullet: 21.39
+      rise_max: 0.040962
+      overshoot_max: 1.532621
+      settling_max: 0.061
+    seconds_tune: 17.07
+    seconds_pybullet: 6.77
     refine: 30
     pi_params:
       C: 2 nF
   L1_ThC1:
-    G_syn_P: 0.0790658 uS
-    G_syn_I: 1.23435 uS
-    T_max_ext: 0.710278 N
-    T_max_flx: 0.239233 N
+    G_syn_P: 0.0798368 uS
+    G_syn_I: 0.973543 uS
+    T_max_ext: 0.775135 N
+    T_max_flx: 0.230694 N
     g_int: 0.01 uS
-    k_P: 0.806
-    k_I: 6.07688
-    peak_tension_ext: 0.0930889 N
-    peak_tension_flx: 0.0722572 N
+    k_P: 0.81328
+    k_I: 5.42627
+    peak_tension_ext: 0.119109 N
+    peak_tension_flx: 0.077338 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -97,63 +97,63 @@ joints:
       T_max_ext: 0.716546 N
       T_max_flx: 0.214568 N
       eq8_1dof: 3863.119
-      eq8_pybullet: 12894.629
+      eq8_pybullet: 3863.566
     budget: 400
-    refine_evaluations: 26
+    refine_evaluations: 29
     evaluations: 400
     eq8_start: 277161.745
-    eq8_start_pybullet: 276199.078
-    eq8_tuned: 48236.596
-    eq8_pybullet: 2263.952
+    eq8_start_pybullet: 277162.707
+    eq8_tuned: 5180.682
+    eq8_pybullet: 3437.911
     steps_1dof:
-    - rise: 0.015527
-      overshoot: 19.667
-      settling: 0.143
-    - rise: 0.012974
-      overshoot: 43.4685
-      settling: 0.16558
-    - rise: 0.013868
-      overshoot: 21.0642
-      settling: 0.11
-    - rise: 0.030869
-      overshoot: 9.1795
-      settling: 0.1175
+    - rise: 0.021497
+      overshoot: 2.6544
+      settling: 0.0505
+    - rise: 0.024041
+      overshoot: 0.4155
+      settling: 0.0575
+    - rise: 0.022054
+      overshoot: 3.5475
+      settling: 0.071
+    - rise: 0.048235
+      overshoot: 1.0609
+      settling: 0.0685
     steps_pybullet:
-    - rise: 0.015424
-      overshoot: 1.3167
-      settling: 0.057
-    - rise: 0.01686
-      overshoot: 1.9481
-      settling: 0.049
-    - rise: 0.014621
-      overshoot: 2.1983
-      settling: 0.035
-    - rise: 0.038704
-      overshoot: 0.0203
-      settling: 0.057
+    - rise: 0.021701
+      overshoot: 2.4845
+      settling: 0.051
+    - rise: 0.025926
+      overshoot: 0.1084
+      settling: 0.054
+    - rise: 0.021378
+      overshoot: 1.6275
+      settling: 0.0395
+    - rise: 0.048252
+      overshoot: 1.2323
+      settling: 0.0685
     summary_1dof:
-      rise_max: 0.030869
-      overshoot_max: 43.468549
-      settling_max: 0.16558
+      rise_max: 0.048235
+      overshoot_max: 3.547501
+      settling_max: 0.071
     summary_pybullet:
-      rise_max: 0.038704
-      overshoot_max: 2.19825
-      settling_max: 0.057
-    seconds_tune: 15.32
-    seconds_pybullet: 20.85
+      rise_max: 0.048252
+      overshoot_max: 2.484498
+      settling_max: 0.0685
+    seconds_tune: 16.3
+    seconds_pybullet: 7.28
     refine: 30
     pi_params:
       C: 2 nF
   L1_ThC3:
-    G_syn_P: 0.0611687 uS
-    G_syn_I: 1.43237 uS
-    T_max_ext: 0.908355 N
-    T_max_flx: 0.237966 N
+    G_syn_P: 0.0586044 uS
+    G_syn_I: 1.04591 uS
+    T_max_ext: 0.953634 N
+    T_max_flx: 0.178984 N
     g_int: 0.01 uS
-    k_P: 0.63407
-    k_I: 6.47765
-    peak_tension_ext: 0.0549141 N
-    peak_tension_flx: 0.0553821 N
+    k_P: 0.60896
+    k_I: 5.62341
+    peak_tension_ext: 0.0700302 N
+    peak_tension_flx: 0.0563708 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -165,63 +165,63 @@ joints:
       T_max_ext: 0.858906 N
       T_max_flx: 0.178984 N
       eq8_1dof: 1796.091
-      eq8_pybullet: 6527.494
+      eq8_pybullet: 2505.555
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 267528.637
-    eq8_start_pybullet: 266776.53
-    eq8_tuned: 59816.551
-    eq8_pybullet: 629.418
+    eq8_start_pybullet: 267529.084
+    eq8_tuned: 2073.845
+    eq8_pybullet: 1822.984
     steps_1dof:
-    - rise: 0.011036
-      overshoot: 35.2786
-      settling: 0.141
-    - rise: 0.009667
-      overshoot: 91.3542
-      settling: 0.177042
-    - rise: 0.021389
-      overshoot: 38.7035
-      settling: 0.0865
-    - rise: 0.021647
-      overshoot: 12.8898
-      settling: 0.136
-    steps_pybullet:
-    - rise: 0.011618
-      overshoot: 2.594
-      settling: 0.043
-    - rise: 0.013658
-      overshoot: 0.7308
-      settling: 0.037
-    - rise: 0.010633
-      overshoot: 2.6698
-      settling: 0.027
-    - rise: 0.028295
-      overshoot: 0.0039
+    - rise: 0.019282
+      overshoot: 3.3047
+      settling: 0.047
+    - rise: 0.024629
+      overshoot: 0.6802
       settling: 0.041
+    - rise: 0.01765
+      overshoot: 2.2768
+      settling: 0.0455
+    - rise: 0.043747
+      overshoot: 1.8482
+      settling: 0.0585
+    steps_pybullet:
+    - rise: 0.019391
+      overshoot: 3.2084
+      settling: 0.0475
+    - rise: 0.024091
+      overshoot: 0.7882
+      settling: 0.0395
+    - rise: 0.017435
+      overshoot: 0.8412
+      settling: 0.033
+    - rise: 0.043789
+      overshoot: 1.9975
+      settling: 0.0585
     summary_1dof:
-      rise_max: 0.021647
-      overshoot_max: 91.354249
-      settling_max: 0.177042
+      rise_max: 0.043747
+      overshoot_max: 3.304748
+      settling_max: 0.0585
     summary_pybullet:
-      rise_max: 0.028295
-      overshoot_max: 2.669813
-      settling_max: 0.043
-    seconds_tune: 2.68
-    seconds_pybullet: 20.08
+      rise_max: 0.043789
+      overshoot_max: 3.208385
+      settling_max: 0.0585
+    seconds_tune: 1.09
+    seconds_pybullet: 4.27
     refine: 30
     pi_params:
       C: 2 nF
   L1_CTr:
-    G_syn_P: 0.0718862 uS
-    G_syn_I: 2.89667 uS
-    T_max_ext: 0.255088 N
-    T_max_flx: 0.311527 N
+    G_syn_P: 0.116934 uS
+    G_syn_I: 2.5414 uS
+    T_max_ext: 0.237709 N
+    T_max_flx: 0.304277 N
     g_int: 0.01 uS
-    k_P: 0.73772
-    k_I: 8.17708
-    peak_tension_ext: 0.173011 N
-    peak_tension_flx: 0.204433 N
+    k_P: 1.15161
+    k_I: 7.89389
+    peak_tension_ext: 0.174061 N
+    peak_tension_flx: 0.20815 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -233,63 +233,63 @@ joints:
       T_max_ext: 0.231002 N
       T_max_flx: 0.292978 N
       eq8_1dof: 453.72
-      eq8_pybullet: 7869.925
+      eq8_pybullet: 1158.046
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 401
     eq8_start: 265219.077
-    eq8_start_pybullet: 264608.999
-    eq8_tuned: 30530.995
-    eq8_pybullet: 500.843
+    eq8_start_pybullet: 265217.551
+    eq8_tuned: 682.703
+    eq8_pybullet: 443.103
     steps_1dof:
-    - rise: 0.01273
-      overshoot: 7.4233
-      settling: 0.0815
-    - rise: 0.014095
-      overshoot: 7.1094
-      settling: 0.1165
-    - rise: 0.013675
-      overshoot: 24.8597
-      settling: 0.1375
-    - rise: 0.020425
-      overshoot: 15.6424
-      settling: 0.118
+    - rise: 0.014379
+      overshoot: 0.3594
+      settling: 0.029
+    - rise: 0.016975
+      overshoot: 0.7697
+      settling: 0.0335
+    - rise: 0.018753
+      overshoot: 3.1162
+      settling: 0.0455
+    - rise: 0.028378
+      overshoot: 0.1478
+      settling: 0.0475
     steps_pybullet:
-    - rise: 0.011115
-      overshoot: 0.4115
-      settling: 0.0235
-    - rise: 0.011603
-      overshoot: 2.3006
-      settling: 0.036
-    - rise: 0.013657
-      overshoot: 2.681
-      settling: 0.0355
-    - rise: 0.026764
-      overshoot: 0.5062
-      settling: 0.042
+    - rise: 0.014356
+      overshoot: 0.244
+      settling: 0.0295
+    - rise: 0.017784
+      overshoot: 0.9457
+      settling: 0.035
+    - rise: 0.018667
+      overshoot: 1.5747
+      settling: 0.034
+    - rise: 0.028412
+      overshoot: 0.3381
+      settling: 0.047
     summary_1dof:
-      rise_max: 0.020425
-      overshoot_max: 24.859705
-      settling_max: 0.1375
+      rise_max: 0.028378
+      overshoot_max: 3.116159
+      settling_max: 0.0475
     summary_pybullet:
-      rise_max: 0.026764
-      overshoot_max: 2.680974
-      settling_max: 0.042
-    seconds_tune: 2.64
-    seconds_pybullet: 17.91
+      rise_max: 0.028412
+      overshoot_max: 1.574722
+      settling_max: 0.047
+    seconds_tune: 1.07
+    seconds_pybullet: 4.92
     refine: 30
     pi_params:
       C: 2 nF
   L1_FTi:
-    G_syn_P: 0.135189 uS
-    G_syn_I: 3.39386 uS
-    T_max_ext: 0.081118 N
-    T_max_flx: 0.107719 N
+    G_syn_P: 0.152446 uS
+    G_syn_I: 3.05224 uS
+    T_max_ext: 0.0759809 N
+    T_max_flx: 0.102727 N
     g_int: 0.01 uS
-    k_P: 1.30998
-    k_I: 8.49651
-    peak_tension_ext: 0.0537561 N
-    peak_tension_flx: 0.0660845 N
+    k_P: 1.45508
+    k_I: 8.28545
+    peak_tension_ext: 0.0544082 N
+    peak_tension_flx: 0.0679082 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -301,63 +301,63 @@ joints:
       T_max_ext: 0.0793655 N
       T_max_flx: 0.101748 N
       eq8_1dof: 1365.848
-      eq8_pybullet: 4331.484
+      eq8_pybullet: 1188.726
     budget: 400
-    refine_evaluations: 27
+    refine_evaluations: 29
     evaluations: 401
     eq8_start: 276156.239
-    eq8_start_pybullet: 275613.334
-    eq8_tuned: 16131.434
-    eq8_pybullet: 892.424
+    eq8_start_pybullet: 276154.517
+    eq8_tuned: 1161.97
+    eq8_pybullet: 847.492
     steps_1dof:
-    - rise: 0.010129
-      overshoot: 8.8991
-      settling: 0.0595
-    - rise: 0.013212
-      overshoot: 6.506
-      settling: 0.1025
-    - rise: 0.011626
-      overshoot: 22.1117
-      settling: 0.1135
-    - rise: 0.016571
-      overshoot: 11.2514
-      settling: 0.0755
+    - rise: 0.01141
+      overshoot: 2.4618
+      settling: 0.034
+    - rise: 0.015243
+      overshoot: 1.9192
+      settling: 0.029
+    - rise: 0.015557
+      overshoot: 5.2576
+      settling: 0.061
+    - rise: 0.020361
+      overshoot: 0.2015
+      settling: 0.0355
     steps_pybullet:
-    - rise: 0.008173
-      overshoot: 2.9722
-      settling: 0.0245
-    - rise: 0.010276
-      overshoot: 3.7086
-      settling: 0.0365
-    - rise: 0.011586
-      overshoot: 2.6262
-      settling: 0.044
-    - rise: 0.01952
-      overshoot: 0.0001
-      settling: 0.047
+    - rise: 0.01154
+      overshoot: 2.3971
+      settling: 0.034
+    - rise: 0.015828
+      overshoot: 1.9901
+      settling: 0.0305
+    - rise: 0.015553
+      overshoot: 2.4608
+      settling: 0.056
+    - rise: 0.02052
+      overshoot: 0.451
+      settling: 0.0355
     summary_1dof:
-      rise_max: 0.016571
-      overshoot_max: 22.111741
-      settling_max: 0.1135
+      rise_max: 0.020361
+      overshoot_max: 5.257639
+      settling_max: 0.061
     summary_pybullet:
-      rise_max: 0.01952
-      overshoot_max: 3.708561
-      settling_max: 0.047
-    seconds_tune: 2.75
-    seconds_pybullet: 12.64
+      rise_max: 0.02052
+      overshoot_max: 2.460781
+      settling_max: 0.056
+    seconds_tune: 3.47
+    seconds_pybullet: 6.25
     refine: 30
     pi_params:
       C: 2 nF
   L2_ThC2:
-    G_syn_P: 0.121587 uS
-    G_syn_I: 2.07057 uS
-    T_max_ext: 0.971402 N
-    T_max_flx: 0.517494 N
+    G_syn_P: 0.132838 uS
+    G_syn_I: 1.72012 uS
+    T_max_ext: 1.07472 N
+    T_max_flx: 0.475431 N
     g_int: 0.01 uS
-    k_P: 1.19247
-    k_I: 7.41761
-    peak_tension_ext: 0.328569 N
-    peak_tension_flx: 0.299162 N
+    k_P: 1.28988
+    k_I: 6.95606
+    peak_tension_ext: 0.487241 N
+    peak_tension_flx: 0.308068 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -369,63 +369,63 @@ joints:
       T_max_ext: 0.968014 N
       T_max_flx: 0.475431 N
       eq8_1dof: 2286.545
-      eq8_pybullet: 10063.098
+      eq8_pybullet: 2370.031
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 400
     eq8_start: 253623.102
-    eq8_start_pybullet: 252817.123
-    eq8_tuned: 31125.872
-    eq8_pybullet: 2898.411
+    eq8_start_pybullet: 253619.106
+    eq8_tuned: 3002.685
+    eq8_pybullet: 2136.258
     steps_1dof:
-    - rise: 0.016474
-      overshoot: 9.754
-      settling: 0.1035
-    - rise: 0.012233
-      overshoot: 33.4142
-      settling: 0.154733
-    - rise: 0.016645
-      overshoot: 13.7322
-      settling: 0.0935
-    - rise: 0.0256
-      overshoot: 7.8225
-      settling: 0.0975
+    - rise: 0.022454
+      overshoot: 0.0
+      settling: 0.047
+    - rise: 0.01882
+      overshoot: 2.1507
+      settling: 0.0655
+    - rise: 0.017594
+      overshoot: 2.5897
+      settling: 0.0445
+    - rise: 0.038665
+      overshoot: 0.0466
+      settling: 0.0595
     steps_pybullet:
-    - rise: 0.014505
+    - rise: 0.022437
       overshoot: 0.0
-      settling: 0.054
-    - rise: 0.014512
-      overshoot: 2.0795
-      settling: 0.052
-    - rise: 0.013557
-      overshoot: 0.0
-      settling: 0.0525
-    - rise: 0.034213
-      overshoot: 0.0
-      settling: 0.062
+      settling: 0.048
+    - rise: 0.019287
+      overshoot: 1.7836
+      settling: 0.0545
+    - rise: 0.017284
+      overshoot: 1.5067
+      settling: 0.032
+    - rise: 0.038647
+      overshoot: 0.0566
+      settling: 0.059
     summary_1dof:
-      rise_max: 0.0256
-      overshoot_max: 33.414226
-      settling_max: 0.154733
+      rise_max: 0.038665
+      overshoot_max: 2.589667
+      settling_max: 0.0655
     summary_pybullet:
-      rise_max: 0.034213
-      overshoot_max: 2.079461
-      settling_max: 0.062
-    seconds_tune: 4.11
-    seconds_pybullet: 11.4
+      rise_max: 0.038647
+      overshoot_max: 1.783587
+      settling_max: 0.059
+    seconds_tune: 3.49
+    seconds_pybullet: 6.54
     refine: 30
     pi_params:
       C: 2 nF
   L2_ThC1:
-    G_syn_P: 0.0836683 uS
-    G_syn_I: 1.04154 uS
-    T_max_ext: 0.909808 N
-    T_max_flx: 0.345018 N
+    G_syn_P: 0.0989644 uS
+    G_syn_I: 0.960309 uS
+    T_max_ext: 0.881889 N
+    T_max_flx: 0.343344 N
     g_int: 0.01 uS
-    k_P: 0.84929
-    k_I: 5.61191
-    peak_tension_ext: 0.155459 N
-    peak_tension_flx: 0.118036 N
+    k_P: 0.99058
+    k_I: 5.38864
+    peak_tension_ext: 0.227668 N
+    peak_tension_flx: 0.131082 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -437,63 +437,63 @@ joints:
       T_max_ext: 0.906493 N
       T_max_flx: 0.301991 N
       eq8_1dof: 5769.254
-      eq8_pybullet: 16514.599
+      eq8_pybullet: 5798.681
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 400
     eq8_start: 276663.031
-    eq8_start_pybullet: 275703.766
-    eq8_tuned: 49248.693
-    eq8_pybullet: 4963.928
+    eq8_start_pybullet: 276665.234
+    eq8_tuned: 7135.094
+    eq8_pybullet: 4740.774
     steps_1dof:
-    - rise: 0.020939
-      overshoot: 12.1321
-      settling: 0.114
-    - rise: 0.018206
-      overshoot: 18.9203
-      settling: 0.157189
-    - rise: 0.025157
-      overshoot: 10.1761
-      settling: 0.135
-    - rise: 0.042238
-      overshoot: 7.1085
-      settling: 0.1475
+    - rise: 0.023249
+      overshoot: 1.5596
+      settling: 0.042
+    - rise: 0.028282
+      overshoot: 0.4818
+      settling: 0.064
+    - rise: 0.025569
+      overshoot: 2.9699
+      settling: 0.0805
+    - rise: 0.052348
+      overshoot: 0.9014
+      settling: 0.076
     steps_pybullet:
-    - rise: 0.019893
-      overshoot: 0.2376
-      settling: 0.0695
-    - rise: 0.023834
-      overshoot: 0.4993
-      settling: 0.058
-    - rise: 0.020412
-      overshoot: 0.0573
-      settling: 0.0385
-    - rise: 0.04846
-      overshoot: 0.0142
-      settling: 0.0715
+    - rise: 0.023482
+      overshoot: 1.3529
+      settling: 0.0425
+    - rise: 0.031647
+      overshoot: 0.1781
+      settling: 0.0615
+    - rise: 0.025169
+      overshoot: 1.193
+      settling: 0.046
+    - rise: 0.05227
+      overshoot: 1.0695
+      settling: 0.076
     summary_1dof:
-      rise_max: 0.042238
-      overshoot_max: 18.920347
-      settling_max: 0.157189
+      rise_max: 0.052348
+      overshoot_max: 2.969871
+      settling_max: 0.0805
     summary_pybullet:
-      rise_max: 0.04846
-      overshoot_max: 0.499262
-      settling_max: 0.0715
-    seconds_tune: 1.34
-    seconds_pybullet: 15.76
+      rise_max: 0.05227
+      overshoot_max: 1.352936
+      settling_max: 0.076
+    seconds_tune: 2.72
+    seconds_pybullet: 7.57
     refine: 30
     pi_params:
       C: 2 nF
   L2_CTr:
-    G_syn_P: 0.103261 uS
-    G_syn_I: 2.87587 uS
-    T_max_ext: 0.439799 N
-    T_max_flx: 0.551398 N
+    G_syn_P: 0.139832 uS
+    G_syn_I: 2.48268 uS
+    T_max_ext: 0.409003 N
+    T_max_flx: 0.546431 N
     g_int: 0.01 uS
-    k_P: 1.02956
-    k_I: 8.16193
-    peak_tension_ext: 0.301541 N
-    peak_tension_flx: 0.357098 N
+    k_P: 1.34945
+    k_I: 7.84151
+    peak_tension_ext: 0.308457 N
+    peak_tension_flx: 0.380615 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -505,63 +505,63 @@ joints:
       T_max_ext: 0.413287 N
       T_max_flx: 0.518158 N
       eq8_1dof: 378.361
-      eq8_pybullet: 7726.514
+      eq8_pybullet: 1283.792
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 401
     eq8_start: 265213.121
-    eq8_start_pybullet: 264425.097
-    eq8_tuned: 38330.027
-    eq8_pybullet: 482.621
+    eq8_start_pybullet: 265211.702
+    eq8_tuned: 860.804
+    eq8_pybullet: 826.812
     steps_1dof:
-    - rise: 0.014031
-      overshoot: 8.5486
-      settling: 0.0845
-    - rise: 0.017066
-      overshoot: 6.3199
-      settling: 0.1405
-    - rise: 0.013902
-      overshoot: 25.1365
-      settling: 0.145
-    - rise: 0.020496
-      overshoot: 16.1865
-      settling: 0.124
+    - rise: 0.015271
+      overshoot: 2.3497
+      settling: 0.0485
+    - rise: 0.020221
+      overshoot: 0.8743
+      settling: 0.039
+    - rise: 0.02174
+      overshoot: 1.9747
+      settling: 0.037
+    - rise: 0.027989
+      overshoot: 0.3329
+      settling: 0.047
     steps_pybullet:
-    - rise: 0.011747
-      overshoot: 0.0
-      settling: 0.025
-    - rise: 0.013463
-      overshoot: 0.2853
-      settling: 0.0265
-    - rise: 0.014269
-      overshoot: 0.2698
-      settling: 0.027
-    - rise: 0.02723
-      overshoot: 0.0001
-      settling: 0.0455
+    - rise: 0.01526
+      overshoot: 2.233
+      settling: 0.046
+    - rise: 0.021195
+      overshoot: 1.0033
+      settling: 0.0405
+    - rise: 0.021909
+      overshoot: 0.5219
+      settling: 0.0385
+    - rise: 0.02807
+      overshoot: 0.6136
+      settling: 0.047
     summary_1dof:
-      rise_max: 0.020496
-      overshoot_max: 25.136473
-      settling_max: 0.145
+      rise_max: 0.027989
+      overshoot_max: 2.349728
+      settling_max: 0.0485
     summary_pybullet:
-      rise_max: 0.02723
-      overshoot_max: 0.285287
-      settling_max: 0.0455
-    seconds_tune: 1.91
-    seconds_pybullet: 17.41
+      rise_max: 0.02807
+      overshoot_max: 2.233019
+      settling_max: 0.047
+    seconds_tune: 2.11
+    seconds_pybullet: 7.39
     refine: 30
     pi_params:
       C: 2 nF
   L2_TrF:
-    G_syn_P: 0.0902714 uS
-    G_syn_I: 2.14303 uS
-    T_max_ext: 0.278181 N
-    T_max_flx: 0.0896086 N
+    G_syn_P: 0.0917077 uS
+    G_syn_I: 1.74311 uS
+    T_max_ext: 0.32644 N
+    T_max_flx: 0.0874579 N
     g_int: 0.01 uS
-    k_P: 0.91077
-    k_I: 7.50019
-    peak_tension_ext: 0.0463055 N
-    peak_tension_flx: 0.0515182 N
+    k_P: 0.92404
+    k_I: 6.98995
+    peak_tension_ext: 0.0635234 N
+    peak_tension_flx: 0.051745 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -573,63 +573,63 @@ joints:
       T_max_ext: 0.281732 N
       T_max_flx: 0.0848701 N
       eq8_1dof: 1117.565
-      eq8_pybullet: 4559.469
+      eq8_pybullet: 3965.736
     budget: 400
-    refine_evaluations: 27
+    refine_evaluations: 29
     evaluations: 400
     eq8_start: 246687.543
-    eq8_start_pybullet: 246246.389
-    eq8_tuned: 32936.411
-    eq8_pybullet: 1292.874
+    eq8_start_pybullet: 246684.695
+    eq8_tuned: 1120.818
+    eq8_pybullet: 1130.757
     steps_1dof:
-    - rise: 0.013384
-      overshoot: 8.0046
-      settling: 0.0795
-    - rise: 0.01029
-      overshoot: 41.6934
-      settling: 0.180819
-    - rise: 0.007806
-      overshoot: 27.2698
-      settling: 0.078
-    - rise: 0.023832
-      overshoot: 6.1736
-      settling: 0.0805
+    - rise: 0.017723
+      overshoot: 0.0
+      settling: 0.037
+    - rise: 0.018287
+      overshoot: 0.982
+      settling: 0.0465
+    - rise: 0.014762
+      overshoot: 3.0428
+      settling: 0.0385
+    - rise: 0.035505
+      overshoot: 0.3739
+      settling: 0.051
     steps_pybullet:
-    - rise: 0.013547
+    - rise: 0.017741
       overshoot: 0.0
-      settling: 0.047
-    - rise: 0.014777
-      overshoot: 1.3474
-      settling: 0.038
-    - rise: 0.011616
-      overshoot: 0.0
-      settling: 0.0435
-    - rise: 0.030504
-      overshoot: 0.0004
-      settling: 0.0525
+      settling: 0.037
+    - rise: 0.018042
+      overshoot: 1.3034
+      settling: 0.048
+    - rise: 0.014515
+      overshoot: 2.3193
+      settling: 0.0355
+    - rise: 0.035498
+      overshoot: 0.4633
+      settling: 0.051
     summary_1dof:
-      rise_max: 0.023832
-      overshoot_max: 41.693439
-      settling_max: 0.180819
+      rise_max: 0.035505
+      overshoot_max: 3.04278
+      settling_max: 0.051
     summary_pybullet:
-      rise_max: 0.030504
-      overshoot_max: 1.347366
-      settling_max: 0.0525
-    seconds_tune: 2.58
-    seconds_pybullet: 17.63
+      rise_max: 0.035498
+      overshoot_max: 2.319282
+      settling_max: 0.051
+    seconds_tune: 2.2
+    seconds_pybullet: 6.68
     refine: 30
     pi_params:
       C: 2 nF
   L2_FTi:
-    G_syn_P: 0.0778083 uS
-    G_syn_I: 2.78222 uS
-    T_max_ext: 0.239367 N
-    T_max_flx: 0.327004 N
+    G_syn_P: 0.111863 uS
+    G_syn_I: 2.4848 uS
+    T_max_ext: 0.22338 N
+    T_max_flx: 0.29747 N
     g_int: 0.01 uS
-    k_P: 0.7941
-    k_I: 8.09165
-    peak_tension_ext: 0.154157 N
-    peak_tension_flx: 0.195204 N
+    k_P: 1.10669
+    k_I: 7.84343
+    peak_tension_ext: 0.158526 N
+    peak_tension_flx: 0.19404 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -641,63 +641,63 @@ joints:
       T_max_ext: 0.226449 N
       T_max_flx: 0.304416 N
       eq8_1dof: 731.454
-      eq8_pybullet: 4876.898
+      eq8_pybullet: 1081.135
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 399
     eq8_start: 274164.121
-    eq8_start_pybullet: 273560.653
-    eq8_tuned: 21290.49
-    eq8_pybullet: 539.088
+    eq8_start_pybullet: 274163.132
+    eq8_tuned: 555.965
+    eq8_pybullet: 568.474
     steps_1dof:
-    - rise: 0.010996
-      overshoot: 11.5676
-      settling: 0.087
-    - rise: 0.013321
-      overshoot: 8.1891
-      settling: 0.0935
-    - rise: 0.013744
-      overshoot: 20.7008
-      settling: 0.1275
-    - rise: 0.021645
-      overshoot: 10.2992
-      settling: 0.09
+    - rise: 0.013591
+      overshoot: 0.0
+      settling: 0.028
+    - rise: 0.015866
+      overshoot: 1.3974
+      settling: 0.031
+    - rise: 0.018675
+      overshoot: 1.368
+      settling: 0.0335
+    - rise: 0.029732
+      overshoot: 0.0217
+      settling: 0.0495
     steps_pybullet:
-    - rise: 0.009647
-      overshoot: 2.5892
+    - rise: 0.013647
+      overshoot: 0.0
       settling: 0.0285
-    - rise: 0.010779
-      overshoot: 2.698
-      settling: 0.033
-    - rise: 0.015481
-      overshoot: 0.0427
-      settling: 0.0305
-    - rise: 0.027792
-      overshoot: 0.0001
-      settling: 0.0455
+    - rise: 0.01671
+      overshoot: 1.458
+      settling: 0.0325
+    - rise: 0.018914
+      overshoot: 0.1256
+      settling: 0.0355
+    - rise: 0.029745
+      overshoot: 0.0287
+      settling: 0.0495
     summary_1dof:
-      rise_max: 0.021645
-      overshoot_max: 20.700753
-      settling_max: 0.1275
+      rise_max: 0.029732
+      overshoot_max: 1.397375
+      settling_max: 0.0495
     summary_pybullet:
-      rise_max: 0.027792
-      overshoot_max: 2.697958
-      settling_max: 0.0455
-    seconds_tune: 2.55
-    seconds_pybullet: 17.81
+      rise_max: 0.029745
+      overshoot_max: 1.458041
+      settling_max: 0.0495
+    seconds_tune: 2.27
+    seconds_pybullet: 7.17
     refine: 30
     pi_params:
       C: 2 nF
   L3_ThC2:
-    G_syn_P: 0.159295 uS
-    G_syn_I: 3.09017 uS
-    T_max_ext: 0.63869 N
-    T_max_flx: 0.760962 N
+    G_syn_P: 0.185007 uS
+    G_syn_I: 2.35903 uS
+    T_max_ext: 0.626603 N
+    T_max_flx: 0.734422 N
     g_int: 0.01 uS
-    k_P: 1.51148
-    k_I: 8.31063
-    peak_tension_ext: 0.482176 N
-    peak_tension_flx: 0.539515 N
+    k_P: 1.71736
+    k_I: 7.72525
+    peak_tension_ext: 0.485429 N
+    peak_tension_flx: 0.544656 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -709,63 +709,63 @@ joints:
       T_max_ext: 0.626603 N
       T_max_flx: 0.734422 N
       eq8_1dof: 1613.67
-      eq8_pybullet: 12381.218
+      eq8_pybullet: 2464.974
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 401
     eq8_start: 253763.101
-    eq8_start_pybullet: 252751.958
-    eq8_tuned: 53920.131
-    eq8_pybullet: 726.973
+    eq8_start_pybullet: 253759.605
+    eq8_tuned: 1613.67
+    eq8_pybullet: 2464.974
     steps_1dof:
-    - rise: 0.020186
-      overshoot: 8.138
-      settling: 0.132
-    - rise: 0.026975
-      overshoot: 3.5203
-      settling: 0.155247
-    - rise: 0.021912
-      overshoot: 24.0215
-      settling: 0.1465
-    - rise: 0.021238
-      overshoot: 23.4857
-      settling: 0.144
+    - rise: 0.023893
+      overshoot: 1.8711
+      settling: 0.044
+    - rise: 0.029569
+      overshoot: 1.8834
+      settling: 0.053
+    - rise: 0.02763
+      overshoot: 1.1346
+      settling: 0.046
+    - rise: 0.029771
+      overshoot: 1.7089
+      settling: 0.049
     steps_pybullet:
-    - rise: 0.01406
-      overshoot: 0.6102
-      settling: 0.027
-    - rise: 0.017991
-      overshoot: 1.5069
-      settling: 0.0325
-    - rise: 0.015949
-      overshoot: 1.7467
-      settling: 0.0535
-    - rise: 0.022794
-      overshoot: 0.0279
-      settling: 0.0395
+    - rise: 0.023811
+      overshoot: 1.7787
+      settling: 0.044
+    - rise: 0.030372
+      overshoot: 1.936
+      settling: 0.054
+    - rise: 0.028194
+      overshoot: 0.4104
+      settling: 0.0475
+    - rise: 0.029865
+      overshoot: 2.0208
+      settling: 0.063
     summary_1dof:
-      rise_max: 0.026975
-      overshoot_max: 24.021527
-      settling_max: 0.155247
+      rise_max: 0.029771
+      overshoot_max: 1.88339
+      settling_max: 0.053
     summary_pybullet:
-      rise_max: 0.022794
-      overshoot_max: 1.746684
-      settling_max: 0.0535
-    seconds_tune: 2.64
-    seconds_pybullet: 18.25
+      rise_max: 0.030372
+      overshoot_max: 2.020818
+      settling_max: 0.063
+    seconds_tune: 3.52
+    seconds_pybullet: 3.05
     refine: 30
     pi_params:
       C: 2 nF
   L3_ThC1:
-    G_syn_P: 0.109018 uS
-    G_syn_I: 1.07237 uS
-    T_max_ext: 0.913727 N
-    T_max_flx: 0.467441 N
+    G_syn_P: 0.174607 uS
+    G_syn_I: 1.21494 uS
+    T_max_ext: 0.76678 N
+    T_max_flx: 0.400279 N
     g_int: 0.01 uS
-    k_P: 1.08132
-    k_I: 5.69206
-    peak_tension_ext: 0.297057 N
-    peak_tension_flx: 0.218137 N
+    k_P: 1.63517
+    k_I: 6.03374
+    peak_tension_ext: 0.498354 N
+    peak_tension_flx: 0.246134 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -777,63 +777,63 @@ joints:
       T_max_ext: 0.732351 N
       T_max_flx: 0.423063 N
       eq8_1dof: 6465.044
-      eq8_pybullet: 18951.739
+      eq8_pybullet: 6494.57
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 277015.966
-    eq8_start_pybullet: 275780.81
-    eq8_tuned: 63463.664
-    eq8_pybullet: 5962.773
+    eq8_start_pybullet: 277019.761
+    eq8_tuned: 8869.128
+    eq8_pybullet: 6221.0
     steps_1dof:
-    - rise: 0.026248
-      overshoot: 12.8274
-      settling: 0.1475
-    - rise: 0.022468
-      overshoot: 19.8073
-      settling: 0.155681
-    - rise: 0.027382
-      overshoot: 12.7035
-      settling: 0.156148
-    - rise: 0.052429
-      overshoot: 9.3692
-      settling: 0.156455
+    - rise: 0.026008
+      overshoot: 2.1366
+      settling: 0.064
+    - rise: 0.018432
+      overshoot: 2.1544
+      settling: 0.091
+    - rise: 0.025453
+      overshoot: 1.5275
+      settling: 0.045
+    - rise: 0.052959
+      overshoot: 0.0622
+      settling: 0.081
     steps_pybullet:
-    - rise: 0.024206
-      overshoot: 1.4564
-      settling: 0.0435
-    - rise: 0.02563
-      overshoot: 0.6777
-      settling: 0.075
-    - rise: 0.026019
-      overshoot: 1.4661
-      settling: 0.0465
-    - rise: 0.052978
-      overshoot: 1.185
-      settling: 0.078
+    - rise: 0.026246
+      overshoot: 1.9978
+      settling: 0.046
+    - rise: 0.019645
+      overshoot: 1.5505
+      settling: 0.0745
+    - rise: 0.024514
+      overshoot: 0.0
+      settling: 0.047
+    - rise: 0.052857
+      overshoot: 0.1797
+      settling: 0.0805
     summary_1dof:
-      rise_max: 0.052429
-      overshoot_max: 19.807291
-      settling_max: 0.156455
+      rise_max: 0.052959
+      overshoot_max: 2.154437
+      settling_max: 0.091
     summary_pybullet:
-      rise_max: 0.052978
-      overshoot_max: 1.466106
-      settling_max: 0.078
-    seconds_tune: 2.48
-    seconds_pybullet: 18.14
+      rise_max: 0.052857
+      overshoot_max: 1.997767
+      settling_max: 0.0805
+    seconds_tune: 2.55
+    seconds_pybullet: 3.0
     refine: 30
     pi_params:
       C: 2 nF
   L3_CTr:
-    G_syn_P: 0.111891 uS
-    G_syn_I: 2.72774 uS
-    T_max_ext: 0.790237 N
-    T_max_flx: 1.04713 N
+    G_syn_P: 0.176694 uS
+    G_syn_I: 2.16597 uS
+    T_max_ext: 0.75569 N
+    T_max_flx: 1.02468 N
     g_int: 0.01 uS
-    k_P: 1.10694
-    k_I: 8.04915
-    peak_tension_ext: 0.558636 N
-    peak_tension_flx: 0.675914 N
+    k_P: 1.65177
+    k_I: 7.52555
+    peak_tension_ext: 0.576951 N
+    peak_tension_flx: 0.715751 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -845,63 +845,63 @@ joints:
       T_max_ext: 0.759095 N
       T_max_flx: 1.00586 N
       eq8_1dof: 1623.03
-      eq8_pybullet: 12324.575
+      eq8_pybullet: 5727.338
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 265509.792
-    eq8_start_pybullet: 264453.372
-    eq8_tuned: 52937.775
-    eq8_pybullet: 431.931
+    eq8_start_pybullet: 265509.085
+    eq8_tuned: 2763.443
+    eq8_pybullet: 2936.61
     steps_1dof:
-    - rise: 0.01615
-      overshoot: 13.0145
-      settling: 0.1265
-    - rise: 0.022555
-      overshoot: 5.7908
-      settling: 0.157491
-    - rise: 0.014774
-      overshoot: 30.0588
-      settling: 0.1405
-    - rise: 0.027245
-      overshoot: 19.5304
-      settling: 0.1465
+    - rise: 0.01822
+      overshoot: 1.2916
+      settling: 0.034
+    - rise: 0.025965
+      overshoot: 1.3872
+      settling: 0.047
+    - rise: 0.030826
+      overshoot: 0.0
+      settling: 0.0615
+    - rise: 0.034753
+      overshoot: 0.0
+      settling: 0.063
     steps_pybullet:
-    - rise: 0.012623
-      overshoot: 1.0543
-      settling: 0.0255
-    - rise: 0.016621
-      overshoot: 1.1218
-      settling: 0.032
-    - rise: 0.016119
-      overshoot: 0.7843
-      settling: 0.0295
-    - rise: 0.028219
-      overshoot: 0.0056
-      settling: 0.046
+    - rise: 0.018288
+      overshoot: 1.2008
+      settling: 0.034
+    - rise: 0.026958
+      overshoot: 1.5391
+      settling: 0.0485
+    - rise: 0.032662
+      overshoot: 0.0
+      settling: 0.0635
+    - rise: 0.034719
+      overshoot: 0.0
+      settling: 0.062
     summary_1dof:
-      rise_max: 0.027245
-      overshoot_max: 30.058807
-      settling_max: 0.157491
+      rise_max: 0.034753
+      overshoot_max: 1.387245
+      settling_max: 0.063
     summary_pybullet:
-      rise_max: 0.028219
-      overshoot_max: 1.121761
-      settling_max: 0.046
-    seconds_tune: 2.66
-    seconds_pybullet: 17.59
+      rise_max: 0.034719
+      overshoot_max: 1.539114
+      settling_max: 0.0635
+    seconds_tune: 1.2
+    seconds_pybullet: 4.46
     refine: 30
     pi_params:
       C: 2 nF
   L3_TrF:
-    G_syn_P: 0.0718903 uS
-    G_syn_I: 1.62785 uS
-    T_max_ext: 0.859064 N
-    T_max_flx: 0.293308 N
+    G_syn_P: 0.0790723 uS
+    G_syn_I: 1.23934 uS
+    T_max_ext: 0.87854 N
+    T_max_flx: 0.264485 N
     g_int: 0.01 uS
-    k_P: 0.73776
-    k_I: 6.81407
-    peak_tension_ext: 0.0824319 N
-    peak_tension_flx: 0.0950465 N
+    k_P: 0.80606
+    k_I: 6.08784
+    peak_tension_ext: 0.124061 N
+    peak_tension_flx: 0.101702 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -913,63 +913,63 @@ joints:
       T_max_ext: 0.87854 N
       T_max_flx: 0.264485 N
       eq8_1dof: 2957.195
-      eq8_pybullet: 6804.386
+      eq8_pybullet: 3006.724
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 398
     eq8_start: 245986.4
-    eq8_start_pybullet: 245406.586
-    eq8_tuned: 49428.021
-    eq8_pybullet: 1400.958
+    eq8_start_pybullet: 245983.621
+    eq8_tuned: 2957.195
+    eq8_pybullet: 3006.724
     steps_1dof:
-    - rise: 0.01108
-      overshoot: 33.0125
-      settling: 0.146
-    - rise: 0.009887
-      overshoot: 64.6671
-      settling: 0.183411
-    - rise: 0.024863
-      overshoot: 15.5149
-      settling: 0.0865
-    - rise: 0.022933
-      overshoot: 9.7975
-      settling: 0.0885
+    - rise: 0.016146
+      overshoot: 3.9175
+      settling: 0.064
+    - rise: 0.0244
+      overshoot: 1.5513
+      settling: 0.0475
+    - rise: 0.016815
+      overshoot: 1.5463
+      settling: 0.031
+    - rise: 0.041643
+      overshoot: 0.0111
+      settling: 0.061
     steps_pybullet:
-    - rise: 0.010553
-      overshoot: 3.4169
-      settling: 0.0415
-    - rise: 0.012579
-      overshoot: 2.363
-      settling: 0.0435
-    - rise: 0.011191
-      overshoot: 0.0235
-      settling: 0.0435
-    - rise: 0.03062
-      overshoot: 0.0266
-      settling: 0.0535
+    - rise: 0.016235
+      overshoot: 3.8366
+      settling: 0.0645
+    - rise: 0.019811
+      overshoot: 1.1222
+      settling: 0.0485
+    - rise: 0.016706
+      overshoot: 0.931
+      settling: 0.031
+    - rise: 0.041687
+      overshoot: 0.019
+      settling: 0.061
     summary_1dof:
-      rise_max: 0.024863
-      overshoot_max: 64.66714
-      settling_max: 0.183411
+      rise_max: 0.041643
+      overshoot_max: 3.917509
+      settling_max: 0.064
     summary_pybullet:
-      rise_max: 0.03062
-      overshoot_max: 3.416937
-      settling_max: 0.0535
-    seconds_tune: 2.64
-    seconds_pybullet: 17.88
+      rise_max: 0.041687
+      overshoot_max: 3.836583
+      settling_max: 0.0645
+    seconds_tune: 1.33
+    seconds_pybullet: 4.33
     refine: 30
     pi_params:
       C: 2 nF
   L3_FTi:
-    G_syn_P: 0.0902042 uS
-    G_syn_I: 2.49685 uS
-    T_max_ext: 0.576044 N
-    T_max_flx: 0.792153 N
+    G_syn_P: 0.112973 uS
+    G_syn_I: 2.02846 uS
+    T_max_ext: 0.524978 N
+    T_max_flx: 0.773148 N
     g_int: 0.01 uS
-    k_P: 0.91015
-    k_I: 7.85431
-    peak_tension_ext: 0.355433 N
-    peak_tension_flx: 0.434676 N
+    k_P: 1.11656
+    k_I: 7.36779
+    peak_tension_ext: 0.362656 N
+    peak_tension_flx: 0.464244 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -981,63 +981,63 @@ joints:
       T_max_ext: 0.524978 N
       T_max_flx: 0.773148 N
       eq8_1dof: 1926.974
-      eq8_pybullet: 7751.073
+      eq8_pybullet: 2534.138
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 400
     eq8_start: 273868.586
-    eq8_start_pybullet: 273106.086
-    eq8_tuned: 20305.129
-    eq8_pybullet: 1206.132
+    eq8_start_pybullet: 273868.293
+    eq8_tuned: 1926.974
+    eq8_pybullet: 2534.138
     steps_1dof:
-    - rise: 0.01132
-      overshoot: 17.1095
-      settling: 0.085
-    - rise: 0.014195
-      overshoot: 14.0127
-      settling: 0.106
-    - rise: 0.014891
-      overshoot: 18.3435
-      settling: 0.108
-    - rise: 0.023109
-      overshoot: 9.6822
-      settling: 0.096
+    - rise: 0.013517
+      overshoot: 4.0097
+      settling: 0.0395
+    - rise: 0.017794
+      overshoot: 1.9762
+      settling: 0.033
+    - rise: 0.024337
+      overshoot: 0.0004
+      settling: 0.0495
+    - rise: 0.037479
+      overshoot: 0.0
+      settling: 0.0625
     steps_pybullet:
-    - rise: 0.009628
-      overshoot: 2.8254
-      settling: 0.043
-    - rise: 0.011185
-      overshoot: 2.9838
-      settling: 0.03
-    - rise: 0.018525
+    - rise: 0.013619
+      overshoot: 3.7104
+      settling: 0.0395
+    - rise: 0.019032
+      overshoot: 2.1153
+      settling: 0.0505
+    - rise: 0.025882
       overshoot: 0.0
-      settling: 0.0435
-    - rise: 0.031025
+      settling: 0.0545
+    - rise: 0.037461
       overshoot: 0.0
-      settling: 0.053
+      settling: 0.062
     summary_1dof:
-      rise_max: 0.023109
-      overshoot_max: 18.343483
-      settling_max: 0.108
+      rise_max: 0.037479
+      overshoot_max: 4.00975
+      settling_max: 0.0625
     summary_pybullet:
-      rise_max: 0.031025
-      overshoot_max: 2.983772
-      settling_max: 0.053
-    seconds_tune: 2.5
-    seconds_pybullet: 17.82
+      rise_max: 0.037461
+      overshoot_max: 3.710363
+      settling_max: 0.062
+    seconds_tune: 1.08
+    seconds_pybullet: 4.42
     refine: 30
     pi_params:
       C: 2 nF
   R1_ThC2:
-    G_syn_P: 0.0846569 uS
-    G_syn_I: 1.60322 uS
-    T_max_ext: 1.04753 N
-    T_max_flx: 0.398786 N
+    G_syn_P: 0.104512 uS
+    G_syn_I: 1.48202 uS
+    T_max_ext: 1.02364 N
+    T_max_flx: 0.365075 N
     g_int: 0.01 uS
-    k_P: 0.85854
-    k_I: 6.77447
-    peak_tension_ext: 0.166075 N
-    peak_tension_flx: 0.185585 N
+    k_P: 1.04085
+    k_I: 6.56812
+    peak_tension_ext: 0.283878 N
+    peak_tension_flx: 0.200604 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1049,63 +1049,63 @@ joints:
       T_max_ext: 1.02364 N
       T_max_flx: 0.365075 N
       eq8_1dof: 1877.616
-      eq8_pybullet: 8551.099
+      eq8_pybullet: 1921.339
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 401
     eq8_start: 253683.756
-    eq8_start_pybullet: 252991.203
-    eq8_tuned: 29525.349
-    eq8_pybullet: 2956.665
+    eq8_start_pybullet: 253679.791
+    eq8_tuned: 1877.616
+    eq8_pybullet: 1921.339
     steps_1dof:
-    - rise: 0.016012
-      overshoot: 12.0019
-      settling: 0.093
-    - rise: 0.013074
-      overshoot: 31.3523
-      settling: 0.15369
-    - rise: 0.024307
-      overshoot: 6.2163
-      settling: 0.09
-    - rise: 0.031107
-      overshoot: 5.4188
-      settling: 0.1025
+    - rise: 0.019207
+      overshoot: 0.2317
+      settling: 0.036
+    - rise: 0.019743
+      overshoot: 1.9776
+      settling: 0.0505
+    - rise: 0.017722
+      overshoot: 1.9237
+      settling: 0.0325
+    - rise: 0.04099
+      overshoot: 0.0421
+      settling: 0.061
     steps_pybullet:
-    - rise: 0.015483
-      overshoot: 0.0
-      settling: 0.053
-    - rise: 0.017758
-      overshoot: 1.153
-      settling: 0.0455
-    - rise: 0.015294
-      overshoot: 0.0
-      settling: 0.0545
-    - rise: 0.038655
-      overshoot: 0.0
-      settling: 0.0645
+    - rise: 0.019207
+      overshoot: 0.0389
+      settling: 0.0365
+    - rise: 0.019787
+      overshoot: 1.5326
+      settling: 0.0515
+    - rise: 0.01745
+      overshoot: 0.8038
+      settling: 0.0325
+    - rise: 0.040962
+      overshoot: 0.0474
+      settling: 0.061
     summary_1dof:
-      rise_max: 0.031107
-      overshoot_max: 31.352314
-      settling_max: 0.15369
+      rise_max: 0.04099
+      overshoot_max: 1.977583
+      settling_max: 0.061
     summary_pybullet:
-      rise_max: 0.038655
-      overshoot_max: 1.152952
-      settling_max: 0.0645
-    seconds_tune: 2.54
-    seconds_pybullet: 17.77
+      rise_max: 0.040962
+      overshoot_max: 1.532621
+      settling_max: 0.061
+    seconds_tune: 1.06
+    seconds_pybullet: 4.98
     refine: 30
     pi_params:
       C: 2 nF
   R1_ThC1:
-    G_syn_P: 0.0790658 uS
-    G_syn_I: 1.23435 uS
-    T_max_ext: 0.710278 N
-    T_max_flx: 0.239233 N
+    G_syn_P: 0.0798368 uS
+    G_syn_I: 0.973543 uS
+    T_max_ext: 0.775135 N
+    T_max_flx: 0.230694 N
     g_int: 0.01 uS
-    k_P: 0.806
-    k_I: 6.07688
-    peak_tension_ext: 0.0930889 N
-    peak_tension_flx: 0.0722572 N
+    k_P: 0.81328
+    k_I: 5.42627
+    peak_tension_ext: 0.119109 N
+    peak_tension_flx: 0.077338 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1117,63 +1117,63 @@ joints:
       T_max_ext: 0.716546 N
       T_max_flx: 0.214568 N
       eq8_1dof: 3863.119
-      eq8_pybullet: 12894.629
+      eq8_pybullet: 3863.566
     budget: 400
-    refine_evaluations: 26
+    refine_evaluations: 29
     evaluations: 400
     eq8_start: 277161.745
-    eq8_start_pybullet: 276199.078
-    eq8_tuned: 48236.596
-    eq8_pybullet: 2263.952
+    eq8_start_pybullet: 277162.707
+    eq8_tuned: 5180.682
+    eq8_pybullet: 3437.911
     steps_1dof:
-    - rise: 0.015527
-      overshoot: 19.667
-      settling: 0.143
-    - rise: 0.012974
-      overshoot: 43.4685
-      settling: 0.16558
-    - rise: 0.013868
-      overshoot: 21.0642
-      settling: 0.11
-    - rise: 0.030869
-      overshoot: 9.1795
-      settling: 0.1175
+    - rise: 0.021497
+      overshoot: 2.6544
+      settling: 0.0505
+    - rise: 0.024041
+      overshoot: 0.4155
+      settling: 0.0575
+    - rise: 0.022054
+      overshoot: 3.5475
+      settling: 0.071
+    - rise: 0.048235
+      overshoot: 1.0609
+      settling: 0.0685
     steps_pybullet:
-    - rise: 0.015424
-      overshoot: 1.3167
-      settling: 0.057
-    - rise: 0.01686
-      overshoot: 1.9481
-      settling: 0.049
-    - rise: 0.014621
-      overshoot: 2.1983
-      settling: 0.035
-    - rise: 0.038704
-      overshoot: 0.0203
-      settling: 0.057
+    - rise: 0.021701
+      overshoot: 2.4845
+      settling: 0.051
+    - rise: 0.025926
+      overshoot: 0.1084
+      settling: 0.054
+    - rise: 0.021378
+      overshoot: 1.6275
+      settling: 0.0395
+    - rise: 0.048252
+      overshoot: 1.2323
+      settling: 0.0685
     summary_1dof:
-      rise_max: 0.030869
-      overshoot_max: 43.468549
-      settling_max: 0.16558
+      rise_max: 0.048235
+      overshoot_max: 3.547501
+      settling_max: 0.071
     summary_pybullet:
-      rise_max: 0.038704
-      overshoot_max: 2.19825
-      settling_max: 0.057
-    seconds_tune: 2.59
-    seconds_pybullet: 16.23
+      rise_max: 0.048252
+      overshoot_max: 2.484498
+      settling_max: 0.0685
+    seconds_tune: 2.72
+    seconds_pybullet: 7.45
     refine: 30
     pi_params:
       C: 2 nF
   R1_ThC3:
-    G_syn_P: 0.0611687 uS
-    G_syn_I: 1.43237 uS
-    T_max_ext: 0.908355 N
-    T_max_flx: 0.237966 N
+    G_syn_P: 0.0586044 uS
+    G_syn_I: 1.04591 uS
+    T_max_ext: 0.953634 N
+    T_max_flx: 0.178984 N
     g_int: 0.01 uS
-    k_P: 0.63407
-    k_I: 6.47765
-    peak_tension_ext: 0.0549141 N
-    peak_tension_flx: 0.0553821 N
+    k_P: 0.60896
+    k_I: 5.62341
+    peak_tension_ext: 0.0700302 N
+    peak_tension_flx: 0.0563708 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1185,63 +1185,63 @@ joints:
       T_max_ext: 0.858906 N
       T_max_flx: 0.178984 N
       eq8_1dof: 1796.091
-      eq8_pybullet: 6527.494
+      eq8_pybullet: 2505.555
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 267528.637
-    eq8_start_pybullet: 266776.53
-    eq8_tuned: 59816.551
-    eq8_pybullet: 629.418
+    eq8_start_pybullet: 267529.084
+    eq8_tuned: 2073.845
+    eq8_pybullet: 1822.984
     steps_1dof:
-    - rise: 0.011036
-      overshoot: 35.2786
-      settling: 0.141
-    - rise: 0.009667
-      overshoot: 91.3542
-      settling: 0.177042
-    - rise: 0.021389
-      overshoot: 38.7035
-      settling: 0.0865
-    - rise: 0.021647
-      overshoot: 12.8898
-      settling: 0.136
-    steps_pybullet:
-    - rise: 0.011618
-      overshoot: 2.594
-      settling: 0.043
-    - rise: 0.013658
-      overshoot: 0.7308
-      settling: 0.037
-    - rise: 0.010633
-      overshoot: 2.6698
-      settling: 0.027
-    - rise: 0.028295
-      overshoot: 0.0039
+    - rise: 0.019282
+      overshoot: 3.3047
+      settling: 0.047
+    - rise: 0.024629
+      overshoot: 0.6802
       settling: 0.041
+    - rise: 0.01765
+      overshoot: 2.2768
+      settling: 0.0455
+    - rise: 0.043747
+      overshoot: 1.8482
+      settling: 0.0585
+    steps_pybullet:
+    - rise: 0.019391
+      overshoot: 3.2084
+      settling: 0.0475
+    - rise: 0.024091
+      overshoot: 0.7882
+      settling: 0.0395
+    - rise: 0.017435
+      overshoot: 0.8412
+      settling: 0.033
+    - rise: 0.043789
+      overshoot: 1.9975
+      settling: 0.0585
     summary_1dof:
-      rise_max: 0.021647
-      overshoot_max: 91.354249
-      settling_max: 0.177042
+      rise_max: 0.043747
+      overshoot_max: 3.304748
+      settling_max: 0.0585
     summary_pybullet:
-      rise_max: 0.028295
-      overshoot_max: 2.669813
-      settling_max: 0.043
-    seconds_tune: 2.62
-    seconds_pybullet: 18.44
+      rise_max: 0.043789
+      overshoot_max: 3.208385
+      settling_max: 0.0585
+    seconds_tune: 2.6
+    seconds_pybullet: 7.09
     refine: 30
     pi_params:
       C: 2 nF
   R1_CTr:
-    G_syn_P: 0.0718862 uS
-    G_syn_I: 2.89667 uS
-    T_max_ext: 0.255088 N
-    T_max_flx: 0.311527 N
+    G_syn_P: 0.116934 uS
+    G_syn_I: 2.5414 uS
+    T_max_ext: 0.237709 N
+    T_max_flx: 0.304277 N
     g_int: 0.01 uS
-    k_P: 0.73772
-    k_I: 8.17708
-    peak_tension_ext: 0.173011 N
-    peak_tension_flx: 0.204433 N
+    k_P: 1.15161
+    k_I: 7.89389
+    peak_tension_ext: 0.174061 N
+    peak_tension_flx: 0.20815 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1253,63 +1253,63 @@ joints:
       T_max_ext: 0.231002 N
       T_max_flx: 0.292978 N
       eq8_1dof: 453.72
-      eq8_pybullet: 7869.925
+      eq8_pybullet: 1158.046
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 401
     eq8_start: 265219.077
-    eq8_start_pybullet: 264608.999
-    eq8_tuned: 30530.995
-    eq8_pybullet: 500.843
+    eq8_start_pybullet: 265217.551
+    eq8_tuned: 682.703
+    eq8_pybullet: 443.103
     steps_1dof:
-    - rise: 0.01273
-      overshoot: 7.4233
-      settling: 0.0815
-    - rise: 0.014095
-      overshoot: 7.1094
-      settling: 0.1165
-    - rise: 0.013675
-      overshoot: 24.8597
-      settling: 0.1375
-    - rise: 0.020425
-      overshoot: 15.6424
-      settling: 0.118
+    - rise: 0.014379
+      overshoot: 0.3594
+      settling: 0.029
+    - rise: 0.016975
+      overshoot: 0.7697
+      settling: 0.0335
+    - rise: 0.018753
+      overshoot: 3.1162
+      settling: 0.0455
+    - rise: 0.028378
+      overshoot: 0.1478
+      settling: 0.0475
     steps_pybullet:
-    - rise: 0.011115
-      overshoot: 0.4115
-      settling: 0.0235
-    - rise: 0.011603
-      overshoot: 2.3006
-      settling: 0.036
-    - rise: 0.013657
-      overshoot: 2.681
-      settling: 0.0355
-    - rise: 0.026764
-      overshoot: 0.5062
-      settling: 0.042
+    - rise: 0.014356
+      overshoot: 0.244
+      settling: 0.0295
+    - rise: 0.017784
+      overshoot: 0.9457
+      settling: 0.035
+    - rise: 0.018667
+      overshoot: 1.5747
+      settling: 0.034
+    - rise: 0.028412
+      overshoot: 0.3381
+      settling: 0.047
     summary_1dof:
-      rise_max: 0.020425
-      overshoot_max: 24.859705
-      settling_max: 0.1375
+      rise_max: 0.028378
+      overshoot_max: 3.116159
+      settling_max: 0.0475
     summary_pybullet:
-      rise_max: 0.026764
-      overshoot_max: 2.680974
-      settling_max: 0.042
-    seconds_tune: 2.79
-    seconds_pybullet: 14.45
+      rise_max: 0.028412
+      overshoot_max: 1.574722
+      settling_max: 0.047
+    seconds_tune: 1.09
+    seconds_pybullet: 2.73
     refine: 30
     pi_params:
       C: 2 nF
   R1_FTi:
-    G_syn_P: 0.135189 uS
-    G_syn_I: 3.39386 uS
-    T_max_ext: 0.081118 N
-    T_max_flx: 0.107719 N
+    G_syn_P: 0.152446 uS
+    G_syn_I: 3.05224 uS
+    T_max_ext: 0.0759809 N
+    T_max_flx: 0.102727 N
     g_int: 0.01 uS
-    k_P: 1.30998
-    k_I: 8.49651
-    peak_tension_ext: 0.0537561 N
-    peak_tension_flx: 0.0660845 N
+    k_P: 1.45508
+    k_I: 8.28545
+    peak_tension_ext: 0.0544082 N
+    peak_tension_flx: 0.0679082 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1321,63 +1321,63 @@ joints:
       T_max_ext: 0.0793655 N
       T_max_flx: 0.101748 N
       eq8_1dof: 1365.848
-      eq8_pybullet: 4331.484
+      eq8_pybullet: 1188.726
     budget: 400
-    refine_evaluations: 27
+    refine_evaluations: 29
     evaluations: 401
     eq8_start: 276156.239
-    eq8_start_pybullet: 275613.334
-    eq8_tuned: 16131.434
-    eq8_pybullet: 892.424
+    eq8_start_pybullet: 276154.517
+    eq8_tuned: 1161.97
+    eq8_pybullet: 847.492
     steps_1dof:
-    - rise: 0.010129
-      overshoot: 8.8991
-      settling: 0.0595
-    - rise: 0.013212
-      overshoot: 6.506
-      settling: 0.1025
-    - rise: 0.011626
-      overshoot: 22.1117
-      settling: 0.1135
-    - rise: 0.016571
-      overshoot: 11.2514
-      settling: 0.0755
+    - rise: 0.01141
+      overshoot: 2.4618
+      settling: 0.034
+    - rise: 0.015243
+      overshoot: 1.9192
+      settling: 0.029
+    - rise: 0.015557
+      overshoot: 5.2576
+      settling: 0.061
+    - rise: 0.020361
+      overshoot: 0.2015
+      settling: 0.0355
     steps_pybullet:
-    - rise: 0.008173
-      overshoot: 2.9722
-      settling: 0.0245
-    - rise: 0.010276
-      overshoot: 3.7086
-      settling: 0.0365
-    - rise: 0.011586
-      overshoot: 2.6262
-      settling: 0.044
-    - rise: 0.01952
-      overshoot: 0.0001
-      settling: 0.047
+    - rise: 0.01154
+      overshoot: 2.3971
+      settling: 0.034
+    - rise: 0.015828
+      overshoot: 1.9901
+      settling: 0.0305
+    - rise: 0.015553
+      overshoot: 2.4608
+      settling: 0.056
+    - rise: 0.02052
+      overshoot: 0.451
+      settling: 0.0355
     summary_1dof:
-      rise_max: 0.016571
-      overshoot_max: 22.111741
-      settling_max: 0.1135
+      rise_max: 0.020361
+      overshoot_max: 5.257639
+      settling_max: 0.061
     summary_pybullet:
-      rise_max: 0.01952
-      overshoot_max: 3.708561
-      settling_max: 0.047
-    seconds_tune: 2.65
-    seconds_pybullet: 11.68
+      rise_max: 0.02052
+      overshoot_max: 2.460781
+      settling_max: 0.056
+    seconds_tune: 1.06
+    seconds_pybullet: 2.84
     refine: 30
     pi_params:
       C: 2 nF
   R2_ThC2:
-    G_syn_P: 0.121587 uS
-    G_syn_I: 2.07057 uS
-    T_max_ext: 0.971402 N
-    T_max_flx: 0.517494 N
+    G_syn_P: 0.132838 uS
+    G_syn_I: 1.72012 uS
+    T_max_ext: 1.07472 N
+    T_max_flx: 0.475431 N
     g_int: 0.01 uS
-    k_P: 1.19247
-    k_I: 7.41761
-    peak_tension_ext: 0.328569 N
-    peak_tension_flx: 0.299162 N
+    k_P: 1.28988
+    k_I: 6.95606
+    peak_tension_ext: 0.487241 N
+    peak_tension_flx: 0.308068 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1389,63 +1389,63 @@ joints:
       T_max_ext: 0.968014 N
       T_max_flx: 0.475431 N
       eq8_1dof: 2286.545
-      eq8_pybullet: 10063.098
+      eq8_pybullet: 2370.031
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 400
     eq8_start: 253623.102
-    eq8_start_pybullet: 252817.123
-    eq8_tuned: 31125.872
-    eq8_pybullet: 2898.411
+    eq8_start_pybullet: 253619.106
+    eq8_tuned: 3002.685
+    eq8_pybullet: 2136.258
     steps_1dof:
-    - rise: 0.016474
-      overshoot: 9.754
-      settling: 0.1035
-    - rise: 0.012233
-      overshoot: 33.4142
-      settling: 0.154733
-    - rise: 0.016645
-      overshoot: 13.7322
-      settling: 0.0935
-    - rise: 0.0256
-      overshoot: 7.8225
-      settling: 0.0975
+    - rise: 0.022454
+      overshoot: 0.0
+      settling: 0.047
+    - rise: 0.01882
+      overshoot: 2.1507
+      settling: 0.0655
+    - rise: 0.017594
+      overshoot: 2.5897
+      settling: 0.0445
+    - rise: 0.038665
+      overshoot: 0.0466
+      settling: 0.0595
     steps_pybullet:
-    - rise: 0.014505
+    - rise: 0.022437
       overshoot: 0.0
-      settling: 0.054
-    - rise: 0.014512
-      overshoot: 2.0795
-      settling: 0.052
-    - rise: 0.013557
-      overshoot: 0.0
-      settling: 0.0525
-    - rise: 0.034213
-      overshoot: 0.0
-      settling: 0.062
+      settling: 0.048
+    - rise: 0.019287
+      overshoot: 1.7836
+      settling: 0.0545
+    - rise: 0.017284
+      overshoot: 1.5067
+      settling: 0.032
+    - rise: 0.038647
+      overshoot: 0.0566
+      settling: 0.059
     summary_1dof:
-      rise_max: 0.0256
-      overshoot_max: 33.414226
-      settling_max: 0.154733
+      rise_max: 0.038665
+      overshoot_max: 2.589667
+      settling_max: 0.0655
     summary_pybullet:
-      rise_max: 0.034213
-      overshoot_max: 2.079461
-      settling_max: 0.062
-    seconds_tune: 1.43
-    seconds_pybullet: 9.46
+      rise_max: 0.038647
+      overshoot_max: 1.783587
+      settling_max: 0.059
+    seconds_tune: 1.26
+    seconds_pybullet: 3.09
     refine: 30
     pi_params:
       C: 2 nF
   R2_ThC1:
-    G_syn_P: 0.0836683 uS
-    G_syn_I: 1.04154 uS
-    T_max_ext: 0.909808 N
-    T_max_flx: 0.345018 N
+    G_syn_P: 0.0989644 uS
+    G_syn_I: 0.960309 uS
+    T_max_ext: 0.881889 N
+    T_max_flx: 0.343344 N
     g_int: 0.01 uS
-    k_P: 0.84929
-    k_I: 5.61191
-    peak_tension_ext: 0.155459 N
-    peak_tension_flx: 0.118036 N
+    k_P: 0.99058
+    k_I: 5.38864
+    peak_tension_ext: 0.227668 N
+    peak_tension_flx: 0.131082 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1457,63 +1457,63 @@ joints:
       T_max_ext: 0.906493 N
       T_max_flx: 0.301991 N
       eq8_1dof: 5769.254
-      eq8_pybullet: 16514.599
+      eq8_pybullet: 5798.681
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 400
     eq8_start: 276663.031
-    eq8_start_pybullet: 275703.766
-    eq8_tuned: 49248.693
-    eq8_pybullet: 4963.928
+    eq8_start_pybullet: 276665.234
+    eq8_tuned: 7135.094
+    eq8_pybullet: 4740.774
     steps_1dof:
-    - rise: 0.020939
-      overshoot: 12.1321
-      settling: 0.114
-    - rise: 0.018206
-      overshoot: 18.9203
-      settling: 0.157189
-    - rise: 0.025157
-      overshoot: 10.1761
-      settling: 0.135
-    - rise: 0.042238
-      overshoot: 7.1085
-      settling: 0.1475
+    - rise: 0.023249
+      overshoot: 1.5596
+      settling: 0.042
+    - rise: 0.028282
+      overshoot: 0.4818
+      settling: 0.064
+    - rise: 0.025569
+      overshoot: 2.9699
+      settling: 0.0805
+    - rise: 0.052348
+      overshoot: 0.9014
+      settling: 0.076
     steps_pybullet:
-    - rise: 0.019893
-      overshoot: 0.2376
-      settling: 0.0695
-    - rise: 0.023834
-      overshoot: 0.4993
-      settling: 0.058
-    - rise: 0.020412
-      overshoot: 0.0573
-      settling: 0.0385
-    - rise: 0.04846
-      overshoot: 0.0142
-      settling: 0.0715
+    - rise: 0.023482
+      overshoot: 1.3529
+      settling: 0.0425
+    - rise: 0.031647
+      overshoot: 0.1781
+      settling: 0.0615
+    - rise: 0.025169
+      overshoot: 1.193
+      settling: 0.046
+    - rise: 0.05227
+      overshoot: 1.0695
+      settling: 0.076
     summary_1dof:
-      rise_max: 0.042238
-      overshoot_max: 18.920347
-      settling_max: 0.157189
+      rise_max: 0.052348
+      overshoot_max: 2.969871
+      settling_max: 0.0805
     summary_pybullet:
-      rise_max: 0.04846
-      overshoot_max: 0.499262
-      settling_max: 0.0715
-    seconds_tune: 1.43
-    seconds_pybullet: 14.46
+      rise_max: 0.05227
+      overshoot_max: 1.352936
+      settling_max: 0.076
+    seconds_tune: 1.12
+    seconds_pybullet: 3.28
     refine: 30
     pi_params:
       C: 2 nF
   R2_CTr:
-    G_syn_P: 0.103261 uS
-    G_syn_I: 2.87587 uS
-    T_max_ext: 0.439799 N
-    T_max_flx: 0.551398 N
+    G_syn_P: 0.139832 uS
+    G_syn_I: 2.48268 uS
+    T_max_ext: 0.409003 N
+    T_max_flx: 0.546431 N
     g_int: 0.01 uS
-    k_P: 1.02956
-    k_I: 8.16193
-    peak_tension_ext: 0.301541 N
-    peak_tension_flx: 0.357098 N
+    k_P: 1.34945
+    k_I: 7.84151
+    peak_tension_ext: 0.308457 N
+    peak_tension_flx: 0.380615 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1525,63 +1525,63 @@ joints:
       T_max_ext: 0.413287 N
       T_max_flx: 0.518158 N
       eq8_1dof: 378.361
-      eq8_pybullet: 7726.514
+      eq8_pybullet: 1283.792
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 401
     eq8_start: 265213.121
-    eq8_start_pybullet: 264425.097
-    eq8_tuned: 38330.027
-    eq8_pybullet: 482.621
+    eq8_start_pybullet: 265211.702
+    eq8_tuned: 860.804
+    eq8_pybullet: 826.812
     steps_1dof:
-    - rise: 0.014031
-      overshoot: 8.5486
-      settling: 0.0845
-    - rise: 0.017066
-      overshoot: 6.3199
-      settling: 0.1405
-    - rise: 0.013902
-      overshoot: 25.1365
-      settling: 0.145
-    - rise: 0.020496
-      overshoot: 16.1865
-      settling: 0.124
+    - rise: 0.015271
+      overshoot: 2.3497
+      settling: 0.0485
+    - rise: 0.020221
+      overshoot: 0.8743
+      settling: 0.039
+    - rise: 0.02174
+      overshoot: 1.9747
+      settling: 0.037
+    - rise: 0.027989
+      overshoot: 0.3329
+      settling: 0.047
     steps_pybullet:
-    - rise: 0.011747
-      overshoot: 0.0
-      settling: 0.025
-    - rise: 0.013463
-      overshoot: 0.2853
-      settling: 0.0265
-    - rise: 0.014269
-      overshoot: 0.2698
-      settling: 0.027
-    - rise: 0.02723
-      overshoot: 0.0001
-      settling: 0.0455
+    - rise: 0.01526
+      overshoot: 2.233
+      settling: 0.046
+    - rise: 0.021195
+      overshoot: 1.0033
+      settling: 0.0405
+    - rise: 0.021909
+      overshoot: 0.5219
+      settling: 0.0385
+    - rise: 0.02807
+      overshoot: 0.6136
+      settling: 0.047
     summary_1dof:
-      rise_max: 0.020496
-      overshoot_max: 25.136473
-      settling_max: 0.145
+      rise_max: 0.027989
+      overshoot_max: 2.349728
+      settling_max: 0.0485
     summary_pybullet:
-      rise_max: 0.02723
-      overshoot_max: 0.285287
-      settling_max: 0.0455
-    seconds_tune: 2.76
-    seconds_pybullet: 14.24
+      rise_max: 0.02807
+      overshoot_max: 2.233019
+      settling_max: 0.047
+    seconds_tune: 2.55
+    seconds_pybullet: 3.27
     refine: 30
     pi_params:
       C: 2 nF
   R2_TrF:
-    G_syn_P: 0.0902714 uS
-    G_syn_I: 2.14303 uS
-    T_max_ext: 0.278181 N
-    T_max_flx: 0.0896086 N
+    G_syn_P: 0.0917077 uS
+    G_syn_I: 1.74311 uS
+    T_max_ext: 0.32644 N
+    T_max_flx: 0.0874579 N
     g_int: 0.01 uS
-    k_P: 0.91077
-    k_I: 7.50019
-    peak_tension_ext: 0.0463055 N
-    peak_tension_flx: 0.0515182 N
+    k_P: 0.92404
+    k_I: 6.98995
+    peak_tension_ext: 0.0635234 N
+    peak_tension_flx: 0.051745 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1593,63 +1593,63 @@ joints:
       T_max_ext: 0.281732 N
       T_max_flx: 0.0848701 N
       eq8_1dof: 1117.565
-      eq8_pybullet: 4559.469
+      eq8_pybullet: 3965.736
     budget: 400
-    refine_evaluations: 27
+    refine_evaluations: 29
     evaluations: 400
     eq8_start: 246687.543
-    eq8_start_pybullet: 246246.389
-    eq8_tuned: 32936.411
-    eq8_pybullet: 1292.874
+    eq8_start_pybullet: 246684.695
+    eq8_tuned: 1120.818
+    eq8_pybullet: 1130.757
     steps_1dof:
-    - rise: 0.013384
-      overshoot: 8.0046
-      settling: 0.0795
-    - rise: 0.01029
-      overshoot: 41.6934
-      settling: 0.180819
-    - rise: 0.007806
-      overshoot: 27.2698
-      settling: 0.078
-    - rise: 0.023832
-      overshoot: 6.1736
-      settling: 0.0805
+    - rise: 0.017723
+      overshoot: 0.0
+      settling: 0.037
+    - rise: 0.018287
+      overshoot: 0.982
+      settling: 0.0465
+    - rise: 0.014762
+      overshoot: 3.0428
+      settling: 0.0385
+    - rise: 0.035505
+      overshoot: 0.3739
+      settling: 0.051
     steps_pybullet:
-    - rise: 0.013547
+    - rise: 0.017741
       overshoot: 0.0
-      settling: 0.047
-    - rise: 0.014777
-      overshoot: 1.3474
-      settling: 0.038
-    - rise: 0.011616
-      overshoot: 0.0
-      settling: 0.0435
-    - rise: 0.030504
-      overshoot: 0.0004
-      settling: 0.0525
+      settling: 0.037
+    - rise: 0.018042
+      overshoot: 1.3034
+      settling: 0.048
+    - rise: 0.014515
+      overshoot: 2.3193
+      settling: 0.0355
+    - rise: 0.035498
+      overshoot: 0.4633
+      settling: 0.051
     summary_1dof:
-      rise_max: 0.023832
-      overshoot_max: 41.693439
-      settling_max: 0.180819
+      rise_max: 0.035505
+      overshoot_max: 3.04278
+      settling_max: 0.051
     summary_pybullet:
-      rise_max: 0.030504
-      overshoot_max: 1.347366
-      settling_max: 0.0525
-    seconds_tune: 2.51
-    seconds_pybullet: 9.45
+      rise_max: 0.035498
+      overshoot_max: 2.319282
+      settling_max: 0.051
+    seconds_tune: 2.2
+    seconds_pybullet: 3.04
     refine: 30
     pi_params:
       C: 2 nF
   R2_FTi:
-    G_syn_P: 0.0778083 uS
-    G_syn_I: 2.78222 uS
-    T_max_ext: 0.239367 N
-    T_max_flx: 0.327004 N
+    G_syn_P: 0.111863 uS
+    G_syn_I: 2.4848 uS
+    T_max_ext: 0.22338 N
+    T_max_flx: 0.29747 N
     g_int: 0.01 uS
-    k_P: 0.7941
-    k_I: 8.09165
-    peak_tension_ext: 0.154157 N
-    peak_tension_flx: 0.195204 N
+    k_P: 1.10669
+    k_I: 7.84343
+    peak_tension_ext: 0.158526 N
+    peak_tension_flx: 0.19404 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1661,63 +1661,63 @@ joints:
       T_max_ext: 0.226449 N
       T_max_flx: 0.304416 N
       eq8_1dof: 731.454
-      eq8_pybullet: 4876.898
+      eq8_pybullet: 1081.135
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 399
     eq8_start: 274164.121
-    eq8_start_pybullet: 273560.653
-    eq8_tuned: 21290.49
-    eq8_pybullet: 539.088
+    eq8_start_pybullet: 274163.132
+    eq8_tuned: 555.965
+    eq8_pybullet: 568.474
     steps_1dof:
-    - rise: 0.010996
-      overshoot: 11.5676
-      settling: 0.087
-    - rise: 0.013321
-      overshoot: 8.1891
-      settling: 0.0935
-    - rise: 0.013744
-      overshoot: 20.7008
-      settling: 0.1275
-    - rise: 0.021645
-      overshoot: 10.2992
-      settling: 0.09
+    - rise: 0.013591
+      overshoot: 0.0
+      settling: 0.028
+    - rise: 0.015866
+      overshoot: 1.3974
+      settling: 0.031
+    - rise: 0.018675
+      overshoot: 1.368
+      settling: 0.0335
+    - rise: 0.029732
+      overshoot: 0.0217
+      settling: 0.0495
     steps_pybullet:
-    - rise: 0.009647
-      overshoot: 2.5892
+    - rise: 0.013647
+      overshoot: 0.0
       settling: 0.0285
-    - rise: 0.010779
-      overshoot: 2.698
-      settling: 0.033
-    - rise: 0.015481
-      overshoot: 0.0427
-      settling: 0.0305
-    - rise: 0.027792
-      overshoot: 0.0001
-      settling: 0.0455
+    - rise: 0.01671
+      overshoot: 1.458
+      settling: 0.0325
+    - rise: 0.018914
+      overshoot: 0.1256
+      settling: 0.0355
+    - rise: 0.029745
+      overshoot: 0.0287
+      settling: 0.0495
     summary_1dof:
-      rise_max: 0.021645
-      overshoot_max: 20.700753
-      settling_max: 0.1275
+      rise_max: 0.029732
+      overshoot_max: 1.397375
+      settling_max: 0.0495
     summary_pybullet:
-      rise_max: 0.027792
-      overshoot_max: 2.697958
-      settling_max: 0.0455
-    seconds_tune: 1.36
-    seconds_pybullet: 11.1
+      rise_max: 0.029745
+      overshoot_max: 1.458041
+      settling_max: 0.0495
+    seconds_tune: 1.11
+    seconds_pybullet: 2.63
     refine: 30
     pi_params:
       C: 2 nF
   R3_ThC2:
-    G_syn_P: 0.159295 uS
-    G_syn_I: 3.09017 uS
-    T_max_ext: 0.63869 N
-    T_max_flx: 0.760962 N
+    G_syn_P: 0.185007 uS
+    G_syn_I: 2.35903 uS
+    T_max_ext: 0.626603 N
+    T_max_flx: 0.734422 N
     g_int: 0.01 uS
-    k_P: 1.51148
-    k_I: 8.31063
-    peak_tension_ext: 0.482176 N
-    peak_tension_flx: 0.539515 N
+    k_P: 1.71736
+    k_I: 7.72525
+    peak_tension_ext: 0.485429 N
+    peak_tension_flx: 0.544656 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1729,63 +1729,63 @@ joints:
       T_max_ext: 0.626603 N
       T_max_flx: 0.734422 N
       eq8_1dof: 1613.67
-      eq8_pybullet: 12381.218
+      eq8_pybullet: 2464.974
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 401
     eq8_start: 253763.101
-    eq8_start_pybullet: 252751.958
-    eq8_tuned: 53920.131
-    eq8_pybullet: 726.973
+    eq8_start_pybullet: 253759.605
+    eq8_tuned: 1613.67
+    eq8_pybullet: 2464.974
     steps_1dof:
-    - rise: 0.020186
-      overshoot: 8.138
-      settling: 0.132
-    - rise: 0.026975
-      overshoot: 3.5203
-      settling: 0.155247
-    - rise: 0.021912
-      overshoot: 24.0215
-      settling: 0.1465
-    - rise: 0.021238
-      overshoot: 23.4857
-      settling: 0.144
+    - rise: 0.023893
+      overshoot: 1.8711
+      settling: 0.044
+    - rise: 0.029569
+      overshoot: 1.8834
+      settling: 0.053
+    - rise: 0.02763
+      overshoot: 1.1346
+      settling: 0.046
+    - rise: 0.029771
+      overshoot: 1.7089
+      settling: 0.049
     steps_pybullet:
-    - rise: 0.01406
-      overshoot: 0.6102
-      settling: 0.027
-    - rise: 0.017991
-      overshoot: 1.5069
-      settling: 0.0325
-    - rise: 0.015949
-      overshoot: 1.7467
-      settling: 0.0535
-    - rise: 0.022794
-      overshoot: 0.0279
-      settling: 0.0395
+    - rise: 0.023811
+      overshoot: 1.7787
+      settling: 0.044
+    - rise: 0.030372
+      overshoot: 1.936
+      settling: 0.054
+    - rise: 0.028194
+      overshoot: 0.4104
+      settling: 0.0475
+    - rise: 0.029865
+      overshoot: 2.0208
+      settling: 0.063
     summary_1dof:
-      rise_max: 0.026975
-      overshoot_max: 24.021527
-      settling_max: 0.155247
+      rise_max: 0.029771
+      overshoot_max: 1.88339
+      settling_max: 0.053
     summary_pybullet:
-      rise_max: 0.022794
-      overshoot_max: 1.746684
-      settling_max: 0.0535
-    seconds_tune: 1.44
-    seconds_pybullet: 13.59
+      rise_max: 0.030372
+      overshoot_max: 2.020818
+      settling_max: 0.063
+    seconds_tune: 1.08
+    seconds_pybullet: 2.71
     refine: 30
     pi_params:
       C: 2 nF
   R3_ThC1:
-    G_syn_P: 0.109018 uS
-    G_syn_I: 1.07237 uS
-    T_max_ext: 0.913727 N
-    T_max_flx: 0.467441 N
+    G_syn_P: 0.174607 uS
+    G_syn_I: 1.21494 uS
+    T_max_ext: 0.76678 N
+    T_max_flx: 0.400279 N
     g_int: 0.01 uS
-    k_P: 1.08132
-    k_I: 5.69206
-    peak_tension_ext: 0.297057 N
-    peak_tension_flx: 0.218137 N
+    k_P: 1.63517
+    k_I: 6.03374
+    peak_tension_ext: 0.498354 N
+    peak_tension_flx: 0.246134 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1797,63 +1797,63 @@ joints:
       T_max_ext: 0.732351 N
       T_max_flx: 0.423063 N
       eq8_1dof: 6465.044
-      eq8_pybullet: 18951.739
+      eq8_pybullet: 6494.57
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 277015.966
-    eq8_start_pybullet: 275780.81
-    eq8_tuned: 63463.664
-    eq8_pybullet: 5962.773
+    eq8_start_pybullet: 277019.761
+    eq8_tuned: 8869.128
+    eq8_pybullet: 6221.0
     steps_1dof:
-    - rise: 0.026248
-      overshoot: 12.8274
-      settling: 0.1475
-    - rise: 0.022468
-      overshoot: 19.8073
-      settling: 0.155681
-    - rise: 0.027382
-      overshoot: 12.7035
-      settling: 0.156148
-    - rise: 0.052429
-      overshoot: 9.3692
-      settling: 0.156455
+    - rise: 0.026008
+      overshoot: 2.1366
+      settling: 0.064
+    - rise: 0.018432
+      overshoot: 2.1544
+      settling: 0.091
+    - rise: 0.025453
+      overshoot: 1.5275
+      settling: 0.045
+    - rise: 0.052959
+      overshoot: 0.0622
+      settling: 0.081
     steps_pybullet:
-    - rise: 0.024206
-      overshoot: 1.4564
-      settling: 0.0435
-    - rise: 0.02563
-      overshoot: 0.6777
-      settling: 0.075
-    - rise: 0.026019
-      overshoot: 1.4661
-      settling: 0.0465
-    - rise: 0.052978
-      overshoot: 1.185
-      settling: 0.078
+    - rise: 0.026246
+      overshoot: 1.9978
+      settling: 0.046
+    - rise: 0.019645
+      overshoot: 1.5505
+      settling: 0.0745
+    - rise: 0.024514
+      overshoot: 0.0
+      settling: 0.047
+    - rise: 0.052857
+      overshoot: 0.1797
+      settling: 0.0805
     summary_1dof:
-      rise_max: 0.052429
-      overshoot_max: 19.807291
-      settling_max: 0.156455
+      rise_max: 0.052959
+      overshoot_max: 2.154437
+      settling_max: 0.091
     summary_pybullet:
-      rise_max: 0.052978
-      overshoot_max: 1.466106
-      settling_max: 0.078
-    seconds_tune: 2.38
-    seconds_pybullet: 9.28
+      rise_max: 0.052857
+      overshoot_max: 1.997767
+      settling_max: 0.0805
+    seconds_tune: 1.15
+    seconds_pybullet: 2.67
     refine: 30
     pi_params:
       C: 2 nF
   R3_CTr:
-    G_syn_P: 0.111891 uS
-    G_syn_I: 2.72774 uS
-    T_max_ext: 0.790237 N
-    T_max_flx: 1.04713 N
+    G_syn_P: 0.176694 uS
+    G_syn_I: 2.16597 uS
+    T_max_ext: 0.75569 N
+    T_max_flx: 1.02468 N
     g_int: 0.01 uS
-    k_P: 1.10694
-    k_I: 8.04915
-    peak_tension_ext: 0.558636 N
-    peak_tension_flx: 0.675914 N
+    k_P: 1.65177
+    k_I: 7.52555
+    peak_tension_ext: 0.576951 N
+    peak_tension_flx: 0.715751 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1865,63 +1865,63 @@ joints:
       T_max_ext: 0.759095 N
       T_max_flx: 1.00586 N
       eq8_1dof: 1623.03
-      eq8_pybullet: 12324.575
+      eq8_pybullet: 5727.338
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 265509.792
-    eq8_start_pybullet: 264453.372
-    eq8_tuned: 52937.775
-    eq8_pybullet: 431.931
+    eq8_start_pybullet: 265509.085
+    eq8_tuned: 2763.443
+    eq8_pybullet: 2936.61
     steps_1dof:
-    - rise: 0.01615
-      overshoot: 13.0145
-      settling: 0.1265
-    - rise: 0.022555
-      overshoot: 5.7908
-      settling: 0.157491
-    - rise: 0.014774
-      overshoot: 30.0588
-      settling: 0.1405
-    - rise: 0.027245
-      overshoot: 19.5304
-      settling: 0.1465
+    - rise: 0.01822
+      overshoot: 1.2916
+      settling: 0.034
+    - rise: 0.025965
+      overshoot: 1.3872
+      settling: 0.047
+    - rise: 0.030826
+      overshoot: 0.0
+      settling: 0.0615
+    - rise: 0.034753
+      overshoot: 0.0
+      settling: 0.063
     steps_pybullet:
-    - rise: 0.012623
-      overshoot: 1.0543
-      settling: 0.0255
-    - rise: 0.016621
-      overshoot: 1.1218
-      settling: 0.032
-    - rise: 0.016119
-      overshoot: 0.7843
-      settling: 0.0295
-    - rise: 0.028219
-      overshoot: 0.0056
-      settling: 0.046
+    - rise: 0.018288
+      overshoot: 1.2008
+      settling: 0.034
+    - rise: 0.026958
+      overshoot: 1.5391
+      settling: 0.0485
+    - rise: 0.032662
+      overshoot: 0.0
+      settling: 0.0635
+    - rise: 0.034719
+      overshoot: 0.0
+      settling: 0.062
     summary_1dof:
-      rise_max: 0.027245
-      overshoot_max: 30.058807
-      settling_max: 0.157491
+      rise_max: 0.034753
+      overshoot_max: 1.387245
+      settling_max: 0.063
     summary_pybullet:
-      rise_max: 0.028219
-      overshoot_max: 1.121761
-      settling_max: 0.046
-    seconds_tune: 1.32
-    seconds_pybullet: 10.71
+      rise_max: 0.034719
+      overshoot_max: 1.539114
+      settling_max: 0.0635
+    seconds_tune: 1.09
+    seconds_pybullet: 2.88
     refine: 30
     pi_params:
       C: 2 nF
   R3_TrF:
-    G_syn_P: 0.0718903 uS
-    G_syn_I: 1.62785 uS
-    T_max_ext: 0.859064 N
-    T_max_flx: 0.293308 N
+    G_syn_P: 0.0790723 uS
+    G_syn_I: 1.23934 uS
+    T_max_ext: 0.87854 N
+    T_max_flx: 0.264485 N
     g_int: 0.01 uS
-    k_P: 0.73776
-    k_I: 6.81407
-    peak_tension_ext: 0.0824319 N
-    peak_tension_flx: 0.0950465 N
+    k_P: 0.80606
+    k_I: 6.08784
+    peak_tension_ext: 0.124061 N
+    peak_tension_flx: 0.101702 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -1933,63 +1933,63 @@ joints:
       T_max_ext: 0.87854 N
       T_max_flx: 0.264485 N
       eq8_1dof: 2957.195
-      eq8_pybullet: 6804.386
+      eq8_pybullet: 3006.724
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 398
     eq8_start: 245986.4
-    eq8_start_pybullet: 245406.586
-    eq8_tuned: 49428.021
-    eq8_pybullet: 1400.958
+    eq8_start_pybullet: 245983.621
+    eq8_tuned: 2957.195
+    eq8_pybullet: 3006.724
     steps_1dof:
-    - rise: 0.01108
-      overshoot: 33.0125
-      settling: 0.146
-    - rise: 0.009887
-      overshoot: 64.6671
-      settling: 0.183411
-    - rise: 0.024863
-      overshoot: 15.5149
-      settling: 0.0865
-    - rise: 0.022933
-      overshoot: 9.7975
-      settling: 0.0885
+    - rise: 0.016146
+      overshoot: 3.9175
+      settling: 0.064
+    - rise: 0.0244
+      overshoot: 1.5513
+      settling: 0.0475
+    - rise: 0.016815
+      overshoot: 1.5463
+      settling: 0.031
+    - rise: 0.041643
+      overshoot: 0.0111
+      settling: 0.061
     steps_pybullet:
-    - rise: 0.010553
-      overshoot: 3.4169
-      settling: 0.0415
-    - rise: 0.012579
-      overshoot: 2.363
-      settling: 0.0435
-    - rise: 0.011191
-      overshoot: 0.0235
-      settling: 0.0435
-    - rise: 0.03062
-      overshoot: 0.0266
-      settling: 0.0535
+    - rise: 0.016235
+      overshoot: 3.8366
+      settling: 0.0645
+    - rise: 0.019811
+      overshoot: 1.1222
+      settling: 0.0485
+    - rise: 0.016706
+      overshoot: 0.931
+      settling: 0.031
+    - rise: 0.041687
+      overshoot: 0.019
+      settling: 0.061
     summary_1dof:
-      rise_max: 0.024863
-      overshoot_max: 64.66714
-      settling_max: 0.183411
+      rise_max: 0.041643
+      overshoot_max: 3.917509
+      settling_max: 0.064
     summary_pybullet:
-      rise_max: 0.03062
-      overshoot_max: 3.416937
-      settling_max: 0.0535
-    seconds_tune: 1.14
-    seconds_pybullet: 16.57
+      rise_max: 0.041687
+      overshoot_max: 3.836583
+      settling_max: 0.0645
+    seconds_tune: 1.17
+    seconds_pybullet: 5.14
     refine: 30
     pi_params:
       C: 2 nF
   R3_FTi:
-    G_syn_P: 0.0902042 uS
-    G_syn_I: 2.49685 uS
-    T_max_ext: 0.576044 N
-    T_max_flx: 0.792153 N
+    G_syn_P: 0.112973 uS
+    G_syn_I: 2.02846 uS
+    T_max_ext: 0.524978 N
+    T_max_flx: 0.773148 N
     g_int: 0.01 uS
-    k_P: 0.91015
-    k_I: 7.85431
-    peak_tension_ext: 0.355433 N
-    peak_tension_flx: 0.434676 N
+    k_P: 1.11656
+    k_I: 7.36779
+    peak_tension_ext: 0.362656 N
+    peak_tension_flx: 0.464244 N
     start:
       G_syn_P: 0.1 uS
       G_syn_I: 0.1 uS
@@ -2001,50 +2001,50 @@ joints:
       T_max_ext: 0.524978 N
       T_max_flx: 0.773148 N
       eq8_1dof: 1926.974
-      eq8_pybullet: 7751.073
+      eq8_pybullet: 2534.138
     budget: 400
-    refine_evaluations: 28
+    refine_evaluations: 29
     evaluations: 400
     eq8_start: 273868.586
-    eq8_start_pybullet: 273106.086
-    eq8_tuned: 20305.129
-    eq8_pybullet: 1206.132
+    eq8_start_pybullet: 273868.293
+    eq8_tuned: 1926.974
+    eq8_pybullet: 2534.138
     steps_1dof:
-    - rise: 0.01132
-      overshoot: 17.1095
-      settling: 0.085
-    - rise: 0.014195
-      overshoot: 14.0127
-      settling: 0.106
-    - rise: 0.014891
-      overshoot: 18.3435
-      settling: 0.108
-    - rise: 0.023109
-      overshoot: 9.6822
-      settling: 0.096
+    - rise: 0.013517
+      overshoot: 4.0097
+      settling: 0.0395
+    - rise: 0.017794
+      overshoot: 1.9762
+      settling: 0.033
+    - rise: 0.024337
+      overshoot: 0.0004
+      settling: 0.0495
+    - rise: 0.037479
+      overshoot: 0.0
+      settling: 0.0625
     steps_pybullet:
-    - rise: 0.009628
-      overshoot: 2.8254
-      settling: 0.043
-    - rise: 0.011185
-      overshoot: 2.9838
-      settling: 0.03
-    - rise: 0.018525
+    - rise: 0.013619
+      overshoot: 3.7104
+      settling: 0.0395
+    - rise: 0.019032
+      overshoot: 2.1153
+      settling: 0.0505
+    - rise: 0.025882
       overshoot: 0.0
-      settling: 0.0435
-    - rise: 0.031025
+      settling: 0.0545
+    - rise: 0.037461
       overshoot: 0.0
-      settling: 0.053
+      settling: 0.062
     summary_1dof:
-      rise_max: 0.023109
-      overshoot_max: 18.343483
-      settling_max: 0.108
+      rise_max: 0.037479
+      overshoot_max: 4.00975
+      settling_max: 0.0625
     summary_pybullet:
-      rise_max: 0.031025
-      overshoot_max: 2.983772
-      settling_max: 0.053
-    seconds_tune: 2.86
-    seconds_pybullet: 13.08
+      rise_max: 0.037461
+      overshoot_max: 3.710363
+      settling_max: 0.062
+    seconds_tune: 1.35
+    seconds_pybullet: 4.72
     refine: 30
     pi_params:
       C: 2 nF

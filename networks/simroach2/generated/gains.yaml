@@ -5,153 +5,153 @@ version: 1
 doc: "Tuned PI joint-controller parameters of SimRoach2 (sns design tune), as network params."
 params:
   pi_C: "2 nF"  # the controllers' capacitance the tuning used
-  L1_ThC2_kP: 0.85854
-  L1_ThC2_kI: 6.77447
+  L1_ThC2_kP: 1.04085
+  L1_ThC2_kI: 6.56812
   L1_ThC2_gint: "0.01 uS"
   L1_ThC2_min: -0.6  # rad
   L1_ThC2_max: 0.6
-  L1_ThC1_kP: 0.806
-  L1_ThC1_kI: 6.07688
+  L1_ThC1_kP: 0.81328
+  L1_ThC1_kI: 5.42627
   L1_ThC1_gint: "0.01 uS"
   L1_ThC1_min: -1  # rad
   L1_ThC1_max: 1
-  L1_ThC3_kP: 0.63407
-  L1_ThC3_kI: 6.47765
+  L1_ThC3_kP: 0.60896
+  L1_ThC3_kI: 5.62341
   L1_ThC3_gint: "0.01 uS"
   L1_ThC3_min: -0.8  # rad
   L1_ThC3_max: 0.8
-  L1_CTr_kP: 0.73772
-  L1_CTr_kI: 8.17708
+  L1_CTr_kP: 1.15161
+  L1_CTr_kI: 7.89389
   L1_CTr_gint: "0.01 uS"
   L1_CTr_min: -0.8  # rad
   L1_CTr_max: 0.8
-  L1_FTi_kP: 1.30998
-  L1_FTi_kI: 8.49651
+  L1_FTi_kP: 1.45508
+  L1_FTi_kI: 8.28545
   L1_FTi_gint: "0.01 uS"
   L1_FTi_min: -1  # rad
   L1_FTi_max: 1
-  L2_ThC2_kP: 1.19247
-  L2_ThC2_kI: 7.41761
+  L2_ThC2_kP: 1.28988
+  L2_ThC2_kI: 6.95606
   L2_ThC2_gint: "0.01 uS"
   L2_ThC2_min: -0.6  # rad
   L2_ThC2_max: 0.6
-  L2_ThC1_kP: 0.84929
-  L2_ThC1_kI: 5.61191
+  L2_ThC1_kP: 0.99058
+  L2_ThC1_kI: 5.38864
   L2_ThC1_gint: "0.01 uS"
   L2_ThC1_min: -1  # rad
   L2_ThC1_max: 1
-  L2_CTr_kP: 1.02956
-  L2_CTr_kI: 8.16193
+  L2_CTr_kP: 1.34945
+  L2_CTr_kI: 7.84151
   L2_CTr_gint: "0.01 uS"
   L2_CTr_min: -0.8  # rad
   L2_CTr_max: 0.8
-  L2_TrF_kP: 0.91077
-  L2_TrF_kI: 7.50019
+  L2_TrF_kP: 0.92404
+  L2_TrF_kI: 6.98995
   L2_TrF_gint: "0.01 uS"
   L2_TrF_min: -0.5  # rad
   L2_TrF_max: 0.5
-  L2_FTi_kP: 0.7941
-  L2_FTi_kI: 8.09165
+  L2_FTi_kP: 1.10669
+  L2_FTi_kI: 7.84343
   L2_FTi_gint: "0.01 uS"
   L2_FTi_min: -1  # rad
   L2_FTi_max: 1
-  L3_ThC2_kP: 1.51148
-  L3_ThC2_kI: 8.31063
+  L3_ThC2_kP: 1.71736
+  L3_ThC2_kI: 7.72525
   L3_ThC2_gint: "0.01 uS"
   L3_ThC2_min: -0.6  # rad
   L3_ThC2_max: 0.6
-  L3_ThC1_kP: 1.08132
-  L3_ThC1_kI: 5.69206
+  L3_ThC1_kP: 1.63517
+  L3_ThC1_kI: 6.03374
   L3_ThC1_gint: "0.01 uS"
   L3_ThC1_min: -1  # rad
   L3_ThC1_max: 1
-  L3_CTr_kP: 1.10694
-  L3_CTr_kI: 8.04915
+  L3_CTr_kP: 1.65177
+  L3_CTr_kI: 7.52555
   L3_CTr_gint: "0.01 uS"
   L3_CTr_min: -0.8  # rad
   L3_CTr_max: 0.8
-  L3_TrF_kP: 0.73776
-  L3_TrF_kI: 6.81407
+  L3_TrF_kP: 0.80606
+  L3_TrF_kI: 6.08784
   L3_TrF_gint: "0.01 uS"
   L3_TrF_min: -0.5  # rad
   L3_TrF_max: 0.5
-  L3_FTi_kP: 0.91015
-  L3_FTi_kI: 7.85431
+  L3_FTi_kP: 1.11656
+  L3_FTi_kI: 7.36779
   L3_FTi_gint: "0.01 uS"
   L3_FTi_min: -1  # rad
   L3_FTi_max: 1
-  R1_ThC2_kP: 0.85854
-  R1_ThC2_kI: 6.77447
+  R1_ThC2_kP: 1.04085
+  R1_ThC2_kI: 6.56812
   R1_ThC2_gint: "0.01 uS"
   R1_ThC2_min: -0.6  # rad
   R1_ThC2_max: 0.6
-  R1_ThC1_kP: 0.806
-  R1_ThC1_kI: 6.07688
+  R1_ThC1_kP: 0.81328
+  R1_ThC1_kI: 5.42627
   R1_ThC1_gint: "0.01 uS"
   R1_ThC1_min: -1  # rad
   R1_ThC1_max: 1
-  R1_ThC3_kP: 0.63407
-  R1_ThC3_kI: 6.47765
+  R1_ThC3_kP: 0.60896
+  R1_ThC3_kI: 5.62341
   R1_ThC3_gint: "0.01 uS"
   R1_ThC3_min: -0.8  # rad
   R1_ThC3_max: 0.8
-  R1_CTr_kP: 0.73772
-  R1_CTr_kI: 8.17708
+  R1_CTr_kP: 1.15161
+  R1_CTr_kI: 7.89389
   R1_CTr_gint: "0.01 uS"
   R1_CTr_min: -0.8  # rad
   R1_CTr_max: 0.8
-  R1_FTi_kP: 1.30998
-  R1_FTi_kI: 8.49651
+  R1_FTi_kP: 1.45508
+  R1_FTi_kI: 8.28545
   R1_FTi_gint: "0.01 uS"
   R1_FTi_min: -1  # rad
   R1_FTi_max: 1
-  R2_ThC2_kP: 1.19247
-  R2_ThC2_kI: 7.41761
+  R2_ThC2_kP: 1.28988
+  R2_ThC2_kI: 6.95606
   R2_ThC2_gint: "0.01 uS"
   R2_ThC2_min: -0.6  # rad
   R2_ThC2_max: 0.6
-  R2_ThC1_kP: 0.84929
-  R2_ThC1_kI: 5.61191
+  R2_ThC1_kP: 0.99058
+  R2_ThC1_kI: 5.38864
   R2_ThC1_gint: "0.01 uS"
   R2_ThC1_min: -1  # rad
   R2_ThC1_max: 1
-  R2_CTr_kP: 1.02956
-  R2_CTr_kI: 8.16193
+  R2_CTr_kP: 1.34945
+  R2_CTr_kI: 7.84151
   R2_CTr_gint: "0.01 uS"
   R2_CTr_min: -0.8  # rad
   R2_CTr_max: 0.8
-  R2_TrF_kP: 0.91077
-  R2_TrF_kI: 7.50019
+  R2_TrF_kP: 0.92404
+  R2_TrF_kI: 6.98995
   R2_TrF_gint: "0.01 uS"
   R2_TrF_min: -0.5  # rad
   R2_TrF_max: 0.5
-  R2_FTi_kP: 0.7941
-  R2_FTi_kI: 8.09165
+  R2_FTi_kP: 1.10669
+  R2_FTi_kI: 7.84343
   R2_FTi_gint: "0.01 uS"
   R2_FTi_min: -1  # rad
   R2_FTi_max: 1
-  R3_ThC2_kP: 1.51148
-  R3_ThC2_kI: 8.31063
+  R3_ThC2_kP: 1.71736
+  R3_ThC2_kI: 7.72525
   R3_ThC2_gint: "0.01 uS"
   R3_ThC2_min: -0.6  # rad
   R3_ThC2_max: 0.6
-  R3_ThC1_kP: 1.08132
-  R3_ThC1_kI: 5.69206
+  R3_ThC1_kP: 1.63517
+  R3_ThC1_kI: 6.03374
   R3_ThC1_gint: "0.01 uS"
   R3_ThC1_min: -1  # rad
   R3_ThC1_max: 1
-  R3_CTr_kP: 1.10694
-  R3_CTr_kI: 8.04915
+  R3_CTr_kP: 1.65177
+  R3_CTr_kI: 7.52555
   R3_CTr_gint: "0.01 uS"
   R3_CTr_min: -0.8  # rad
   R3_CTr_max: 0.8
-  R3_TrF_kP: 0.73776
-  R3_TrF_kI: 6.81407
+  R3_TrF_kP: 0.80606
+  R3_TrF_kI: 6.08784
   R3_TrF_gint: "0.01 uS"
   R3_TrF_min: -0.5  # rad
   R3_TrF_max: 0.5
-  R3_FTi_kP: 0.91015
-  R3_FTi_kI: 7.85431
+  R3_FTi_kP: 1.11656
+  R3_FTi_kI: 7.36779
   R3_FTi_gint: "0.01 uS"
   R3_FTi_min: -1  # rad
   R3_FTi_max: 1
