@@ -140,6 +140,8 @@ class NetArrays(NamedTuple):
     pre_cls: np.ndarray = _NO_IDX  # uint32[n_cls]: the classes, by presynaptic neuron
     post_ptr: np.ndarray = _NO_PTR  # uint64[n_cls+1]: each class's rows in post_idx
     post_idx: np.ndarray = _NO_IDX  # uint32: the rows (postsynaptic neurons) of a class, each once
+    row_cls: np.ndarray = _NO_IDX  # uint32[3·N]: classes of rows of <= 3 synapses (n_cls past the end)
+    row_syn: np.ndarray = _NO_PTR  # uint64[3·N]: their synapses (the row's first past its end)
 
 
 class StateArrays(NamedTuple):
@@ -166,13 +168,18 @@ class StepInputs(NamedTuple):
 
 @njit(inline="always")
 def _sync(x, snap, o):  # pragma: no cover - compiled
-    """Whether ``x`` differs from ``snap[o : o + len(x)]`` (NaN: always), which then takes it."""
-    y = snap[o : o + x.shape[0]]
+    """Whether the 2-d ``x`` differs from ``snap[o : o + x.size]`` (NaN: always), which then
+    takes its values."""
+    rows, cols = x.shape
     d = 0
-    for i in range(x.shape[0]):
-        d |= x[i] != y[i]  # (a branch-free form that vectorises)
+    for r in range(rows):
+        xr = x[r]
+        y = snap[o + r * cols : o + (r + 1) * cols]
+        for i in range(cols):
+            d |= xr[i] != y[i]  # (a branch-free form that vectorises)
     if d:
-        y[:] = x
+        for r in range(rows):
+            snap[o + r * cols : o + (r + 1) * cols] = x[r]
     return d != 0
 
 
@@ -279,6 +286,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         pre_cls = net.pre_cls
         post_ptr = net.post_ptr
         post_idx = net.post_idx
+        row_cls = net.row_cls
+        row_syn = net.row_syn
         V_was = work[12]
         I_was = work[13]
         h_was = work[14]
@@ -304,25 +313,9 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         # (compared with the network's copy of them); otherwise the first step recomputes all
         full = meta[1] != ident[0] or ident[1] != meta[0] or not dt_same
         o = 0
-        full |= _sync(C, snap, o)
-        o += n
-        full |= _sync(G_m, snap, o)
-        o += n
-        full |= _sync(GmEr, snap, o)
-        o += n
-        full |= _sync(I_bias, snap, o)
-        o += n
-        full |= _sync(cls_lo, snap, o)
-        o += n_cls
-        full |= _sync(cls_inv, snap, o)
-        o += n_cls
-        full |= _sync(syn_g, snap, o)
-        o += syn_g.shape[0]
-        full |= _sync(syn_gE, snap, o)
-        o += syn_g.shape[0]
-        for r in range(NAP_ROWS):
-            full |= _sync(nap_par[r], snap, o)
-            o += n_nap
+        for x in (net.nrn, net.cls_par, net.syn_w, nap_par):
+            full |= _sync(x, snap, o)
+            o += x.size
         meta[1] = ident[0]
         ident[1] = meta[0]
         n_moved = meta[2]
@@ -441,18 +434,21 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 s = indptr[i]
                 end = indptr[i + u1]
                 if end - s <= u3:
-                    gs = 0.0
-                    Is = 0.0
-                    if s < end:
-                        a0 = act[syn_cls[s]]
-                        gs = syn_g[s] * a0
-                        Is = syn_gE[s] * a0
-                        s += u1
-                        while s < end:
-                            a0 = act[syn_cls[s]]
-                            gs += syn_g[s] * a0
-                            Is += syn_gE[s] * a0
-                            s += u1
+                    # three slots, those past the row's end of class n_cls (activation 0) on its
+                    # first synapse: adding their g·0 = 0 leaves the sums as they were
+                    r3 = u3 * np.uint64(i)
+                    j0 = row_syn[r3]
+                    j1 = row_syn[r3 + u1]
+                    j2 = row_syn[r3 + u2]
+                    a0 = act[row_cls[r3]]
+                    a1 = act[row_cls[r3 + u1]]
+                    a2 = act[row_cls[r3 + u2]]
+                    gs = syn_g[j0] * a0
+                    Is = syn_gE[j0] * a0
+                    gs += syn_g[j1] * a1
+                    Is += syn_gE[j1] * a1
+                    gs += syn_g[j2] * a2
+                    Is += syn_gE[j2] * a2
                 else:
                     g0 = g1 = g2 = g3 = 0.0
                     e0 = e1 = e2 = e3 = 0.0
@@ -863,11 +859,19 @@ def net_arrays(
     pairs = np.unique(np.asarray(syn_cls, dtype=np.int64) * max(n, 1) + row_of) if len(row_of) else row_of
     post_idx = (pairs % max(n, 1)).astype(np.uint32)
     post_ptr = np.searchsorted(pairs // max(n, 1), np.arange(n_cls + 1)).astype(np.uint64)
+    # rows of up to three synapses in three slots (the event-driven steps)
+    slot = np.arange(3)
+    row_syn = indptr[:-1, None] + np.minimum(slot, np.maximum(counts[:, None] - 1, 0))
+    row_syn[counts == 0] = 0
+    real = (slot < counts[:, None]) & (counts[:, None] <= SHORT_ROW)
+    row_cls = np.full((n, 3), n_cls, dtype=np.uint32)
+    row_cls[real] = np.asarray(syn_cls)[row_syn[real]]
     return NetArrays(
         nrn, cls_pre, cls_par, indptr.view(np.uint64), syn_cls_u, syn_w, nap_idx, nap_rows(nap_par),
         first_cls, first_syn, first_w, short_rows, long_rows, *seg, *blocks,
         np.full(4 * n + 2 * n_cls + 2 * syn_w.shape[1] + NAP_ROWS * len(nap_idx), np.nan),
         np.array([next(_IDS), 0], dtype=np.int64), pre_ptr, pre_cls, post_ptr, post_idx,
+        row_cls.ravel(), row_syn.astype(np.uint64).ravel(),
     )
 
 
