@@ -54,10 +54,15 @@ from __future__ import annotations
 
 import itertools
 import types
+from decimal import Decimal, localcontext
 from typing import NamedTuple
 
 import numpy as np
+from llvmlite import ir
 from numba import njit, prange
+from numba import types as nbt
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 # Row layout of the packed parameter arrays, declared once (with each field's dimension, default
 # and bounds) in sns_compiler.fields. NAP_TAUM: constant m-gate time constant (ms), NAP_TAUMMAX:
@@ -81,6 +86,85 @@ from .fields import (
     NRN_GMER,
     NRN_IBIAS,
 )
+
+# -- exp: glibc's algorithm (sysdeps/ieee754/dbl-64/e_exp.c, its FMA build that glibc selects on
+# x86-64 CPUs with FMA), inlined: equal bit for bit to libm's exp on this machine (tested on 1.5e7
+# arguments, random bit patterns among them, tests/test_kernel_analytic.py), without a call per
+# exp (a call costs the kernel about as much again: its registers are saved around it). Arguments
+# outside 2^-54 <= |x| < 512 (and NaN, inf) go to libm's exp itself.
+
+
+def _exp_table() -> np.ndarray:
+    """2^(k/128) = H_k·(1 + T_k): T_k's bits, then H_k's less k·2^45 (the table of e_exp_data.c)."""
+    t = np.zeros(256, dtype=np.uint64)
+    with localcontext() as ctx:
+        ctx.prec = 60
+        for k in range(128):
+            ex = Decimal(2) ** (Decimal(k) / 128)
+            H = float(ex)
+            t[2 * k] = np.array(float((ex - Decimal(H)) / Decimal(H))).view(np.uint64)
+            t[2 * k + 1] = (int(np.array(H).view(np.uint64)) - (k << 45)) % 2**64
+    return t
+
+
+_EXP_TAB = _exp_table()
+_EXP_INVLN2N = float.fromhex("0x1.71547652b82fep0") * 128
+_EXP_SHIFT = float.fromhex("0x1.8p52")
+_EXP_NEGLN2HIN = float.fromhex("-0x1.62e42fefa0000p-8")
+_EXP_NEGLN2LON = float.fromhex("-0x1.cf79abc9e3b3ap-47")
+_EXP_C2 = float.fromhex("0x1.ffffffffffdbdp-2")
+_EXP_C3 = float.fromhex("0x1.555555555543cp-3")
+_EXP_C4 = float.fromhex("0x1.55555cf172b91p-5")
+_EXP_C5 = float.fromhex("0x1.1111167a4d017p-7")
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):  # pragma: no cover - compiled
+    """a·b + c rounded once (llvm.fma)."""
+    def codegen(context, builder, sig, args):
+        d = ir.DoubleType()
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(d, [d, d, d]), "llvm.fma.f64")
+        return builder.call(fn, args)
+
+    return nbt.float64(nbt.float64, nbt.float64, nbt.float64), codegen
+
+
+@intrinsic
+def _bits(typingctx, x):  # pragma: no cover - compiled
+    """The bits of a float64."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return nbt.uint64(nbt.float64), codegen
+
+
+@intrinsic
+def _double(typingctx, u):  # pragma: no cover - compiled
+    """The float64 of 64 bits."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return nbt.float64(nbt.uint64), codegen
+
+
+@njit(inline="always")
+def _exp(x):  # pragma: no cover - compiled
+    """exp(x), as libm computes it (see above)."""
+    b = _bits(x)
+    if ((b >> np.uint64(52)) & np.uint64(0x7FF)) - np.uint64(0x3C9) > np.uint64(0x3E):
+        return np.exp(x)
+    kr = _fma(x, _EXP_INVLN2N, _EXP_SHIFT)
+    ki = _bits(kr)
+    kd = kr - _EXP_SHIFT
+    r = _fma(kd, _EXP_NEGLN2LON, _fma(kd, _EXP_NEGLN2HIN, x))
+    j = (ki & np.uint64(127)) * np.uint64(2)
+    tail = _double(_EXP_TAB[j])
+    scale = _double(_EXP_TAB[j + np.uint64(1)] + (ki << np.uint64(45)))
+    r2 = r * r
+    t1 = _fma(_fma(r, _EXP_C3, _EXP_C2), r2, r + tail)
+    tmp = _fma(r2 * r2, _fma(r, _EXP_C5, _EXP_C4), t1)
+    return _fma(scale, tmp, scale)
+
 
 #: rows of the float scratch array (see :func:`work_array`)
 WORK_ROWS = 17
@@ -152,7 +236,7 @@ class StateArrays(NamedTuple):
     m: np.ndarray  # (n_nap,) NaP activation (= m∞(V) where τ_m = 0)
     I_ext: np.ndarray  # (N,) external current (nA), read only
     work: np.ndarray  # (WORK_ROWS, N + n_cls + 1) float scratch, from work_array
-    iwork: np.ndarray  # int64[4·N + 8] scratch, from iwork_array
+    iwork: np.ndarray  # int64[5·N + 9] scratch, from iwork_array
     cache_dt: np.ndarray  # (1,) the step (ms) the cached decay factors were made for
 
 
@@ -293,9 +377,10 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         h_was = work[14]
         m_was = work[15]
         iw = st.iwork
-        meta = iw[4 * n + 3 :]  # this state's id, the network's last used, n_moved, step, parity
+        meta = iw[5 * n + 4 :]  # this state's id, the network's last used, n_moved, step, parity
         mark = iw[:n]
-        lists = iw[n : 4 * n + 3].view(np.uint64)
+        lists = iw[n : 5 * n + 4].view(np.uint64)
+        chg = lists[3 * n + 3 : 4 * n + 4]
         todo = lists[: n + 1]
         if meta[4] == 0:
             moved = lists[n + 1 : 2 * n + 2]
@@ -399,7 +484,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 if not (k == 0 and full) and Vi == nap_V[q] and nap_still[q] != 0.0:
                     continue
                 nap_V[q] = Vi
-                zm = nap_par[NAP_KM, q] * np.exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi))
+                zm = nap_par[NAP_KM, q] * _exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi))
                 minf = 1.0 / (1.0 + zm)
                 tau_m = nap_par[NAP_TAUM, q]
                 tau_m_max = nap_par[NAP_TAUMMAX, q]
@@ -408,17 +493,17 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 g = nap_par[NAP_G, q] * mq * hq
                 gna[i] = g
                 gnaE[i] = g * nap_par[NAP_E, q]
-                z = nap_par[NAP_KH, q] * np.exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
+                z = nap_par[NAP_KH, q] * _exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
                 hinf = 1.0 / (1.0 + z)
                 tau = nap_par[NAP_TAU, q] * hinf * np.sqrt(z)
                 if tau > 0.0:
-                    hn = hinf + (hq - hinf) * np.exp(-dt / tau)
+                    hn = hinf + (hq - hinf) * _exp(-dt / tau)
                 else:
                     hn = hinf
                 if tau_m_max > 0.0:
                     tau_m = tau_m_max * minf * np.sqrt(zm)
                 if tau_m > 0.0:
-                    mn = minf + (mq - minf) * np.exp(-dt / tau_m)
+                    mn = minf + (mq - minf) * _exp(-dt / tau_m)
                 else:
                     mn = minf
                 h[q] = hn
@@ -427,8 +512,9 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 todo[nd] = i
                 nd += mark[i] != stamp
                 mark[i] = stamp
-            # the listed neurons: their rows summed as the passes below sum them, V∞ and the
-            # decay factor (exp only where G changed)
+            # the listed neurons: their rows summed as the passes below sum them, V∞, and the
+            # list of those whose G changed
+            nc = 0
             for j in range(nd):
                 i = todo[j]
                 s = indptr[i]
@@ -476,9 +562,14 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 G = G_m[i] + gs + gna[i]
                 Itot = GmEr[i] + Is + gnaE[i] + ((I_ext[i] + I_bias[i]) + I_ch[i])
                 Vinf[i] = Itot / G
-                if G != G_prev[i]:
-                    G_prev[i] = G
-                    decay[i] = np.exp(-G * dt / C[i])
+                chg[nc] = i
+                nc += G != G_prev[i]
+                G_prev[i] = G
+            # the decay factors of the neurons whose G changed, in a loop of their own (its
+            # iterations overlap)
+            for j in range(nc):
+                i = chg[j]
+                decay[i] = _exp(-G_prev[i] * dt / C[i])
             # V moves where V∞ or the decay may have changed and where it moved last step; a
             # neuron at rest at unchanged V∞ and decay stays where it is
             na = nd
@@ -514,8 +605,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             h_was[q] = h[q]
             m_was[q] = m[q]
         return rows
-    if st.iwork.shape[0] >= 4 * n + 8:
-        st.iwork[4 * n + 4] = 0  # these steps overwrite the event-driven steps' caches
+    if st.iwork.shape[0] >= 5 * n + 9:
+        st.iwork[5 * n + 5] = 0  # these steps overwrite the event-driven steps' caches
     # each row's first synapse, contiguous for the steps of this call, taken from syn_w now (so
     # weights changed in place between calls are used)
     if syn_g.shape[0] > 0:
@@ -540,7 +631,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         for q in prange(n_nap):
             i = nap_idx[q]
             Vi = V[i]
-            zm = nap_par[NAP_KM, q] * np.exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi))
+            zm = nap_par[NAP_KM, q] * _exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi))
             minf = 1.0 / (1.0 + zm)
             tau_m = nap_par[NAP_TAUM, q]
             tau_m_max = nap_par[NAP_TAUMMAX, q]
@@ -548,17 +639,17 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             g = nap_par[NAP_G, q] * mq * h[q]
             gna[i] = g
             gnaE[i] = g * nap_par[NAP_E, q]
-            z = nap_par[NAP_KH, q] * np.exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
+            z = nap_par[NAP_KH, q] * _exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
             hinf = 1.0 / (1.0 + z)
             tau = nap_par[NAP_TAU, q] * hinf * np.sqrt(z)
             if tau > 0.0:
-                h[q] = hinf + (h[q] - hinf) * np.exp(-dt / tau)
+                h[q] = hinf + (h[q] - hinf) * _exp(-dt / tau)
             else:  # z underflowed (V far below E_h): τ_h → 0, h jumps to h∞ (= 1)
                 h[q] = hinf
             if tau_m_max > 0.0:  # τ_m(V) of the same form as τ_h(V); 0 where z_m underflows
                 tau_m = tau_m_max * minf * np.sqrt(zm)
             if tau_m > 0.0:
-                m[q] = minf + (mq - minf) * np.exp(-dt / tau_m)
+                m[q] = minf + (mq - minf) * _exp(-dt / tau_m)
             else:
                 m[q] = minf
         # synaptic sums: every row's first synapse (no branch), then the short rows' others in
@@ -691,7 +782,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             i = changed[j]
             G = G_new[i]
             G_prev[i] = G
-            decay[i] = np.exp(-G * dt / C[i])
+            decay[i] = _exp(-G * dt / C[i])
         for i in prange(n):
             Vinf = gsum[i]
             V[i] = Vinf + (V[i] - Vinf) * decay[i]
@@ -798,8 +889,8 @@ def state_arrays(
 
 def iwork_array(n_neurons: int) -> np.ndarray:
     """Integer scratch space for :func:`run_steps`, with an id of its own (no caches yet)."""
-    iw = np.zeros(4 * n_neurons + 8, dtype=np.int64)
-    iw[4 * n_neurons + 3] = next(_IDS)
+    iw = np.zeros(5 * n_neurons + 9, dtype=np.int64)
+    iw[5 * n_neurons + 4] = next(_IDS)
     return iw
 
 
