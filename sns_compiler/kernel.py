@@ -183,8 +183,7 @@ LANES = 8
 
 
 _NO_PTR = np.zeros(1, dtype=np.uint64)
-_NO_SNAP = np.zeros(0)
-_NO_IDENT = np.zeros(2, dtype=np.int64)
+_NO_SNAP = np.zeros(2)
 #: ids of the network bundles and states, pairing a state's caches with one network's
 _IDS = itertools.count(1)
 _NO_IDX = np.zeros(0, dtype=np.uint32)
@@ -218,14 +217,15 @@ class NetArrays(NamedTuple):
     blk_cls: np.ndarray  # uint32: activation class of each entry (n_cls, always 0, for padding)
     blk_g: np.ndarray  # float64: g_max (µS) of each entry (0 for padding)
     seg_acc: np.ndarray  # float64[n_seg+1] scratch: Σ g·a (µS) of each segment over the blocks
-    snap: np.ndarray = _NO_SNAP  # float64: the parameters as the last call saw them (NaN: none)
-    ident: np.ndarray = _NO_IDENT  # int64[2]: this bundle's id, the state it was last used with
-    pre_ptr: np.ndarray = _NO_PTR  # uint64[N+1]: each neuron's classes in pre_cls
-    pre_cls: np.ndarray = _NO_IDX  # uint32[n_cls]: the classes, by presynaptic neuron
-    post_ptr: np.ndarray = _NO_PTR  # uint64[n_cls+1]: each class's rows in post_idx
-    post_idx: np.ndarray = _NO_IDX  # uint32: the rows (postsynaptic neurons) of a class, each once
-    row_cls: np.ndarray = _NO_IDX  # uint32[3·N]: classes of rows of <= 3 synapses (n_cls past the end)
-    row_syn: np.ndarray = _NO_PTR  # uint64[3·N]: their synapses (the row's first past its end)
+    # the event-driven steps' (see _steps); defaults for bundles that the batched kernel makes
+    ev_snap: np.ndarray = _NO_SNAP  # float64: G_m, G_m·E_r, I_bias, cls_par, syn_w, nap_par as the
+    #                                 last call saw them (NaN: none), this bundle's id, the state's
+    ev_u64: np.ndarray = _NO_PTR  # uint64: pre_ptr[N+1] (each neuron's classes in pre_cls),
+    #                               post_ptr[n_cls+1] (each class's rows in post_idx), row_syn[3·N]
+    #                               (synapses of rows of <= 3, the row's first past its end)
+    ev_u32: np.ndarray = _NO_IDX  # uint32: pre_cls[n_cls] (the classes by presynaptic neuron),
+    #                               row_cls[3·N] (classes of those rows' synapses, n_cls past the
+    #                               end), post_idx (the rows of each class, each once)
 
 
 class StateArrays(NamedTuple):
@@ -251,19 +251,19 @@ class StepInputs(NamedTuple):
 
 
 @njit(inline="always")
-def _sync(x, snap, o):  # pragma: no cover - compiled
-    """Whether the 2-d ``x`` differs from ``snap[o : o + x.size]`` (NaN: always), which then
-    takes its values."""
+def _sync(x, snap, o, r0):  # pragma: no cover - compiled
+    """Whether rows ``r0``… of the 2-d ``x`` differ from ``snap[o:]`` (NaN: always), which then
+    takes their values."""
     rows, cols = x.shape
     d = 0
-    for r in range(rows):
+    for r in range(r0, rows):
         xr = x[r]
-        y = snap[o + r * cols : o + (r + 1) * cols]
+        y = snap[o + (r - r0) * cols : o + (r - r0 + 1) * cols]
         for i in range(cols):
             d |= xr[i] != y[i]  # (a branch-free form that vectorises)
     if d:
-        for r in range(rows):
-            snap[o + r * cols : o + (r + 1) * cols] = x[r]
+        for r in range(r0, rows):
+            snap[o + (r - r0) * cols : o + (r - r0 + 1) * cols] = x[r]
     return d != 0
 
 
@@ -357,7 +357,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     # the decay factors were made for another step, or for capacitances since changed in place:
     # forget them
     C_was = work[16]
-    if not dt_same or _differs(C, C_was, n):
+    c_new = _differs(C, C_was, n)
+    if not dt_same or c_new:
         G_prev[:] = np.nan
         st.cache_dt[0] = dt
         C_was[:n] = C
@@ -366,12 +367,14 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         Vinf = work[9]
         nap_V = work[10]
         nap_still = work[11]
-        pre_ptr = net.pre_ptr
-        pre_cls = net.pre_cls
-        post_ptr = net.post_ptr
-        post_idx = net.post_idx
-        row_cls = net.row_cls
-        row_syn = net.row_syn
+        ev_u64 = net.ev_u64
+        ev_u32 = net.ev_u32
+        pre_ptr = ev_u64[: n + 1]
+        post_ptr = ev_u64[n + 1 : n + n_cls + 2]
+        row_syn = ev_u64[n + n_cls + 2 :]
+        pre_cls = ev_u32[:n_cls]
+        row_cls = ev_u32[n_cls : n_cls + 3 * n]
+        post_idx = ev_u32[n_cls + 3 * n :]
         V_was = work[12]
         I_was = work[13]
         h_was = work[14]
@@ -388,21 +391,23 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         else:
             moved = lists[2 * n + 2 : 3 * n + 3]
             moved_new = lists[n + 1 : 2 * n + 2]
-        snap = net.snap
-        ident = net.ident
+        snap = net.ev_snap
+        n_snap = snap.shape[0] - 2  # then this bundle's id and that of the state it last ran
         if n_steps <= 0:
             meta[1] = 0  # (the step may have been changed, G_prev forgotten): recompute next time
             return 0
         # the steps go on from the last call's caches where they are still those of this network
-        # and state: the same pair as last time, the step as it was, every parameter unchanged
-        # (compared with the network's copy of them); otherwise the first step recomputes all
-        full = meta[1] != ident[0] or ident[1] != meta[0] or not dt_same
-        o = 0
-        for x in (net.nrn, net.cls_par, net.syn_w, nap_par):
-            full |= _sync(x, snap, o)
+        # and state: the same pair as last time, the step and C as they were, every other
+        # parameter unchanged (compared with the bundle's copy of them); otherwise the first step
+        # recomputes all
+        full = meta[1] != snap[n_snap] or snap[n_snap + 1] != meta[0] or not dt_same or c_new
+        full |= _sync(net.nrn, snap, 0, 1)  # (C: compared above)
+        o = (net.nrn.shape[0] - 1) * n
+        for x in (net.cls_par, net.syn_w, nap_par):
+            full |= _sync(x, snap, o, 0)
             o += x.size
-        meta[1] = ident[0]
-        ident[1] = meta[0]
+        meta[1] = np.int64(snap[n_snap])
+        snap[n_snap + 1] = meta[0]
         n_moved = meta[2]
         stamp = meta[3]
         nd0 = 0
@@ -420,9 +425,10 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                         mark[i] = stamp
             if _differs(I_ext, I_was, n):
                 for i in range(n):
-                    if I_ext[i] != I_was[i]:
+                    if not I_ext[i] == I_was[i]:
                         todo[nd0] = i
                         nd0 += 1
+                        I_was[i] = I_ext[i]
             for q in range(n_nap):
                 if h[q] != h_was[q] or m[q] != m_was[q]:
                     nap_still[q] = 0.0
@@ -598,9 +604,9 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 rows += 1
         meta[2] = n_moved
         meta[3] = stamp
-        for i in range(n):
-            V_was[i] = V[i]
-            I_was[i] = I_ext[i]
+        V_was[:n] = V
+        if full:
+            I_was[:n] = I_ext
         for q in range(n_nap):
             h_was[q] = h[q]
             m_was[q] = m[q]
@@ -950,6 +956,8 @@ def net_arrays(
     pairs = np.unique(np.asarray(syn_cls, dtype=np.int64) * max(n, 1) + row_of) if len(row_of) else row_of
     post_idx = (pairs % max(n, 1)).astype(np.uint32)
     post_ptr = np.searchsorted(pairs // max(n, 1), np.arange(n_cls + 1)).astype(np.uint64)
+    snap = np.full(3 * n + 2 * n_cls + 2 * syn_w.shape[1] + NAP_ROWS * len(nap_idx) + 2, np.nan)
+    snap[-2:] = (next(_IDS), 0)
     # rows of up to three synapses in three slots (the event-driven steps)
     slot = np.arange(3)
     row_syn = indptr[:-1, None] + np.minimum(slot, np.maximum(counts[:, None] - 1, 0))
@@ -960,9 +968,8 @@ def net_arrays(
     return NetArrays(
         nrn, cls_pre, cls_par, indptr.view(np.uint64), syn_cls_u, syn_w, nap_idx, nap_rows(nap_par),
         first_cls, first_syn, first_w, short_rows, long_rows, *seg, *blocks,
-        np.full(4 * n + 2 * n_cls + 2 * syn_w.shape[1] + NAP_ROWS * len(nap_idx), np.nan),
-        np.array([next(_IDS), 0], dtype=np.int64), pre_ptr, pre_cls, post_ptr, post_idx,
-        row_cls.ravel(), row_syn.astype(np.uint64).ravel(),
+        snap, np.concatenate((pre_ptr, post_ptr, row_syn.ravel().astype(np.uint64))),
+        np.concatenate((pre_cls, row_cls.ravel(), post_idx)),
     )
 
 
