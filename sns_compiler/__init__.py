@@ -21,7 +21,7 @@ rec = sns.run_file("networks/examples/half_center.yaml", duration=500.0)  # ms
 rec.V  # membrane potentials (mV), one column per recorded neuron
 ```
 
-Beyond the open-loop pipeline: :mod:`.body` binds a network to a PyBullet body (closed loop),
+Beyond the open-loop pipeline: :mod:`.body` binds a network to a body on MuJoCo or PyBullet (closed loop),
 :mod:`.design` derives a body's muscle and controller parameters, :mod:`.testing` is a harness
 for subnetwork templates, :mod:`.cli` is the ``sns`` command (``docs/`` has a page per
 subject; ``docs/index.md`` says which to read first).

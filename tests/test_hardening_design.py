@@ -59,10 +59,10 @@ def test_generated_files_as_committed_are_valid(gen):
         ("tuning.yaml", "T_max_flx: ", "T_max_flx: 1 ", "tuned", ("T_max_flx",)),
         (
             "tuning.yaml",
-            "    steps_pybullet:",
-            "    steps_pybullet: []\n    old_steps:",
+            "    steps_body:",
+            "    steps_body: []\n    old_steps:",
             "table",
-            ("steps_pybullet",),
+            ("steps_body",),
         ),
         ("tuning.yaml", "joints:", "joints: 5\nx:", "tuned", ("'joints'",)),
     ],
@@ -107,12 +107,12 @@ def _entry(k: float) -> dict:
     return {
         **g,
         "start": dict(g),
-        "steps_pybullet": [{"rise": 0.01, "overshoot": 1.0, "settling": 0.05}],
+        "steps_body": [{"rise": 0.01, "overshoot": 1.0, "settling": 0.05}],
         "summary_1dof": s,
-        "summary_pybullet": s,
+        "summary_body": s,
         "eq8_start": 1.0,
         "eq8_tuned": 1.0,
-        "eq8_pybullet": 1.0,
+        "eq8_body": 1.0,
     }
 
 

@@ -13,7 +13,7 @@
   activations after every step;
 * ``rig``: one evaluation of the 1-DOF PI tuning rig (sns_compiler.design.rig.Rig1DOF) of
   joint L1_FTi at its start gains; hash of (θ, V_ext, V_flx);
-* ``pybullet_rig``: one evaluation of the PyBullet leg rig of the same joint.
+* ``body_rig``: one evaluation of the body leg rig of the same joint.
 
 It prints one line per item and a combined hash; ``--out`` writes them (JSON), ``--against``
 compares with a file written before (items present in both; exit 1 on a difference).
@@ -107,20 +107,20 @@ def rig_hash() -> dict[str, str]:
     return {"rig": _h(t, q, vp, vn), "rig.metrics": _h(cost)}
 
 
-def pybullet_rig_hash() -> dict[str, str]:
+def body_rig_hash() -> dict[str, str]:
     from sns_compiler.body.mapping import load_mapping
-    from sns_compiler.design.pybullet_rig import run_pybullet
+    from sns_compiler.design.body_rig import run_body_rig
     from sns_compiler.design.stages import rest_angles
 
     spec = _spec()
     mp = load_mapping(MAPPING)
-    t, th, ve, vf = run_pybullet(mp, spec, rest_angles(GEN), 0.3, 1.5, *spec.T_max0[::-1])
-    return {"pybullet_rig": _h(t, th, ve, vf, run_pybullet.last_peak)}
+    t, th, ve, vf = run_body_rig(mp, spec, rest_angles(GEN), 0.3, 1.5, *spec.T_max0[::-1])
+    return {"body_rig": _h(t, th, ve, vf, run_body_rig.last_peak)}
 
 
 def do_hash(args) -> int:
     items: dict[str, str] = {}
-    for fn in (gait_hashes, body_hash, rig_hash, pybullet_rig_hash):
+    for fn in (gait_hashes, body_hash, rig_hash, body_rig_hash):
         items.update(fn())
     items["combined"] = hashlib.sha256(json.dumps(items, sort_keys=True).encode()).hexdigest()[:16]
     for k, v in items.items():

@@ -1,4 +1,4 @@
-"""Bodies in PyBullet bound to networks through a muscle and joint mapping file.
+"""Bodies on MuJoCo or PyBullet bound to networks through a muscle and joint mapping file.
 
 Modules:
 
@@ -9,6 +9,8 @@ Modules:
   element (eq. 4), the implicit damper;
 * :mod:`.world` -- PyBullet setup (units, plane, solver, torque control, sticky feet) and
   :class:`.world.MusculoskeletalBody`;
+* :mod:`.mujoco_world` -- the same world on MuJoCo (SimRoach2's engine: ``time.engine``);
+* :mod:`.render` -- video frames with PyBullet's CPU renderer, for either engine;
 * :mod:`.mapping` -- the mapping file (pydantic models, loader with imports, positions);
 * :mod:`.closed_loop` -- stepping a network and a body together, recording, video;
 * :mod:`.walk` -- ``sns walk``: the SimRoach2 walking run with its gait report;

@@ -258,7 +258,7 @@ class ClosedLoop:
         A stuck foot touches, and its load is the vertical force of its stick constraint (its
         ground contact is off); a free foot's load is the ground's normal force, and it touches
         when that is positive or its centre is within CONTACT_TOL of resting on the ground.
-        PyBullet is asked for contact points and foot heights only while some foot is free."""
+        The engine is asked for contact points and foot heights only while some foot is free."""
         w = self.world
         q, _ = w.read_joints()
         if self._need_feet:

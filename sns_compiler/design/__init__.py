@@ -10,7 +10,7 @@ Stages, each a function here and a ``sns design`` subcommand (see ``docs/design.
 
 Under them: :mod:`.stages` (the stage functions and the generated files), :mod:`.common`
 (validated reading and atomic writing of those files), :mod:`.metrics` (step-response metrics
-and eq. 8), :mod:`.optimize` (the per-joint search), :mod:`.rig` and :mod:`.pybullet_rig` (the
-1-DOF tuning rig and the PyBullet leg rig that validates it), :mod:`.specs` (what a rig needs of
+and eq. 8), :mod:`.optimize` (the per-joint search), :mod:`.rig` and :mod:`.body_rig` (the
+1-DOF tuning rig and the body leg rig that validates it), :mod:`.specs` (what a rig needs of
 a joint) and :mod:`.cli` (the subcommands).
 """

@@ -1,8 +1,8 @@
-"""PyBullet validation rig: the whole body with its thorax fixed in the air (3 cm), every leg
-hanging free; the tuned joint's PI network drives its two muscles through the mapping's Hill
-muscles; every other muscle stays at the motor-neuron rest voltage, so the other joints of the
-leg are passive (springs, dampers, resting muscles). Same reference and metrics as the 1-DOF
-rig."""
+"""Body validation rig, on the mapping's engine (MuJoCo or PyBullet): the whole body with its
+thorax fixed in the air (3 cm), every leg hanging free; the tuned joint's PI network drives its
+two muscles through the mapping's Hill muscles; every other muscle stays at the motor-neuron
+rest voltage, so the other joints of the leg are passive (springs, dampers, resting muscles).
+Same reference and metrics as the 1-DOF rig."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ BASE_HEIGHT = 3.0  # cm
 """Height [cm] of the fixed thorax's base link frame above the ground."""
 
 
-def run_pybullet(
+def run_body_rig(
     mapping,
     spec: JointSpec,
     rest: dict[str, float],
@@ -28,12 +28,12 @@ def run_pybullet(
     g_int: float = G_INT,
     lib=None,
 ):
-    """(t, θ, V_ext, V_flx) of the joint ``spec.name`` in the PyBullet leg rig.
+    """(t, θ, V_ext, V_flx) of the joint ``spec.name`` in the body leg rig.
 
     Runs the rig's reference (see ``rig.reference``) with the PI network's gains set, one
     sample per physics step: t [s], θ [rad] (NaN from a blow-up on: not finite or |θ| > 20 rad),
     the extensor's and flexor's motor-neuron voltages [mV]. The peak tensions [dyn] of flexor
-    and extensor are left in ``run_pybullet.last_peak``.
+    and extensor are left in ``run_body_rig.last_peak``.
 
     Args:
         mapping: the loaded body mapping; the tuned joint's muscles get ``T_max`` and the
@@ -91,17 +91,17 @@ def run_pybullet(
                 th[k:] = np.nan
                 break
         t = np.arange(n) * spec.dt_physics
-        run_pybullet.last_peak = peak  # type: ignore[attr-defined]
+        run_body_rig.last_peak = peak  # type: ignore[attr-defined]
         return t, th, ve, vf
     finally:
         body.world.close()
 
 
 def validate(mapping, spec: JointSpec, rest, params: dict, lib=None) -> tuple[list[StepMetrics], tuple]:
-    """Score one parameter set in the PyBullet leg rig.
+    """Score one parameter set in the body leg rig.
 
     Args:
-        mapping: the loaded body mapping (changed as ``run_pybullet`` says).
+        mapping: the loaded body mapping (changed as ``run_body_rig`` says).
         spec: the joint.
         rest: joint name -> rest angle [rad].
         params: ``G_P``, ``G_I`` [µS], ``T_ext``, ``T_flx`` [dyn].
@@ -109,16 +109,16 @@ def validate(mapping, spec: JointSpec, rest, params: dict, lib=None) -> tuple[li
 
     Returns:
         The metrics of each reference step and the run's (t, θ, V_ext, V_flx) as
-        ``run_pybullet`` returns them.
+        ``run_body_rig`` returns them.
     """
     p = params
-    t, th, ve, vf = run_pybullet(mapping, spec, rest, p["G_P"], p["G_I"], p["T_ext"], p["T_flx"], lib=lib)
+    t, th, ve, vf = run_body_rig(mapping, spec, rest, p["G_P"], p["G_I"], p["T_ext"], p["T_flx"], lib=lib)
     _, steps = reference(spec)
     return score(t, th, steps), (t, th, ve, vf)
 
 
 def refine(mapping, spec: JointSpec, rest, params: dict, evals: int, lib=None):
-    """Nelder-Mead in the PyBullet rig from ``params`` (the 1-DOF optimum), same normalised
+    """Nelder-Mead in the body rig from ``params`` (the 1-DOF optimum), same normalised
     log space, bounds and acceptance guard as the 1-DOF search, initial simplex 0.05 wide.
     Returns (params, metrics, evaluations)."""
     from scipy.optimize import minimize

@@ -58,7 +58,7 @@ def register(sub) -> None:
         "--refine",
         type=int,
         default=None,
-        help="PyBullet-rig evaluations per joint refining the 1-DOF optimum ('tune', default 30; 0: "
+        help="body-rig evaluations per joint refining the 1-DOF optimum ('tune', default 30; 0: "
         "validate only)",
     )
     p.add_argument(
@@ -125,7 +125,7 @@ def _check(args) -> tuple[Path, Path]:
     if args.budget < 10:
         raise SNSError.at(None, f"--budget {args.budget}", "an integer >= 10 (evaluations per joint)")
     if args.refine < 0:
-        raise SNSError.at(None, f"--refine {args.refine}", "an integer >= 0 (PyBullet evaluations per joint)")
+        raise SNSError.at(None, f"--refine {args.refine}", "an integer >= 0 (body-rig evaluations per joint)")
     if args.scheduler is not None and not re.match(
         r"^(tcp|tls|inproc|ucx)://[^\s:]+(:\d+)?$", args.scheduler
     ):

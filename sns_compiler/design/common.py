@@ -8,7 +8,7 @@ import os
 import re
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field
@@ -142,18 +142,18 @@ class Summary(_Gen):
 
 class TunedJoint(Gains):
     """One joint of tuning.yaml: the tuned :class:`Gains`, the start values, the metrics of every
-    step in the PyBullet rig and the worst ones in both rigs, eq. (8) before and after, and how
+    step in the body rig and the worst ones in both rigs, eq. (8) before and after, and how
     the run went (evaluation budget, wall times in s). ``k_P``, ``k_I`` and ``g_int`` are the
     parameters of the library's PI template that give the tuned conductances."""
 
     start: Gains
-    steps_pybullet: list[StepMetrics] = Field(min_length=1)
+    steps_body: list[StepMetrics] = Field(min_length=1)
     summary_1dof: Summary
-    summary_pybullet: Summary
+    summary_body: Summary
     eq8_start: FiniteFloat
     eq8_tuned: FiniteFloat
-    eq8_pybullet: FiniteFloat
-    eq8_start_pybullet: FiniteFloat | None = None
+    eq8_body: FiniteFloat
+    eq8_start_body: FiniteFloat | None = None
     peak_tension_ext: _finite_quantity("N") | None = None
     peak_tension_flx: _finite_quantity("N") | None = None
     budget: int | None = None
@@ -164,7 +164,7 @@ class TunedJoint(Gains):
     k_I: FiniteFloat | None = None
     g_int: _finite_quantity("uS") | None = None
     seconds_tune: FiniteFloat | None = None
-    seconds_pybullet: FiniteFloat | None = None
+    seconds_body: FiniteFloat | None = None
 
 
 class TuningFile(_Gen):
@@ -173,6 +173,7 @@ class TuningFile(_Gen):
     joints: dict[str, TunedJoint] = Field(default_factory=dict)
     pi_params: dict[str, str] | None = None
     wall_time_s: FiniteFloat | None = None
+    rig_engine: Literal["pybullet", "mujoco"] | None = None  # the body rig's engine (time.engine)
 
 
 class FootRule(_Gen):

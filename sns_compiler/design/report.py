@@ -1,5 +1,5 @@
 """Stage 5: the table of all joints after tuning, Figure 9 (worst joint, before/after) and
-Figure 5 (P only against PI on a real joint), from the PyBullet leg rig."""
+Figure 5 (P only against PI on a real joint), from the body leg rig."""
 
 from __future__ import annotations
 
@@ -30,13 +30,13 @@ def _params(entry: dict, which: str = "tuned") -> dict:
 
 def table_rows(tuning: dict) -> list[dict]:
     """One row per joint of a tuning.yaml (as read by :func:`.common.read_yaml`): the worst rise
-    (s), overshoot (%) and settling (s) in the 1-DOF and the PyBullet rig, the median PyBullet
+    (s), overshoot (%) and settling (s) in the 1-DOF and the body rig, the median body-rig
     rise (s), eq. (8) before and after, and T_max and peak tensions as the file's strings
     (``"… N"``)."""
     rows = []
     for n, e in tuning["joints"].items():
-        s1, s2 = e["summary_1dof"], e["summary_pybullet"]
-        rise_med = statistics.median(x["rise"] for x in e["steps_pybullet"])
+        s1, s2 = e["summary_1dof"], e["summary_body"]
+        rise_med = statistics.median(x["rise"] for x in e["steps_body"])
         rows.append(
             {
                 "joint": n,
@@ -47,10 +47,10 @@ def table_rows(tuning: dict) -> list[dict]:
                 "rise_median": rise_med,
                 "os": s2["overshoot_max"],
                 "settle": s2["settling_max"],
-                "eq8": e["eq8_pybullet"],
+                "eq8": e["eq8_body"],
                 "eq8_1dof": e["eq8_tuned"],
                 "eq8_start": e["eq8_start"],
-                "eq8_start_pb": e.get("eq8_start_pybullet", float("nan")),
+                "eq8_start_body": e.get("eq8_start_body", float("nan")),
                 "peak": (e.get("peak_tension_ext", "nan N"), e.get("peak_tension_flx", "nan N")),
                 "T_max": (e["T_max_ext"], e["T_max_flx"]),
             }
@@ -62,9 +62,9 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     """Stage 5 (``sns design report``): the tuning table and Figures 9 and 5.
 
     Reads tuning.yaml beside ``params_out``, writes ``tuning_table.md``, ``fig9_worst_joint.png``
-    (the joint with the largest eq. (8) in PyBullet, start against tuned values) and
+    (the joint with the largest eq. (8) in the body rig, start against tuned values) and
     ``fig5_p_vs_pi.png`` (that joint with the integral path off, and with it) into ``fig_dir``,
-    re-running the PyBullet leg rig three times.
+    re-running the body leg rig three times.
 
     Args:
         body: the body, from :func:`.stages.load_body`.
@@ -85,28 +85,28 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .pybullet_rig import run_pybullet
+    from .body_rig import run_body_rig
     from .specs import joint_specs
 
     tuning = read_yaml(gen_dir(params_out) / "tuning.yaml", "tuning.yaml (run 'sns design tune')", TuningFile)
     rows = table_rows(tuning)
     fileio.output_directory(fig_dir, "--figures")
     lines = [
-        "| joint | rise (ms) max / median | overshoot max (%) | settling max (ms) | eq. 8 PyBullet "
-        "| eq. 8 start (PyBullet) | 1-DOF: rise / overshoot / settling | eq. 8 1-DOF start → final "
+        "| joint | rise (ms) max / median | overshoot max (%) | settling max (ms) | eq. 8 body rig "
+        "| eq. 8 start (body rig) | 1-DOF: rise / overshoot / settling | eq. 8 1-DOF start → final "
         "| T_max ext / flx (N) | peak tension ext / flx (N) |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['joint']} | {1000 * r['rise']:.1f} / {1000 * r['rise_median']:.1f} | {r['os']:.2f} | "
-            f"{1000 * r['settle']:.1f} | {r['eq8']:.0f} | {r['eq8_start_pb']:.0f} | "
+            f"{1000 * r['settle']:.1f} | {r['eq8']:.0f} | {r['eq8_start_body']:.0f} | "
             f"{1000 * r['rise_1dof']:.1f} / {r['os_1dof']:.2f} / "
             f"{1000 * r['settle_1dof']:.1f} | {r['eq8_start']:.0f} → {r['eq8_1dof']:.0f} | "
             f"{_p(r['T_max'][0]):.3g} / {_p(r['T_max'][1]):.3g} | "
             f"{_p(r['peak'][0]):.3g} / {_p(r['peak'][1]):.3g} |"
         )
-    all_rise = [x["rise"] for e in tuning["joints"].values() for x in e["steps_pybullet"]]
+    all_rise = [x["rise"] for e in tuning["joints"].values() for x in e["steps_body"]]
     med_rise = statistics.median(all_rise)
     max_os = max(r["os"] for r in rows)
     worst = max(rows, key=lambda r: r["eq8"])
@@ -129,8 +129,8 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
     }
     lines += [
         "",
-        f"median rise time over all steps (PyBullet): {summary['median_rise_ms']} ms; "
-        f"max overshoot: {max_os:.2f} %; worst joint (eq. 8 in PyBullet): {worst['joint']}; "
+        f"median rise time over all steps (body rig): {summary['median_rise_ms']} ms; "
+        f"max overshoot: {max_os:.2f} %; worst joint (eq. 8 in the body rig): {worst['joint']}; "
         f"tuning wall time: {summary['wall_time_s']} s",
     ]
     atomic_write_text(fig_dir / "tuning_table.md", "\n".join(lines) + "\n")
@@ -153,11 +153,11 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
         mp = check_params_load(body, params_out)
         pp = dict(p)
         if gi is not None:
-            runs[label] = run_pybullet(
+            runs[label] = run_body_rig(
                 mp, spec, rest, pp["G_P"], 0.0, pp["T_ext"], pp["T_flx"], g_int=0.0, lib=lib
             )
         else:
-            runs[label] = run_pybullet(
+            runs[label] = run_body_rig(
                 mp, spec, rest, pp["G_P"], pp["G_I"], pp["T_ext"], pp["T_flx"], lib=lib
             )
     cmd, _ = reference(spec)
@@ -168,7 +168,7 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
         ax.plot(t, runs[label][1], label=label)
     ax.set_xlabel("t (s)")
     ax.set_ylabel(f"{name} angle (rad)")
-    ax.set_title(f"Fig. 9: worst joint {name}, PyBullet leg rig, before / after tuning", fontsize=10)
+    ax.set_title(f"Fig. 9: worst joint {name}, body leg rig, before / after tuning", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
     save_figure(fig, fig_dir / "fig9_worst_joint.png", dpi=110)
@@ -181,7 +181,7 @@ def run_report(body: Body, params_out: Path, fig_dir: Path, log=print) -> dict:
         ax.set_xlabel("t (s)")
         ax.legend(fontsize=8)
     axes[0].set_ylabel("angle (rad)")
-    fig.suptitle("Fig. 5: importance of the integral part (PyBullet leg rig)", fontsize=10)
+    fig.suptitle("Fig. 5: importance of the integral part (body leg rig)", fontsize=10)
     fig.tight_layout()
     save_figure(fig, fig_dir / "fig5_p_vs_pi.png", dpi=110)
     plt.close(fig)

@@ -8,8 +8,8 @@ sns_compiler.body.muscles) and the network's own kernel (``run_steps`` of sns_co
 called from one compiled loop, which takes its arrays in the same named bundles as those kernels
 (NamedTuples of arrays, sns_compiler.body.muscles explains the choice) plus its own
 :class:`RigControl`, :class:`RigJoint` and :class:`RigTrace`. Physics as PyBullet does it
-(semi-implicit Euler), the damper implicit (backward Euler, as the body's world). The PyBullet
-leg rig (``pybullet_rig``) validates the tuned parameters.
+(semi-implicit Euler), the damper implicit (backward Euler, as the body's world). The body
+leg rig (``body_rig``) validates the tuned parameters.
 
 Network: the library's ``pi_controller`` template (networks/lib/pi_controller.yaml) with
 theta_min/theta_max = the joint limits (I = A·θ + B over the range), g_int = 10 nS (paper

@@ -48,7 +48,8 @@ H_DES = 1.2  # cm (paper §2.5.1)
 @dataclass
 class Body:
     """What the design stages need of a body: its mapping file, URDF and kinematic model, the
-    tarsus link of each leg, the foot contact radius (cm) and the revolute joints."""
+    tarsus link of each leg, the foot contact radius (cm), the revolute joints and the physics
+    engine its rig runs on (the mapping's ``time.engine``)."""
 
     mapping_path: Path
     urdf: Path
@@ -56,6 +57,7 @@ class Body:
     feet: dict[str, str]  # leg -> tarsus link
     foot_radius: float
     joints: list[str]
+    engine: str = "pybullet"  # the mapping's time.engine (the schema's default: pybullet)
 
 
 def load_body(mapping_path: str | Path) -> Body:
@@ -92,7 +94,9 @@ def load_body(mapping_path: str | Path) -> Body:
         feet = {n[: -len("_tarsus")]: n for n in model.links if n.endswith("_tarsus")}
     radius = _sphere_radius(str(urdf), list(feet.values()))
     joints = [n for n in model.movable_joints if model.joints[n].type == "revolute"]
-    return Body(p, urdf, model, feet, radius, joints)
+    time_sec = raw.get("time") if isinstance(raw.get("time"), dict) else {}
+    engine = str(time_sec.get("engine", "pybullet"))  # checked when the mapping is loaded in full
+    return Body(p, urdf, model, feet, radius, joints, engine)
 
 
 def gen_dir(params_out: str | Path) -> Path:

@@ -1,7 +1,7 @@
-"""Stage 4: tune all joints (in parallel), validate each in PyBullet, write tuning.yaml.
+"""Stage 4: tune all joints (in parallel), validate each in the body rig, write tuning.yaml.
 
-Each joint is one task: 1-DOF tuning (:mod:`.optimize`) then one validation run in the PyBullet
-leg rig (:mod:`.pybullet_rig`) with the tuned parameters. Tasks run on a local process pool
+Each joint is one task: 1-DOF tuning (:mod:`.optimize`) then one validation run in the body
+leg rig (:mod:`.body_rig`) with the tuned parameters. Tasks run on a local process pool
 (``--workers``, default 2) or on an existing Dask cluster (``--scheduler tcp://host:port``;
 needs the optional extra ``pip install sns-compiler[dask]``). Finished joints are appended to
 ``tuning.partial.yaml`` (atomically) as they arrive, so an interrupted run keeps them; a new run
@@ -38,10 +38,10 @@ def tune_task(
     refine_evals: int = 0,
     pi_params: dict | None = None,
 ) -> dict:
-    """Tune one joint in the 1-DOF rig, optionally refine it in the PyBullet rig, and measure the
+    """Tune one joint in the 1-DOF rig, optionally refine it in the body rig, and measure the
     start and final parameters in both; returns a YAML-ready dict (runs in a worker)."""
+    from .body_rig import refine, run_body_rig, validate
     from .optimize import cost_1dof
-    from .pybullet_rig import refine, run_pybullet, validate
     from .rig import materialize
     from .specs import joint_specs
     from .stages import check_params_load
@@ -60,7 +60,7 @@ def tune_task(
     if refine_evals > 0:
         final, m_pb, n_ref = refine(mp, spec, rest, r.best, refine_evals, lib=lib)
     validate(mp, spec, rest, final, lib=lib)
-    peak = run_pybullet.last_peak  # type: ignore[attr-defined]
+    peak = run_body_rig.last_peak  # type: ignore[attr-defined]
     m_1 = cost_1dof(spec, final, lib)
     t_pb = time.perf_counter() - t0
 
@@ -87,21 +87,21 @@ def tune_task(
             "tuned_1dof": {
                 **pq(r.best),
                 "eq8_1dof": round(r.cost_best, 3),
-                "eq8_pybullet": round(eq8(m_pb_1dof), 3),
+                "eq8_body": round(eq8(m_pb_1dof), 3),
             },
             "budget": budget,
             "refine_evaluations": n_ref,
             "evaluations": r.n_eval,
             "eq8_start": round(r.cost_start, 3),
-            "eq8_start_pybullet": round(eq8(m_pb_start), 3),
+            "eq8_start_body": round(eq8(m_pb_start), 3),
             "eq8_tuned": round(eq8(m_1), 3),
-            "eq8_pybullet": round(eq8(m_pb), 3),
+            "eq8_body": round(eq8(m_pb), 3),
             "steps_1dof": _metrics_list(m_1),
-            "steps_pybullet": _metrics_list(m_pb),
+            "steps_body": _metrics_list(m_pb),
             "summary_1dof": {k: round(v, 6) for k, v in summary(m_1).items()},
-            "summary_pybullet": {k: round(v, 6) for k, v in summary(m_pb).items()},
+            "summary_body": {k: round(v, 6) for k, v in summary(m_pb).items()},
             "seconds_tune": round(r.seconds, 2),
-            "seconds_pybullet": round(t_pb, 2),
+            "seconds_body": round(t_pb, 2),
         }
     )
     return out
@@ -155,7 +155,7 @@ def run_tune(
     log=print,
 ) -> dict:
     """Stage 4 (``sns design tune``): tune the PI controller of every selected joint, validate it
-    in the PyBullet leg rig, write ``tuning.yaml`` and regenerate the params file from it.
+    in the body leg rig, write ``tuning.yaml`` and regenerate the params file from it.
 
     Joints run as parallel tasks (:func:`tune_task`) on a local process pool or a Dask cluster.
     Each finished joint is saved to ``tuning.partial.yaml`` at once; joints found there with the
@@ -172,7 +172,7 @@ def run_tune(
         scheduler: the address (``tcp://host:port``) of a running Dask scheduler, or None.
         joints: comma-separated joint name patterns (:mod:`sns_compiler.names`); None: all.
         budget: objective evaluations per joint in the 1-DOF tuning, at least 10.
-        refine: PyBullet-rig evaluations per joint refining the 1-DOF optimum (0: validate only).
+        refine: body-rig evaluations per joint refining the 1-DOF optimum (0: validate only).
         pi_params: extra ``pi_controller`` template parameters (name -> value with unit, e.g.
             ``{"C": "2 nF"}``), recorded in ``tuning.yaml``.
         log: called with one line of text per event (default ``print``).
@@ -249,14 +249,14 @@ def run_tune(
             done[n] = res
             save_partial()
             k += 1
-            s1, s2 = res["summary_1dof"], res["summary_pybullet"]
+            s1, s2 = res["summary_1dof"], res["summary_body"]
             r1 = f"{1000 * s1['rise_max']:5.1f}/{1000 * s2['rise_max']:5.1f}"
             o1 = f"{s1['overshoot_max']:5.2f}/{s2['overshoot_max']:5.2f}"
             t1 = f"{1000 * s1['settling_max']:5.1f}/{1000 * s2['settling_max']:5.1f}"
-            sec = res["seconds_tune"] + res["seconds_pybullet"]
+            sec = res["seconds_tune"] + res["seconds_body"]
             log(
                 f"[{k:2d}/{len(sel)}] {n:9s} eq8 {res['eq8_start']:9.0f} -> {res['eq8_tuned']:8.0f} "
-                f"(pybullet {res['eq8_pybullet']:8.0f}); 1-DOF/PyBullet: rise {r1} ms, os {o1} %, "
+                f"(body rig {res['eq8_body']:8.0f}); 1-DOF/body rig: rise {r1} ms, os {o1} %, "
                 f"settle {t1} ms ({sec:.1f} s)"
             )
             bar.update(k)
@@ -273,6 +273,7 @@ def run_tune(
         "pi_params": dict(pi_params or {}),
         "workers": workers if kind == "pool" else f"dask {scheduler}",
         "pi_library_sha1": _sha1(snap),
+        "rig_engine": body.engine,
     }
     data = merge_results(final_path, partial_path, done, sel, body.joints, head, wall)
     log(f"tuned {len(todo)} joints in {wall:.1f} s wall ({kind}); wrote {final_path}")
@@ -308,6 +309,8 @@ def merge_results(
             # a subset's time is never the full tuning's: kept from the last full run, else none
             "wall_time_s": round(wall, 1) if full else old.get("wall_time_s"),
             **{k: head[k] for k in ("workers", "pi_library_sha1")},
+            # the engine of the body rig the joints were validated in (the mapping's)
+            "rig_engine": head.get("rig_engine", old.get("rig_engine")),
             "joints": {n: merged[n] for n in order},
         }
         if not full:

@@ -1,4 +1,4 @@
-"""The PyBullet leg rig runs the PI network with the gains it is given (sns_compiler.design.pybullet_rig).
+"""The body leg rig runs the PI network with the gains it is given (sns_compiler.design.body_rig).
 
 With G_syn,P = G_syn,I = 0 a motor neuron of pi_controller has no synaptic input: it stays at
 E_r = -60 mV exactly (V∞ = G_m·E_r/G_m, and V starts there), whatever the error. A rig that
@@ -30,12 +30,12 @@ def rig():
 
 
 def test_zero_gains_leave_the_motor_neurons_at_rest(rig):
-    from sns_compiler.design.pybullet_rig import run_pybullet
+    from sns_compiler.design.body_rig import run_body_rig
 
     spec, rest, load_mapping = rig
-    _, th, ve, vf = run_pybullet(load_mapping(MAPPING), spec, rest, 0.0, 0.0, *spec.T_max0[::-1])
+    _, th, ve, vf = run_body_rig(load_mapping(MAPPING), spec, rest, 0.0, 0.0, *spec.T_max0[::-1])
     assert np.all(np.isfinite(th))
     assert np.all(ve == -60.0) and np.all(vf == -60.0)
     # the control: with gains the motor neurons follow the steps of the reference
-    _, _, ve, vf = run_pybullet(load_mapping(MAPPING), spec, rest, 0.3, 1.5, *spec.T_max0[::-1])
+    _, _, ve, vf = run_body_rig(load_mapping(MAPPING), spec, rest, 0.3, 1.5, *spec.T_max0[::-1])
     assert np.ptp(ve) > 1.0 and np.ptp(vf) > 1.0

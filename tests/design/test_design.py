@@ -1,5 +1,5 @@
 """Tests of the design tools (sns_compiler.design). Fast ones run by default; the slow ones
-(a whole-pipeline tune of one joint with PyBullet validation, Dask LocalCluster) are marked."""
+(a whole-pipeline tune of one joint with body-rig validation, Dask LocalCluster) are marked."""
 
 from __future__ import annotations
 
@@ -314,14 +314,15 @@ def test_cli_bad_arguments(tmp_path):
 
 
 @pytest.mark.slow
-def test_tune_stage_one_joint_with_pybullet(generated, tmp_path):
+def test_tune_stage_one_joint_with_body_rig(generated, tmp_path):
     from sns_compiler.design.tune import run_tune
 
     b, out = generated
     data = run_tune(b, out, tmp_path, workers=1, joints="L1_FTi", budget=40, refine=8, log=lambda s: None)
     e = data["joints"]["L1_FTi"]
     assert e["tuned_1dof"]["eq8_1dof"] < e["eq8_start"]
-    assert e["eq8_pybullet"] < e["eq8_start_pybullet"]
+    assert e["eq8_body"] < e["eq8_start_body"]
+    assert b.engine == "mujoco" and data["rig_engine"] == "mujoco"  # the mapping's engine, recorded
 
 
 @pytest.mark.slow
@@ -355,7 +356,7 @@ def test_dask_local_cluster(generated, tmp_path):
     local = tu.tune_task(str(b.mapping_path), str(out), "L1_FTi", 20, library_snapshot(), 0)
     for k in ("G_syn_P", "G_syn_I", "T_max_ext", "T_max_flx", "k_P", "k_I", "start", "tuned_1dof"):
         assert e[k] == local[k], k
-    for k in ("eq8_start", "eq8_tuned", "eq8_pybullet", "evaluations"):
+    for k in ("eq8_start", "eq8_tuned", "eq8_body", "evaluations"):
         assert e[k] == local[k], k
 
 

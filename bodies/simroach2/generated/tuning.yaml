@@ -7,6 +7,7 @@ pi_params:
 wall_time_s: 120.1
 workers: 2
 pi_library_sha1: 6316295db8c6738b24a3e1c90e2d3982e5d98efa
+rig_engine: mujoco
 joints:
   L1_ThC2:
     G_syn_P: 0.104512 uS
@@ -29,14 +30,14 @@ joints:
       T_max_ext: 1.02364 N
       T_max_flx: 0.365075 N
       eq8_1dof: 1877.616
-      eq8_pybullet: 1921.339
+      eq8_body: 1921.339
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 253683.756
-    eq8_start_pybullet: 253679.791
+    eq8_start_body: 253679.791
     eq8_tuned: 1877.616
-    eq8_pybullet: 1921.339
+    eq8_body: 1921.339
     steps_1dof:
     - rise: 0.019207
       overshoot: 0.2317
@@ -50,7 +51,7 @@ joints:
     - rise: 0.04099
       overshoot: 0.0421
       settling: 0.061
-    steps_pybullet:
+    steps_body:
     - rise: 0.019207
       overshoot: 0.0389
       settling: 0.0365
@@ -67,12 +68,12 @@ joints:
       rise_max: 0.04099
       overshoot_max: 1.977583
       settling_max: 0.061
-    summary_pybullet:
+    summary_body:
       rise_max: 0.040962
       overshoot_max: 1.532621
       settling_max: 0.061
     seconds_tune: 17.07
-    seconds_pybullet: 6.77
+    seconds_body: 6.77
     refine: 30
     pi_params:
       C: 2 nF
@@ -97,14 +98,14 @@ joints:
       T_max_ext: 0.716546 N
       T_max_flx: 0.214568 N
       eq8_1dof: 3863.119
-      eq8_pybullet: 3863.566
+      eq8_body: 3863.566
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 277161.745
-    eq8_start_pybullet: 277162.707
+    eq8_start_body: 277162.707
     eq8_tuned: 5180.682
-    eq8_pybullet: 3437.911
+    eq8_body: 3437.911
     steps_1dof:
     - rise: 0.021497
       overshoot: 2.6544
@@ -118,7 +119,7 @@ joints:
     - rise: 0.048235
       overshoot: 1.0609
       settling: 0.0685
-    steps_pybullet:
+    steps_body:
     - rise: 0.021701
       overshoot: 2.4845
       settling: 0.051
@@ -135,12 +136,12 @@ joints:
       rise_max: 0.048235
       overshoot_max: 3.547501
       settling_max: 0.071
-    summary_pybullet:
+    summary_body:
       rise_max: 0.048252
       overshoot_max: 2.484498
       settling_max: 0.0685
     seconds_tune: 16.3
-    seconds_pybullet: 7.28
+    seconds_body: 7.28
     refine: 30
     pi_params:
       C: 2 nF
@@ -165,14 +166,14 @@ joints:
       T_max_ext: 0.858906 N
       T_max_flx: 0.178984 N
       eq8_1dof: 1796.091
-      eq8_pybullet: 2505.555
+      eq8_body: 2505.555
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 267528.637
-    eq8_start_pybullet: 267529.084
+    eq8_start_body: 267529.084
     eq8_tuned: 2073.845
-    eq8_pybullet: 1822.984
+    eq8_body: 1822.984
     steps_1dof:
     - rise: 0.019282
       overshoot: 3.3047
@@ -186,7 +187,7 @@ joints:
     - rise: 0.043747
       overshoot: 1.8482
       settling: 0.0585
-    steps_pybullet:
+    steps_body:
     - rise: 0.019391
       overshoot: 3.2084
       settling: 0.0475
@@ -203,12 +204,12 @@ joints:
       rise_max: 0.043747
       overshoot_max: 3.304748
       settling_max: 0.0585
-    summary_pybullet:
+    summary_body:
       rise_max: 0.043789
       overshoot_max: 3.208385
       settling_max: 0.0585
     seconds_tune: 1.09
-    seconds_pybullet: 4.27
+    seconds_body: 4.27
     refine: 30
     pi_params:
       C: 2 nF
@@ -233,14 +234,14 @@ joints:
       T_max_ext: 0.231002 N
       T_max_flx: 0.292978 N
       eq8_1dof: 453.72
-      eq8_pybullet: 1158.046
+      eq8_body: 1158.046
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 265219.077
-    eq8_start_pybullet: 265217.551
+    eq8_start_body: 265217.551
     eq8_tuned: 682.703
-    eq8_pybullet: 443.103
+    eq8_body: 443.103
     steps_1dof:
     - rise: 0.014379
       overshoot: 0.3594
@@ -254,7 +255,7 @@ joints:
     - rise: 0.028378
       overshoot: 0.1478
       settling: 0.0475
-    steps_pybullet:
+    steps_body:
     - rise: 0.014356
       overshoot: 0.244
       settling: 0.0295
@@ -271,12 +272,12 @@ joints:
       rise_max: 0.028378
       overshoot_max: 3.116159
       settling_max: 0.0475
-    summary_pybullet:
+    summary_body:
       rise_max: 0.028412
       overshoot_max: 1.574722
       settling_max: 0.047
     seconds_tune: 1.07
-    seconds_pybullet: 4.92
+    seconds_body: 4.92
     refine: 30
     pi_params:
       C: 2 nF
@@ -301,14 +302,14 @@ joints:
       T_max_ext: 0.0793655 N
       T_max_flx: 0.101748 N
       eq8_1dof: 1365.848
-      eq8_pybullet: 1188.726
+      eq8_body: 1188.726
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 276156.239
-    eq8_start_pybullet: 276154.517
+    eq8_start_body: 276154.517
     eq8_tuned: 1161.97
-    eq8_pybullet: 847.492
+    eq8_body: 847.492
     steps_1dof:
     - rise: 0.01141
       overshoot: 2.4618
@@ -322,7 +323,7 @@ joints:
     - rise: 0.020361
       overshoot: 0.2015
       settling: 0.0355
-    steps_pybullet:
+    steps_body:
     - rise: 0.01154
       overshoot: 2.3971
       settling: 0.034
@@ -339,12 +340,12 @@ joints:
       rise_max: 0.020361
       overshoot_max: 5.257639
       settling_max: 0.061
-    summary_pybullet:
+    summary_body:
       rise_max: 0.02052
       overshoot_max: 2.460781
       settling_max: 0.056
     seconds_tune: 3.47
-    seconds_pybullet: 6.25
+    seconds_body: 6.25
     refine: 30
     pi_params:
       C: 2 nF
@@ -369,14 +370,14 @@ joints:
       T_max_ext: 0.968014 N
       T_max_flx: 0.475431 N
       eq8_1dof: 2286.545
-      eq8_pybullet: 2370.031
+      eq8_body: 2370.031
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 253623.102
-    eq8_start_pybullet: 253619.106
+    eq8_start_body: 253619.106
     eq8_tuned: 3002.685
-    eq8_pybullet: 2136.258
+    eq8_body: 2136.258
     steps_1dof:
     - rise: 0.022454
       overshoot: 0.0
@@ -390,7 +391,7 @@ joints:
     - rise: 0.038665
       overshoot: 0.0466
       settling: 0.0595
-    steps_pybullet:
+    steps_body:
     - rise: 0.022437
       overshoot: 0.0
       settling: 0.048
@@ -407,12 +408,12 @@ joints:
       rise_max: 0.038665
       overshoot_max: 2.589667
       settling_max: 0.0655
-    summary_pybullet:
+    summary_body:
       rise_max: 0.038647
       overshoot_max: 1.783587
       settling_max: 0.059
     seconds_tune: 3.49
-    seconds_pybullet: 6.54
+    seconds_body: 6.54
     refine: 30
     pi_params:
       C: 2 nF
@@ -437,14 +438,14 @@ joints:
       T_max_ext: 0.906493 N
       T_max_flx: 0.301991 N
       eq8_1dof: 5769.254
-      eq8_pybullet: 5798.681
+      eq8_body: 5798.681
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 276663.031
-    eq8_start_pybullet: 276665.234
+    eq8_start_body: 276665.234
     eq8_tuned: 7135.094
-    eq8_pybullet: 4740.774
+    eq8_body: 4740.774
     steps_1dof:
     - rise: 0.023249
       overshoot: 1.5596
@@ -458,7 +459,7 @@ joints:
     - rise: 0.052348
       overshoot: 0.9014
       settling: 0.076
-    steps_pybullet:
+    steps_body:
     - rise: 0.023482
       overshoot: 1.3529
       settling: 0.0425
@@ -475,12 +476,12 @@ joints:
       rise_max: 0.052348
       overshoot_max: 2.969871
       settling_max: 0.0805
-    summary_pybullet:
+    summary_body:
       rise_max: 0.05227
       overshoot_max: 1.352936
       settling_max: 0.076
     seconds_tune: 2.72
-    seconds_pybullet: 7.57
+    seconds_body: 7.57
     refine: 30
     pi_params:
       C: 2 nF
@@ -505,14 +506,14 @@ joints:
       T_max_ext: 0.413287 N
       T_max_flx: 0.518158 N
       eq8_1dof: 378.361
-      eq8_pybullet: 1283.792
+      eq8_body: 1283.792
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 265213.121
-    eq8_start_pybullet: 265211.702
+    eq8_start_body: 265211.702
     eq8_tuned: 860.804
-    eq8_pybullet: 826.812
+    eq8_body: 826.812
     steps_1dof:
     - rise: 0.015271
       overshoot: 2.3497
@@ -526,7 +527,7 @@ joints:
     - rise: 0.027989
       overshoot: 0.3329
       settling: 0.047
-    steps_pybullet:
+    steps_body:
     - rise: 0.01526
       overshoot: 2.233
       settling: 0.046
@@ -543,12 +544,12 @@ joints:
       rise_max: 0.027989
       overshoot_max: 2.349728
       settling_max: 0.0485
-    summary_pybullet:
+    summary_body:
       rise_max: 0.02807
       overshoot_max: 2.233019
       settling_max: 0.047
     seconds_tune: 2.11
-    seconds_pybullet: 7.39
+    seconds_body: 7.39
     refine: 30
     pi_params:
       C: 2 nF
@@ -573,14 +574,14 @@ joints:
       T_max_ext: 0.281732 N
       T_max_flx: 0.0848701 N
       eq8_1dof: 1117.565
-      eq8_pybullet: 3965.736
+      eq8_body: 3965.736
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 246687.543
-    eq8_start_pybullet: 246684.695
+    eq8_start_body: 246684.695
     eq8_tuned: 1120.818
-    eq8_pybullet: 1130.757
+    eq8_body: 1130.757
     steps_1dof:
     - rise: 0.017723
       overshoot: 0.0
@@ -594,7 +595,7 @@ joints:
     - rise: 0.035505
       overshoot: 0.3739
       settling: 0.051
-    steps_pybullet:
+    steps_body:
     - rise: 0.017741
       overshoot: 0.0
       settling: 0.037
@@ -611,12 +612,12 @@ joints:
       rise_max: 0.035505
       overshoot_max: 3.04278
       settling_max: 0.051
-    summary_pybullet:
+    summary_body:
       rise_max: 0.035498
       overshoot_max: 2.319282
       settling_max: 0.051
     seconds_tune: 2.2
-    seconds_pybullet: 6.68
+    seconds_body: 6.68
     refine: 30
     pi_params:
       C: 2 nF
@@ -641,14 +642,14 @@ joints:
       T_max_ext: 0.226449 N
       T_max_flx: 0.304416 N
       eq8_1dof: 731.454
-      eq8_pybullet: 1081.135
+      eq8_body: 1081.135
     budget: 400
     refine_evaluations: 29
     evaluations: 399
     eq8_start: 274164.121
-    eq8_start_pybullet: 274163.132
+    eq8_start_body: 274163.132
     eq8_tuned: 555.965
-    eq8_pybullet: 568.474
+    eq8_body: 568.474
     steps_1dof:
     - rise: 0.013591
       overshoot: 0.0
@@ -662,7 +663,7 @@ joints:
     - rise: 0.029732
       overshoot: 0.0217
       settling: 0.0495
-    steps_pybullet:
+    steps_body:
     - rise: 0.013647
       overshoot: 0.0
       settling: 0.0285
@@ -679,12 +680,12 @@ joints:
       rise_max: 0.029732
       overshoot_max: 1.397375
       settling_max: 0.0495
-    summary_pybullet:
+    summary_body:
       rise_max: 0.029745
       overshoot_max: 1.458041
       settling_max: 0.0495
     seconds_tune: 2.27
-    seconds_pybullet: 7.17
+    seconds_body: 7.17
     refine: 30
     pi_params:
       C: 2 nF
@@ -709,14 +710,14 @@ joints:
       T_max_ext: 0.626603 N
       T_max_flx: 0.734422 N
       eq8_1dof: 1613.67
-      eq8_pybullet: 2464.974
+      eq8_body: 2464.974
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 253763.101
-    eq8_start_pybullet: 253759.605
+    eq8_start_body: 253759.605
     eq8_tuned: 1613.67
-    eq8_pybullet: 2464.974
+    eq8_body: 2464.974
     steps_1dof:
     - rise: 0.023893
       overshoot: 1.8711
@@ -730,7 +731,7 @@ joints:
     - rise: 0.029771
       overshoot: 1.7089
       settling: 0.049
-    steps_pybullet:
+    steps_body:
     - rise: 0.023811
       overshoot: 1.7787
       settling: 0.044
@@ -747,12 +748,12 @@ joints:
       rise_max: 0.029771
       overshoot_max: 1.88339
       settling_max: 0.053
-    summary_pybullet:
+    summary_body:
       rise_max: 0.030372
       overshoot_max: 2.020818
       settling_max: 0.063
     seconds_tune: 3.52
-    seconds_pybullet: 3.05
+    seconds_body: 3.05
     refine: 30
     pi_params:
       C: 2 nF
@@ -777,14 +778,14 @@ joints:
       T_max_ext: 0.732351 N
       T_max_flx: 0.423063 N
       eq8_1dof: 6465.044
-      eq8_pybullet: 6494.57
+      eq8_body: 6494.57
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 277015.966
-    eq8_start_pybullet: 277019.761
+    eq8_start_body: 277019.761
     eq8_tuned: 8869.128
-    eq8_pybullet: 6221.0
+    eq8_body: 6221.0
     steps_1dof:
     - rise: 0.026008
       overshoot: 2.1366
@@ -798,7 +799,7 @@ joints:
     - rise: 0.052959
       overshoot: 0.0622
       settling: 0.081
-    steps_pybullet:
+    steps_body:
     - rise: 0.026246
       overshoot: 1.9978
       settling: 0.046
@@ -815,12 +816,12 @@ joints:
       rise_max: 0.052959
       overshoot_max: 2.154437
       settling_max: 0.091
-    summary_pybullet:
+    summary_body:
       rise_max: 0.052857
       overshoot_max: 1.997767
       settling_max: 0.0805
     seconds_tune: 2.55
-    seconds_pybullet: 3.0
+    seconds_body: 3.0
     refine: 30
     pi_params:
       C: 2 nF
@@ -845,14 +846,14 @@ joints:
       T_max_ext: 0.759095 N
       T_max_flx: 1.00586 N
       eq8_1dof: 1623.03
-      eq8_pybullet: 5727.338
+      eq8_body: 5727.338
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 265509.792
-    eq8_start_pybullet: 265509.085
+    eq8_start_body: 265509.085
     eq8_tuned: 2763.443
-    eq8_pybullet: 2936.61
+    eq8_body: 2936.61
     steps_1dof:
     - rise: 0.01822
       overshoot: 1.2916
@@ -866,7 +867,7 @@ joints:
     - rise: 0.034753
       overshoot: 0.0
       settling: 0.063
-    steps_pybullet:
+    steps_body:
     - rise: 0.018288
       overshoot: 1.2008
       settling: 0.034
@@ -883,12 +884,12 @@ joints:
       rise_max: 0.034753
       overshoot_max: 1.387245
       settling_max: 0.063
-    summary_pybullet:
+    summary_body:
       rise_max: 0.034719
       overshoot_max: 1.539114
       settling_max: 0.0635
     seconds_tune: 1.2
-    seconds_pybullet: 4.46
+    seconds_body: 4.46
     refine: 30
     pi_params:
       C: 2 nF
@@ -913,14 +914,14 @@ joints:
       T_max_ext: 0.87854 N
       T_max_flx: 0.264485 N
       eq8_1dof: 2957.195
-      eq8_pybullet: 3006.724
+      eq8_body: 3006.724
     budget: 400
     refine_evaluations: 29
     evaluations: 398
     eq8_start: 245986.4
-    eq8_start_pybullet: 245983.621
+    eq8_start_body: 245983.621
     eq8_tuned: 2957.195
-    eq8_pybullet: 3006.724
+    eq8_body: 3006.724
     steps_1dof:
     - rise: 0.016146
       overshoot: 3.9175
@@ -934,7 +935,7 @@ joints:
     - rise: 0.041643
       overshoot: 0.0111
       settling: 0.061
-    steps_pybullet:
+    steps_body:
     - rise: 0.016235
       overshoot: 3.8366
       settling: 0.0645
@@ -951,12 +952,12 @@ joints:
       rise_max: 0.041643
       overshoot_max: 3.917509
       settling_max: 0.064
-    summary_pybullet:
+    summary_body:
       rise_max: 0.041687
       overshoot_max: 3.836583
       settling_max: 0.0645
     seconds_tune: 1.33
-    seconds_pybullet: 4.33
+    seconds_body: 4.33
     refine: 30
     pi_params:
       C: 2 nF
@@ -981,14 +982,14 @@ joints:
       T_max_ext: 0.524978 N
       T_max_flx: 0.773148 N
       eq8_1dof: 1926.974
-      eq8_pybullet: 2534.138
+      eq8_body: 2534.138
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 273868.586
-    eq8_start_pybullet: 273868.293
+    eq8_start_body: 273868.293
     eq8_tuned: 1926.974
-    eq8_pybullet: 2534.138
+    eq8_body: 2534.138
     steps_1dof:
     - rise: 0.013517
       overshoot: 4.0097
@@ -1002,7 +1003,7 @@ joints:
     - rise: 0.037479
       overshoot: 0.0
       settling: 0.0625
-    steps_pybullet:
+    steps_body:
     - rise: 0.013619
       overshoot: 3.7104
       settling: 0.0395
@@ -1019,12 +1020,12 @@ joints:
       rise_max: 0.037479
       overshoot_max: 4.00975
       settling_max: 0.0625
-    summary_pybullet:
+    summary_body:
       rise_max: 0.037461
       overshoot_max: 3.710363
       settling_max: 0.062
     seconds_tune: 1.08
-    seconds_pybullet: 4.42
+    seconds_body: 4.42
     refine: 30
     pi_params:
       C: 2 nF
@@ -1049,14 +1050,14 @@ joints:
       T_max_ext: 1.02364 N
       T_max_flx: 0.365075 N
       eq8_1dof: 1877.616
-      eq8_pybullet: 1921.339
+      eq8_body: 1921.339
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 253683.756
-    eq8_start_pybullet: 253679.791
+    eq8_start_body: 253679.791
     eq8_tuned: 1877.616
-    eq8_pybullet: 1921.339
+    eq8_body: 1921.339
     steps_1dof:
     - rise: 0.019207
       overshoot: 0.2317
@@ -1070,7 +1071,7 @@ joints:
     - rise: 0.04099
       overshoot: 0.0421
       settling: 0.061
-    steps_pybullet:
+    steps_body:
     - rise: 0.019207
       overshoot: 0.0389
       settling: 0.0365
@@ -1087,12 +1088,12 @@ joints:
       rise_max: 0.04099
       overshoot_max: 1.977583
       settling_max: 0.061
-    summary_pybullet:
+    summary_body:
       rise_max: 0.040962
       overshoot_max: 1.532621
       settling_max: 0.061
     seconds_tune: 1.06
-    seconds_pybullet: 4.98
+    seconds_body: 4.98
     refine: 30
     pi_params:
       C: 2 nF
@@ -1117,14 +1118,14 @@ joints:
       T_max_ext: 0.716546 N
       T_max_flx: 0.214568 N
       eq8_1dof: 3863.119
-      eq8_pybullet: 3863.566
+      eq8_body: 3863.566
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 277161.745
-    eq8_start_pybullet: 277162.707
+    eq8_start_body: 277162.707
     eq8_tuned: 5180.682
-    eq8_pybullet: 3437.911
+    eq8_body: 3437.911
     steps_1dof:
     - rise: 0.021497
       overshoot: 2.6544
@@ -1138,7 +1139,7 @@ joints:
     - rise: 0.048235
       overshoot: 1.0609
       settling: 0.0685
-    steps_pybullet:
+    steps_body:
     - rise: 0.021701
       overshoot: 2.4845
       settling: 0.051
@@ -1155,12 +1156,12 @@ joints:
       rise_max: 0.048235
       overshoot_max: 3.547501
       settling_max: 0.071
-    summary_pybullet:
+    summary_body:
       rise_max: 0.048252
       overshoot_max: 2.484498
       settling_max: 0.0685
     seconds_tune: 2.72
-    seconds_pybullet: 7.45
+    seconds_body: 7.45
     refine: 30
     pi_params:
       C: 2 nF
@@ -1185,14 +1186,14 @@ joints:
       T_max_ext: 0.858906 N
       T_max_flx: 0.178984 N
       eq8_1dof: 1796.091
-      eq8_pybullet: 2505.555
+      eq8_body: 2505.555
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 267528.637
-    eq8_start_pybullet: 267529.084
+    eq8_start_body: 267529.084
     eq8_tuned: 2073.845
-    eq8_pybullet: 1822.984
+    eq8_body: 1822.984
     steps_1dof:
     - rise: 0.019282
       overshoot: 3.3047
@@ -1206,7 +1207,7 @@ joints:
     - rise: 0.043747
       overshoot: 1.8482
       settling: 0.0585
-    steps_pybullet:
+    steps_body:
     - rise: 0.019391
       overshoot: 3.2084
       settling: 0.0475
@@ -1223,12 +1224,12 @@ joints:
       rise_max: 0.043747
       overshoot_max: 3.304748
       settling_max: 0.0585
-    summary_pybullet:
+    summary_body:
       rise_max: 0.043789
       overshoot_max: 3.208385
       settling_max: 0.0585
     seconds_tune: 2.6
-    seconds_pybullet: 7.09
+    seconds_body: 7.09
     refine: 30
     pi_params:
       C: 2 nF
@@ -1253,14 +1254,14 @@ joints:
       T_max_ext: 0.231002 N
       T_max_flx: 0.292978 N
       eq8_1dof: 453.72
-      eq8_pybullet: 1158.046
+      eq8_body: 1158.046
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 265219.077
-    eq8_start_pybullet: 265217.551
+    eq8_start_body: 265217.551
     eq8_tuned: 682.703
-    eq8_pybullet: 443.103
+    eq8_body: 443.103
     steps_1dof:
     - rise: 0.014379
       overshoot: 0.3594
@@ -1274,7 +1275,7 @@ joints:
     - rise: 0.028378
       overshoot: 0.1478
       settling: 0.0475
-    steps_pybullet:
+    steps_body:
     - rise: 0.014356
       overshoot: 0.244
       settling: 0.0295
@@ -1291,12 +1292,12 @@ joints:
       rise_max: 0.028378
       overshoot_max: 3.116159
       settling_max: 0.0475
-    summary_pybullet:
+    summary_body:
       rise_max: 0.028412
       overshoot_max: 1.574722
       settling_max: 0.047
     seconds_tune: 1.09
-    seconds_pybullet: 2.73
+    seconds_body: 2.73
     refine: 30
     pi_params:
       C: 2 nF
@@ -1321,14 +1322,14 @@ joints:
       T_max_ext: 0.0793655 N
       T_max_flx: 0.101748 N
       eq8_1dof: 1365.848
-      eq8_pybullet: 1188.726
+      eq8_body: 1188.726
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 276156.239
-    eq8_start_pybullet: 276154.517
+    eq8_start_body: 276154.517
     eq8_tuned: 1161.97
-    eq8_pybullet: 847.492
+    eq8_body: 847.492
     steps_1dof:
     - rise: 0.01141
       overshoot: 2.4618
@@ -1342,7 +1343,7 @@ joints:
     - rise: 0.020361
       overshoot: 0.2015
       settling: 0.0355
-    steps_pybullet:
+    steps_body:
     - rise: 0.01154
       overshoot: 2.3971
       settling: 0.034
@@ -1359,12 +1360,12 @@ joints:
       rise_max: 0.020361
       overshoot_max: 5.257639
       settling_max: 0.061
-    summary_pybullet:
+    summary_body:
       rise_max: 0.02052
       overshoot_max: 2.460781
       settling_max: 0.056
     seconds_tune: 1.06
-    seconds_pybullet: 2.84
+    seconds_body: 2.84
     refine: 30
     pi_params:
       C: 2 nF
@@ -1389,14 +1390,14 @@ joints:
       T_max_ext: 0.968014 N
       T_max_flx: 0.475431 N
       eq8_1dof: 2286.545
-      eq8_pybullet: 2370.031
+      eq8_body: 2370.031
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 253623.102
-    eq8_start_pybullet: 253619.106
+    eq8_start_body: 253619.106
     eq8_tuned: 3002.685
-    eq8_pybullet: 2136.258
+    eq8_body: 2136.258
     steps_1dof:
     - rise: 0.022454
       overshoot: 0.0
@@ -1410,7 +1411,7 @@ joints:
     - rise: 0.038665
       overshoot: 0.0466
       settling: 0.0595
-    steps_pybullet:
+    steps_body:
     - rise: 0.022437
       overshoot: 0.0
       settling: 0.048
@@ -1427,12 +1428,12 @@ joints:
       rise_max: 0.038665
       overshoot_max: 2.589667
       settling_max: 0.0655
-    summary_pybullet:
+    summary_body:
       rise_max: 0.038647
       overshoot_max: 1.783587
       settling_max: 0.059
     seconds_tune: 1.26
-    seconds_pybullet: 3.09
+    seconds_body: 3.09
     refine: 30
     pi_params:
       C: 2 nF
@@ -1457,14 +1458,14 @@ joints:
       T_max_ext: 0.906493 N
       T_max_flx: 0.301991 N
       eq8_1dof: 5769.254
-      eq8_pybullet: 5798.681
+      eq8_body: 5798.681
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 276663.031
-    eq8_start_pybullet: 276665.234
+    eq8_start_body: 276665.234
     eq8_tuned: 7135.094
-    eq8_pybullet: 4740.774
+    eq8_body: 4740.774
     steps_1dof:
     - rise: 0.023249
       overshoot: 1.5596
@@ -1478,7 +1479,7 @@ joints:
     - rise: 0.052348
       overshoot: 0.9014
       settling: 0.076
-    steps_pybullet:
+    steps_body:
     - rise: 0.023482
       overshoot: 1.3529
       settling: 0.0425
@@ -1495,12 +1496,12 @@ joints:
       rise_max: 0.052348
       overshoot_max: 2.969871
       settling_max: 0.0805
-    summary_pybullet:
+    summary_body:
       rise_max: 0.05227
       overshoot_max: 1.352936
       settling_max: 0.076
     seconds_tune: 1.12
-    seconds_pybullet: 3.28
+    seconds_body: 3.28
     refine: 30
     pi_params:
       C: 2 nF
@@ -1525,14 +1526,14 @@ joints:
       T_max_ext: 0.413287 N
       T_max_flx: 0.518158 N
       eq8_1dof: 378.361
-      eq8_pybullet: 1283.792
+      eq8_body: 1283.792
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 265213.121
-    eq8_start_pybullet: 265211.702
+    eq8_start_body: 265211.702
     eq8_tuned: 860.804
-    eq8_pybullet: 826.812
+    eq8_body: 826.812
     steps_1dof:
     - rise: 0.015271
       overshoot: 2.3497
@@ -1546,7 +1547,7 @@ joints:
     - rise: 0.027989
       overshoot: 0.3329
       settling: 0.047
-    steps_pybullet:
+    steps_body:
     - rise: 0.01526
       overshoot: 2.233
       settling: 0.046
@@ -1563,12 +1564,12 @@ joints:
       rise_max: 0.027989
       overshoot_max: 2.349728
       settling_max: 0.0485
-    summary_pybullet:
+    summary_body:
       rise_max: 0.02807
       overshoot_max: 2.233019
       settling_max: 0.047
     seconds_tune: 2.55
-    seconds_pybullet: 3.27
+    seconds_body: 3.27
     refine: 30
     pi_params:
       C: 2 nF
@@ -1593,14 +1594,14 @@ joints:
       T_max_ext: 0.281732 N
       T_max_flx: 0.0848701 N
       eq8_1dof: 1117.565
-      eq8_pybullet: 3965.736
+      eq8_body: 3965.736
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 246687.543
-    eq8_start_pybullet: 246684.695
+    eq8_start_body: 246684.695
     eq8_tuned: 1120.818
-    eq8_pybullet: 1130.757
+    eq8_body: 1130.757
     steps_1dof:
     - rise: 0.017723
       overshoot: 0.0
@@ -1614,7 +1615,7 @@ joints:
     - rise: 0.035505
       overshoot: 0.3739
       settling: 0.051
-    steps_pybullet:
+    steps_body:
     - rise: 0.017741
       overshoot: 0.0
       settling: 0.037
@@ -1631,12 +1632,12 @@ joints:
       rise_max: 0.035505
       overshoot_max: 3.04278
       settling_max: 0.051
-    summary_pybullet:
+    summary_body:
       rise_max: 0.035498
       overshoot_max: 2.319282
       settling_max: 0.051
     seconds_tune: 2.2
-    seconds_pybullet: 3.04
+    seconds_body: 3.04
     refine: 30
     pi_params:
       C: 2 nF
@@ -1661,14 +1662,14 @@ joints:
       T_max_ext: 0.226449 N
       T_max_flx: 0.304416 N
       eq8_1dof: 731.454
-      eq8_pybullet: 1081.135
+      eq8_body: 1081.135
     budget: 400
     refine_evaluations: 29
     evaluations: 399
     eq8_start: 274164.121
-    eq8_start_pybullet: 274163.132
+    eq8_start_body: 274163.132
     eq8_tuned: 555.965
-    eq8_pybullet: 568.474
+    eq8_body: 568.474
     steps_1dof:
     - rise: 0.013591
       overshoot: 0.0
@@ -1682,7 +1683,7 @@ joints:
     - rise: 0.029732
       overshoot: 0.0217
       settling: 0.0495
-    steps_pybullet:
+    steps_body:
     - rise: 0.013647
       overshoot: 0.0
       settling: 0.0285
@@ -1699,12 +1700,12 @@ joints:
       rise_max: 0.029732
       overshoot_max: 1.397375
       settling_max: 0.0495
-    summary_pybullet:
+    summary_body:
       rise_max: 0.029745
       overshoot_max: 1.458041
       settling_max: 0.0495
     seconds_tune: 1.11
-    seconds_pybullet: 2.63
+    seconds_body: 2.63
     refine: 30
     pi_params:
       C: 2 nF
@@ -1729,14 +1730,14 @@ joints:
       T_max_ext: 0.626603 N
       T_max_flx: 0.734422 N
       eq8_1dof: 1613.67
-      eq8_pybullet: 2464.974
+      eq8_body: 2464.974
     budget: 400
     refine_evaluations: 29
     evaluations: 401
     eq8_start: 253763.101
-    eq8_start_pybullet: 253759.605
+    eq8_start_body: 253759.605
     eq8_tuned: 1613.67
-    eq8_pybullet: 2464.974
+    eq8_body: 2464.974
     steps_1dof:
     - rise: 0.023893
       overshoot: 1.8711
@@ -1750,7 +1751,7 @@ joints:
     - rise: 0.029771
       overshoot: 1.7089
       settling: 0.049
-    steps_pybullet:
+    steps_body:
     - rise: 0.023811
       overshoot: 1.7787
       settling: 0.044
@@ -1767,12 +1768,12 @@ joints:
       rise_max: 0.029771
       overshoot_max: 1.88339
       settling_max: 0.053
-    summary_pybullet:
+    summary_body:
       rise_max: 0.030372
       overshoot_max: 2.020818
       settling_max: 0.063
     seconds_tune: 1.08
-    seconds_pybullet: 2.71
+    seconds_body: 2.71
     refine: 30
     pi_params:
       C: 2 nF
@@ -1797,14 +1798,14 @@ joints:
       T_max_ext: 0.732351 N
       T_max_flx: 0.423063 N
       eq8_1dof: 6465.044
-      eq8_pybullet: 6494.57
+      eq8_body: 6494.57
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 277015.966
-    eq8_start_pybullet: 277019.761
+    eq8_start_body: 277019.761
     eq8_tuned: 8869.128
-    eq8_pybullet: 6221.0
+    eq8_body: 6221.0
     steps_1dof:
     - rise: 0.026008
       overshoot: 2.1366
@@ -1818,7 +1819,7 @@ joints:
     - rise: 0.052959
       overshoot: 0.0622
       settling: 0.081
-    steps_pybullet:
+    steps_body:
     - rise: 0.026246
       overshoot: 1.9978
       settling: 0.046
@@ -1835,12 +1836,12 @@ joints:
       rise_max: 0.052959
       overshoot_max: 2.154437
       settling_max: 0.091
-    summary_pybullet:
+    summary_body:
       rise_max: 0.052857
       overshoot_max: 1.997767
       settling_max: 0.0805
     seconds_tune: 1.15
-    seconds_pybullet: 2.67
+    seconds_body: 2.67
     refine: 30
     pi_params:
       C: 2 nF
@@ -1865,14 +1866,14 @@ joints:
       T_max_ext: 0.759095 N
       T_max_flx: 1.00586 N
       eq8_1dof: 1623.03
-      eq8_pybullet: 5727.338
+      eq8_body: 5727.338
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 265509.792
-    eq8_start_pybullet: 265509.085
+    eq8_start_body: 265509.085
     eq8_tuned: 2763.443
-    eq8_pybullet: 2936.61
+    eq8_body: 2936.61
     steps_1dof:
     - rise: 0.01822
       overshoot: 1.2916
@@ -1886,7 +1887,7 @@ joints:
     - rise: 0.034753
       overshoot: 0.0
       settling: 0.063
-    steps_pybullet:
+    steps_body:
     - rise: 0.018288
       overshoot: 1.2008
       settling: 0.034
@@ -1903,12 +1904,12 @@ joints:
       rise_max: 0.034753
       overshoot_max: 1.387245
       settling_max: 0.063
-    summary_pybullet:
+    summary_body:
       rise_max: 0.034719
       overshoot_max: 1.539114
       settling_max: 0.0635
     seconds_tune: 1.09
-    seconds_pybullet: 2.88
+    seconds_body: 2.88
     refine: 30
     pi_params:
       C: 2 nF
@@ -1933,14 +1934,14 @@ joints:
       T_max_ext: 0.87854 N
       T_max_flx: 0.264485 N
       eq8_1dof: 2957.195
-      eq8_pybullet: 3006.724
+      eq8_body: 3006.724
     budget: 400
     refine_evaluations: 29
     evaluations: 398
     eq8_start: 245986.4
-    eq8_start_pybullet: 245983.621
+    eq8_start_body: 245983.621
     eq8_tuned: 2957.195
-    eq8_pybullet: 3006.724
+    eq8_body: 3006.724
     steps_1dof:
     - rise: 0.016146
       overshoot: 3.9175
@@ -1954,7 +1955,7 @@ joints:
     - rise: 0.041643
       overshoot: 0.0111
       settling: 0.061
-    steps_pybullet:
+    steps_body:
     - rise: 0.016235
       overshoot: 3.8366
       settling: 0.0645
@@ -1971,12 +1972,12 @@ joints:
       rise_max: 0.041643
       overshoot_max: 3.917509
       settling_max: 0.064
-    summary_pybullet:
+    summary_body:
       rise_max: 0.041687
       overshoot_max: 3.836583
       settling_max: 0.0645
     seconds_tune: 1.17
-    seconds_pybullet: 5.14
+    seconds_body: 5.14
     refine: 30
     pi_params:
       C: 2 nF
@@ -2001,14 +2002,14 @@ joints:
       T_max_ext: 0.524978 N
       T_max_flx: 0.773148 N
       eq8_1dof: 1926.974
-      eq8_pybullet: 2534.138
+      eq8_body: 2534.138
     budget: 400
     refine_evaluations: 29
     evaluations: 400
     eq8_start: 273868.586
-    eq8_start_pybullet: 273868.293
+    eq8_start_body: 273868.293
     eq8_tuned: 1926.974
-    eq8_pybullet: 2534.138
+    eq8_body: 2534.138
     steps_1dof:
     - rise: 0.013517
       overshoot: 4.0097
@@ -2022,7 +2023,7 @@ joints:
     - rise: 0.037479
       overshoot: 0.0
       settling: 0.0625
-    steps_pybullet:
+    steps_body:
     - rise: 0.013619
       overshoot: 3.7104
       settling: 0.0395
@@ -2039,12 +2040,12 @@ joints:
       rise_max: 0.037479
       overshoot_max: 4.00975
       settling_max: 0.0625
-    summary_pybullet:
+    summary_body:
       rise_max: 0.037461
       overshoot_max: 3.710363
       settling_max: 0.062
     seconds_tune: 1.35
-    seconds_pybullet: 4.72
+    seconds_body: 4.72
     refine: 30
     pi_params:
       C: 2 nF
