@@ -7,9 +7,10 @@ Membrane (all neurons updated from the previous step's state, conductances held 
 
 which is exact for conductances constant over the step (as AnimatLab computes it) and
 unconditionally stable. Each neuron's decay factor exp(−G·dt/C) is cached and recomputed only
-when G changes (exact). Synaptic activation a = clip((V_pre − E_lo)/(E_hi − E_lo), 0, 1) is computed
-once per *activation class* (distinct presynaptic neuron and thresholds), so each synapse streams
-only a class index and two numbers (g and g·E_syn): 20 bytes.
+when G changes (exact; and forgotten when dt or, in place, C changes). Synaptic activation
+a = clip((V_pre − E_lo)/(E_hi − E_lo), 0, 1) is computed once per *activation class* (distinct
+presynaptic neuron and thresholds), so each synapse streams only a class index and two numbers
+(g and g·E_syn): 20 bytes.
 
 NaP: g_Na = G_Na·m·h with both gates from the previous step, then the gates' update:
 h ← h∞ + (h − h∞)·exp(−dt/τ_h(V)) and m ← m∞ + (m − m∞)·exp(−dt/τ_m), with τ_m either constant
@@ -32,6 +33,38 @@ of their weights (12 bytes a synapse instead of 20; equal to 1e-12 mV): that cop
 the layout, so a Simulator must be told (:meth:`~sns_compiler.simulator.Simulator.reload_arrays`)
 when such weights are changed in place; every other value is read from the network's arrays at
 each step.
+
+Event-driven steps (every network without rows summed per reversal potential, i.e. all but
+large random ones; the passes below are the others'): a walking-sized network changes little
+from step to step (benchmarks/networks/walking_size.yaml at rest under random I_ext: of 1,098
+neurons ≈170 change V per step, of 870 classes ≈50 change activation), and most of the dense
+passes recompute what is bit for bit what they computed the step before. So each step
+recomputes only (1) the activations of the classes of neurons whose V moved in the last step,
+listing the rows of those whose activation changed; (2) the NaP neurons, but for those whose V
+and gates repeat bit for bit (h and m at rest at an unchanged V stay so, and so does g_Na);
+(3) for the listed rows and NaP neurons and the input channels' targets, the row sums (rows of
+up to three synapses in three slots, the slots past the row's end of class n_cls, activation 0,
+adding 0 to the sums; longer rows as the long-row pass sums them), G, I_tot and V∞, and exp only
+where G changed; (4) V of the listed neurons and of those that moved in the last step. A neuron
+outside these lists has V∞ and decay factor as they were, and V at rest under them: its next V
+is its V. Each neuron is listed once (``mark`` holds the step of its listing). The caches are
+carried from call to call (the closed loop calls 5 steps at a time) when the state and the
+network bundle are the pair they were at the last call (ids in ``ev_snap`` and ``iwork``),
+dt and C are as they were, and every other parameter (nrn, cls_par, syn_w, nap_par, read in
+place) equals the bundle's copy of it (compared at each call, ≈10k values for walking_size);
+V, I_ext, h and m set from outside are found by comparing them with their copies at the end of
+the last call: a V set moves, an I_ext changed lists its row, gates set are taken up; anything
+else makes the first step of the call recompute every class, row and neuron. The sums are
+formed as the dense passes form them: results bit-identical to them (and to the baseline kernel,
+tests/test_kernel_baseline.py, also across calls with every kind of change between them).
+
+exp is inlined (:func:`_exp`, glibc's algorithm as its FMA build computes it): bit-identical to
+libm's exp here, and the kernel's ≈240 exps per step of walking_size no longer cost a call each.
+
+Measured (AMD EPYC, 2 shared cores; benchmarks/neuron_step.py, best CPU time of interleaved
+repeats, µs per step of walking_size; before -> after): 5 steps per call 10.5 -> ≈5.6-5.9
+(of which ≈1.3 per step are the call: Simulator.advance ≈1.4 µs, unboxing the bundles ≈1.8 µs,
+the parameter comparison ≈2.5 µs), 1,000 steps per call 9.5 -> ≈3.7.
 
 Column-blocked layout of those rows (:func:`class_blocks`, :func:`_blocks`): the activations of
 a large random network (8 bytes a class: 800 KB for 1e5 classes) outgrow a core's caches (here 32
@@ -282,10 +315,16 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
 
     ``rec_phase`` counts the steps since the last recorded row. Nothing is allocated: the
     scratch rows of ``st.work`` hold the conductance G of the cached decay factor (0; exact cache:
-    the factor is reused only when G is bit-identical and ``dt`` the same as it was made with),
-    channel currents (1), g_Na (2), g_Na·E_Na (3), synaptic activations (4, plus one always-zero
-    class for empty rows), the decay factor (5), the synaptic conductance and current sums (6, 7;
-    6 then holds V∞) and this step's G (8).
+    the factor is reused only when G is bit-identical and ``dt`` and C the same as it was made
+    with), channel currents (1), g_Na (2), g_Na·E_Na (3), synaptic activations (4, plus one
+    always-zero class for empty rows), the decay factor (5), the synaptic conductance and current
+    sums (6, 7; 6 then holds V∞) and this step's G (8) of the dense passes; V∞ (9), the V of each
+    NaP neuron's last update (10) and whether its gates were at rest then (11) of the
+    event-driven steps, with V, I_ext, h and m as the last call left them (12-15); the C of the
+    decay cache (16). ``st.iwork`` holds the event-driven steps' marks (N), their lists (rows to
+    sum, neurons moved last step and this one, changed G: N + 1 each) and five numbers: the
+    state's id, the bundle it last ran with, the count of moved neurons, the step count, which
+    list is the moved one.
     """
     n = st.V.shape[0]
     n_cls = net.cls_pre.shape[0]

@@ -242,3 +242,32 @@ def test_advance_applies_stimuli_like_run():
     np.testing.assert_array_equal(sim.V, ref.V[-1])
     with pytest.raises(sns.SNSError, match="no input channel 'nope'"):
         sim.set_stimuli([{"input": "nope", "kind": "constant", "value": 1.0}])
+
+
+def test_the_kernels_exp_is_libms_bit_for_bit():
+    """The kernel's inlined exp (glibc's algorithm) equals libm's exp, as numba calls it, bit for
+    bit: arguments over the whole range, the kernel's (V differences of a few mV times S, −dt/τ),
+    the ends of its fast range, the special values and random bit patterns."""
+    from numba import njit
+
+    from sns_compiler.kernel import _exp
+
+    @njit
+    def both(x, a, b):
+        for i in range(x.shape[0]):
+            a[i] = _exp(x[i])
+            b[i] = np.exp(x[i])
+
+    rng = np.random.default_rng(2)
+    edges = [2.0**-54, 2.0**-53, 511.999, 512.0, 709.78, 709.79, 745.1, 745.2, 1e-300, 0.0]
+    x = np.concatenate((
+        rng.uniform(-746, 710, 400_000), rng.normal(0.0, 3.0, 400_000), -rng.exponential(0.01, 200_000),
+        rng.uniform(-1e-3, 1e-3, 100_000), np.array(edges), -np.array(edges), [np.nan, np.inf, -np.inf],
+        rng.integers(0, 2**63, 200_000, dtype=np.int64).view(np.float64),
+        -rng.integers(0, 2**63, 200_000, dtype=np.int64).view(np.float64),
+    ))
+    a, b = np.empty_like(x), np.empty_like(x)
+    both(x, a, b)
+    same = (a.view(np.int64) == b.view(np.int64)) | (np.isnan(a) & np.isnan(b))
+    assert same.all(), x[~same][:5]
+    assert np.isfinite(b).sum() > 1_000_000
