@@ -391,3 +391,50 @@ def test_kkt_residual_by_hand():
     assert po.kkt_residual(np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([0.5, 0.5])) == 1.0
     assert po.kkt_residual(np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([0.0, 0.5])) == 0.0
     assert po.kkt_residual(np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([1.0, 0.5])) == 1.0
+
+
+@pytest.mark.slow
+def test_committed_tuning_meets_the_acceptance_in_the_body_rig():
+    """The committed tuning (bodies/simroach2/generated/tuning.yaml), re-run in the body rig on
+    the mapping's engine: every joint overshoots < 5 % on each of its four steps and the median
+    rise time over all 120 steps is within 25 % of 20 ms (issue acceptance; measured 2026-12-24
+    on MuJoCo: 3.84 % and 21.54 ms, equal to the figures tuning.yaml records). It fails when the
+    body, the mapping's settings or the controllers change without `sns design all` being
+    re-run. (The same gains in the PyBullet rig: median rise 29.85 ms, outside the band; a
+    mapping on PyBullet needs its own tuning.)"""
+    import statistics
+
+    import yaml
+
+    from sns_compiler.body.mapping import load_mapping
+    from sns_compiler.design.body_rig import validate
+    from sns_compiler.design.specs import joint_specs
+    from sns_compiler.design.stages import load_body, rest_angles
+
+    mapping_path = ROOT / "bodies" / "simroach2" / "simroach2.yaml"
+    gen = ROOT / "bodies" / "simroach2" / "generated"
+    body = load_body(mapping_path)
+    tuning = yaml.safe_load((gen / "tuning.yaml").read_text())
+    assert tuning["rig_engine"] == body.engine == "mujoco"
+    specs = joint_specs(body, gen / "params.yaml", body.joints, tuning["pi_params"])
+    rest = rest_angles(gen / "params.yaml")
+
+    def number(text: str) -> float:
+        return float(str(text).split()[0])
+
+    rises, worst = [], 0.0
+    for j in body.joints:
+        e = tuning["joints"][j]
+        params = {"G_P": number(e["G_syn_P"]), "G_I": number(e["G_syn_I"]),
+                  "T_ext": number(e["T_max_ext"]) * 1e5, "T_flx": number(e["T_max_flx"]) * 1e5}  # N -> dyn
+        steps, _ = validate(load_mapping(mapping_path), specs[j], rest, params)
+        assert len(steps) == 4
+        assert max(x.overshoot for x in steps) < 5.0, j
+        rises += [x.rise for x in steps]
+        worst = max(worst, *(x.overshoot for x in steps))
+        # the rig reproduces what the tuning recorded for this joint
+        assert [x.rise for x in steps] == pytest.approx([x["rise"] for x in e["steps_body"]], abs=1e-6)
+    med = statistics.median(rises)
+    print(f"\n  committed tuning in the body rig: median rise {med * 1e3:.2f} ms, "
+          f"max overshoot {worst:.2f} %")
+    assert 0.015 <= med <= 0.025
