@@ -61,10 +61,17 @@ tests/test_kernel_baseline.py, also across calls with every kind of change betwe
 exp is inlined (:func:`_exp`, glibc's algorithm as its FMA build computes it): bit-identical to
 libm's exp here, and the kernel's ≈240 exps per step of walking_size no longer cost a call each.
 
-Measured (AMD EPYC, 2 shared cores; benchmarks/neuron_step.py, best CPU time of interleaved
-repeats, µs per step of walking_size; before -> after): 5 steps per call 10.5 -> ≈5.6-5.9
-(of which ≈1.3 per step are the call: Simulator.advance ≈1.4 µs, unboxing the bundles ≈1.8 µs,
-the parameter comparison ≈2.5 µs), 1,000 steps per call 9.5 -> ≈3.7.
+The event-driven steps pay where few neurons move; where most do (a network never at rest, e.g.
+I_ext changed at every call) they cost more than the dense passes (walking_size: ≈26 against
+≈16 µs per step). So a call that ends with more than a third of the neurons moving hands the
+next BUSY_CALLS calls to the dense passes (their caches are the same rows; the event-driven
+steps take over again with a step that recomputes everything).
+
+Measured (AMD EPYC, 2 shared cores; best CPU time of interleaved repeats, µs per step of
+walking_size, before -> after): at rest under constant random I_ext (benchmarks/neuron_step.py)
+5 steps per call 10.5 -> ≈5.2 (of which ≈1.3 per step are the call: Simulator.advance ≈1.4 µs,
+unboxing the bundles ≈1.8 µs, the parameter comparison ≈2.5 µs), 1,000 per call 9.5 -> ≈3.7;
+with I_ext changed at every call (the dense passes, with the inlined exp) 17 -> ≈15.
 
 Column-blocked layout of those rows (:func:`class_blocks`, :func:`_blocks`): the activations of
 a large random network (8 bytes a class: 800 KB for 1e5 classes) outgrow a core's caches (here 32
@@ -199,6 +206,9 @@ def _exp(x):  # pragma: no cover - compiled
     return _fma(scale, tmp, scale)
 
 
+#: calls that take the dense passes after an event-driven call that ended with more than a third
+#: of the neurons moving (then the event-driven steps cost more than the dense ones)
+BUSY_CALLS = 50
 #: rows of the float scratch array (see :func:`work_array`)
 WORK_ROWS = 17
 #: rows of at most this many synapses are summed in the short-row passes
@@ -269,7 +279,7 @@ class StateArrays(NamedTuple):
     m: np.ndarray  # (n_nap,) NaP activation (= m∞(V) where τ_m = 0)
     I_ext: np.ndarray  # (N,) external current (nA), read only
     work: np.ndarray  # (WORK_ROWS, N + n_cls + 1) float scratch, from work_array
-    iwork: np.ndarray  # int64[5·N + 9] scratch, from iwork_array
+    iwork: np.ndarray  # int64[5·N + 10] scratch, from iwork_array
     cache_dt: np.ndarray  # (1,) the step (ms) the cached decay factors were made for
 
 
@@ -402,7 +412,13 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         st.cache_dt[0] = dt
         C_was[:n] = C
     rows = 0
-    if seg_rows.shape[0] == 0:  # no row summed per reversal potential: the event-driven steps
+    # no row summed per reversal potential: the event-driven steps, but for a while after a call
+    # in which more than a third of the neurons moved at its end (then the dense passes are the
+    # faster; the iwork of another kind of state, too short, takes the dense passes)
+    busy = st.iwork.shape[0] < 5 * n + 10 or st.iwork[5 * n + 9] > 0
+    if busy and st.iwork.shape[0] >= 5 * n + 10:
+        st.iwork[5 * n + 9] -= 1
+    if seg_rows.shape[0] == 0 and not busy:
         Vinf = work[9]
         nap_V = work[10]
         nap_still = work[11]
@@ -642,6 +658,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                     inp.rec_out[rows, r] = V[inp.rec_idx[r]]
                 rows += 1
         meta[2] = n_moved
+        if 3 * n_moved > n:
+            meta[5] = BUSY_CALLS
         meta[3] = stamp
         V_was[:n] = V
         if full:
@@ -650,7 +668,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             h_was[q] = h[q]
             m_was[q] = m[q]
         return rows
-    if st.iwork.shape[0] >= 5 * n + 9:
+    if st.iwork.shape[0] >= 5 * n + 10:
         st.iwork[5 * n + 5] = 0  # these steps overwrite the event-driven steps' caches
     # each row's first synapse, contiguous for the steps of this call, taken from syn_w now (so
     # weights changed in place between calls are used)
@@ -934,7 +952,7 @@ def state_arrays(
 
 def iwork_array(n_neurons: int) -> np.ndarray:
     """Integer scratch space for :func:`run_steps`, with an id of its own (no caches yet)."""
-    iw = np.zeros(5 * n_neurons + 9, dtype=np.int64)
+    iw = np.zeros(5 * n_neurons + 10, dtype=np.int64)
     iw[5 * n_neurons + 4] = next(_IDS)
     return iw
 

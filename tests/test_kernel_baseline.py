@@ -76,7 +76,8 @@ def test_event_driven_steps_follow_every_change_between_calls():
     """The event-driven steps (a network without per-reversal rows) carry their caches from call
     to call: calls of 0..7 steps, with V, h, I_ext, every parameter array and dt changed in place
     between some of them, and two states sharing one network bundle, stay bit-identical to the
-    baseline kernel, which caches nothing."""
+    baseline kernel, which caches nothing; so do the dense passes that take over after busy calls
+    (the first ones, from V0) and the switches between both."""
     net = sns.compile_file(ROOT / "benchmarks/networks/walking_size.yaml")
     kernel = _baseline()
     rng = np.random.default_rng(11)
@@ -95,15 +96,20 @@ def test_event_driven_steps_follow_every_change_between_calls():
         w[0] = np.nan
         refs.append([net.V0.copy(), sim.h.copy(), I_ext.copy(), w])
     nrn0, cls0, syn0, nap0 = net.nrn.copy(), net.cls_par.copy(), net.syn_w.copy(), net.nap_par.copy()
-    kinds = ["V", "h", "I_ext", "nrn", "cls_par", "syn_w", "nap_par", "dt", "restore"]
+    kinds = ["V", "h", "I_ext", "nrn", "cls_par", "syn_w", "nap_par", "ch", "restore"]
+    ch_now = 1.0
     seen = set()
     dt = 0.1
+    modes = []
     try:
-        for call in range(600):
-            which = call % 2 if call >= 300 else 0  # the second state joins half-way
+        for call in range(900):
+            which = call % 2 if call >= 500 else 0  # the second state joins later
             st, (V, h, I_ext, w) = states[which], refs[which]
             kind = None
-            if rng.random() < 0.25:
+            if call in (800, 840):  # (every V then moves for a while: rarely)
+                dt = 0.05 if dt == 0.1 else 0.1
+                seen.add("dt")
+            elif rng.random() < 0.08:
                 kind = kinds[rng.integers(len(kinds))]
                 seen.add(kind)
                 j = rng.integers(n, size=3)
@@ -122,18 +128,20 @@ def test_event_driven_steps_follow_every_change_between_calls():
                     net.syn_w[:, rng.integers(net.syn_w.shape[1])] *= rng.uniform(0.5, 1.5)
                 elif kind == "nap_par":
                     net.nap_par[0, rng.integers(net.nap_par.shape[1])] *= rng.uniform(0.9, 1.1)
-                elif kind == "dt":
-                    dt = 0.05 if dt == 0.1 else 0.1
-                else:
+                elif kind == "restore":
                     net.nrn[:], net.cls_par[:], net.syn_w[:], net.nap_par[:] = nrn0, cls0, syn0, nap0
-            k = int(rng.integers(8))
-            ch_vals = rng.uniform(-2, 4, (k, 1))
+            k = int(rng.integers(8)) if call >= 60 else 300  # (first towards rest)
+            ch_vals = np.full((k, 1), ch_now)
+            if kind == "ch":
+                ch_vals[k // 2 :] = ch_now = rng.uniform(-2, 4)  # from the middle of this call on
             run_steps(k, dt, arrays, st, StepInputs(ch_vals, ch_ptr, idx, e, np.zeros((0, 0))), 1, 0)
             kernel(k, dt, V, h, net.nrn, I_ext, net.cls_pre, net.cls_par, net.indptr, net.syn_cls,
                    net.syn_w, net.nap_idx, net.nap_par[:9], ch_vals, ch_ptr, idx, e, 1, np.zeros((0, 0)), 0,
                    w)
             assert np.array_equal(st.V, V) and np.array_equal(st.h, h), (call, kind, np.abs(st.V - V).max())
+            modes.append(st.iwork[5 * n + 9] > 0)  # the dense passes for a while after a busy call
     finally:
         net.nrn[:], net.cls_par[:], net.syn_w[:], net.nap_par[:] = nrn0, cls0, syn0, nap0
-    assert seen == set(kinds)
+    assert seen == {*kinds, "dt"}
+    assert sum(modes) >= 50 and len(modes) - sum(modes) >= 40  # both kinds of steps, and switches
     assert np.ptp(states[0].V) > 1.0
