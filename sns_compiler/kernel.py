@@ -458,9 +458,11 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         full = meta[1] != snap[n_snap] or snap[n_snap + 1] != meta[0] or not dt_same or c_new
         full |= _sync(net.nrn, snap, 0, 1)  # (C: compared above)
         o = (net.nrn.shape[0] - 1) * n
-        for x in (net.cls_par, net.syn_w, nap_par):
-            full |= _sync(x, snap, o, 0)
-            o += x.size
+        full |= _sync(net.cls_par, snap, o, 0)
+        o += net.cls_par.size
+        full |= _sync(net.syn_w, snap, o, 0)  # (float32 in a compact network)
+        o += net.syn_w.size
+        full |= _sync(nap_par, snap, o, 0)
         meta[1] = np.int64(snap[n_snap])
         snap[n_snap + 1] = meta[0]
         n_moved = meta[2]

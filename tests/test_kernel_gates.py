@@ -451,3 +451,29 @@ def test_event_driven_steps_take_up_gates_set_between_calls(tmp_path, tau_m, tau
             V, h, m = run(int(rng.integers(8)), True)
             moved += not (np.array_equal(h, st.h) and np.array_equal(m, st.m))
         assert moved > 20 or (what == "m" and tau_m == tau_m_max == 0.0)  # (m instantaneous)
+
+
+def test_event_driven_steps_take_a_compact_network():
+    """A compact network (float32 weights) without per-reversal rows takes the event-driven
+    steps: the same V as its weights in float64, weights changed in place between calls too."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from kernel import random_graph  # benchmarks/kernel.py
+
+    from sns_compiler.compiler import compile_graph
+
+    g = random_graph(300, 3, seed=4)
+    nets = [compile_graph(g, compact=True), compile_graph(g)]
+    assert nets[0].syn_w.dtype == np.float32 and len(compiled_net_arrays(nets[0]).seg_rows) == 0
+    nets[1].syn_w[:] = nets[0].syn_w  # (the float32 values)
+    sims = [sns.Simulator(net, dt=0.1) for net in nets]
+    rng = np.random.default_rng(3)
+    I_ext = rng.uniform(0, 20, 300) * (rng.random(300) < 0.3)
+    for call in range(300):
+        if call == 150:
+            for net in nets:
+                net.syn_w[0, ::7] *= 4
+        for sim in sims:
+            sim.I_ext[:] = I_ext
+            sim.advance(5)
+        assert np.array_equal(sims[0].V, sims[1].V), call
+    assert np.ptp(sims[0].V) > 1.0
