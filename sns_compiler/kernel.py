@@ -311,6 +311,40 @@ def _sync(x, snap, o, r0):  # pragma: no cover - compiled
 
 
 @njit(inline="always")
+def _row_sums(s, end, act, syn_cls, syn_g, syn_gE):  # pragma: no cover - compiled
+    """Σ g·a (µS) and Σ g·E·a (nA) of the synapses ``s``…``end`` (unsigned positions) of one row,
+    with four independent partial sums, which break the floating-point add dependency chain (a
+    fixed order: results are bit-identical from run to run). The long rows of the dense passes and
+    of the event-driven steps are summed by this one function, so both add in the same order."""
+    u1 = np.uint64(1)
+    u2 = np.uint64(2)
+    u3 = np.uint64(3)
+    u4 = np.uint64(4)
+    g0 = g1 = g2 = g3 = 0.0
+    e0 = e1 = e2 = e3 = 0.0
+    while s + u4 <= end:
+        a0 = act[syn_cls[s]]
+        a1 = act[syn_cls[s + u1]]
+        a2 = act[syn_cls[s + u2]]
+        a3 = act[syn_cls[s + u3]]
+        g0 += syn_g[s] * a0
+        g1 += syn_g[s + u1] * a1
+        g2 += syn_g[s + u2] * a2
+        g3 += syn_g[s + u3] * a3
+        e0 += syn_gE[s] * a0
+        e1 += syn_gE[s + u1] * a1
+        e2 += syn_gE[s + u2] * a2
+        e3 += syn_gE[s + u3] * a3
+        s += u4
+    while s < end:
+        a0 = act[syn_cls[s]]
+        g0 += syn_g[s] * a0
+        e0 += syn_gE[s] * a0
+        s += u1
+    return (g0 + g1) + (g2 + g3), (e0 + e1) + (e2 + e3)
+
+
+@njit(inline="always")
 def _differs(x, y, n):  # pragma: no cover - compiled
     """Whether the first ``n`` values of ``x`` and ``y`` differ (NaN: always)."""
     d = 0
@@ -599,29 +633,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                     gs += syn_g[j2] * a2
                     Is += syn_gE[j2] * a2
                 else:
-                    g0 = g1 = g2 = g3 = 0.0
-                    e0 = e1 = e2 = e3 = 0.0
-                    while s + u4 <= end:
-                        a0 = act[syn_cls[s]]
-                        a1 = act[syn_cls[s + u1]]
-                        a2 = act[syn_cls[s + u2]]
-                        a3 = act[syn_cls[s + u3]]
-                        g0 += syn_g[s] * a0
-                        g1 += syn_g[s + u1] * a1
-                        g2 += syn_g[s + u2] * a2
-                        g3 += syn_g[s + u3] * a3
-                        e0 += syn_gE[s] * a0
-                        e1 += syn_gE[s + u1] * a1
-                        e2 += syn_gE[s + u2] * a2
-                        e3 += syn_gE[s + u3] * a3
-                        s += u4
-                    while s < end:
-                        a0 = act[syn_cls[s]]
-                        g0 += syn_g[s] * a0
-                        e0 += syn_gE[s] * a0
-                        s += u1
-                    gs = (g0 + g1) + (g2 + g3)
-                    Is = (e0 + e1) + (e2 + e3)
+                    gs, Is = _row_sums(s, end, act, syn_cls, syn_g, syn_gE)
                 G = G_m[i] + gs + gna[i]
                 Itot = GmEr[i] + Is + gnaE[i] + ((I_ext[i] + I_bias[i]) + I_ch[i])
                 Vinf[i] = Itot / G
@@ -737,31 +749,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             i = long_rows[r]
             s = indptr[i]
             end = indptr[i + 1]
-            # four independent partial sums break the floating-point add dependency chain
-            # (a fixed order: results are bit-identical from run to run)
-            g0 = g1 = g2 = g3 = 0.0
-            e0 = e1 = e2 = e3 = 0.0
-            while s + u4 <= end:
-                a0 = act[syn_cls[s]]
-                a1 = act[syn_cls[s + u1]]
-                a2 = act[syn_cls[s + u2]]
-                a3 = act[syn_cls[s + u3]]
-                g0 += syn_g[s] * a0
-                g1 += syn_g[s + u1] * a1
-                g2 += syn_g[s + u2] * a2
-                g3 += syn_g[s + u3] * a3
-                e0 += syn_gE[s] * a0
-                e1 += syn_gE[s + u1] * a1
-                e2 += syn_gE[s + u2] * a2
-                e3 += syn_gE[s + u3] * a3
-                s += u4
-            while s < end:
-                a0 = act[syn_cls[s]]
-                g0 += syn_g[s] * a0
-                e0 += syn_gE[s] * a0
-                s += u1
-            gsum[i] = (g0 + g1) + (g2 + g3)
-            Isum[i] = (e0 + e1) + (e2 + e3)
+            gsum[i], Isum[i] = _row_sums(s, end, act, syn_cls, syn_g, syn_gE)
         # rows of many synapses: Σ g·a·E_syn = Σ_seg E_seg·Σ g·a over runs of one reversal
         # potential, so a synapse streams a class and g (12 bytes, not 20): memory traffic and
         # the gathers' cache misses bound a large network's step
