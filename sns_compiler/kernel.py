@@ -51,7 +51,10 @@ is its V. Each neuron is listed once (``mark`` holds the step of its listing). T
 carried from call to call (the closed loop calls 5 steps at a time) when the state and the
 network bundle are the pair they were at the last call (ids in ``ev_snap`` and ``iwork``),
 dt and C are as they were, and every other parameter (nrn, cls_par, syn_w, nap_par, read in
-place) equals the bundle's copy of it (compared at each call, ≈10k values for walking_size);
+place) equals the bundle's copy of it (compared at each call, ≈10k values for walking_size,
+unless the simulator promised they are not changed in place: ``Simulator.trust_arrays``, which
+``run_closed_loop`` gives for its run; they are then compared once, at the first event-driven
+call after the promise, ``cache_dt[1]`` going 1 -> 2);
 V, I_ext, h and m set from outside are found by comparing them with their copies at the end of
 the last call: a V set moves, an I_ext changed lists its row, gates set are taken up; anything
 else makes the first step of the call recompute every class, row and neuron. The sums are
@@ -70,7 +73,8 @@ steps take over again with a step that recomputes everything).
 Measured (AMD EPYC, 2 shared cores; best CPU time of interleaved repeats, µs per step of
 walking_size, before -> after): at rest under constant random I_ext (benchmarks/neuron_step.py)
 5 steps per call 10.5 -> ≈5.2 (of which ≈1.3 per step are the call: Simulator.advance ≈1.4 µs,
-unboxing the bundles ≈1.8 µs, the parameter comparison ≈2.5 µs), 1,000 per call 9.5 -> ≈3.7;
+unboxing the bundles ≈1.8 µs, the parameter comparison ≈2.5 µs; with the parameters trusted,
+as the closed loop runs, ≈5.2: the comparison is gone, 2026-12-24), 1,000 per call 9.5 -> ≈3.7;
 with I_ext changed at every call (the dense passes, with the inlined exp) 17 -> ≈15.
 
 Column-blocked layout of those rows (:func:`class_blocks`, :func:`_blocks`): the activations of
@@ -280,7 +284,9 @@ class StateArrays(NamedTuple):
     I_ext: np.ndarray  # (N,) external current (nA), read only
     work: np.ndarray  # (WORK_ROWS, N + n_cls + 1) float scratch, from work_array
     iwork: np.ndarray  # int64[5·N + 10] scratch, from iwork_array
-    cache_dt: np.ndarray  # (1,) the step (ms) the cached decay factors were made for
+    cache_dt: np.ndarray  # (2,) the step (ms) the cached decay factors were made for; the
+    # parameters' trust (Simulator.trust_arrays): 0 compared at every call, 1 to be compared once
+    # more, 2 trusted unchanged (a (1,) array: always compared)
 
 
 class StepInputs(NamedTuple):
@@ -437,10 +443,13 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     ch_idx = inp.ch_idx
     act[n_cls] = 0.0  # the class of empty rows
     dt_same = st.cache_dt[0] == dt
+    # parameters promised unchanged (Simulator.trust_arrays: cache_dt[1] = 2 once they have been
+    # compared after the promise) are not compared again
+    trusted = st.cache_dt.shape[0] > 1 and st.cache_dt[1] == 2.0
     # the decay factors were made for another step, or for capacitances since changed in place:
     # forget them
     C_was = work[16]
-    c_new = _differs(C, C_was, n)
+    c_new = False if trusted else _differs(C, C_was, n)
     if not dt_same or c_new:
         G_prev[:] = np.nan
         st.cache_dt[0] = dt
@@ -490,13 +499,16 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         # parameter unchanged (compared with the bundle's copy of them); otherwise the first step
         # recomputes all
         full = meta[1] != snap[n_snap] or snap[n_snap + 1] != meta[0] or not dt_same or c_new
-        full |= _sync(net.nrn, snap, 0, 1)  # (C: compared above)
-        o = (net.nrn.shape[0] - 1) * n
-        full |= _sync(net.cls_par, snap, o, 0)
-        o += net.cls_par.size
-        full |= _sync(net.syn_w, snap, o, 0)  # (float32 in a compact network)
-        o += net.syn_w.size
-        full |= _sync(nap_par, snap, o, 0)
+        if not trusted:
+            full |= _sync(net.nrn, snap, 0, 1)  # (C: compared above)
+            o = (net.nrn.shape[0] - 1) * n
+            full |= _sync(net.cls_par, snap, o, 0)
+            o += net.cls_par.size
+            full |= _sync(net.syn_w, snap, o, 0)  # (float32 in a compact network)
+            o += net.syn_w.size
+            full |= _sync(nap_par, snap, o, 0)
+            if st.cache_dt.shape[0] > 1 and st.cache_dt[1] == 1.0:
+                st.cache_dt[1] = 2.0  # compared once since the promise: trusted from now on
         meta[1] = np.int64(snap[n_snap])
         snap[n_snap + 1] = meta[0]
         n_moved = meta[2]
@@ -936,7 +948,7 @@ def state_arrays(
     """A :class:`StateArrays` over the given state vectors, with fresh scratch space."""
     n = V.shape[0]
     return StateArrays(
-        V, h, m, I_ext, work_array(n, n_classes), iwork_array(n), np.full(1, np.nan)
+        V, h, m, I_ext, work_array(n, n_classes), iwork_array(n), np.array([np.nan, 0.0])
     )
 
 

@@ -77,6 +77,15 @@ class Simulator:
         self._net_arrays = compiled_net_arrays(self.net, self.block_classes)
         self._entries.clear()  # the arrays' types may have changed with them
 
+    def trust_arrays(self, on: bool = True) -> None:
+        """Promise (``on``) that the network's parameter arrays (``net.nrn``, ``cls_par``,
+        ``syn_w``, ``nap_par``) are not changed in place until ``trust_arrays(False)``: the
+        kernel then compares them with its copy once more, at the next call, instead of at every
+        call (≈ 2.5 µs a call on a 1,100-neuron network; what a closed loop of 5 steps a call
+        notices). :func:`sns_compiler.body.closed_loop.run_closed_loop` makes the promise for the
+        length of its run. Changing an array in place while it holds gives stale results."""
+        self._state.cache_dt[1] = 1.0 if on else 0.0
+
     @property
     def V(self) -> np.ndarray:
         """Membrane potentials (mV), read-only view."""

@@ -550,6 +550,11 @@ def run_closed_loop(
     steps = 0
     loop.sense()
     record_row()
+    # nothing changes the network's arrays during the run: the kernel compares them once, not at
+    # every physics step (Simulator.trust_arrays)
+    trust = getattr(simulator, "trust_arrays", None)
+    if trust is not None:
+        trust(True)
     try:
         for k in range(1, n_steps + 1):
             loop.step()
@@ -571,6 +576,8 @@ def run_closed_loop(
         interrupted = True
     finally:
         bar.close()
+        if trust is not None:
+            trust(False)
     wall = time.perf_counter() - t0
     cpu = time.thread_time() - c0
     data = recorder.trimmed()
