@@ -56,6 +56,7 @@ class Simulator:
         n = net.n_neurons
         self.I_ext = np.zeros(n)
         self._V = np.zeros(n)
+        self._V_view: np.ndarray | None = None  # the read-only view that V returns
         self.h = np.zeros(net.nap_idx.shape[0])
         self.m = np.zeros(net.nap_idx.shape[0])
         #: activation classes per block of the long rows' column-blocked layout (None: as
@@ -88,9 +89,12 @@ class Simulator:
 
     @property
     def V(self) -> np.ndarray:
-        """Membrane potentials (mV), read-only view."""
-        v = self._V.view()
-        v.flags.writeable = False
+        """Membrane potentials (mV), read-only view (one view, made once: the closed loop reads
+        it several times a physics step)."""
+        v = self._V_view
+        if v is None:
+            v = self._V_view = self._V.view()
+            v.flags.writeable = False
         return v
 
     def reset(self) -> None:

@@ -52,6 +52,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from ..errors import Loc, SNSError
 from .urdf_model import URDFModel, load_urdf
@@ -326,6 +327,9 @@ class MujocoWorld:
             if gs:
                 self._foot_geom[i] = gs[0]
         self._geom_to_foot = {int(g): i for i, g in enumerate(self._foot_geom) if g >= 0}
+        self._geom_foot = np.full(mm.ngeom, -1, dtype=np.int64)  # geom id -> foot index (-1: none)
+        for g, i in self._geom_to_foot.items():
+            self._geom_foot[g] = i
         self._floor = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_GEOM, "floor")
         self._eq = np.array([mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_EQUALITY, f"stick_{f}")
                              for f in self.foot_names], dtype=np.int64)
@@ -508,17 +512,10 @@ class MujocoWorld:
         last step (0 for free feet, and for a foot stuck since that step), dyn."""
         if out is None:
             out = np.zeros((len(self.foot_names), 3))
-        else:
-            out[:] = 0.0
         d = self.mj_data
         # the equality rows come first, in equality-id order: 3 per active connect (the stick
         # constraints, ids 0..n_feet-1), then 6 per active weld (the held links)
-        ne = d.ne - 6 * len(self.held)
-        if ne <= 0:
-            return out
-        ids = d.efc_id[0:ne:3]
-        out[self._eq_foot[ids]] = d.efc_force[:ne].reshape(-1, 3)
-        out[~self.stuck_mask] = 0.0  # released since the step
+        _stick_forces(d.ne - 6 * len(self.held), d.efc_id, d.efc_force, self._eq_foot, self.stuck_mask, out)
         return out
 
     def contact_forces(self, out: np.ndarray | None = None) -> np.ndarray:
@@ -526,31 +523,13 @@ class MujocoWorld:
         feet, whose floor contact is off."""
         if out is None:
             out = np.zeros(len(self.foot_names))
-        else:
+        if self._stuck_count == len(self.foot_names) or self.mj_data.ncon == 0:
             out[:] = 0.0
-        if self._stuck_count == len(self.foot_names):
             return out
         d = self.mj_data
-        nc = d.ncon
-        if nc == 0:
-            return out
         con = d.contact
-        g = con.geom[:nc]
-        adr = con.efc_address[:nc]
-        dim = con.dim[:nc]
-        f = d.efc_force
-        pyramidal = self.settings.cone != "elliptic"
-        for k in range(nc):
-            a, b = int(g[k, 0]), int(g[k, 1])
-            other = b if a == self._floor else a
-            i = self._geom_to_foot.get(other)
-            if i is None or adr[k] < 0:
-                continue
-            if pyramidal:
-                nrow = 2 * (int(dim[k]) - 1) if dim[k] > 1 else 1
-                out[i] += float(f[adr[k]: adr[k] + nrow].sum())
-            else:
-                out[i] += float(f[adr[k]])
+        _floor_forces(d.ncon, con.geom, con.efc_address, con.dim, d.efc_force, self._floor,
+                      self._geom_foot, self.settings.cone != "elliptic", out)
         return out
 
     def ground_force_total(self) -> float:
@@ -628,3 +607,43 @@ class MujocoBody(MusculoskeletalBody):
         w.mj_model.dof_damping[w._dadr] = self.c_joint
         self.D[:] = 0.0
         self._since_refresh = 0
+
+
+@njit(cache=True, nogil=True)
+def _stick_forces(ne, efc_id, efc_force, eq_foot, stuck, out):  # pragma: no cover - compiled
+    """The stick constraints' forces into ``out`` (feet x 3, dyn): the first ``ne`` equality
+    rows, 3 per active connect in equality-id order; 0 for free feet and for a foot released
+    since the step."""
+    out[:] = 0.0
+    for r in range(0, max(ne, 0) - 2, 3):
+        i = eq_foot[efc_id[r]]
+        out[i, 0] = efc_force[r]
+        out[i, 1] = efc_force[r + 1]
+        out[i, 2] = efc_force[r + 2]
+    for i in range(out.shape[0]):
+        if not stuck[i]:
+            out[i, 0] = 0.0
+            out[i, 1] = 0.0
+            out[i, 2] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def _floor_forces(ncon, geom, efc_address, dim, efc_force, floor, geom_foot, pyramidal, out):
+    """Each foot's floor normal force (dyn) summed over its contacts: the normal row of an
+    elliptic contact, the 2(dim - 1) rows of a pyramidal one (their sum is the normal force)."""
+    out[:] = 0.0
+    for k in range(min(ncon, geom.shape[0])):
+        a = geom[k, 0]
+        other = geom[k, 1] if a == floor else a
+        i = geom_foot[other] if 0 <= other < geom_foot.shape[0] else -1
+        adr = efc_address[k]
+        if i < 0 or adr < 0:
+            continue
+        if pyramidal:
+            nrow = 2 * (dim[k] - 1) if dim[k] > 1 else 1
+            acc = 0.0
+            for r in range(adr, adr + nrow):
+                acc += efc_force[r]
+            out[i] += acc
+        else:
+            out[i] += efc_force[adr]

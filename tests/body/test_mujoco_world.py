@@ -552,3 +552,37 @@ def test_a_diverging_state_stays_non_finite(mapping, tmp_path, monkeypatch, capf
     assert not np.isfinite(w.tilt()).all()
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
     assert "mujoco: " in capfd.readouterr().err
+
+
+def test_foot_forces_against_mujocos_own_contact_force(mapping):
+    """The compiled foot-force readers (``_floor_forces``, ``_stick_forces``) against MuJoCo's
+    own ``mj_contactForce`` (the normal component of each floor contact, summed per foot) and
+    the stick constraints' rows read one by one, with three feet stuck and three free."""
+    body = mujoco_mapping(mapping).build_body()
+    w = body.world
+    for f in w.foot_names[:3]:
+        w.stick(f)
+    V = np.full(len(mapping.muscles), mapping.motor_rest)
+    for _ in range(100):
+        body.step(V)
+    m, d = w.mj_model, w.mj_data
+    expect = np.zeros(len(w.foot_names))
+    f6 = np.zeros(6)
+    for k in range(d.ncon):
+        g = set(d.contact.geom[k].tolist()) - {w._floor}
+        feet = [i for i, fg in enumerate(w._foot_geom) if fg in g]
+        if feet and d.contact.efc_address[k] >= 0:
+            mujoco.mj_contactForce(m, d, k, f6)
+            expect[feet[0]] += f6[0]
+    got = w.contact_forces()
+    assert (expect[3:] > 0).all()  # the free feet stand on the floor
+    np.testing.assert_allclose(got, expect, rtol=1e-12, atol=1e-12)
+    stick = np.zeros((len(w.foot_names), 3))
+    for r in range(0, d.ne, 3):
+        stick[w._eq_foot[d.efc_id[r]]] = d.efc_force[r : r + 3]
+    got_s = w.constraint_forces()
+    assert np.abs(got_s[:3, 2]).min() > 0 and not got_s[3:].any()
+    np.testing.assert_array_equal(got_s, stick)
+    w.release(w.foot_names[0])  # released since the step: reads 0
+    assert not w.constraint_forces()[0].any()
+    w.close()
