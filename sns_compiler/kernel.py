@@ -351,6 +351,16 @@ def _row_sums(s, end, act, syn_cls, syn_g, syn_gE):  # pragma: no cover - compil
 
 
 @njit(inline="always")
+def _list_once(lst, n, i, mark, stamp):  # pragma: no cover - compiled
+    """Append ``i`` to the list ``lst[:n]`` unless it is listed at this ``stamp`` already (``mark``
+    holds the stamp of each neuron's listing; written without a branch); the new length."""
+    lst[n] = i
+    n += mark[i] != stamp
+    mark[i] = stamp
+    return n
+
+
+@njit(inline="always")
 def _differs(x, y, n):  # pragma: no cover - compiled
     """Whether the first ``n`` values of ``x`` and ``y`` differ (NaN: always)."""
     d = 0
@@ -523,9 +533,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                     mark[moved[j]] = stamp
                 for i in range(n):
                     if not V[i] == V_was[i]:
-                        moved[n_moved] = i
-                        n_moved += mark[i] != stamp
-                        mark[i] = stamp
+                        n_moved = _list_once(moved, n_moved, i, mark, stamp)
             if _differs(I_ext, I_was, n):
                 for i in range(n):
                     if not I_ext[i] == I_was[i]:
@@ -571,9 +579,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                         act[c] = a
                         for t2 in range(p0, p1):
                             p = post_idx[t2]
-                            todo[nd] = p
-                            nd += mark[p] != stamp
-                            mark[p] = stamp
+                            nd = _list_once(todo, nd, p, mark, stamp)
             if n_ch > 0:
                 for j in range(ch_ptr[n_ch]):
                     I_ch[ch_idx[j]] = 0.0
@@ -583,9 +589,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                         I_ch[ch_idx[j]] += v
                 for j in range(ch_ptr[n_ch]):
                     p = ch_idx[j]
-                    todo[nd] = p
-                    nd += mark[p] != stamp
-                    mark[p] = stamp
+                    nd = _list_once(todo, nd, p, mark, stamp)
             for q in range(n_nap):
                 i = nap_idx[q]
                 Vi = V[i]
@@ -618,9 +622,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 h[q] = hn
                 nap_still[q] = 1.0 if (hn == hq and mn == m[q]) else 0.0
                 m[q] = mn
-                todo[nd] = i
-                nd += mark[i] != stamp
-                mark[i] = stamp
+                nd = _list_once(todo, nd, i, mark, stamp)
             # the listed neurons: their rows summed as the passes below sum them, V∞, and the
             # list of those whose G changed
             nc = 0
@@ -662,9 +664,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             na = nd
             for j in range(n_moved):
                 i = moved[j]
-                todo[na] = i
-                na += mark[i] != stamp
-                mark[i] = stamp
+                na = _list_once(todo, na, i, mark, stamp)
             nm = 0
             for j in range(na):
                 i = todo[j]
