@@ -41,25 +41,14 @@ def mujoco_mapping(mp, **kw):
     return dataclasses.replace(mp.on_engine("mujoco"), **kw)
 
 
-def _text_without_engine() -> str:
-    """The shipped mapping's text with absolute paths and without its ``engine: mujoco`` line and
-    ``mujoco`` section (so: PyBullet, the schema's default engine)."""
-    base = MAPPING.parent
-    lines = [ln for ln in MAPPING.read_text().splitlines()
-             if ln.strip() != "engine: mujoco" and not ln.startswith("mujoco:")]
-    text = "\n".join(lines) + "\n"
-    text = text.replace("body: simroach2.urdf", f"body: {base / 'simroach2.urdf'}")
-    return text.replace("import: generated/params.yaml", f"import: {base / 'generated' / 'params.yaml'}")
-
-
-def test_mapping_selects_the_engine(tmp_path):
+def test_mapping_selects_the_engine(tmp_path, pybullet_mapping_text):
     shipped = load_mapping(MAPPING)
     assert shipped.engine == "mujoco" and shipped.engine_substeps == 1
     assert (shipped.mujoco["joint_damping"], shipped.mujoco["eq_solimp"]) == ("mujoco", 0.99)
     assert shipped.on_engine("pybullet").engine == "pybullet"
     assert shipped.on_engine("pybullet").engine_substeps == 2
     assert shipped.on_engine("mujoco") is shipped
-    text = _text_without_engine()
+    text = pybullet_mapping_text
     plain = tmp_path / "pb.yaml"
     plain.write_text(text)
     assert load_mapping(plain).engine == "pybullet"  # the schema's default
@@ -77,11 +66,11 @@ def test_mapping_selects_the_engine(tmp_path):
     assert "engine" in str(e.value)
 
 
-def test_mujoco_section_reaches_the_settings(mapping, tmp_path):
+def test_mujoco_section_reaches_the_settings(mapping, tmp_path, pybullet_mapping_text):
     """``mujoco: {joint_damping: mujoco, foot_solimp: 0.95, timeconst: "4 ms"}`` gives
     MujocoSettings(joint_damping="mujoco", eq_solimp=0.95, timeconst=0.004 s), the other fields
     at their defaults; a foot_solimp outside (0, 1) is refused at its line."""
-    text = _text_without_engine().replace('  physics: "0.5 ms"', '  physics: "0.5 ms"\n  engine: mujoco')
+    text = pybullet_mapping_text.replace('  physics: "0.5 ms"', '  physics: "0.5 ms"\n  engine: mujoco')
     good = tmp_path / "mj.yaml"
     good.write_text(text + '\nmujoco: {joint_damping: mujoco, foot_solimp: 0.95, timeconst: "4 ms"}\n')
     ws = load_mapping(good).world_settings()

@@ -26,20 +26,6 @@ def mapping():
     return load_mapping(MAPPING).on_engine("pybullet")
 
 
-def _pybullet_mapping_file(tmp_path: Path) -> Path:
-    """The shipped mapping file on PyBullet (without its engine line and mujoco section), for
-    the command line."""
-    base = MAPPING.parent
-    lines = [ln for ln in MAPPING.read_text().splitlines()
-             if ln.strip() != "engine: mujoco" and not ln.startswith("mujoco:")]
-    text = "\n".join(lines).replace("engine_substeps: 1", "engine_substeps: 2") + "\n"
-    text = text.replace("body: simroach2.urdf", f"body: {base / 'simroach2.urdf'}")
-    text = text.replace("import: generated/params.yaml", f"import: {base / 'generated' / 'params.yaml'}")
-    path = tmp_path / "pybullet.yaml"
-    path.write_text(text)
-    return path
-
-
 def _fighting_stand(mapping, path: Path) -> Path:
     """All six feet stuck for good and the PI integrators left on: through the closed chain the
     integrators fight each other and wind up, the stick constraints saturate and the body
@@ -72,10 +58,11 @@ def test_flip_stops_the_run_and_keeps_the_recording(mapping, tmp_path):
         assert len(d["t"]) > 100  # what was computed before the flip is kept
 
 
-def test_cli_exit_code_of_a_failed_run(mapping, tmp_path, capsys):
+def test_cli_exit_code_of_a_failed_run(mapping, tmp_path, capsys, pybullet_mapping_text):
     net = _fighting_stand(mapping, tmp_path / "fight.yaml")
     out = tmp_path / "run.npz"
-    body = _pybullet_mapping_file(tmp_path)
+    body = tmp_path / "pybullet.yaml"
+    body.write_text(pybullet_mapping_text)
     assert load_mapping(body).engine == "pybullet"
     args = argparse.Namespace(network=str(net), body=str(body), out=str(out), video=None, param=None,
                               stim=None)

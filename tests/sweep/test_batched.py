@@ -207,12 +207,11 @@ def test_initial_gates_given_in_the_network_are_used():
     _assert_equal(b.run(500.0), [s.run(500.0) for s in sims])
 
 
-def test_the_sweep_batches_only_where_the_batched_kernel_pays(tmp_path, monkeypatch):
+def test_the_sweep_batches_only_where_the_batched_kernel_pays(tmp_path, monkeypatch, batch_sizes):
     """sweep.runner: on rows longer than LONG_ROW, variants with weights of their own run
     separately and shared-weight batches need LONG_ROW_MIN_BATCH variants; batches of fewer than
     MIN_BATCH variants of a network of at least MIN_BATCH_SYNAPSES synapses run separately
     (benchmarks/kernel.py measured all these slower than separate runs); the rows are the same."""
-    from sns_compiler import kernel_batched
     from sns_compiler.sweep import runner
 
     long_rows = compile_file(_dense_network(tmp_path, k=36))
@@ -220,15 +219,7 @@ def test_the_sweep_batches_only_where_the_batched_kernel_pays(tmp_path, monkeypa
     short_rows = compile_file(_dense_network(tmp_path / "short", k=7))
     assert long_rows.n_synapses >= runner.MIN_BATCH_SYNAPSES
     assert max(np.diff(long_rows.indptr)) > runner.LONG_ROW >= max(np.diff(short_rows.indptr))
-    sizes: list[int] = []
-    real = kernel_batched.BatchedSimulator
-
-    class Spy(real):
-        def __init__(self, nets, dt=None):
-            sizes.append(len(nets))
-            super().__init__(nets, dt)
-
-    monkeypatch.setattr(kernel_batched, "BatchedSimulator", Spy)
+    sizes = batch_sizes
     job = runner.SweepJob(network="", measures=[], duration=5.0, units={}, net_params=[], record=["*"])
 
     def batches(net, k, own):

@@ -475,18 +475,9 @@ def test_only_measured_neurons_are_recorded_without_a_record_list(tmp_path, monk
     assert all(r["status"] == "ok" for r in _rows(out))
 
 
-def test_batches_of_variants_with_own_weights_stay_within_the_weight_budget(tmp_path, monkeypatch):
-    from sns_compiler import kernel_batched
-
-    sizes = []
-    real = kernel_batched.BatchedSimulator
-
-    class Spy(real):
-        def __init__(self, nets, dt=None):
-            sizes.append(len(nets))
-            super().__init__(nets, dt)
-
-    monkeypatch.setattr(kernel_batched, "BatchedSimulator", Spy)
+def test_batches_of_variants_with_own_weights_stay_within_the_weight_budget(tmp_path, monkeypatch,
+                                                                          batch_sizes):
+    sizes = batch_sizes
     monkeypatch.setattr(runner, "WEIGHT_BYTES", 2 * 16 * 2)  # two variants of the 2-synapse CPG
     base = ["--measure", "period(hc.left)", "--duration", "2s"]
     # delta sets the inhibitory g_max: every variant has weights of its own -> batches of 2
