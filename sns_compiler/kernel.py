@@ -351,6 +351,20 @@ def _row_sums(s, end, act, syn_cls, syn_g, syn_gE):  # pragma: no cover - compil
 
 
 @njit(inline="always")
+def _channel_currents(k, ch_vals, ch_ptr, ch_idx, I_ch):  # pragma: no cover - compiled
+    """The input channels' currents of step ``k`` (nA) into ``I_ch`` at their targets (zeroed
+    first; only the targets are touched, so ``I_ch`` stays 0 elsewhere); a neuron that is the
+    target of several channels gets their sum, in channel order."""
+    n_ch = ch_ptr.shape[0] - 1
+    for j in range(ch_ptr[n_ch]):
+        I_ch[ch_idx[j]] = 0.0
+    for c in range(n_ch):
+        v = ch_vals[k, c]
+        for j in range(ch_ptr[c], ch_ptr[c + 1]):
+            I_ch[ch_idx[j]] += v
+
+
+@njit(inline="always")
 def _list_once(lst, n, i, mark, stamp):  # pragma: no cover - compiled
     """Append ``i`` to the list ``lst[:n]`` unless it is listed at this ``stamp`` already (``mark``
     holds the stamp of each neuron's listing; written without a branch); the new length."""
@@ -581,12 +595,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                             p = post_idx[t2]
                             nd = _list_once(todo, nd, p, mark, stamp)
             if n_ch > 0:
-                for j in range(ch_ptr[n_ch]):
-                    I_ch[ch_idx[j]] = 0.0
-                for c in range(n_ch):
-                    v = ch_vals[k, c]
-                    for j in range(ch_ptr[c], ch_ptr[c + 1]):
-                        I_ch[ch_idx[j]] += v
+                _channel_currents(k, ch_vals, ch_ptr, ch_idx, I_ch)
                 for j in range(ch_ptr[n_ch]):
                     p = ch_idx[j]
                     nd = _list_once(todo, nd, p, mark, stamp)
@@ -710,12 +719,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             act[c] = min(max(x, 0.0), 1.0)  # no branch; NaN stays NaN
         # input-channel currents (only their targets are touched; work[1] is zero elsewhere)
         if n_ch > 0:
-            for j in range(ch_ptr[n_ch]):
-                I_ch[ch_idx[j]] = 0.0
-            for c in range(n_ch):
-                v = ch_vals[k, c]
-                for j in range(ch_ptr[c], ch_ptr[c + 1]):
-                    I_ch[ch_idx[j]] += v
+            _channel_currents(k, ch_vals, ch_ptr, ch_idx, I_ch)
         # persistent sodium, all from the previous state: g_Na = G·m·h, then the gates' update
         for q in prange(n_nap):
             i = nap_idx[q]
