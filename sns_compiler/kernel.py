@@ -351,6 +351,28 @@ def _row_sums(s, end, act, syn_cls, syn_g, syn_gE):  # pragma: no cover - compil
 
 
 @njit(inline="always")
+def _nap_step(q, Vi, dt, nap_par, hq, mq):  # pragma: no cover - compiled
+    """One step of NaP neuron ``q`` at V = ``Vi`` (mV) from its gates ``hq``, ``mq``: (g_Na in
+    µS from the gates before the step, h and m after it). m is m∞(V) where it has no time
+    constant; τ_m(V) = τ_m,max·m∞·√z_m where it is voltage-dependent; a τ that underflowed to 0
+    (V far below E_h, or E_m) makes the gate jump to its steady state."""
+    zm = nap_par[NAP_KM, q] * _exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi))
+    minf = 1.0 / (1.0 + zm)
+    tau_m = nap_par[NAP_TAUM, q]
+    tau_m_max = nap_par[NAP_TAUMMAX, q]
+    m_used = mq if (tau_m > 0.0 or tau_m_max > 0.0) else minf
+    g = nap_par[NAP_G, q] * m_used * hq
+    z = nap_par[NAP_KH, q] * _exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
+    hinf = 1.0 / (1.0 + z)
+    tau = nap_par[NAP_TAU, q] * hinf * np.sqrt(z)
+    hn = hinf + (hq - hinf) * _exp(-dt / tau) if tau > 0.0 else hinf
+    if tau_m_max > 0.0:
+        tau_m = tau_m_max * minf * np.sqrt(zm)
+    mn = minf + (m_used - minf) * _exp(-dt / tau_m) if tau_m > 0.0 else minf
+    return g, hn, mn
+
+
+@njit(inline="always")
 def _channel_currents(k, ch_vals, ch_ptr, ch_idx, I_ch):  # pragma: no cover - compiled
     """The input channels' currents of step ``k`` (nA) into ``I_ch`` at their targets (zeroed
     first; only the targets are touched, so ``I_ch`` stays 0 elsewhere); a neuron that is the
@@ -606,30 +628,13 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 if not (k == 0 and full) and Vi == nap_V[q] and nap_still[q] != 0.0:
                     continue
                 nap_V[q] = Vi
-                zm = nap_par[NAP_KM, q] * _exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi))
-                minf = 1.0 / (1.0 + zm)
-                tau_m = nap_par[NAP_TAUM, q]
-                tau_m_max = nap_par[NAP_TAUMMAX, q]
-                mq = m[q] if (tau_m > 0.0 or tau_m_max > 0.0) else minf
                 hq = h[q]
-                g = nap_par[NAP_G, q] * mq * hq
+                mq0 = m[q]
+                g, hn, mn = _nap_step(q, Vi, dt, nap_par, hq, mq0)
                 gna[i] = g
                 gnaE[i] = g * nap_par[NAP_E, q]
-                z = nap_par[NAP_KH, q] * _exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
-                hinf = 1.0 / (1.0 + z)
-                tau = nap_par[NAP_TAU, q] * hinf * np.sqrt(z)
-                if tau > 0.0:
-                    hn = hinf + (hq - hinf) * _exp(-dt / tau)
-                else:
-                    hn = hinf
-                if tau_m_max > 0.0:
-                    tau_m = tau_m_max * minf * np.sqrt(zm)
-                if tau_m > 0.0:
-                    mn = minf + (mq - minf) * _exp(-dt / tau_m)
-                else:
-                    mn = minf
                 h[q] = hn
-                nap_still[q] = 1.0 if (hn == hq and mn == m[q]) else 0.0
+                nap_still[q] = 1.0 if (hn == hq and mn == mq0) else 0.0
                 m[q] = mn
                 nd = _list_once(todo, nd, i, mark, stamp)
             # the listed neurons: their rows summed as the passes below sum them, V∞, and the
@@ -723,28 +728,11 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         # persistent sodium, all from the previous state: g_Na = G·m·h, then the gates' update
         for q in prange(n_nap):
             i = nap_idx[q]
-            Vi = V[i]
-            zm = nap_par[NAP_KM, q] * _exp(nap_par[NAP_SM, q] * (nap_par[NAP_EM, q] - Vi))
-            minf = 1.0 / (1.0 + zm)
-            tau_m = nap_par[NAP_TAUM, q]
-            tau_m_max = nap_par[NAP_TAUMMAX, q]
-            mq = m[q] if (tau_m > 0.0 or tau_m_max > 0.0) else minf
-            g = nap_par[NAP_G, q] * mq * h[q]
+            g, hn, mn = _nap_step(q, V[i], dt, nap_par, h[q], m[q])
             gna[i] = g
             gnaE[i] = g * nap_par[NAP_E, q]
-            z = nap_par[NAP_KH, q] * _exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
-            hinf = 1.0 / (1.0 + z)
-            tau = nap_par[NAP_TAU, q] * hinf * np.sqrt(z)
-            if tau > 0.0:
-                h[q] = hinf + (h[q] - hinf) * _exp(-dt / tau)
-            else:  # z underflowed (V far below E_h): τ_h → 0, h jumps to h∞ (= 1)
-                h[q] = hinf
-            if tau_m_max > 0.0:  # τ_m(V) of the same form as τ_h(V); 0 where z_m underflows
-                tau_m = tau_m_max * minf * np.sqrt(zm)
-            if tau_m > 0.0:
-                m[q] = minf + (mq - minf) * _exp(-dt / tau_m)
-            else:
-                m[q] = minf
+            h[q] = hn
+            m[q] = mn
         # synaptic sums: every row's first synapse (no branch), then the short rows' others in
         # order, then the long rows with four partial sums (as a per-row loop would add them)
         for i in prange(n):
