@@ -898,12 +898,14 @@ _ENTRIES: dict[tuple, object] = {}
 
 def _fingerprint(x) -> object:
     """What numba's type of ``x`` depends on, found cheaply: an array's dtype, dimensions,
-    contiguity, writeability and alignment; a (named) tuple's class and fields; else the type."""
+    contiguity, writeability and alignment; a (named) tuple's class and fields; a structref's
+    numba type (that of its fields); else the type."""
     if isinstance(x, np.ndarray):  # flags: C_CONTIGUOUS 0x1, F_CONTIGUOUS 0x2, ALIGNED 0x100, WRITEABLE 0x400
         return (x.dtype.str, x.ndim, x.flags.num & 0x503)
     if isinstance(x, tuple):
         return (type(x), *(_fingerprint(v) for v in x))
-    return type(x)
+    nb_type = getattr(x, "_numba_type_", None)  # a structref (kernel_box): its fields' types
+    return type(x) if nb_type is None else nb_type
 
 
 def call_kernel(kernel, args: tuple, entries: dict, key: tuple):

@@ -26,6 +26,7 @@ from .kernel import (
     run_steps,
     state_arrays,
 )
+from .kernel_box import make_box, run_boxed
 from .recording import Recording
 from .stimuli import channel_currents
 
@@ -67,7 +68,9 @@ class Simulator:
         self._entries: dict[tuple, Any] = {}
         self._no_ch_ptr = np.zeros(1, dtype=np.int64)
         self._no_rec = np.zeros((0, 0))
+        self._no_inputs = StepInputs(_EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, self._no_rec)
         self._stimuli: list[dict[str, Any]] = []
+        self._box: Any = None  # the bundles as one argument (kernel_box), made at the first call
         self.reset()
 
     def reload_arrays(self) -> None:
@@ -77,6 +80,7 @@ class Simulator:
         ``block_classes``)."""
         self._net_arrays = compiled_net_arrays(self.net, self.block_classes)
         self._entries.clear()  # the arrays' types may have changed with them
+        self._box = None  # it holds the replaced bundle
 
     def trust_arrays(self, on: bool = True) -> None:
         """Promise (``on``) that the network's parameter arrays (``net.nrn``, ``cls_par``,
@@ -140,10 +144,21 @@ class Simulator:
         phase: int,
     ) -> int:
         inputs = StepInputs(ch_vals, ch_ptr, ch_idx, rec_idx, rec_out)
-        args = (n_steps, self.dt, self._net_arrays, self._state, inputs, rec_every, phase)
         # the compiled entry point of these argument types, found once (kernel.call_kernel)
         key = (ch_vals.ndim, rec_out.ndim, ch_vals.flags.c_contiguous, rec_out.flags.c_contiguous)
+        if self._kernel is run_steps:
+            return call_kernel(run_boxed, (n_steps, self.dt, self._boxed(), inputs, rec_every, phase),
+                               self._entries, key)
+        args = (n_steps, self.dt, self._net_arrays, self._state, inputs, rec_every, phase)
         return call_kernel(self._kernel, args, self._entries, key)
+
+    def _boxed(self) -> Any:
+        """The network's arrays and the state as one kernel argument (kernel_box: unboxed as one
+        pointer instead of ~40 arrays, ≈1.5 µs a call), made once, again after reload_arrays."""
+        box = self._box
+        if box is None:
+            box = self._box = make_box(self._net_arrays, self._state)
+        return box
 
     def set_stimuli(self, stimuli: list[dict[str, Any]] | None) -> None:
         """Stimuli that :meth:`advance` applies on top of ``I_ext`` (closed loop with a body).
@@ -175,6 +190,11 @@ class Simulator:
             k = self.steps - b0
             ch = block[k : k + n_steps]
             self._call(n_steps, ch, net.ch_ptr, net.ch_idx, _EMPTY_I, 1, self._no_rec, 0)
+        elif self._kernel is run_steps:
+            # the closed loop's call (a few steps, no stimuli), with as little Python as can be:
+            # the argument tuple of no inputs made once
+            args = (n_steps, self.dt, self._boxed(), self._no_inputs, 1, 0)
+            call_kernel(run_boxed, args, self._entries, "no inputs")
         else:
             self._call(n_steps, _EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, 1, self._no_rec, 0)
         self.steps += n_steps
