@@ -74,6 +74,20 @@ EXIT_FAILED = 3
 """Exit status of a closed-loop run stopped as failed (flip, height band, non-finite state)."""
 
 
+@njit(inline="always")
+def _finite(x):  # pragma: no cover - compiled
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def all_finite(a, b, c):  # pragma: no cover - compiled
+    """Whether every value of the three 1-d float arrays is finite (no NaN, no ±inf)."""
+    return _finite(a) and _finite(b) and _finite(c)
+
+
 @njit(cache=True)
 def foot_state(contact, cforce, stuck, cap, loads, touching):
     """Loads (dyn) and touching of every foot from ground contact forces and stick-constraint
@@ -338,9 +352,11 @@ class ClosedLoop:
         lo, hi = mp.height_band
         if not lo <= z <= hi:
             return f"the thorax left its height band: {z:.3f} cm (band {lo:g} to {hi:g} cm)"
+        V = self.sim.V
+        if all_finite(w.q, w.qd, V):  # (one compiled pass; which value, only when one is not)
+            return None
         if not (np.isfinite(w.q).all() and np.isfinite(w.qd).all()):
             return f"joint '{w.joints[int(np.flatnonzero(~np.isfinite(w.q + w.qd))[0])]}' is not finite"
-        V = self.sim.V
         if not np.isfinite(V).all():
             i = int(np.flatnonzero(~np.isfinite(V))[0])
             names = getattr(self.sim.net, "names", None)

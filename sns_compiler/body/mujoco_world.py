@@ -47,6 +47,8 @@ body (:mod:`sns_compiler.body.render`).
 
 from __future__ import annotations
 
+import math
+
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -170,12 +172,14 @@ def _run(idx: np.ndarray) -> slice | None:
 
 def euler_from_quaternion(q_xyzw) -> tuple[float, float, float]:
     """(roll, pitch, yaw) [rad] of a quaternion (x, y, z, w): R = Rz(yaw)·Ry(pitch)·Rx(roll),
-    the convention of PyBullet's ``getEulerFromQuaternion``."""
-    x, y, z, w = (float(v) for v in q_xyzw)
-    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    the convention of PyBullet's ``getEulerFromQuaternion``. (``math`` on floats: the same
+    libm values as numpy's, without numpy's per-call cost; the closed loop checks the tilt
+    every millisecond.)"""
+    x, y, z, w = q_xyzw
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     s = 2.0 * (w * y - z * x)
-    pitch = np.arcsin(min(1.0, max(-1.0, s)))
-    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    pitch = math.asin(min(1.0, max(-1.0, s)))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return float(roll), float(pitch), float(yaw)
 
 
@@ -413,10 +417,13 @@ class MujocoWorld:
         return d.xipos[self._root].copy(), _quat_xyzw(self._orn)
 
     def tilt(self) -> tuple[float, float, float]:
-        """(roll, pitch, thorax COM height): rad, rad, cm."""
-        p, o = self.base_pose()
-        roll, pitch, _ = euler_from_quaternion(o)
-        return roll, pitch, float(p[2])
+        """(roll, pitch, thorax COM height): rad, rad, cm (the base pose's, as floats)."""
+        self._kinematics()
+        d = self.mj_data
+        self._mj.mju_mulQuat(self._orn, d.xquat[self._root], self._base_iquat)
+        w, x, y, z = self._orn.tolist()
+        roll, pitch, _ = euler_from_quaternion((x, y, z, w))
+        return roll, pitch, float(d.xipos[self._root, 2])
 
     def base_velocity(self) -> tuple[np.ndarray, np.ndarray]:
         """(linear velocity of the base COM [cm/s], angular velocity [rad/s]), world frame."""

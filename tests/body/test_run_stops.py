@@ -89,6 +89,32 @@ def test_non_finite_neuron_stops_the_run(mapping):
     assert res.steps == 8  # the first check after the NaN (every 1 ms = 2 physics steps)
 
 
+def test_infinite_values_stop_the_run_and_large_finite_ones_do_not(mapping):
+    """ClosedLoop.check: ±inf in neurons stops the run, naming the first; finite values whose
+    sum would overflow do not."""
+    names = _names(mapping)
+
+    class InfSim(FakeSim):
+        def advance(self, n):
+            super().advance(n)
+            if self.calls >= 3:
+                self.V[5] = np.inf
+                self.V[6] = -np.inf
+
+    res = run_closed_loop(None, mapping, 100.0, simulator=InfSim(FakeNet(names), mapping.dt_neural, V=-40.0),
+                          progress=False)
+    assert res.failure == f"neuron '{names[5]}' is not finite" and res.steps == 4
+
+    class HugeSim(FakeSim):
+        def advance(self, n):
+            super().advance(n)
+            self.V[5] = self.V[6] = 1e308  # finite, but their sum is not
+
+    res = run_closed_loop(None, mapping, 10.0, simulator=HugeSim(FakeNet(names), mapping.dt_neural, V=-40.0),
+                          progress=False)
+    assert res.failure is None and res.steps == 20
+
+
 def test_height_band_from_the_mapping(mapping, tmp_path):
     import dataclasses
 
