@@ -74,6 +74,13 @@ EXIT_FAILED = 3
 """Exit status of a closed-loop run stopped as failed (flip, height band, non-finite state)."""
 
 
+@njit(cache=True)
+def gather(src, idx, out):  # pragma: no cover - compiled
+    """out = src[idx] (one compiled call: np.take with ``out`` costs ~1.5 µs)."""
+    for i in range(idx.shape[0]):
+        out[i] = src[idx[i]]
+
+
 @njit(inline="always")
 def _finite(x):  # pragma: no cover - compiled
     for i in range(x.shape[0]):
@@ -310,7 +317,7 @@ class ClosedLoop:
         self.sim.advance(self.mapping.substeps)
         V = self.sim.V
         if self._all_mn:
-            np.take(V, self._mn, out=self.V_m)
+            gather(V, self._mn, self.V_m)
         else:
             self.V_m[self._has_mn] = V[self._mn]
         self.feet_rule()
@@ -325,7 +332,7 @@ class ClosedLoop:
         self.sim.advance(self.mapping.substeps)
         t2 = time.thread_time()
         if self._all_mn:
-            np.take(self.sim.V, self._mn, out=self.V_m)
+            gather(self.sim.V, self._mn, self.V_m)
         else:
             self.V_m[self._has_mn] = self.sim.V[self._mn]
         self.feet_rule()
@@ -422,7 +429,7 @@ class BodyRecorder:
         d["foot_contact"][r] = loop.contact
         d["stuck"][r] = w.stuck_mask
         if len(self.neurons):
-            np.take(loop.sim.V, self.neurons, out=self.V[r])
+            gather(loop.sim.V, self.neurons, self.V[r])
         self.rows = r + 1
 
     def trimmed(self) -> dict[str, np.ndarray]:

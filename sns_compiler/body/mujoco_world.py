@@ -48,7 +48,6 @@ body (:mod:`sns_compiler.body.render`).
 from __future__ import annotations
 
 import math
-
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -377,8 +376,7 @@ class MujocoWorld:
         if self._fresh:
             return self.q, self.qd
         d = self.mj_data
-        np.take(d.qpos, self._qadr, out=self.q)
-        np.take(d.qvel, self._dadr, out=self.qd)
+        _gather_joints(d.qpos, self._qadr, self.q, d.qvel, self._dadr, self.qd)
         self._fresh = True
         return self.q, self.qd
 
@@ -614,6 +612,14 @@ class MujocoBody(MusculoskeletalBody):
         w.mj_model.dof_damping[w._dadr] = self.c_joint
         self.D[:] = 0.0
         self._since_refresh = 0
+
+
+@njit(cache=True, nogil=True)
+def _gather_joints(qpos, qadr, q, qvel, dadr, qd):  # pragma: no cover - compiled
+    """q = qpos[qadr], qd = qvel[dadr] (one compiled call: np.take with ``out`` costs ~1 µs)."""
+    for i in range(qadr.shape[0]):
+        q[i] = qpos[qadr[i]]
+        qd[i] = qvel[dadr[i]]
 
 
 @njit(cache=True, nogil=True)
