@@ -63,10 +63,10 @@ def test_video_options(tmp_path, capsys):
 
 
 def test_time_label_is_stamped():
-    from sns_compiler.body.closed_loop import _TimeLabel
+    from sns_compiler.body.video import TimeLabel
 
     frame = np.full((120, 160, 3), 128, dtype=np.uint8)
-    _TimeLabel(12).stamp(frame, 1.234)
+    TimeLabel(12).stamp(frame, 1.234)
     corner = frame[2:14, 2:100]
     assert (corner > 200).any() and (corner == 0).any()  # white text on black
     assert (frame[40:, :] == 128).all()  # the rest untouched

@@ -18,11 +18,7 @@ run stops and what was recorded is saved (``interrupted = True``).
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import shutil
-import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
@@ -35,6 +31,7 @@ from numba import njit
 from .. import fileio
 from ..errors import Loc, SNSError
 from .mapping import Mapping, load_mapping
+from .video import VideoWriter, find_ffmpeg, has_h264  # noqa: F401 - (find_ffmpeg, has_h264: the API)
 
 CONTACT_TOL = 1e-3  # cm: a tarsus within 10 µm of the ground touches it
 """How close (cm) a free foot's centre may be to resting on the ground and still count as
@@ -464,6 +461,7 @@ def run_closed_loop(
     threads: int = 1,
     video_codec: str = "auto",
     time_overlay: bool = True,
+    video_parallel: bool = True,
 ) -> RunResult:
     """Run a network on the body of a mapping, record it, and optionally save it and a video.
 
@@ -502,6 +500,9 @@ def run_closed_loop(
         video_codec: ``"auto"`` (H.264 when ffmpeg has an encoder for it, else MPEG-4 part 2),
             ``"h264"`` or ``"mpeg4"``.
         time_overlay: stamp the simulated time into the video frames.
+        video_parallel: draw a MuJoCo run's frames in a process of their own, on another core
+            (:class:`sns_compiler.body.video.RenderProcess`; the same frames); False draws them
+            between the loop's steps.
 
     Returns:
         The :class:`RunResult`: the body arrays (``t`` in s), the recording (``t`` in ms), times
@@ -552,7 +553,8 @@ def run_closed_loop(
             f"memory, more than the limit of {fileio.human_bytes(fileio.limit('record_bytes'))}",
             "fewer --record patterns, a larger --record-every, or a higher limit (SNS_MAX_RECORD_BYTES)",
         )
-    writer = (_VideoWriter(video, video_fps, video_size, codec=video_codec, overlay=time_overlay)
+    writer = (VideoWriter(video, video_fps, video_size, codec=video_codec, overlay=time_overlay,
+                          parallel=video_parallel)
               if video is not None else None)
     loop = ClosedLoop(mp, simulator, fixed_base=fixed_base, base_height=base_height)
     w = loop.world
@@ -748,161 +750,3 @@ def run_closed_loop_cli(args: Any, duration_ms: float | None, dt_ms: float | Non
     if res.failure is not None:
         return EXIT_FAILED
     return 130 if res.interrupted else 0
-
-
-def find_ffmpeg() -> str | None:
-    """The ffmpeg executable for videos: ``ffmpeg`` on the PATH, else the one the optional
-    ``imageio-ffmpeg`` package ships, else None."""
-    exe = shutil.which("ffmpeg")
-    if exe:
-        return exe
-    try:
-        import imageio_ffmpeg  # type: ignore[import-not-found]
-
-        return imageio_ffmpeg.get_ffmpeg_exe()
-    except Exception:  # noqa: BLE001 - optional dependency
-        return None
-
-
-_H264: dict[str, bool] = {}
-
-
-def has_h264(exe: str) -> bool:
-    """Whether this ffmpeg has an H.264 encoder (libx264 or libopenh264); asked once per binary."""
-    if exe not in _H264:
-        try:
-            res = subprocess.run([exe, "-hide_banner", "-encoders"], capture_output=True, text=True,
-                                 timeout=20)
-            _H264[exe] = any(f" {enc} " in res.stdout for enc in ("libx264", "libopenh264"))
-        except (OSError, subprocess.SubprocessError):
-            _H264[exe] = False
-    return _H264[exe]
-
-
-class _TimeLabel:
-    """White-on-black text "t = 1.234 s" stamped into frames; glyphs rendered once by matplotlib."""
-
-    CHARS = "0123456789.-ts= "
-
-    def __init__(self, height: int):
-        import matplotlib
-
-        matplotlib.use("Agg")
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        self.h = max(10, height)
-        self.glyphs: dict[str, np.ndarray] = {}
-        for c in self.CHARS:
-            fig = Figure(figsize=(self.h * 0.62 / 100, self.h / 100), dpi=100)
-            fig.patch.set_facecolor("black")
-            fig.text(0.5, 0.5, c, color="white", ha="center", va="center",
-                     fontsize=self.h * 0.8 * 72 / 100, family="monospace")  # points at 100 dpi
-            canvas = FigureCanvasAgg(fig)
-            canvas.draw()
-            rgba = np.asarray(canvas.buffer_rgba())
-            self.glyphs[c] = rgba[:, :, :3].copy()
-
-    def stamp(self, frame: np.ndarray, t_s: float) -> None:
-        """Write the label at the top-left corner of ``frame`` (H×W×3 uint8, in place)."""
-        x = 2
-        for c in f"t = {t_s:.3f} s":
-            g = self.glyphs.get(c)
-            if g is None:
-                continue
-            gh, gw = g.shape[:2]
-            if x + gw > frame.shape[1] or 2 + gh > frame.shape[0]:
-                break
-            frame[2 : 2 + gh, x : x + gw] = g
-            x += gw
-
-
-class _VideoWriter:
-    """Headless frames (TinyRenderer, :mod:`sns_compiler.body.render`) with a camera following
-    the body, piped to ffmpeg; a world of another engine is drawn through a kinematic PyBullet
-    copy of its body, made at the first frame.
-
-    ``codec``: "auto" (H.264 when the ffmpeg found has an encoder for it, else MPEG-4 part 2),
-    "h264" (an error if unavailable) or "mpeg4"; ``overlay`` stamps the simulated time."""
-
-    def __init__(self, path, fps, size, flag: str = "--video", codec: str = "auto", overlay: bool = True):
-        exe = find_ffmpeg()
-        if exe is None:
-            raise SNSError.at(
-                None,
-                "--video needs ffmpeg, which was not found",
-                "ffmpeg on PATH or the imageio-ffmpeg package",
-            )
-        self.size = size
-        self.viewer = None  # the kinematic PyBullet copy of a body without a PyBullet client
-        # written like every other output (sns_compiler.fileio): ffmpeg writes a temporary beside
-        # the target, which replaces the target only when the video is complete
-        self.path = fileio.check_output(path, flag)
-        fileio.clean_stale_temps(self.path)
-        self.tmp = self.path.parent / f".{self.path.name}{fileio.TEMP_TAG}{os.getpid()}{self.path.suffix}"
-        self.label = _TimeLabel(max(10, size[1] // 16)) if overlay else None
-        if self.path.suffix.lower() == ".gif":
-            args = ["-f", "gif"]
-            self.codec = "gif"
-        else:
-            h264 = has_h264(exe)
-            if codec == "h264" and not h264:
-                raise SNSError.at(Loc("--video-codec"), f"the ffmpeg found ({exe}) has no H.264 encoder",
-                                  "--video-codec auto or mpeg4, or an ffmpeg built with libx264")
-            if codec != "mpeg4" and h264:
-                self.codec = "h264"
-                args = ["-pix_fmt", "yuv420p", "-vcodec", "libx264", "-preset", "veryfast", "-crf", "23",
-                        "-movflags", "+faststart", "-f", "mp4"]
-            else:
-                self.codec = "mpeg4"
-                args = ["-pix_fmt", "yuv420p", "-vcodec", "mpeg4", "-q:v", "4", "-f", "mp4"]
-        self.proc = subprocess.Popen(
-            [
-                exe,
-                "-y",
-                "-loglevel",
-                "error",
-                "-f",
-                "rawvideo",
-                "-pix_fmt",
-                "rgb24",
-                "-s",
-                f"{size[0]}x{size[1]}",
-                "-r",
-                str(fps),
-                "-i",
-                "-",
-                "-an",
-                *args,
-                str(self.tmp),
-            ],
-            stdin=subprocess.PIPE,
-        )
-
-    def frame(self, world) -> None:
-        """Render ``world`` now (its own PyBullet client, or a kinematic PyBullet copy of its body
-        for another engine) and send the frame to ffmpeg."""
-        from .render import PoseViewer, render
-
-        if getattr(world, "client", None) is None and self.viewer is None:
-            self.viewer = PoseViewer(world)
-        rgb = render(world, self.size, self.viewer)
-        if self.label is not None:
-            self.label.stamp(rgb, float(world.t))
-        self.proc.stdin.write(rgb.tobytes())
-
-    def close(self) -> None:
-        """Finish the video and put it in place (the temporary is removed if ffmpeg failed)."""
-        if self.viewer is not None:
-            self.viewer.close()
-            self.viewer = None
-        if self.proc.stdin:
-            self.proc.stdin.close()
-        code = self.proc.wait()
-        if code == 0 and self.tmp.exists():
-            os.replace(self.tmp, self.path)
-        else:
-            with contextlib.suppress(OSError):
-                self.tmp.unlink()
-            raise SNSError.at(Loc(str(self.path)), f"ffmpeg failed (exit {code}) writing the video",
-                              "a writable video path")

@@ -55,10 +55,23 @@ class PoseViewer:
         self.client, self.body = v.client, v.body
         self._jidx = [v.joint_index[j] for j in world.joints]
 
+    @classmethod
+    def of_model(cls, model, spawn_height: float, joints: list[str]) -> PoseViewer:
+        """A viewer of a body given by its URDF model, spawn height (cm) and actuated joints (the
+        render process's: it has no world)."""
+        from types import SimpleNamespace
+
+        return cls(SimpleNamespace(model=model, spawn_height=spawn_height, joints=joints))
+
     def sync(self, world) -> None:
         """Put the copy in the pose of ``world``'s body now (base pose, joint angles)."""
         pos, orn = world.base_pose()
         q, _ = world.read_joints()
+        self.sync_pose(pos, orn, q)
+
+    def sync_pose(self, pos, orn, q) -> None:
+        """Put the copy in a pose: base COM position (cm), orientation (quaternion xyzw), joint
+        angles (rad, in the world's joint order)."""
         c, b = self.client, self.body
         pb.resetBasePositionAndOrientation(
             b, [float(x) for x in pos], [float(x) for x in orn], physicsClientId=c

@@ -1,4 +1,4 @@
-"""Video frames with both engines (sns_compiler.body.render, closed_loop._VideoWriter).
+"""Video frames with both engines (sns_compiler.body.render, sns_compiler.body.video).
 
 A PyBullet world is rendered from its own client exactly as before the MuJoCo path existed (the
 reference below is the frame code of that time, kept verbatim); a MuJoCo world is rendered
@@ -9,6 +9,7 @@ Frames are captured with a fake ffmpeg (no encoder needed); skipped without ``mu
 from __future__ import annotations
 
 import io
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 import sns_compiler.body.closed_loop as cl  # noqa: E402
+import sns_compiler.body.video as video  # noqa: E402
 from sns_compiler.body.engine import pb  # noqa: E402
 from sns_compiler.body.mapping import load_mapping  # noqa: E402
 from sns_compiler.body.mujoco_world import MujocoWorld  # noqa: E402
@@ -71,9 +73,9 @@ class _Sink(io.BytesIO):
 
 def _writer(size=SIZE, overlay=True):
     """A _VideoWriter whose ffmpeg is a sink (its frame() is the one under test)."""
-    vw = cl._VideoWriter.__new__(cl._VideoWriter)
+    vw = video.VideoWriter.__new__(video.VideoWriter)
     vw.size, vw.viewer = size, None
-    vw.label = cl._TimeLabel(max(10, size[1] // 16)) if overlay else None
+    vw.label = video.TimeLabel(max(10, size[1] // 16)) if overlay else None
     vw.proc = type("P", (), {"stdin": _Sink()})()
     return vw
 
@@ -195,7 +197,7 @@ def test_mujoco_writer_frames_follow_the_body(mapping):
 def _capture(monkeypatch):
     """Fake ffmpeg for run_closed_loop: the frames written go to the returned list."""
     sink = _Sink()
-    real = cl.subprocess.Popen
+    real = video.subprocess.Popen
 
     class FakeFFmpeg:
         def __new__(cls, args, *a, **k):
@@ -210,9 +212,9 @@ def _capture(monkeypatch):
             self.tmp.write_bytes(b"video")
             return 0
 
-    monkeypatch.setattr(cl.subprocess, "Popen", FakeFFmpeg)
-    monkeypatch.setattr(cl, "find_ffmpeg", lambda: "ffmpeg")
-    monkeypatch.setattr(cl, "has_h264", lambda exe: True)
+    monkeypatch.setattr(video.subprocess, "Popen", FakeFFmpeg)
+    monkeypatch.setattr(video, "find_ffmpeg", lambda: "ffmpeg")
+    monkeypatch.setattr(video, "has_h264", lambda exe: True)
     return sink.frames
 
 
@@ -237,7 +239,7 @@ def test_mujoco_closed_loop_video_shows_the_body_as_pybullet_does(mapping, monke
     for engine, mp in (("pybullet", mapping), ("mujoco", mujoco_mapping(mapping))):
         sink = _capture(monkeypatch)
         res = cl.run_closed_loop(net, mp, 100.0, video=tmp_path / f"{engine}.mp4", video_size=SIZE,
-                                 video_fps=50, progress=False)
+                                 video_fps=50, progress=False, video_parallel=False)
         assert res.failure is None and res.video == tmp_path / f"{engine}.mp4"
         frames[engine] = [np.frombuffer(f, np.uint8).reshape(SIZE[1], SIZE[0], 3) for f in sink]
         base = res.data["base_pos"][-1]
@@ -249,3 +251,52 @@ def test_mujoco_closed_loop_video_shows_the_body_as_pybullet_does(mapping, monke
         diff = np.count_nonzero(np.any(a != b, axis=2)) / (SIZE[0] * SIZE[1])
         print(f"  MuJoCo vs PyBullet frame: {100 * diff:.3f} % of pixels differ")
         assert diff < 0.01
+
+
+def _decoded(path, exe):
+    """The frames of a video file, decoded by ffmpeg to RGB bytes."""
+    import subprocess
+
+    cmd = [exe, "-loglevel", "error", "-i", str(path), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"]
+    out = subprocess.run(cmd, capture_output=True, check=True).stdout
+    return np.frombuffer(out, np.uint8).reshape(-1, SIZE[1], SIZE[0], 3)
+
+
+def test_mujoco_frames_drawn_in_the_render_process_equal_those_drawn_in_the_loop(mapping, tmp_path):
+    """A MuJoCo run's video made by the render process (the default) and made between the loop's
+    steps (``video_parallel=False``): the same frames, decoded from MPEG-4 files written by the
+    same encoder (100 ms at 50 fps: 5 frames, the time label on)."""
+    exe = video.find_ffmpeg()
+    if exe is None:
+        pytest.skip("no ffmpeg")
+    import sns_compiler as sns
+
+    net = sns.compile_file(BENCH_NET)
+    mp = mujoco_mapping(mapping)
+    out = {}
+    for parallel in (True, False):
+        path = tmp_path / f"parallel_{parallel}.mp4"
+        res = cl.run_closed_loop(net, mp, 100.0, video=path, video_size=SIZE, video_fps=50, progress=False,
+                                 video_parallel=parallel, video_codec="mpeg4")
+        assert res.failure is None and res.video == path and path.exists()
+        out[parallel] = _decoded(path, exe)
+    assert out[True].shape[0] == 5
+    assert np.array_equal(out[True], out[False])
+    assert len({f.tobytes() for f in out[True]}) > 1  # the label's time changes from frame to frame
+
+
+def test_a_render_process_that_fails_is_reported(mapping, tmp_path, monkeypatch):
+    """ffmpeg failing in the render process (here: a command that exits 1 at once) makes close()
+    raise the video error, and no video file is left."""
+    body = mujoco_mapping(mapping).build_body()
+    w = body.world
+    try:
+        vw = video.VideoWriter(tmp_path / "v.mp4", 30, SIZE, codec="mpeg4")
+        vw.cmd = [sys.executable, "-c", "import sys; sys.stdin.buffer.read(); sys.exit(1)"]
+        vw.frame(w)
+        vw.frame(w)
+        with pytest.raises(video.SNSError, match="ffmpeg failed"):
+            vw.close()
+        assert not (tmp_path / "v.mp4").exists()
+    finally:
+        w.close()
