@@ -147,7 +147,9 @@ class VideoWriter:
     def _start_encoder(self) -> None:
         """ffmpeg in this process's care, and the time label's glyphs."""
         self.label = TimeLabel(self.label_height) if self.label_height else None
-        self.proc = subprocess.Popen(self.cmd, stdin=subprocess.PIPE)
+        # a session of its own: Ctrl-C at the terminal interrupts the run, which then finishes the
+        # video with the frames it has, instead of killing the encoder mid-file
+        self.proc = subprocess.Popen(self.cmd, stdin=subprocess.PIPE, start_new_session=True)
 
     def frame(self, world) -> None:
         """Render ``world`` now (its own PyBullet client, or a kinematic PyBullet copy of its body
@@ -214,7 +216,7 @@ class RenderProcess:
 
         self._pickle = pickle
         self.proc = subprocess.Popen([sys.executable, "-m", "sns_compiler.body.render_worker"],
-                                     stdin=subprocess.PIPE)
+                                     stdin=subprocess.PIPE, start_new_session=True)
         self.broken = False
         self._write((world.model, float(world.spawn_height), list(world.joints), tuple(size),
                      int(label_height), list(cmd)))
@@ -253,7 +255,7 @@ def render_main() -> int:
     model, spawn_height, joints, size, label_height, cmd = pickle.load(src)
     viewer = PoseViewer.of_model(model, spawn_height, joints)
     label = TimeLabel(label_height) if label_height else None
-    enc = subprocess.Popen(cmd, stdin=subprocess.PIPE)
+    enc = subprocess.Popen(cmd, stdin=subprocess.PIPE, start_new_session=True)
     try:
         while True:
             try:
