@@ -186,10 +186,16 @@ class Simulator:
                 b0 = self.steps
                 t = (b0 + np.arange(max(n_steps, STIMULUS_BLOCK))) * self.dt
                 block = channel_currents(self._stimuli, net.input_names, t, self._stim_cache)
+                block = np.ascontiguousarray(block)
                 self._stim_block = (b0, block)
             k = self.steps - b0
             ch = block[k : k + n_steps]
-            self._call(n_steps, ch, net.ch_ptr, net.ch_idx, _EMPTY_I, 1, self._no_rec, 0)
+            if self._kernel is run_steps:  # (rows of a C-contiguous block: one entry point)
+                inputs = StepInputs(ch, net.ch_ptr, net.ch_idx, _EMPTY_I, self._no_rec)
+                args = (n_steps, self.dt, self._boxed(), inputs, 1, 0)
+                call_kernel(run_boxed, args, self._entries, "stimuli")
+            else:
+                self._call(n_steps, ch, net.ch_ptr, net.ch_idx, _EMPTY_I, 1, self._no_rec, 0)
         elif self._kernel is run_steps:
             # the closed loop's call (a few steps, no stimuli), with as little Python as can be:
             # the argument tuple of no inputs made once
