@@ -25,9 +25,11 @@ nothing per call and keep the argument list readable.
 Layout for speed (:func:`net_arrays`): a network's rows are mostly of one or two synapses, and a
 per-row loop of varying length mispredicts its branches on every neuron. The first synapse of
 every row is therefore summed in a pass of its own (an empty row points to a class whose
-activation is always 0), rows of two or three synapses add their others in a second pass, and
-rows of four or more are summed as before, with four partial sums; the sums are the same, in the
-same order, as one loop per row would form, so the results are bit-identical to it. Rows of more
+activation is always 0), rows of two or three synapses add their others in a second pass, in two
+slots without a branch (a row of two has class n_cls, activation 0, and weights -0.0 in its
+third: adding -0.0 leaves any sum as it was, -0.0 and NaN included), and rows of four or more are
+summed as before, with four partial sums; the sums are the same, in the same order, as one loop
+per row would form, so the results are bit-identical to it. Rows of more
 than SEGMENT_ROW synapses (large random networks) are summed per reversal potential from a copy
 of their weights (12 bytes a synapse instead of 20; equal to 1e-12 mV): that copy is made with
 the layout, so a Simulator must be told (:meth:`~sns_compiler.simulator.Simulator.reload_arrays`)
@@ -191,12 +193,27 @@ def _double(typingctx, u):  # pragma: no cover - compiled
     return nbt.float64(nbt.uint64), codegen
 
 
+@intrinsic
+def _div(typingctx, a, b):  # pragma: no cover - compiled
+    """a / b without the check for b = 0 that numba's Python error model adds to each division
+    (which keeps a loop of them from vectorising): the caller checks b for 0 itself."""
+    def codegen(context, builder, sig, args):
+        return builder.fdiv(args[0], args[1])
+
+    return nbt.float64(nbt.float64, nbt.float64), codegen
+
+
 @njit(inline="always")
-def _exp(x):  # pragma: no cover - compiled
-    """exp(x), as libm computes it (see above)."""
+def _exp_odd(x):  # pragma: no cover - compiled
+    """Whether ``x`` is outside the range of :func:`_exp_core` (2^-54 <= |x| < 512; NaN, inf)."""
     b = _bits(x)
-    if ((b >> np.uint64(52)) & np.uint64(0x7FF)) - np.uint64(0x3C9) > np.uint64(0x3E):
-        return np.exp(x)
+    return ((b >> np.uint64(52)) & np.uint64(0x7FF)) - np.uint64(0x3C9) > np.uint64(0x3E)
+
+
+@njit(inline="always")
+def _exp_core(x):  # pragma: no cover - compiled
+    """exp(x) for 2^-54 <= |x| < 512 as libm computes it (see above); without a branch, so a
+    loop of it vectorises (elsewhere it gives a wrong value, no fault)."""
     kr = _fma(x, _EXP_INVLN2N, _EXP_SHIFT)
     ki = _bits(kr)
     kd = kr - _EXP_SHIFT
@@ -208,6 +225,14 @@ def _exp(x):  # pragma: no cover - compiled
     t1 = _fma(_fma(r, _EXP_C3, _EXP_C2), r2, r + tail)
     tmp = _fma(r2 * r2, _fma(r, _EXP_C5, _EXP_C4), t1)
     return _fma(scale, tmp, scale)
+
+
+@njit(inline="always")
+def _exp(x):  # pragma: no cover - compiled
+    """exp(x), as libm computes it (see above)."""
+    if _exp_odd(x):
+        return np.exp(x)
+    return _exp_core(x)
 
 
 #: calls that take the dense passes after an event-driven call that ended with more than a third
@@ -234,6 +259,9 @@ _NO_SNAP = np.zeros(2)
 #: ids of the network bundles and states, pairing a state's caches with one network's
 _IDS = itertools.count(1)
 _NO_IDX = np.zeros(0, dtype=np.uint32)
+_NO_SLOTS = np.zeros((2, 0), dtype=np.uint32)
+_NO_SLOTS_U64 = np.zeros((2, 0), dtype=np.uint64)
+_NO_SLOT_W = np.zeros((4, 0))
 
 
 class NetArrays(NamedTuple):
@@ -273,6 +301,13 @@ class NetArrays(NamedTuple):
     ev_u32: np.ndarray = _NO_IDX  # uint32: pre_cls[n_cls] (the classes by presynaptic neuron),
     #                               row_cls[3·N] (classes of those rows' synapses, n_cls past the
     #                               end), post_idx (the rows of each class, each once)
+    # the dense passes' short rows (short_rows[r] of 2..SHORT_ROW = 3 synapses), their second and
+    # third synapses in two slots (a row of two: class n_cls, activation 0, and weights -0.0 in the
+    # third, adding -0.0, which leaves any sum as it was)
+    short_cls: np.ndarray = _NO_SLOTS  # uint32 (2, n_short): class of slots 1, 2 (n_cls: none)
+    short_syn: np.ndarray = _NO_SLOTS_U64  # uint64 (2, n_short): their synapses (0: none)
+    short_w: np.ndarray = _NO_SLOT_W  # (4, n_short): g (slots 1, 2), g·E_syn (slots 1, 2), copied
+    #                                   from syn_w at each call (-0.0: none)
 
 
 class StateArrays(NamedTuple):
@@ -710,6 +745,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         return rows
     if st.iwork.shape[0] >= 5 * n + 10:
         st.iwork[5 * n + 5] = 0  # these steps overwrite the event-driven steps' caches
+    x_arg = work[9]  # (the event-driven steps' rows: recomputed after these steps)
+    e_val = work[10]
     # each row's first synapse, contiguous for the steps of this call, taken from syn_w now (so
     # weights changed in place between calls are used)
     if syn_g.shape[0] > 0:
@@ -717,10 +754,27 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             j = first_syn[i]
             first_g[i] = syn_g[j]
             first_gE[i] = syn_gE[j]
+    # and the short rows' other two, -0.0 where a row has none
+    short_cls = net.short_cls
+    short_syn = net.short_syn
+    short_w = net.short_w
+    for q in range(2):
+        for r in range(short_rows.shape[0]):
+            j = short_syn[q, r]
+            real = short_cls[q, r] != n_cls
+            short_w[q, r] = syn_g[j] if real else -0.0
+            short_w[2 + q, r] = syn_gE[j] if real else -0.0
+    sh_c1 = short_cls[0]
+    sh_c2 = short_cls[1]
+    sh_g1 = short_w[0]
+    sh_g2 = short_w[1]
+    sh_e1 = short_w[2]
+    sh_e2 = short_w[3]
+    cls_pre_u = cls_pre.view(np.uint32)
     for k in range(n_steps):
         # activations of the synapse classes, from the previous state
         for c in prange(n_cls):
-            x = (V[cls_pre[c]] - cls_lo[c]) * cls_inv[c]
+            x = (V[cls_pre_u[c]] - cls_lo[c]) * cls_inv[c]
             act[c] = min(max(x, 0.0), 1.0)  # no branch; NaN stays NaN
         # input-channel currents (only their targets are touched; work[1] is zero elsewhere)
         if n_ch > 0:
@@ -740,15 +794,12 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
             gsum[i] = first_g[i] * a0
             Isum[i] = first_gE[i] * a0
         for r in prange(short_rows.shape[0]):
+            # two slots, without a branch (a missing third synapse adds -0.0·0)
             i = short_rows[r]
-            gs = gsum[i]
-            Is = Isum[i]
-            for s in range(indptr[i] + u1, indptr[i + 1]):
-                a0 = act[syn_cls[s]]
-                gs += syn_g[s] * a0
-                Is += syn_gE[s] * a0
-            gsum[i] = gs
-            Isum[i] = Is
+            a1 = act[sh_c1[r]]
+            a2 = act[sh_c2[r]]
+            gsum[i] = (gsum[i] + sh_g1[r] * a1) + sh_g2[r] * a2
+            Isum[i] = (Isum[i] + sh_e1[r] * a1) + sh_e2[r] * a2
         for r in prange(long_rows.shape[0]):
             i = long_rows[r]
             s = indptr[i]
@@ -823,23 +874,51 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                 gsum[i] = gs
                 Isum[i] = Is
         # membrane: V∞ and the total conductance of every neuron (no branch)
+        # in three loops of few arrays each, which vectorise (LLVM checks every pair of the
+        # arrays a loop writes and reads for overlap, up to 8 pairs)
         for i in prange(n):
-            G = G_m[i] + gsum[i] + gna[i]
-            Itot = GmEr[i] + Isum[i] + gnaE[i] + ((I_ext[i] + I_bias[i]) + I_ch[i])
-            gsum[i] = Itot / G  # V∞, in place of the sum it was made from
-            G_new[i] = G
+            G_new[i] = G_m[i] + gsum[i] + gna[i]
+        for i in prange(n):
+            Isum[i] = GmEr[i] + Isum[i] + gnaE[i] + ((I_ext[i] + I_bias[i]) + I_ch[i])
+        n_zero = 0
+        for i in prange(n):
+            G = G_new[i]
+            n_zero += G == 0.0
+            gsum[i] = _div(Isum[i], G)  # V∞, in place of the sum it was made from
+        if n_zero:
+            raise ZeroDivisionError("division by zero")
         # the decay factor exp(−G·dt/C) only changes with G: most neurons sit below their
         # synapses' thresholds or saturate them, so their G repeats; the changed ones are listed
         # without a branch and only they divide and call exp
         n_changed = 0
         for i in range(n):
+            G = G_new[i]
             changed[n_changed] = i
-            n_changed += G_new[i] != G_prev[i]
+            x_arg[n_changed] = G
+            e_val[n_changed] = C[i]
+            n_changed += G != G_prev[i]
+        # their exps in a loop without a branch (it vectorises), over their arguments laid out
+        # contiguously; arguments out of _exp_core's range are done again by libm's exp
+        n_zero = 0
+        for j in prange(n_changed):
+            Cj = e_val[j]
+            n_zero += Cj == 0.0
+            x_arg[j] = _div(-x_arg[j] * dt, Cj)
+        if n_zero:
+            raise ZeroDivisionError("division by zero")
+        odd = False
+        for j in range(n_changed):
+            x = x_arg[j]
+            e_val[j] = _exp_core(x)
+            odd |= _exp_odd(x)
+        if odd:
+            for j in range(n_changed):
+                if _exp_odd(x_arg[j]):
+                    e_val[j] = np.exp(x_arg[j])
         for j in prange(n_changed):
             i = changed[j]
-            G = G_new[i]
-            G_prev[i] = G
-            decay[i] = _exp(-G * dt / C[i])
+            G_prev[i] = G_new[i]
+            decay[i] = e_val[j]
         for i in prange(n):
             Vinf = gsum[i]
             V[i] = Vinf + (V[i] - Vinf) * decay[i]
@@ -988,6 +1067,13 @@ def net_arrays(
     first_syn[has] = first
     first_w = np.zeros((2, n))  # filled by the kernel at each call
     short_rows = np.flatnonzero((counts >= 2) & (counts <= SHORT_ROW)).astype(np.int64)
+    # their second and third synapses in two slots (the third of a row of two: none)
+    short_syn = np.zeros((2, len(short_rows)), dtype=np.uint64)
+    short_cls = np.full((2, len(short_rows)), n_cls, dtype=np.uint32)
+    for q in range(2):
+        real = counts[short_rows] > q + 1
+        short_syn[q, real] = indptr[short_rows[real]] + q + 1
+        short_cls[q, real] = np.asarray(syn_cls)[indptr[short_rows[real]] + q + 1]
     seg = _segments(indptr, syn_cls, syn_w)
     in_seg = np.zeros(n, dtype=bool)
     in_seg[seg[0]] = True
@@ -1023,6 +1109,7 @@ def net_arrays(
         first_cls, first_syn, first_w, short_rows, long_rows, *seg, *blocks,
         snap, np.concatenate((pre_ptr, post_ptr, row_syn.ravel().astype(np.uint64))),
         np.concatenate((pre_cls, row_cls.ravel(), post_idx)),
+        short_cls, short_syn, np.zeros((4, len(short_rows))),
     )
 
 
