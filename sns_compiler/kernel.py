@@ -68,8 +68,10 @@ libm's exp here, and the kernel's ≈240 exps per step of walking_size no longer
 
 The event-driven steps pay where few neurons move; where most do (a network never at rest, e.g.
 I_ext changed at every call) they cost more than the dense passes (walking_size: ≈26 against
-≈16 µs per step). So a call that ends with more than a third of the neurons moving hands the
-next BUSY_CALLS calls to the dense passes (their caches are the same rows; the event-driven
+≈16 µs per step; in the closed loop, ≈380 of its 1,098 neurons moving, ≈17 against ≈10.5). So a
+call that ends with more than a quarter of the neurons moving (BUSY_SHARE; the costs cross near
+230 of walking_size's, where the event-driven steps cost ≈8 µs at ≈170 moving) hands the next
+BUSY_CALLS calls to the dense passes (their caches are the same rows; the event-driven
 steps take over again with a step that recomputes everything).
 
 Measured (AMD EPYC, 2 shared cores; best CPU time of interleaved repeats, µs per step of
@@ -235,9 +237,10 @@ def _exp(x):  # pragma: no cover - compiled
     return _exp_core(x)
 
 
-#: calls that take the dense passes after an event-driven call that ended with more than a third
-#: of the neurons moving (then the event-driven steps cost more than the dense ones)
+#: calls that take the dense passes after an event-driven call that ended with more than
+#: 1/BUSY_SHARE of the neurons moving (then the event-driven steps cost more than the dense ones)
 BUSY_CALLS = 50
+BUSY_SHARE = 4
 #: rows of the float scratch array (see :func:`work_array`)
 WORK_ROWS = 17
 #: rows of at most this many synapses are summed in the short-row passes
@@ -537,7 +540,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
         C_was[:n] = C
     rows = 0
     # no row summed per reversal potential: the event-driven steps, but for a while after a call
-    # in which more than a third of the neurons moved at its end (then the dense passes are the
+    # in which more than a quarter of the neurons moved at its end (then the dense passes are the
     # faster; the iwork of another kind of state, too short, takes the dense passes)
     busy = st.iwork.shape[0] < 5 * n + 10 or st.iwork[5 * n + 9] > 0
     if busy and st.iwork.shape[0] >= 5 * n + 10:
@@ -733,7 +736,7 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
                     inp.rec_out[rows, r] = V[inp.rec_idx[r]]
                 rows += 1
         meta[2] = n_moved
-        if 3 * n_moved > n:
+        if BUSY_SHARE * n_moved > n:
             meta[5] = BUSY_CALLS
         meta[3] = stamp
         V_was[:n] = V
