@@ -61,15 +61,29 @@ templates:
       the CTr levator half-centre and whose 'stance' side the depressor. A trigger neuron sums
       what starts a swing (the PEP detector, inter-leg influences, a stance time-out) and flips
       the latch through a steep synapse when it exceeds trigger_on; the AEP input flips it back
-      to stance the same way. The time-out (a slow neuron charged in stance, discharged in
-      swing) guards against a leg stuck in stance when a joint never reaches its PEP; 'stand'
-      vetoes every swing and holds the time-out discharged, so that walking starts from a fresh
-      stance.
+      to stance the same way. The flip synapses reverse at dE_flip, near R, so that the driven
+      side is not held far above R: there its NaP inactivates and the side collapses when its
+      drive ends, and the latch switches back on its own. The time-out (a slow neuron charged in
+      stance, discharged in swing) guards against a leg stuck in stance when a joint never
+      reaches its PEP, also while its AEP detector is still on (the time-out silences the AEP
+      relay); 'stand' vetoes every swing and holds the time-out discharged, so that walking
+      starts from a fresh stance.
     params:
       delta: {default: "-1 mV", doc: "CPG bifurcation parameter: < 0 makes it a latch."}
       trigger_on: {default: "4 mV", doc: "Trigger level (mV) that starts a swing."}
       width: {default: "2 mV", doc: "Width of the steep flip synapses' activation range."}
       g_flip: {default: "1 uS", doc: "Flip synapse conductance (well above the latch's flip threshold)."}
+      # 160 mV held the driven half-centre at about 84 mV, where its NaP inactivates within
+      # tens of ms (h∞ ≈ 0.015, τ_h ≈ 36 ms): the side collapsed as soon as its drive ended, so
+      # the 'latch' switched back when the AEP detector or the trigger turned off. In the 5 s
+      # default walk (MuJoCo) 64 of 96 stances ended so, with the trigger below trigger_on (the
+      # front legs' after about 0.2 rad of ThC1, as ThC1 left the AEP zone), and 25 of 96
+      # swings (hind legs 22 of 31, before their AEP). At 40 mV the driven side sits at
+      # 31-36 mV and the latch holds until the other detector switches it: with 40 mV (and
+      # stance_gain 0.28) 65 of 65 swings ended at the AEP and 19 of 64 stances still by the
+      # collapse; with the stiff stance of networks/simroach2 (integrators held, stance_gain
+      # 0.95) 174 of 174 stances end at the PEP and every swing at the AEP.
+      dE_flip: {default: "40 mV", doc: "Reversal (relative to rest) of the flip synapses."}
       C_timeout: {default: "100 nF", doc: "Time-out capacitance: τ = C/G_m (stance limit ≈ 2τ)."}
       timeout_on: {default: "17 mV", doc: "Time-out level that starts a swing."}
       R: {default: "20 mV"}
@@ -77,12 +91,13 @@ templates:
       nrn: {C: "5 nF", G_m: "1 uS", E_r: "-60 mV", R: R}
       slow: {C: C_timeout, G_m: "1 uS", E_r: "-60 mV", R: R}
     synapse_types:
-      flip: {dE: "160 mV", g_max: g_flip, E_lo: "-60 mV + trigger_on", E_hi: "-60 mV + trigger_on + width"}
-      flip_aep: {dE: "160 mV", g_max: g_flip, E_lo: "-59 mV", E_hi: "-59 mV + width"}
+      flip: {dE: dE_flip, g_max: g_flip, E_lo: "-60 mV + trigger_on", E_hi: "-60 mV + trigger_on + width"}
+      flip_aep: {dE: dE_flip, g_max: g_flip, E_lo: "-59 mV", E_hi: "-59 mV + width"}
       charge: {dE: "160 mV", g_max: "transmission(k=1)"}
       discharge: {dE: "-40 mV", g_max: "5 uS"}
       timeout: {dE: "160 mV", g_max: "0.5 uS", E_lo: "-60 mV + timeout_on", E_hi: "-60 mV + timeout_on + width"}
       veto: {dE: "-40 mV", g_max: "5 uS"}
+      silence: {dE: "-40 mV", g_max: "5 uS", E_lo: "-60 mV + timeout_on", E_hi: "-60 mV + timeout_on + width"}
     instances:
       cpg: {template: half_center, params: {delta: delta}}
     neurons:
@@ -98,6 +113,10 @@ templates:
       - {from: timeout, to: trigger, type: timeout}
       - {from: stand, to: trigger, type: veto}
       - {from: stand, to: timeout, type: discharge}
+      # a stance leg whose ThC1 stays in its AEP zone (a soft stance leg that the body does not
+      # move) would hold the stance side against the time-out for ever: the time-out silences
+      # the AEP relay (with stance_gain 0.28 every leg stood still from 0.5 s without it)
+      - {from: timeout, to: aep, type: silence}
     ports:
       trigger: {dir: in, neuron: trigger, doc: "Swing start (PEP detector, inter-leg influences)."}
       aep: {dir: in, neuron: aep, doc: "Stance start (AEP detector)."}
@@ -119,6 +138,7 @@ templates:
       c_hold: {default: 0.02, doc: "Stroke ratio when 'hold' is at R (standing).", min: 0.001, max: 0.99}
       tau_swing: {default: "2 ms", doc: "Time constant of the swing interneuron (how fast the command moves to its swing target)."}
       tau_stance: {default: "2 ms", doc: "Time constant of the stance interneuron: a slow one ramps the stance command."}
+      c_off: {default: 0.05, doc: "Ratio the stance interneuron is shunted to while 'swing' is at R.", min: 0.001, max: 0.99}
       R: {default: "20 mV"}
     neuron_types:
       nrn: {C: "2 nF", G_m: "1 uS", E_r: "-60 mV", R: R}
@@ -128,6 +148,7 @@ templates:
       follow: {dE: "160 mV", g_max: "transmission(k=1, dE=160 mV)"}
       shunt_stride: {dE: "0 mV", g_max: "modulation(c=c_stride)"}
       shunt_hold: {dE: "0 mV", g_max: "modulation(c=c_hold)"}
+      shunt_off: {dE: "0 mV", g_max: "modulation(c=c_off)"}
     neurons:
       swing_in: {type: nrn}
       stance_in: {type: nrn}
@@ -142,6 +163,11 @@ templates:
       - {from: stride, to: m_stance, type: shunt_stride}
       - {from: hold, to: m_swing, type: shunt_hold}
       - {from: hold, to: m_stance, type: shunt_hold}
+      # in swing the stance interneuron is shunted: otherwise it decays with its own slow
+      # τ_stance (about 34 ms) and drags the swing command back towards the stance target (the
+      # front legs' swings took 114 ms with it, 61 ms without: the swing target is reached with
+      # τ_swing)
+      - {from: swing_in, to: m_stance, type: shunt_off}
     ports:
       swing: {dir: in, neuron: swing_in}
       stance: {dir: in, neuron: stance_in}

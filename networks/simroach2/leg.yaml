@@ -80,7 +80,7 @@ templates:
       stance: {type: nrn, doc: "Foot stick: stance phase AND load (the mapping's foot rule, above -45 mV)."}
       stride: {type: nrn, doc: "Short-stride command relay."}
       hold: {type: nrn, doc: "Stand command relay."}
-      reset: {type: nrn, doc: "Integrator reset: a pulse at every stance/swing switch."}
+      reset: {type: nrn, doc: "Integrator reset: held in stance, and a pulse at every stance/swing switch."}
     instances:
       phase: {template: leg_switch}
       height: {template: height_control, params: {k1: hc_kThC2, k2: hc_kCTr, U_ref: hc_ref, gate_lo: "160 mV * 14 / 154", gate_width: "160 mV * 15 / 155 - 160 mV * 14 / 154"}}
@@ -124,6 +124,11 @@ templates:
       - {from: phase.swing, to: edge_swing.in, type: copy}
       - {from: edge_stance.out, to: reset, type: pulse}
       - {from: edge_swing.out, to: reset, type: pulse}
+      # the integrators are held at zero in stance (as the scripted test gait does): through the
+      # ground the stance legs form a closed chain, in which integrating controllers fight each
+      # other and wind up; held, a stance leg is a proportional controller, stiff enough with
+      # stance_gain near 1 (simroach2.yaml) to step at 7 Hz in tripod
+      - {from: phase.stance, to: reset, type: copy}
       - {from: phase.swing, to: thc2_cpg.left, type: flip}
       - {from: phase.stance, to: thc2_cpg.right, type: flip}
       - {from: thc2_cpg.left, to: thc2_cp.swing, type: copy}
@@ -270,7 +275,7 @@ templates:
       stance: {type: nrn, doc: "Foot stick: stance phase AND load (the mapping's foot rule, above -45 mV)."}
       stride: {type: nrn, doc: "Short-stride command relay."}
       hold: {type: nrn, doc: "Stand command relay."}
-      reset: {type: nrn, doc: "Integrator reset: a pulse at every stance/swing switch."}
+      reset: {type: nrn, doc: "Integrator reset: held in stance, and a pulse at every stance/swing switch."}
     instances:
       phase: {template: leg_switch}
       height: {template: height_control, params: {k1: hc_kThC2, k2: hc_kCTr, k3: hc_kFTi, U_ref: hc_ref, gate_lo: "160 mV * 14 / 154", gate_width: "160 mV * 15 / 155 - 160 mV * 14 / 154"}}
@@ -315,6 +320,11 @@ templates:
       - {from: phase.swing, to: edge_swing.in, type: copy}
       - {from: edge_stance.out, to: reset, type: pulse}
       - {from: edge_swing.out, to: reset, type: pulse}
+      # the integrators are held at zero in stance (as the scripted test gait does): through the
+      # ground the stance legs form a closed chain, in which integrating controllers fight each
+      # other and wind up; held, a stance leg is a proportional controller, stiff enough with
+      # stance_gain near 1 (simroach2.yaml) to step at 7 Hz in tripod
+      - {from: phase.stance, to: reset, type: copy}
       - {from: phase.swing, to: thc2_cpg.left, type: flip}
       - {from: phase.stance, to: thc2_cpg.right, type: flip}
       - {from: thc2_cpg.left, to: thc2_cp.swing, type: copy}

@@ -11,10 +11,26 @@ imports:
   - descending.yaml
   - ../lib/cruse.yaml
 params:
-  overdrive: {default: 1.5, doc: "Stance target = AEP + overdrive·(PEP − AEP): beyond the PEP, since stance legs reach about half their command."}
-  detect: {default: 0.2, doc: "AEP and PEP detected this fraction of ThC1's stroke before its targets."}
+  # the stepping period is set by how fast a stance leg's ThC1 reaches the PEP detector and a
+  # swinging one the AEP detector (every stance ends at the PEP, every swing at the AEP; the
+  # latch in networks/lib/stepping.yaml). Measured, 5 s walks on MuJoCo, 8-walk ensembles
+  # (stance_gain 0.9499-0.95025): overdrive 1.5 / detect 0.4 / stance_gain 0.99: 5.5 Hz, 3.1 cm/s
+  # (2 walks); overdrive 2, detect 0.5: 7.0-7.5 Hz, 4.3-4.8 cm/s, tripod error 0.17-0.29;
+  # overdrive 3: 6.6-7.4 Hz, 4.4-5.0 cm/s but pitch to -15° and drift to 10 cm; detect 0.6:
+  # 7.8 Hz, 3.7-4.3 cm/s (3 walks); detect 0.2 for the AEP only: 3.3-6.7 Hz, 3.4-3.8 cm/s
+  overdrive: {default: 2, doc: "Stance target = AEP + overdrive·(PEP − AEP): beyond the PEP, since stance legs reach about half their command."}
+  detect: {default: 0.5, doc: "AEP and PEP detected this fraction of ThC1's stroke before its targets."}
+  # the hind legs' ThC1 stroke is 0.2 rad: with the swing target at the AEP angle the detector
+  # (detect·stroke inside it) was approached with a P error of a few hundredths of a rad, and
+  # the hind swings crept (100-185 ms); 0.5 stroke beyond the AEP they take 45-80 ms
+  swing_over: {default: 0.5, doc: "ThC1's swing target = AEP + swing_over·(AEP − PEP): beyond the AEP, so the AEP detector is crossed at speed."}
   ctr_lift: {default: 0.35, doc: "CTr levation in swing (rad), above its AEP angle."}
-  stance_gain: {default: 0.28, doc: "Stance compliance of every joint (motor neurons shunted to this ratio in stance); docs/walking.md has the walks of 0.26-0.5."}
+  # with the integrators held in stance (leg.yaml) the stance legs are proportional
+  # controllers: at 0.28 they are too soft to leave the AEP zone quickly (0.74-0.80 cm/s at
+  # 4.3-5.7 Hz, 3 walks); with overdrive 1.5 and detect 0.4, 0.45 gave 1.3-1.4 cm/s, 0.8
+  # 2.8 cm/s and 0.99 3.1 cm/s (2 walks each);
+  # 0.95 leaves room below the 0.99 bound for an ensemble of perturbed gains
+  stance_gain: {default: 0.95, doc: "Stance compliance of every joint (motor neurons shunted to this ratio in stance)."}
   tau_stance: {default: "30 ms", doc: "Ramp time constant of the stance commands."}
   tau_swing: {default: "5 ms", doc: "Time constant of the swing commands."}
   g_inf1: {default: "1 uS", doc: "Influence 1: a caudal leg in swing vetoes the rostral leg's swing start."}
@@ -62,7 +78,7 @@ instances:
       fti_max: L1_FTi_max
       thc2_sw: L1_ThC2_aep
       thc2_st: "L1_ThC2_aep + overdrive * (L1_ThC2_pep - L1_ThC2_aep)"
-      thc1_sw: L1_ThC1_aep
+      thc1_sw: "L1_ThC1_aep + swing_over * (L1_ThC1_aep - L1_ThC1_pep)"
       thc1_st: "L1_ThC1_aep + overdrive * (L1_ThC1_pep - L1_ThC1_aep)"
       thc3_sw: L1_ThC3_aep
       thc3_st: "L1_ThC3_aep + overdrive * (L1_ThC3_pep - L1_ThC3_aep)"
@@ -112,7 +128,7 @@ instances:
       fti_max: L2_FTi_max
       thc2_sw: L2_ThC2_aep
       thc2_st: "L2_ThC2_aep + overdrive * (L2_ThC2_pep - L2_ThC2_aep)"
-      thc1_sw: L2_ThC1_aep
+      thc1_sw: "L2_ThC1_aep + swing_over * (L2_ThC1_aep - L2_ThC1_pep)"
       thc1_st: "L2_ThC1_aep + overdrive * (L2_ThC1_pep - L2_ThC1_aep)"
       ctr_sw: "L2_CTr_aep + ctr_lift"
       ctr_st: "L2_CTr_aep + overdrive * (L2_CTr_pep - L2_CTr_aep)"
@@ -163,7 +179,7 @@ instances:
       fti_max: L3_FTi_max
       thc2_sw: L3_ThC2_aep
       thc2_st: "L3_ThC2_aep + overdrive * (L3_ThC2_pep - L3_ThC2_aep)"
-      thc1_sw: L3_ThC1_aep
+      thc1_sw: "L3_ThC1_aep + swing_over * (L3_ThC1_aep - L3_ThC1_pep)"
       thc1_st: "L3_ThC1_aep + overdrive * (L3_ThC1_pep - L3_ThC1_aep)"
       ctr_sw: "L3_CTr_aep + ctr_lift"
       ctr_st: "L3_CTr_aep + overdrive * (L3_CTr_pep - L3_CTr_aep)"
@@ -214,7 +230,7 @@ instances:
       fti_max: R1_FTi_max
       thc2_sw: R1_ThC2_aep
       thc2_st: "R1_ThC2_aep + overdrive * (R1_ThC2_pep - R1_ThC2_aep)"
-      thc1_sw: R1_ThC1_aep
+      thc1_sw: "R1_ThC1_aep + swing_over * (R1_ThC1_aep - R1_ThC1_pep)"
       thc1_st: "R1_ThC1_aep + overdrive * (R1_ThC1_pep - R1_ThC1_aep)"
       thc3_sw: R1_ThC3_aep
       thc3_st: "R1_ThC3_aep + overdrive * (R1_ThC3_pep - R1_ThC3_aep)"
@@ -264,7 +280,7 @@ instances:
       fti_max: R2_FTi_max
       thc2_sw: R2_ThC2_aep
       thc2_st: "R2_ThC2_aep + overdrive * (R2_ThC2_pep - R2_ThC2_aep)"
-      thc1_sw: R2_ThC1_aep
+      thc1_sw: "R2_ThC1_aep + swing_over * (R2_ThC1_aep - R2_ThC1_pep)"
       thc1_st: "R2_ThC1_aep + overdrive * (R2_ThC1_pep - R2_ThC1_aep)"
       ctr_sw: "R2_CTr_aep + ctr_lift"
       ctr_st: "R2_CTr_aep + overdrive * (R2_CTr_pep - R2_CTr_aep)"
@@ -315,7 +331,7 @@ instances:
       fti_max: R3_FTi_max
       thc2_sw: R3_ThC2_aep
       thc2_st: "R3_ThC2_aep + overdrive * (R3_ThC2_pep - R3_ThC2_aep)"
-      thc1_sw: R3_ThC1_aep
+      thc1_sw: "R3_ThC1_aep + swing_over * (R3_ThC1_aep - R3_ThC1_pep)"
       thc1_st: "R3_ThC1_aep + overdrive * (R3_ThC1_pep - R3_ThC1_aep)"
       ctr_sw: "R3_CTr_aep + ctr_lift"
       ctr_st: "R3_CTr_aep + overdrive * (R3_CTr_pep - R3_CTr_aep)"
