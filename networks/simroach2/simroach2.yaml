@@ -20,6 +20,12 @@ params:
   # 7.8 Hz, 3.7-4.3 cm/s (3 walks); detect 0.2 for the AEP only: 3.3-6.7 Hz, 3.4-3.8 cm/s
   overdrive: {default: 2, doc: "Stance target = AEP + overdrive·(PEP − AEP): beyond the PEP, since stance legs reach about half their command."}
   detect: {default: 0.5, doc: "AEP and PEP detected this fraction of ThC1's stroke before its targets."}
+  # the hind legs' stances are the shortest (their ThC1 stroke is 0.2 rad) and they lead: touch-
+  # downs at phase 0.77 (L3) and 0.25 (R3) of L1's cycle instead of 0 and 0.5 (tripod error
+  # 0.17-0.29 over the 8-walk ensemble). detect_hind 0.35: tripod error 0.01-0.09 in 8 of 8
+  # walks (all 5 s), but 3.2-4.4 cm/s at 5.3-7.2 Hz and pitch to -13°; 0.4: 0.12-0.19, 3.7-4.4
+  # cm/s (3 walks); 0.3: 0.04-0.21, 3.2-4.0 cm/s (3 walks)
+  detect_hind: {default: detect, doc: "The hind legs' detection fraction (detect for the others)."}
   # the hind legs' ThC1 stroke is 0.2 rad: with the swing target at the AEP angle the detector
   # (detect·stroke inside it) was approached with a P error of a few hundredths of a rad, and
   # the hind swings crept (100-185 ms); 0.5 stroke beyond the AEP they take 45-80 ms
@@ -187,8 +193,8 @@ instances:
       trf_st: "L3_TrF_aep + overdrive * (L3_TrF_pep - L3_TrF_aep)"
       fti_sw: L3_FTi_aep
       fti_st: "L3_FTi_aep + overdrive * (L3_FTi_pep - L3_FTi_aep)"
-      pep_angle: "L3_ThC1_pep + detect * (L3_ThC1_aep - L3_ThC1_pep)"
-      aep_angle: "L3_ThC1_aep - detect * (L3_ThC1_aep - L3_ThC1_pep)"
+      pep_angle: "L3_ThC1_pep + detect_hind * (L3_ThC1_aep - L3_ThC1_pep)"
+      aep_angle: "L3_ThC1_aep - detect_hind * (L3_ThC1_aep - L3_ThC1_pep)"
       hc_kThC2: L3_hc_kThC2
       hc_kCTr: L3_hc_kCTr
       hc_kFTi: L3_hc_kFTi
@@ -339,8 +345,8 @@ instances:
       trf_st: "R3_TrF_aep + overdrive * (R3_TrF_pep - R3_TrF_aep)"
       fti_sw: R3_FTi_aep
       fti_st: "R3_FTi_aep + overdrive * (R3_FTi_pep - R3_FTi_aep)"
-      pep_angle: "R3_ThC1_pep + detect * (R3_ThC1_aep - R3_ThC1_pep)"
-      aep_angle: "R3_ThC1_aep - detect * (R3_ThC1_aep - R3_ThC1_pep)"
+      pep_angle: "R3_ThC1_pep + detect_hind * (R3_ThC1_aep - R3_ThC1_pep)"
+      aep_angle: "R3_ThC1_aep - detect_hind * (R3_ThC1_aep - R3_ThC1_pep)"
       hc_kThC2: R3_hc_kThC2
       hc_kCTr: R3_hc_kCTr
       hc_kFTi: R3_hc_kFTi
