@@ -82,7 +82,8 @@ templates:
       # 31-36 mV and the latch holds until the other detector switches it: with 40 mV (and
       # stance_gain 0.28) 65 of 65 swings ended at the AEP and 19 of 64 stances still by the
       # collapse; with the stiff stance of networks/simroach2 (integrators held, stance_gain
-      # 0.95) 174 of 174 stances end at the PEP and every swing at the AEP.
+      # 0.95) every stance ends at the PEP and every swing at the AEP (1471 of 1471 and 1472
+      # of 1472 over its 8-walk ensemble).
       dE_flip: {default: "40 mV", doc: "Reversal (relative to rest) of the flip synapses."}
       C_timeout: {default: "100 nF", doc: "Time-out capacitance: τ = C/G_m (stance limit ≈ 2τ)."}
       timeout_on: {default: "17 mV", doc: "Time-out level that starts a swing."}

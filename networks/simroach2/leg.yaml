@@ -127,7 +127,7 @@ templates:
       # the integrators are held at zero in stance (as the scripted test gait does): through the
       # ground the stance legs form a closed chain, in which integrating controllers fight each
       # other and wind up; held, a stance leg is a proportional controller, stiff enough with
-      # stance_gain near 1 (simroach2.yaml) to step at 7 Hz in tripod
+      # stance_gain near 1 (simroach2.yaml) to step at 7-8 Hz, every leg at the same frequency
       - {from: phase.stance, to: reset, type: copy}
       - {from: phase.swing, to: thc2_cpg.left, type: flip}
       - {from: phase.stance, to: thc2_cpg.right, type: flip}
@@ -323,7 +323,7 @@ templates:
       # the integrators are held at zero in stance (as the scripted test gait does): through the
       # ground the stance legs form a closed chain, in which integrating controllers fight each
       # other and wind up; held, a stance leg is a proportional controller, stiff enough with
-      # stance_gain near 1 (simroach2.yaml) to step at 7 Hz in tripod
+      # stance_gain near 1 (simroach2.yaml) to step at 7-8 Hz, every leg at the same frequency
       - {from: phase.stance, to: reset, type: copy}
       - {from: phase.swing, to: thc2_cpg.left, type: flip}
       - {from: phase.stance, to: thc2_cpg.right, type: flip}

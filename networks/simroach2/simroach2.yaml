@@ -14,17 +14,22 @@ params:
   # the stepping period is set by how fast a stance leg's ThC1 reaches the PEP detector and a
   # swinging one the AEP detector (every stance ends at the PEP, every swing at the AEP; the
   # latch in networks/lib/stepping.yaml). Measured, 5 s walks on MuJoCo, 8-walk ensembles
-  # (stance_gain 0.9499-0.95025): overdrive 1.5 / detect 0.4 / stance_gain 0.99: 5.5 Hz, 3.1 cm/s
-  # (2 walks); overdrive 2, detect 0.5: 7.0-7.5 Hz, 4.3-4.8 cm/s, tripod error 0.17-0.29;
-  # overdrive 3: 6.6-7.4 Hz, 4.4-5.0 cm/s but pitch to -15° and drift to 10 cm; detect 0.6:
-  # 7.8 Hz, 3.7-4.3 cm/s (3 walks); detect 0.2 for the AEP only: 3.3-6.7 Hz, 3.4-3.8 cm/s
-  overdrive: {default: 2, doc: "Stance target = AEP + overdrive·(PEP − AEP): beyond the PEP, since stance legs reach about half their command."}
+  # (stance_gain 0.9499-0.95025), overdrive of ThC1 / of the other joints: 2 / 2 with detect
+  # 0.5: 7.0-7.5 Hz, 4.3-4.8 cm/s, tripod error 0.17-0.29, roll -5.3..6.9°; 2.5 / 1.5:
+  # 7.1-7.8 Hz, 4.8-5.2 cm/s, tripod 0.21-0.22, pitch -9.8..0.8°, roll -6.6..5.5°, drift under
+  # 1 cm; 3.5 / 1.5: 4.9-5.5 cm/s, tripod 0.07-0.16, roll to ±7.7°, drift to 4 cm; 3 walks each:
+  # 2 / 1: 2.9-3.5 cm/s, 2 / 2.5: 5.2-5.4 cm/s and 2 / 3: 4.8-6.2 cm/s, both with roll to ±10°;
+  # 3 / 3: 4.4-5.0 cm/s, pitch to -15°, drift to 10 cm. detect 0.6 (2 / 2): 7.8 Hz, 3.7-4.3
+  # cm/s; detect 0.4 (1.5 / 1.5, stance_gain 0.99): 5.5 Hz, 3.1 cm/s
+  overdrive: {default: 1.5, doc: "Stance target = AEP + overdrive·(PEP − AEP), every joint but ThC1: beyond the PEP, since stance legs reach about half their command."}
+  overdrive_thc1: {default: 2.5, doc: "ThC1's stance target = AEP + overdrive_thc1·(PEP − AEP): ThC1 carries the PEP detector, so its push sets the stance duration."}
   detect: {default: 0.5, doc: "AEP and PEP detected this fraction of ThC1's stroke before its targets."}
-  # the hind legs' stances are the shortest (their ThC1 stroke is 0.2 rad) and they lead: touch-
-  # downs at phase 0.77 (L3) and 0.25 (R3) of L1's cycle instead of 0 and 0.5 (tripod error
-  # 0.17-0.29 over the 8-walk ensemble). detect_hind 0.35: tripod error 0.01-0.09 in 8 of 8
-  # walks (all 5 s), but 3.2-4.4 cm/s at 5.3-7.2 Hz and pitch to -13°; 0.4: 0.12-0.19, 3.7-4.4
-  # cm/s (3 walks); 0.3: 0.04-0.21, 3.2-4.0 cm/s (3 walks)
+  # the hind legs' stances are the shortest (their ThC1 stroke is 0.2 rad) and they lead: with
+  # overdrive 2 on every joint they touched down at phase 0.77 (L3) and 0.25 (R3) of L1's
+  # cycle instead of 0 and 0.5 (tripod error 0.17-0.29), and detect_hind 0.35 kept the tripod
+  # within 0.01-0.09 cycles in 8 of 8 walks (3.2-4.4 cm/s). With the overdrives below, 0.35
+  # gives 0.09-0.46 (8 walks; the hind legs step at 4.4-5.0 Hz, the others at 5.5-6.9 Hz:
+  # not 1:1) at 3.2-3.8 cm/s, and 0.4 gives 0.10-0.18 at 3.7-4.3 cm/s (3 walks)
   detect_hind: {default: detect, doc: "The hind legs' detection fraction (detect for the others)."}
   # the hind legs' ThC1 stroke is 0.2 rad: with the swing target at the AEP angle the detector
   # (detect·stroke inside it) was approached with a P error of a few hundredths of a rad, and
@@ -32,8 +37,8 @@ params:
   swing_over: {default: 0.5, doc: "ThC1's swing target = AEP + swing_over·(AEP − PEP): beyond the AEP, so the AEP detector is crossed at speed."}
   ctr_lift: {default: 0.35, doc: "CTr levation in swing (rad), above its AEP angle."}
   # with the integrators held in stance (leg.yaml) the stance legs are proportional
-  # controllers: at 0.28 they are too soft to leave the AEP zone quickly (0.74-0.80 cm/s at
-  # 4.3-5.7 Hz, 3 walks); with overdrive 1.5 and detect 0.4, 0.45 gave 1.3-1.4 cm/s, 0.8
+  # controllers: at 0.28 they are too soft to leave the AEP zone quickly (0.65-0.70 cm/s at
+  # 4.1-5.9 Hz, 3 walks); with overdrive 1.5 and detect 0.4, 0.45 gave 1.3-1.4 cm/s, 0.8
   # 2.8 cm/s and 0.99 3.1 cm/s (2 walks each);
   # 0.95 leaves room below the 0.99 bound for an ensemble of perturbed gains
   stance_gain: {default: 0.95, doc: "Stance compliance of every joint (motor neurons shunted to this ratio in stance)."}
@@ -85,7 +90,7 @@ instances:
       thc2_sw: L1_ThC2_aep
       thc2_st: "L1_ThC2_aep + overdrive * (L1_ThC2_pep - L1_ThC2_aep)"
       thc1_sw: "L1_ThC1_aep + swing_over * (L1_ThC1_aep - L1_ThC1_pep)"
-      thc1_st: "L1_ThC1_aep + overdrive * (L1_ThC1_pep - L1_ThC1_aep)"
+      thc1_st: "L1_ThC1_aep + overdrive_thc1 * (L1_ThC1_pep - L1_ThC1_aep)"
       thc3_sw: L1_ThC3_aep
       thc3_st: "L1_ThC3_aep + overdrive * (L1_ThC3_pep - L1_ThC3_aep)"
       ctr_sw: "L1_CTr_aep + ctr_lift"
@@ -135,7 +140,7 @@ instances:
       thc2_sw: L2_ThC2_aep
       thc2_st: "L2_ThC2_aep + overdrive * (L2_ThC2_pep - L2_ThC2_aep)"
       thc1_sw: "L2_ThC1_aep + swing_over * (L2_ThC1_aep - L2_ThC1_pep)"
-      thc1_st: "L2_ThC1_aep + overdrive * (L2_ThC1_pep - L2_ThC1_aep)"
+      thc1_st: "L2_ThC1_aep + overdrive_thc1 * (L2_ThC1_pep - L2_ThC1_aep)"
       ctr_sw: "L2_CTr_aep + ctr_lift"
       ctr_st: "L2_CTr_aep + overdrive * (L2_CTr_pep - L2_CTr_aep)"
       trf_sw: L2_TrF_aep
@@ -186,7 +191,7 @@ instances:
       thc2_sw: L3_ThC2_aep
       thc2_st: "L3_ThC2_aep + overdrive * (L3_ThC2_pep - L3_ThC2_aep)"
       thc1_sw: "L3_ThC1_aep + swing_over * (L3_ThC1_aep - L3_ThC1_pep)"
-      thc1_st: "L3_ThC1_aep + overdrive * (L3_ThC1_pep - L3_ThC1_aep)"
+      thc1_st: "L3_ThC1_aep + overdrive_thc1 * (L3_ThC1_pep - L3_ThC1_aep)"
       ctr_sw: "L3_CTr_aep + ctr_lift"
       ctr_st: "L3_CTr_aep + overdrive * (L3_CTr_pep - L3_CTr_aep)"
       trf_sw: L3_TrF_aep
@@ -237,7 +242,7 @@ instances:
       thc2_sw: R1_ThC2_aep
       thc2_st: "R1_ThC2_aep + overdrive * (R1_ThC2_pep - R1_ThC2_aep)"
       thc1_sw: "R1_ThC1_aep + swing_over * (R1_ThC1_aep - R1_ThC1_pep)"
-      thc1_st: "R1_ThC1_aep + overdrive * (R1_ThC1_pep - R1_ThC1_aep)"
+      thc1_st: "R1_ThC1_aep + overdrive_thc1 * (R1_ThC1_pep - R1_ThC1_aep)"
       thc3_sw: R1_ThC3_aep
       thc3_st: "R1_ThC3_aep + overdrive * (R1_ThC3_pep - R1_ThC3_aep)"
       ctr_sw: "R1_CTr_aep + ctr_lift"
@@ -287,7 +292,7 @@ instances:
       thc2_sw: R2_ThC2_aep
       thc2_st: "R2_ThC2_aep + overdrive * (R2_ThC2_pep - R2_ThC2_aep)"
       thc1_sw: "R2_ThC1_aep + swing_over * (R2_ThC1_aep - R2_ThC1_pep)"
-      thc1_st: "R2_ThC1_aep + overdrive * (R2_ThC1_pep - R2_ThC1_aep)"
+      thc1_st: "R2_ThC1_aep + overdrive_thc1 * (R2_ThC1_pep - R2_ThC1_aep)"
       ctr_sw: "R2_CTr_aep + ctr_lift"
       ctr_st: "R2_CTr_aep + overdrive * (R2_CTr_pep - R2_CTr_aep)"
       trf_sw: R2_TrF_aep
@@ -338,7 +343,7 @@ instances:
       thc2_sw: R3_ThC2_aep
       thc2_st: "R3_ThC2_aep + overdrive * (R3_ThC2_pep - R3_ThC2_aep)"
       thc1_sw: "R3_ThC1_aep + swing_over * (R3_ThC1_aep - R3_ThC1_pep)"
-      thc1_st: "R3_ThC1_aep + overdrive * (R3_ThC1_pep - R3_ThC1_aep)"
+      thc1_st: "R3_ThC1_aep + overdrive_thc1 * (R3_ThC1_pep - R3_ThC1_aep)"
       ctr_sw: "R3_CTr_aep + ctr_lift"
       ctr_st: "R3_CTr_aep + overdrive * (R3_CTr_pep - R3_CTr_aep)"
       trf_sw: R3_TrF_aep
