@@ -95,7 +95,11 @@ templates:
       flip: {dE: dE_flip, g_max: g_flip, E_lo: "-60 mV + trigger_on", E_hi: "-60 mV + trigger_on + width"}
       flip_aep: {dE: dE_flip, g_max: g_flip, E_lo: "-59 mV", E_hi: "-59 mV + width"}
       charge: {dE: "160 mV", g_max: "transmission(k=1)"}
-      discharge: {dE: "-40 mV", g_max: "5 uS"}
+      # 1 µS (τ = C_timeout/2 µS = 50 ms), not 5: a leg held in its AEP zone (the thorax held,
+      # the foot stuck) makes aborted swings of a few ms, and at 5 µS each one emptied the
+      # time-out, so that it never reached timeout_on (rig 2 of tests/body/test_walk_rigs.py:
+      # L1 never swung in 2 s; 17-18 swings at 1 µS); the walks are unchanged (no time-out)
+      discharge: {dE: "-40 mV", g_max: "1 uS"}
       timeout: {dE: "160 mV", g_max: "0.5 uS", E_lo: "-60 mV + timeout_on", E_hi: "-60 mV + timeout_on + width"}
       veto: {dE: "-40 mV", g_max: "5 uS"}
       silence: {dE: "-40 mV", g_max: "5 uS", E_lo: "-60 mV + timeout_on", E_hi: "-60 mV + timeout_on + width"}
