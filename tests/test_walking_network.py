@@ -126,18 +126,31 @@ WALK = [{"input": "walk", "kind": "step", "value": 20.0, "start": 50.0}]
 
 
 def _pep_angle(leg):
+    """ThC1's PEP and AEP detection angles (rad) of ``leg``: ``detect`` (``detect_hind`` for the
+    hind legs) of the designed stroke inside its PEP and AEP, as simroach2.yaml sets them."""
     from sns_compiler.yamlio import load_yaml
 
     p = load_yaml(ROOT / "networks" / "simroach2" / "generated" / "gains.yaml")[0]["params"]
+    top = load_yaml(ROOT / "networks" / "simroach2" / "simroach2.yaml")[0]["params"]
+    detect = float(top["detect"]["default"])
+    if leg.endswith("3"):
+        hind = top["detect_hind"]["default"]
+        detect = detect if hind == "detect" else float(hind)
     aep, pep = float(p[f"{leg}_ThC1_aep"]), float(p[f"{leg}_ThC1_pep"])
-    return pep + 0.2 * (aep - pep), aep - 0.2 * (aep - pep)
+    return pep + detect * (aep - pep), aep - detect * (aep - pep)
+
+
+def _mid(pep, aep):
+    """A stance leg's ThC1 between its detection angles, 0.02 rad on the AEP's side (with
+    ``detect`` 0.5 the two angles coincide: there the AEP detector holds the stance)."""
+    return 0.5 * (pep + aep) + 0.02
 
 
 def test_pep_detector_starts_swing_at_theta_pep(net):
     pep, aep = _pep_angle("L2")
     ol = OpenLoop(net, SEED + WALK)
     for leg in LEGS:
-        ol.angle(leg, "thc1", 0.5 * (pep + aep))  # mid-stroke: neither threshold
+        ol.angle(leg, "thc1", _mid(pep, aep))  # mid-stroke: not past the PEP
     ol.run(150)
     assert not any(ol.swinging(leg) for leg in LEGS)  # all in stance, walking, mid-stroke
     ol.angle("L2", "thc1", pep + 0.05)  # just before the PEP
@@ -152,7 +165,7 @@ def test_aep_detector_ends_swing(net):
     pep, aep = _pep_angle("L2")
     ol = OpenLoop(net, SEED + WALK)
     for leg in LEGS:
-        ol.angle(leg, "thc1", 0.5 * (pep + aep))
+        ol.angle(leg, "thc1", _mid(pep, aep))
     ol.run(150)
     ol.angle("L2", "thc1", pep - 0.05)
     ol.run(30)
@@ -177,7 +190,7 @@ def test_stance_time_out_ends_a_stance_that_never_reaches_its_pep(net):
     pep, aep = _pep_angle("L2")
     ol = OpenLoop(net, SEED + WALK)
     for leg in LEGS:
-        ol.angle(leg, "thc1", 0.5 * (pep + aep))
+        ol.angle(leg, "thc1", _mid(pep, aep))
     t, swung = 0.0, None
     while t < 800 and swung is None:
         ol.run(5)
@@ -192,7 +205,7 @@ def test_influence_1_holds_the_rostral_leg_while_the_caudal_leg_swings(net):
     pep3, _ = _pep_angle("L3")
     ol = OpenLoop(net, SEED + WALK)
     for leg in LEGS:
-        ol.angle(leg, "thc1", 0.5 * (pep + aep))
+        ol.angle(leg, "thc1", _mid(pep, aep))
     ol.run(150)
     ol.angle("L3", "thc1", pep3 - 0.1)  # L3 swings
     ol.run(20)
@@ -235,7 +248,7 @@ def test_slow_command_shortens_the_stroke(net):
     for slow in (0.0, 20.0):
         ol = OpenLoop(net, SEED + WALK + [{"input": "slow", "kind": "constant", "value": slow}])
         for leg in LEGS:
-            ol.angle(leg, "thc1", 0.5 * (pep + aep))
+            ol.angle(leg, "thc1", _mid(pep, aep))
         ol.run(150)
         ol.angle("L2", "thc1", pep - 0.1)
         ol.run(120)  # (a swing held for more than about 0.2 s ends by itself: the latch's

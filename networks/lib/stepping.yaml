@@ -118,6 +118,10 @@ templates:
       - {from: timeout, to: trigger, type: timeout}
       - {from: stand, to: trigger, type: veto}
       - {from: stand, to: timeout, type: discharge}
+      # stand also lands a swinging leg, as its AEP detector would: standing shrinks every
+      # stroke towards the rest posture (cp_shaper's hold), which puts the swing target short of
+      # the AEP threshold, so that a leg caught in swing when the command ends would swing on
+      - {from: stand, to: cpg.right, type: flip_aep}
       # a stance leg whose ThC1 stays in its AEP zone (a soft stance leg that the body does not
       # move) would hold the stance side against the time-out for ever: the time-out silences
       # the AEP relay (with stance_gain 0.28 every leg stood still from 0.5 s without it)

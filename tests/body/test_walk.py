@@ -58,30 +58,20 @@ def rig1(mapping, net):
 
 def test_legs_step_in_the_air_with_the_thorax_held(rig1):
     """Rig 1: thorax held 3 cm up, feet free: every leg cycles between its swing and stance
-    targets, switched by its own AEP and PEP detectors (or the stance time-out): at least two
-    steps in one second, and every leg but L1 covers more than half its designed stroke (L1:
-    next test)."""
+    targets, switched by its own AEP and PEP detectors (or the stance time-out): measured 8-10
+    steps in the second and 0.53-0.99 of the designed stroke (front legs 0.68); asserted: at least
+    five steps and more than half the stroke, every leg."""
     for leg, (travel, steps) in rig1.items():
-        assert steps >= 2, leg  # at least two steps in one second (hind legs: 2)
-        if leg != "L1":
-            assert travel > 0.5, leg
-
-
-@pytest.mark.xfail(strict=True, reason="L1's ThC1 covers 0.33 of its stroke in rig 1 (R1 1.33): in "
-                   "stance it moves about 0.1 rad back though commanded to its PEP; the same at 0.1 ms "
-                   "on MuJoCo "
-                   "and on PyBullet (0.33, 0.35), so it is the network's, not the step's (PyBullet at "
-                   "0.5 ms under-damped the light legs and gave 0.80); docs/walking.md")
-def test_front_left_leg_covers_half_its_stroke_in_the_air(rig1):
-    assert rig1["L1"][0] > 0.5
+        assert steps >= 5, leg
+        assert travel > 0.5, leg
 
 
 # The walk is chaotic: a change of the last digits anywhere (a package's new release, a stance
 # gain 5e-5 away) gives another trajectory after a few seconds, and about one walk in four
 # flips or sinks before 5 s. What the walk does is therefore judged over an ensemble of eight
 # walks whose stance gains differ by 5e-5 (a perturbation of roundoff size for the gait), with
-# margins set from the spread measured on 2026-12-23 (docs/walking.md, "Status").
-ENSEMBLE = tuple(round(0.2799 + 5e-5 * k, 5) for k in range(8))  # stance_gain around 0.28
+# margins set from the spread measured (docs/walking.md, "Results").
+ENSEMBLE = tuple(round(0.9499 + 5e-5 * k, 5) for k in range(8))  # stance_gain around the default 0.95
 
 
 def _walk_summary(stance_gain: float) -> dict:
@@ -111,52 +101,56 @@ def ensemble():
     with ProcessPoolExecutor(max_workers=2) as pool:
         out = list(pool.map(_walk_summary, ENSEMBLE))
     print("\n  stance_gain  outcome        distance  drift  speed  tripod  pitch          roll         "
-          "left-right phase (1, 2, 3)")
+          "left-right phase (1, 2, 3)  stepping (Hz)")
     for r in out:
         outcome = "5 s" if r["failure"] is None else f"fails {r['t_end']:.2f} s"
         print(f"  {r['stance_gain']:.5f}    {outcome:13s}  {r['distance']:6.2f}  {r['drift']:+5.2f}  "
               f"{r['speed']:5.2f}  {r['tripod_error']:5.2f}  {r['pitch'][0]:+5.1f}..{r['pitch'][1]:+5.1f}  "
-              f"{r['roll'][0]:+5.1f}..{r['roll'][1]:+5.1f}  " + " ".join(f"{x:.2f}" for x in r["left_right"]))
+              f"{r['roll'][0]:+5.1f}..{r['roll'][1]:+5.1f}  " + " ".join(f"{x:.2f}" for x in r["left_right"])
+              + f"           {min(r['frequency'].values()):.2f}-{max(r['frequency'].values()):.2f}")
     return out
 
 
 def test_free_walk_5_s_steps_forward_without_a_flip(ensemble):
     """Rig 3: free walking from a stand (walk command at 0.3 s) for 5 s, over the ensemble.
-    Measured (8 walks, MuJoCo at the mapping's settings): all 8 last 5 s and go 7.4-8.4 cm
-    forward over 4 s (1.86-2.11 cm/s), lateral drift -1.1..+2.3 cm (at most 31 % of the distance,
-    median 11 %), roll -10.7..11.7°. (On PyBullet at 0.5 ms: 6 of 8, 0.9-1.4 cm/s.) Asserted with
-    margins: at least six walks last 5 s, and each of those walks forward (> 5 cm), steps with
-    every leg (> 2 Hz, duty 0.25-0.75) and stays within ±15° of roll; the median drift stays
-    below a quarter of the distance."""
+    Measured (8 walks, MuJoCo at the mapping's settings, 2026-12-24): all 8 last 5 s and go
+    18.0-20.8 cm forward over 4 s (4.51-5.21 cm/s), every leg stepping at 7.0-7.8 Hz, lateral
+    drift -2.7..+3.7 cm (at most 18 % of the distance, median 7 %), roll -6.5..+6.5°. (Before
+    the latch that holds and the stiff stance, networks/lib/stepping.yaml: 1.86-2.11 cm/s at
+    3.6-5 Hz.) Asserted with margins: at least six walks last 5 s, and each of those walks
+    forward (> 15 cm), steps with every leg (> 5 Hz, duty 0.25-0.75) and stays within ±10° of
+    roll; the median drift stays below 15 % of the distance."""
     done = [r for r in ensemble if r["failure"] is None]
     assert len(done) >= 6, [(r["stance_gain"], r["failure"]) for r in ensemble]
     for r in done:
         assert r["t_end"] == pytest.approx(5.0)
-        assert r["distance"] > 5.0, r
-        assert all(f > 2.0 for f in r["frequency"].values()), r
+        assert r["distance"] > 15.0, r
+        assert all(f > 5.0 for f in r["frequency"].values()), r
         assert all(0.25 < d < 0.75 for d in r["duty"].values()), r
-        assert -15 < r["roll"][0] and r["roll"][1] < 15, r
-    assert np.median([abs(r["drift"]) / r["distance"] for r in done]) < 0.25
+        assert -10 < r["roll"][0] and r["roll"][1] < 10, r
+    assert np.median([abs(r["drift"]) / r["distance"] for r in done]) < 0.15
 
 
 def test_tripods_alternate_across_segments(ensemble):
     """Within each segment the left and right legs step in antiphase: over the walks that last
-    5 s, the median distance of each segment's left-right relative phase from 0.5 is below 0.25
-    cycles (measured: 0.13, 0.14 and 0.04 for the front, middle and hind segments)."""
+    5 s, the median distance of each segment's left-right relative phase from 0.5 is below 0.05
+    cycles (measured: 0.010, 0.006 and 0.001 for the front, middle and hind segments; 0.13, 0.14,
+    0.04 before the latch that holds)."""
     done = [r for r in ensemble if r["failure"] is None]
     med = np.median([r["left_right"] for r in done], axis=0)
     print(f"\n  median left-right phase distance from 0.5: {med.round(3).tolist()}")
-    assert np.all(med < 0.25), med
+    assert np.all(med < 0.05), med
 
 
-@pytest.mark.xfail(strict=True, reason="1.86-2.11 cm/s over the ensemble's 5 s walks (all 8 last 5 s); "
+@pytest.mark.xfail(strict=True, reason="4.51-5.21 cm/s over the ensemble's 5 s walks (all 8 last 5 s); "
                    "not 18-22 cm/s (docs/walking.md)")
 def test_acceptance_speed(ensemble):
     """Every walk of the ensemble lasts 5 s at a steady 18-22 cm/s (paper: just below 20)."""
     assert all(r["failure"] is None and 18.0 <= r["speed"] <= 22.0 for r in ensemble)
 
 
-@pytest.mark.xfail(strict=True, reason="tripod error 0.21-0.47 cycles over the ensemble, not within 0.1 "
+@pytest.mark.xfail(strict=True, reason="tripod error 0.16-0.22 cycles over the ensemble (each segment's "
+                   "legs in antiphase, the middle pair 0.2-0.3 cycles behind its tripod), not within 0.1 "
                    "(docs/walking.md)")
 def test_acceptance_tripod(ensemble):
     """Every walk of the ensemble keeps the tripods within 0.1 cycles."""
@@ -164,8 +158,8 @@ def test_acceptance_tripod(ensemble):
     assert all(set(r["phased"]) == set(TRIPODS[0]) | set(TRIPODS[1]) for r in ensemble)
 
 
-@pytest.mark.xfail(strict=True, reason="pitch -16.9..+4.0 deg, roll -10.7..+11.7 deg over the ensemble: "
-                   "not within ±6 / ±7 deg (docs/walking.md)")
+@pytest.mark.xfail(strict=True, reason="pitch -10.0..+2.8 deg over the ensemble, not within ±6 deg (roll "
+                   "-6.5..+6.5 deg is within ±7) (docs/walking.md)")
 def test_acceptance_attitude(ensemble):
     """Every walk of the ensemble keeps pitch within ±6° and roll within ±7°."""
     assert all(r["failure"] is None and -6 <= r["pitch"][0] and r["pitch"][1] <= 6
@@ -186,7 +180,7 @@ def stand_walk_stand(mapping, net):
 
 def test_stand_then_walk_on_command(stand_walk_stand, mapping):
     """Stand -> walk: with the command on (0.3-2.0 s) every leg steps (at least three stance
-    onsets between 0.5 and 2.0 s; measured 5-7) and the body goes forward (measured 3.66 cm by
+    onsets between 0.5 and 2.0 s; measured 11-12) and the body goes forward (measured 7.36 cm by
     2.0 s), without a flip up to 2.5 s."""
     r = stand_walk_stand
     t, stuck, x = r.data["t"], r.data["stuck"], r.data["base_pos"][:, 0]
@@ -197,12 +191,11 @@ def test_stand_then_walk_on_command(stand_walk_stand, mapping):
     assert x[np.searchsorted(t, WALK_OFF)] - x[0] > 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="after the walk command ends at 2.0 s five legs stand (stuck 100 % "
-                   "after 2.5 s) but L2 steps once more after 2.3 s and is stuck 58 % of the time "
-                   "(docs/walking.md)")
 def test_walk_then_stand_on_command(stand_walk_stand, mapping):
     """Walk -> stand: from 0.5 s after the command ends every foot is stuck (at least 95 % of the
-    time) and no leg starts a new stance after 0.3 s."""
+    time) and no leg starts a new stance after 0.3 s. Measured: every foot stuck 100 % after
+    2.5 s, no stance onset after 2.3 s (the stand command lands a leg caught in swing,
+    networks/lib/stepping.yaml; without it R3 swung on, stuck 0 %)."""
     r = stand_walk_stand
     assert r.failure is None
     t, stuck = r.data["t"], r.data["stuck"]
@@ -246,19 +239,23 @@ def _three_steps_after(data, feet, t_from: float) -> float:
 
 
 def test_a_leg_held_in_stance_stays_stuck_and_the_walk_goes_on(held_walk, mapping):
-    """The re-coordination rig: L2's foot stays stuck for the whole hold, the body does not flip
-    and every leg steps again afterwards."""
+    """The re-coordination rig: L2's foot lands within 50 ms of the hold's start (a swing takes
+    40-55 ms; measured: in swing at 2.0 s, stuck from 2.022 s) and stays stuck to the hold's end,
+    the body does not flip and every leg steps again afterwards."""
     feet = [f.name for f in mapping.feet]
     t, stuck = held_walk.data["t"], held_walk.data["stuck"]
-    w = (t >= (HOLD[0] + 20.0) / 1000.0) & (t <= (HOLD[0] + HOLD[1]) / 1000.0)
-    assert stuck[w, feet.index("L2")].all()
+    held = stuck[:, feet.index("L2")]
+    during = (t >= HOLD[0] / 1000.0) & (t <= (HOLD[0] + HOLD[1]) / 1000.0)
+    landed = t[during & held][0]
+    assert landed <= (HOLD[0] + 50.0) / 1000.0
+    assert held[during & (t >= landed)].all()
     assert held_walk.failure is None and held_walk.sim_time == pytest.approx(HELD_MS / 1000.0)
     g = summarize(held_walk.data, feet, t0=(HOLD[0] + HOLD[1]) / 1000.0 + 0.3)
     assert all(f > 2.0 for f in g.frequency.values())
 
 
-@pytest.mark.xfail(strict=True, reason="tripod error 0.29 cycles from three steps after the 200 ms "
-                   "hold (t >= 2.59 s), not within 0.1 (docs/walking.md)")
+@pytest.mark.xfail(strict=True, reason="tripod error 0.21 cycles from three steps after the 200 ms "
+                   "hold (t >= 2.50 s), that of the steady walk, not within 0.1 (docs/walking.md)")
 def test_acceptance_recoordination_after_a_held_leg(held_walk, mapping):
     feet = [f.name for f in mapping.feet]
     t0 = _three_steps_after(held_walk.data, feet, (HOLD[0] + HOLD[1]) / 1000.0)
@@ -266,8 +263,9 @@ def test_acceptance_recoordination_after_a_held_leg(held_walk, mapping):
     assert g.tripod_error <= 0.1
 
 
-@pytest.mark.xfail(strict=True, reason="started with all legs in one phase the body walks 5 s but the "
-                   "tripod error stays 0.48 cycles from three steps on (t >= 0.86 s) (docs/walking.md)")
+@pytest.mark.xfail(strict=True, reason="started with all legs in one phase the body walks 5 s (5.16 cm/s) "
+                   "and settles in 3 steps into the steady walk's gait, whose tripod error is 0.22 cycles "
+                   "(t >= 0.85 s), not within 0.1 (docs/walking.md)")
 def test_acceptance_recoordination_from_all_legs_in_phase(in_phase_walk, mapping):
     feet = [f.name for f in mapping.feet]
     assert in_phase_walk.failure is None
@@ -279,7 +277,6 @@ def test_acceptance_recoordination_from_all_legs_in_phase(in_phase_walk, mapping
 # ---- height control (paper §2.4.4; docs/walking.md) -------------------------------------------
 
 DESIRED_HEIGHT = 0.95  # cm: the thorax frame at the rest height 1.2 cm less make_gains.HEIGHT_DROP
-STANCE_GAINS = (0.26, 0.28, 0.30, 0.32, 0.34, 0.36)  # the walk is chaotic: judged over six walks
 
 
 LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")
