@@ -22,7 +22,14 @@ params:
   # 3 / 3: 4.4-5.0 cm/s, pitch to -15°, drift to 10 cm. detect 0.6 (2 / 2): 7.8 Hz, 3.7-4.3
   # cm/s; detect 0.4 (1.5 / 1.5, stance_gain 0.99): 5.5 Hz, 3.1 cm/s
   overdrive: {default: 1.5, doc: "Stance target = AEP + overdrive·(PEP − AEP), every joint but ThC1: beyond the PEP, since stance legs reach about half their command."}
-  overdrive_thc1: {default: 2.5, doc: "ThC1's stance target = AEP + overdrive_thc1·(PEP − AEP): ThC1 carries the PEP detector, so its push sets the stance duration."}
+  # ThC1's push also sets the duty factor, and with it the tripod: influence 1 starts a rostral
+  # leg's swing when its caudal neighbour lands, so neighbours on a side step 1 − duty apart,
+  # 0.5 (a tripod) only at duty 0.5. 8-walk ensembles (stance_gain 0.9499-0.95025, 2026-12-24):
+  # 2.5: duty 0.6-0.7, tripod error 0.16-0.22, 4.51-5.21 cm/s, roll -6.5..6.5°; 3.75: tripod
+  # 0.105-0.125, 5.07-5.53 cm/s; 4.0: duty 0.47-0.54, tripod 0.077-0.142 (5 of 8 within 0.1),
+  # 5.10-5.57 cm/s, roll to ±7.7°, drift under 4.3 cm; 4.25: tripod 0.041-0.200, 4.17-5.51
+  # cm/s, roll to 9.2°
+  overdrive_thc1: {default: 4.0, doc: "ThC1's stance target = AEP + overdrive_thc1·(PEP − AEP): ThC1 carries the PEP detector, so its push sets the stance duration."}
   detect: {default: 0.5, doc: "AEP and PEP detected this fraction of ThC1's stroke before its targets."}
   # the hind legs' stances are the shortest (their ThC1 stroke is 0.2 rad) and they lead: with
   # overdrive 2 on every joint they touched down at phase 0.77 (L3) and 0.25 (R3) of L1's

@@ -103,9 +103,10 @@ def test_every_leg_steps_with_the_thorax_supported(rig):
 
 
 @pytest.mark.xfail(strict=True, reason="with the thorax supported the legs do not keep a tripod: "
-                   "tripod error 0.47 on the sticky floor (legs at 4.1-8.0 Hz, not at one rate) and 0.28 "
-                   "on the slippery one (every leg at 8.7 Hz, each segment's pair in antiphase, but "
-                   "neighbours on a side 0.3 cycles apart, not 0.5) (docs/walking.md)")
+                   "tripod error 0.41 on the sticky floor (legs at 4.1-8.3 Hz, not at one rate; the "
+                   "middle legs' stances end by the time-out) and 0.26 on the slippery one (every leg at "
+                   "8.56 Hz, each segment's pair in antiphase, neighbours on a side 0.3-0.4 cycles "
+                   "apart, not 0.5) (docs/walking.md)")
 def test_tripod_phases_with_the_thorax_supported(rig):
     """The tripods {L1, R2, L3} and {R1, L2, R3} at phase 0 and 0.5 of L1, within 0.1 cycles."""
     _, out = rig
