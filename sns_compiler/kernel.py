@@ -79,7 +79,12 @@ walking_size, before -> after): at rest under constant random I_ext (benchmarks/
 5 steps per call 10.5 -> ≈5.2 (of which ≈1.3 per step are the call: Simulator.advance ≈1.4 µs,
 unboxing the bundles ≈1.8 µs, the parameter comparison ≈2.5 µs; with the parameters trusted,
 as the closed loop runs, ≈5.2: the comparison is gone, 2026-12-24), 1,000 per call 9.5 -> ≈3.7;
-with I_ext changed at every call (the dense passes, with the inlined exp) 17 -> ≈15.
+with I_ext changed at every call (the dense passes, with the inlined exp) 17 -> ≈15. The closed
+loop's I_ext replayed (benchmarks/neuron_step.py, last line; ≈380 neurons moving per step): ≈12
+-> ≈10.7, 2026-12-24, by dense passes whose loops vectorise where LLVM can prove them safe (the
+membrane's, the exp of the changed neurons; the loops that gather, act[cls] or V[pre], stay
+scalar: LLVM cannot bound a gathered array to check it against the stored one), the short rows
+in slots without a branch, √ as an instruction (_sqrt) and busy calls from a quarter moving.
 
 Column-blocked layout of those rows (:func:`class_blocks`, :func:`_blocks`): the activations of
 a large random network (8 bytes a class: 800 KB for 1e5 classes) outgrow a core's caches (here 32
@@ -203,6 +208,19 @@ def _div(typingctx, a, b):  # pragma: no cover - compiled
         return builder.fdiv(args[0], args[1])
 
     return nbt.float64(nbt.float64, nbt.float64), codegen
+
+
+@intrinsic
+def _sqrt(typingctx, x):  # pragma: no cover - compiled
+    """√x (llvm.sqrt: the correctly rounded square root, as libm's; NaN below 0), an instruction
+    instead of numba's call of libm's sqrt (a call in a loop keeps it from vectorising and has
+    the registers saved around it)."""
+    def codegen(context, builder, sig, args):
+        d = ir.DoubleType()
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(d, [d]), "llvm.sqrt.f64")
+        return builder.call(fn, args)
+
+    return nbt.float64(nbt.float64), codegen
 
 
 @njit(inline="always")
@@ -402,10 +420,10 @@ def _nap_step(q, Vi, dt, nap_par, hq, mq):  # pragma: no cover - compiled
     g = nap_par[NAP_G, q] * m_used * hq
     z = nap_par[NAP_KH, q] * _exp(nap_par[NAP_SH, q] * (nap_par[NAP_EH, q] - Vi))
     hinf = 1.0 / (1.0 + z)
-    tau = nap_par[NAP_TAU, q] * hinf * np.sqrt(z)
+    tau = nap_par[NAP_TAU, q] * hinf * _sqrt(z)
     hn = hinf + (hq - hinf) * _exp(-dt / tau) if tau > 0.0 else hinf
     if tau_m_max > 0.0:
-        tau_m = tau_m_max * minf * np.sqrt(zm)
+        tau_m = tau_m_max * minf * _sqrt(zm)
     mn = minf + (m_used - minf) * _exp(-dt / tau_m) if tau_m > 0.0 else minf
     return g, hn, mn
 
