@@ -160,8 +160,15 @@ def test_gate_acts_only_in_loaded_stance(nets, mapping):
     design = dh / abs(w[f"{leg}_CTr"])  # rad, height_gain = 1
     print(f"\n  loaded stance: CTr command {dtheta:+.4f} rad for {dh:+.4f} cm (design {design:+.4f} rad)")
     assert 0.5 * design > dtheta > 1.5 * design
+    from sns_compiler.yamlio import load_yaml
+
+    gains_file = ROOT / "networks" / "simroach2" / "generated" / "gains.yaml"
+    pep = float(load_yaml(gains_file)[0]["params"][f"{leg}_ThC1_pep"])
     for label, kw in (("unloaded stance", {"load": 0.0}), ("swing", {"swing": True})):
-        on, off = _run(nets[1], mapping, B, **kw), _run(nets[0], mapping, B, **kw)
+        # in swing ThC1 is put at its PEP, short of the AEP detector, which would end the swing
+        # (ThC1 is not in the leg-length estimate)
+        q = dict(B, **{f"{leg}_ThC1": pep}) if label == "swing" else B
+        on, off = _run(nets[1], mapping, q, **kw), _run(nets[0], mapping, q, **kw)
         print(f"  {label}: stance neuron {on(f'leg_{leg}.stance'):.2f} mV, out "
               f"{on(f'leg_{leg}.height.out'):.3f} mV")
         if label == "swing":
