@@ -206,6 +206,12 @@ class Simulator:
         self.steps += n_steps
         self.t = self.steps * self.dt
 
+    def compile(self) -> None:
+        """Compile the kernel entry point that :meth:`advance` uses (or load it from numba's
+        cache: ≈20 s the first time on a machine, then under a second), making no step. A closed
+        loop calls it before its clock starts, so that its real-time factor is the loop's."""
+        self.advance(0)
+
     def step(self, inputs: dict[str, float] | None = None) -> np.ndarray:
         """One step; ``inputs`` are input-channel values (× the channel scale) for this step."""
         if inputs:

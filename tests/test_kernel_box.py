@@ -110,3 +110,29 @@ def test_boxes_of_different_array_types_have_different_fingerprints():
     ref.I_ext[:] = 2.5
     _direct(ref, 5)
     assert np.array_equal(b.V, ref.V)
+
+
+@pytest.mark.parametrize("which", ["walking-sized", "simroach2 with its stimuli"])
+def test_compile_makes_no_step_and_changes_nothing(which, net):
+    """Simulator.compile (the closed loop's warm-up: advance(0)) leaves time, state and the next
+    steps as they were: 300 steps, compile, 300 steps equal 600 steps, bit for bit (the
+    walking-sized network, and SimRoach2's through its input channels)."""
+    if which == "walking-sized":
+        network, stim = net, []
+    else:
+        network = sns.compile_file(ROOT / "networks" / "simroach2" / "simroach2.yaml")
+        stim = network.meta["stimuli"]
+    runs = []
+    for warm in (False, True):
+        sim = sns.Simulator(network, 0.1)
+        sim.set_stimuli(stim)
+        sim.I_ext[:] = np.random.default_rng(4).uniform(0, 6, network.n_neurons)
+        sim.advance(300)
+        if warm:
+            sim.compile()
+            assert sim.steps == 300
+        sim.advance(300)
+        runs.append((sim.V.copy(), sim.h.copy(), sim.m.copy(), sim.t))
+    assert all(np.array_equal(a, b) for a, b in zip(runs[0][:3], runs[1][:3], strict=True))
+    assert runs[0][3] == runs[1][3]
+    assert np.ptp(runs[0][0]) > 10.0  # the network moved

@@ -569,6 +569,9 @@ def run_closed_loop(
     failed_at = math.nan
     frame_every = max(1, int(round(playback_speed / (video_fps * dt)))) if writer else 0
     check_every = max(1, min(every, int(round(CHECK_EVERY_S / dt))))
+    warm_up = getattr(simulator, "compile", None)
+    if warm_up is not None:
+        warm_up()  # the kernel compiled before the clock starts (the first run on a machine)
     bar = Progress(n_steps * dt, "closed loop", "s simulated", stream=stream, enabled=progress)
     t0 = time.perf_counter()
     c0 = time.thread_time()
