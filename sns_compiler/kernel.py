@@ -329,6 +329,9 @@ class NetArrays(NamedTuple):
     short_syn: np.ndarray = _NO_SLOTS_U64  # uint64 (2, n_short): their synapses (0: none)
     short_w: np.ndarray = _NO_SLOT_W  # (4, n_short): g (slots 1, 2), g·E_syn (slots 1, 2), copied
     #                                   from syn_w at each call (-0.0: none)
+    # 1 where first_w and short_w were copied at a call under the state's trust
+    # (Simulator.trust_arrays) and every call since was trusted: then they are not copied again
+    copy_ok: np.ndarray = _NO_SNAP  # float64[1]
 
 
 class StateArrays(NamedTuple):
@@ -548,6 +551,8 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     # parameters promised unchanged (Simulator.trust_arrays: cache_dt[1] = 2 once they have been
     # compared after the promise) are not compared again
     trusted = st.cache_dt.shape[0] > 1 and st.cache_dt[1] == 2.0
+    if not trusted:
+        net.copy_ok[0] = 0.0  # (the weights may change in place from now on)
     # the decay factors were made for another step, or for capacitances since changed in place:
     # forget them
     C_was = work[16]
@@ -769,22 +774,24 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
     x_arg = work[9]  # (the event-driven steps' rows: recomputed after these steps)
     e_val = work[10]
     # each row's first synapse, contiguous for the steps of this call, taken from syn_w now (so
-    # weights changed in place between calls are used)
-    if syn_g.shape[0] > 0:
-        for i in range(n):
-            j = first_syn[i]
-            first_g[i] = syn_g[j]
-            first_gE[i] = syn_gE[j]
-    # and the short rows' other two, -0.0 where a row has none
+    # weights changed in place between calls are used), and the short rows' other two, -0.0
+    # where a row has none; not again while the parameters stay trusted since the last copy
     short_cls = net.short_cls
     short_syn = net.short_syn
     short_w = net.short_w
-    for q in range(2):
-        for r in range(short_rows.shape[0]):
-            j = short_syn[q, r]
-            real = short_cls[q, r] != n_cls
-            short_w[q, r] = syn_g[j] if real else -0.0
-            short_w[2 + q, r] = syn_gE[j] if real else -0.0
+    if not (trusted and net.copy_ok[0] == 1.0):
+        if syn_g.shape[0] > 0:
+            for i in range(n):
+                j = first_syn[i]
+                first_g[i] = syn_g[j]
+                first_gE[i] = syn_gE[j]
+        for q in range(2):
+            for r in range(short_rows.shape[0]):
+                j = short_syn[q, r]
+                real = short_cls[q, r] != n_cls
+                short_w[q, r] = syn_g[j] if real else -0.0
+                short_w[2 + q, r] = syn_gE[j] if real else -0.0
+        net.copy_ok[0] = 1.0 if trusted else 0.0
     sh_c1 = short_cls[0]
     sh_c2 = short_cls[1]
     sh_g1 = short_w[0]
@@ -1130,7 +1137,7 @@ def net_arrays(
         first_cls, first_syn, first_w, short_rows, long_rows, *seg, *blocks,
         snap, np.concatenate((pre_ptr, post_ptr, row_syn.ravel().astype(np.uint64))),
         np.concatenate((pre_cls, row_cls.ravel(), post_idx)),
-        short_cls, short_syn, np.zeros((4, len(short_rows))),
+        short_cls, short_syn, np.zeros((4, len(short_rows))), np.zeros(1),
     )
 
 

@@ -126,3 +126,41 @@ def test_division_by_zero_raises():
             _dense_calls(compiled_net_arrays(net), _state(net), 1)
     finally:
         net.nrn[:] = nrn
+
+
+def test_trusted_copies_follow_weights_changed_while_untrusted():
+    """The dense passes copy the rows' weights once while the parameters stay trusted: weights
+    changed in place after trust_arrays(False) and trusted again (no call in between) are used,
+    whichever kind of steps comes next; every step as the baseline kernel's."""
+    net = sns.compile_file(ROOT / "benchmarks/networks/walking_size.yaml")
+    kernel = _baseline()
+    n = net.n_neurons
+    drive = _drive(n, 300, 5)
+    sim = sns.Simulator(net, dt=0.1)
+    st = state_arrays(net.V0.copy(), sim.h.copy(), sim.m.copy(), np.zeros(n), net.cls_pre.shape[0])
+    st.cache_dt[1] = 1.0
+    arrays = compiled_net_arrays(net)
+    V, h, I_old = net.V0.copy(), sim.h.copy(), np.zeros(n)
+    w = np.zeros((6, max(n, net.cls_pre.shape[0], 1)))
+    w[0] = np.nan
+    e = np.zeros(0, dtype=np.int64)
+    inp = StepInputs(np.zeros((5, 0)), np.zeros(1, dtype=np.int64), e, e, np.zeros((0, 0)))
+    syn0 = net.syn_w.copy()
+    kept = 0
+    try:
+        for call, row in enumerate(drive):
+            if call in (100, 200):
+                st.cache_dt[1] = 0.0  # trust_arrays(False), the weights changed, trusted again
+                net.syn_w[:, ::3] *= 1.5 if call == 100 else 0.5
+                st.cache_dt[1] = 1.0
+                st.iwork[5 * n + 9] = 0 if call == 100 else BUSY_CALLS  # event-driven, dense next
+            st.I_ext[:] = I_old[:] = row
+            run_steps(5, 0.1, arrays, st, inp, 1, 0)
+            kernel(5, 0.1, V, h, net.nrn, I_old, net.cls_pre, net.cls_par, net.indptr, net.syn_cls,
+                   net.syn_w, net.nap_idx, net.nap_par[:9], inp.ch_vals, inp.ch_ptr, e, e, 1,
+                   np.zeros((0, 0)), 0, w)
+            assert np.array_equal(st.V, V) and np.array_equal(st.h, h), call
+            kept += arrays.copy_ok[0] == 1.0 and st.iwork[5 * n + 9] > 0  # copies kept, dense next
+    finally:
+        net.syn_w[:] = syn0
+    assert kept > 100
