@@ -115,6 +115,8 @@ from llvmlite import ir
 from numba import njit, prange
 from numba import types as nbt
 from numba.core import cgutils
+from numba.core import types as _nbtypes
+from numba.experimental import structref as _structref
 from numba.extending import intrinsic
 
 # Row layout of the packed parameter arrays, declared once (with each field's dimension, default
@@ -962,6 +964,44 @@ def _steps(n_steps: int, dt: float, net: NetArrays, st: StateArrays, inp: StepIn
 run_steps = njit(cache=True, nogil=True)(_steps)
 run_steps.__doc__ = _steps.__doc__
 
+
+# ---- one boxed argument for the closed loop's calls ---------------------------------------------
+# A closed loop calls the kernel for a few steps at a time (5 neural steps of 0.1 ms per 0.5 ms
+# physics step). numba unboxes every array of the argument bundles at each call, about 40 ns an
+# array; the kernel reads about 40 of them, so the unboxing alone cost ~1.7 µs a call, a third of
+# the call's 5 steps on a walking-sized network. A KernelBox is a numba structref holding the
+# network's arrays and the state (references to the same buffers, not copies): it unboxes as one
+# pointer (~0.2 µs), and run_boxed hands its bundles and the call's inputs to run_steps unchanged,
+# so the results are those of a direct call. The serial Simulator makes every call through it,
+# so that the kernel is compiled (and cached on disk) once, inside run_boxed. run_boxed lives in
+# this file on purpose: numba's cache of a function is invalidated by changes to the function's
+# own file only, so a run_boxed defined elsewhere kept running an edited kernel's old code. A box
+# is made once per simulator and again whenever a bundle is replaced (Simulator.reload_arrays):
+# writing into the arrays is seen through it, replacing them is not.
+@_structref.register
+class _KernelBoxType(_nbtypes.StructRef):
+    def preprocess_fields(self, fields):
+        return tuple((name, _nbtypes.unliteral(t)) for name, t in fields)
+
+
+class KernelBox(_structref.StructRefProxy):
+    """The kernel's bundles ``NetArrays`` and ``StateArrays`` as one object (see above)."""
+
+
+_structref.define_proxy(KernelBox, _KernelBoxType, ["net", "state"])
+
+
+@njit(cache=True)
+def make_box(net, state):  # pragma: no cover - compiled
+    """A :class:`KernelBox` over the given bundles (their arrays are shared, not copied)."""
+    return KernelBox(net, state)
+
+
+@njit(cache=True, nogil=True)
+def run_boxed(n_steps, dt, box, inputs, rec_every, phase):  # pragma: no cover - compiled
+    """``run_steps(n_steps, dt, box.net, box.state, inputs, rec_every, phase)``."""
+    return run_steps(n_steps, dt, box.net, box.state, inputs, rec_every, phase)
+
 _parallel_kernel = None
 
 
@@ -1011,7 +1051,7 @@ def _fingerprint(x) -> object:
         return (x.dtype.str, x.ndim, x.flags.num & 0x503)
     if isinstance(x, tuple):
         return (type(x), *(_fingerprint(v) for v in x))
-    nb_type = getattr(x, "_numba_type_", None)  # a structref (kernel_box): its fields' types
+    nb_type = getattr(x, "_numba_type_", None)  # a structref (KernelBox): its fields' types
     return type(x) if nb_type is None else nb_type
 
 

@@ -22,11 +22,12 @@ from .kernel import (
     StepInputs,
     call_kernel,
     compiled_net_arrays,
+    make_box,
     parallel_run_steps,
+    run_boxed,
     run_steps,
     state_arrays,
 )
-from .kernel_box import make_box, run_boxed
 from .recording import Recording
 from .stimuli import channel_currents
 
@@ -70,7 +71,7 @@ class Simulator:
         self._no_rec = np.zeros((0, 0))
         self._no_inputs = StepInputs(_EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, self._no_rec)
         self._stimuli: list[dict[str, Any]] = []
-        self._box: Any = None  # the bundles as one argument (kernel_box), made at the first call
+        self._box: Any = None  # the bundles as one argument (kernel.KernelBox), made at the first call
         self.reset()
 
     def reload_arrays(self) -> None:
@@ -153,7 +154,7 @@ class Simulator:
         return call_kernel(self._kernel, args, self._entries, key)
 
     def _boxed(self) -> Any:
-        """The network's arrays and the state as one kernel argument (kernel_box: unboxed as one
+        """The network's arrays and the state as one kernel argument (kernel.KernelBox: unboxed as one
         pointer instead of ~40 arrays, ≈1.5 µs a call), made once, again after reload_arrays."""
         box = self._box
         if box is None:

@@ -1,4 +1,4 @@
-"""The serial Simulator calls the kernel through one boxed argument (sns_compiler.kernel_box):
+"""The serial Simulator calls the kernel through one boxed argument (sns_compiler.kernel.KernelBox):
 its results must be bit-identical to calling ``kernel.run_steps`` with the bundles themselves,
 for every kind of call (advance, stimuli, recording), a box made again when the bundles are
 replaced (reload_arrays), and boxes of different array types kept apart."""
@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 import sns_compiler as sns
-from sns_compiler.kernel import StepInputs, _fingerprint, run_steps
-from sns_compiler.kernel_box import KernelBox
+from sns_compiler.kernel import KernelBox, StepInputs, _fingerprint, run_steps
 
 ROOT = Path(__file__).resolve().parents[1]
 WALKING = ROOT / "benchmarks" / "networks" / "walking_size.yaml"
