@@ -71,6 +71,7 @@ class Simulator:
         self._no_rec = np.zeros((0, 0))
         self._no_inputs = StepInputs(_EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, self._no_rec)
         self._stimuli: list[dict[str, Any]] = []
+        self._ch_dirty = False  # channel currents left in the kernel's scratch by the last call
         self._box: Any = None  # the bundles as one argument (kernel.KernelBox), made at the first call
         self.reset()
 
@@ -110,6 +111,8 @@ class Simulator:
         self.steps = 0
         self._V[:] = net.V0
         self.I_ext[:] = 0.0
+        if self._ch_dirty:
+            self._drop_channel_currents()
         if len(self.h):
             p = net.nap_par
             V0 = net.V0[net.nap_idx]
@@ -144,6 +147,10 @@ class Simulator:
         rec_out: np.ndarray,
         phase: int,
     ) -> int:
+        if ch_ptr.shape[0] > 1:
+            self._ch_dirty = True
+        elif self._ch_dirty:
+            self._drop_channel_currents()
         inputs = StepInputs(ch_vals, ch_ptr, ch_idx, rec_idx, rec_out)
         # the compiled entry point of these argument types, found once (kernel.call_kernel)
         key = (ch_vals.ndim, rec_out.ndim, ch_vals.flags.c_contiguous, rec_out.flags.c_contiguous)
@@ -152,6 +159,18 @@ class Simulator:
                                self._entries, key)
         args = (n_steps, self.dt, self._net_arrays, self._state, inputs, rec_every, phase)
         return call_kernel(self._kernel, args, self._entries, key)
+
+    def _drop_channel_currents(self) -> None:
+        """Zero the input channels' currents the kernel keeps in its scratch (``work[1]``): a
+        call with channels leaves them there, and a later call without channels would add them
+        again at every step (a command stuck on). The event-driven steps then recompute every
+        neuron at their next step, as after any change they cannot see."""
+        st = self._state
+        st.work[1][:] = 0.0
+        n = self._V.shape[0]
+        if st.iwork.shape[0] >= 5 * n + 10:
+            st.iwork[5 * n + 5] = 0  # the bundle last used: none, so the next call starts afresh
+        self._ch_dirty = False
 
     def _boxed(self) -> Any:
         """The network's arrays and the state as one kernel argument (kernel.KernelBox: unboxed as one
@@ -192,6 +211,7 @@ class Simulator:
             k = self.steps - b0
             ch = block[k : k + n_steps]
             if self._kernel is run_steps:  # (rows of a C-contiguous block: one entry point)
+                self._ch_dirty = net.ch_ptr.shape[0] > 1 or self._ch_dirty
                 inputs = StepInputs(ch, net.ch_ptr, net.ch_idx, _EMPTY_I, self._no_rec)
                 args = (n_steps, self.dt, self._boxed(), inputs, 1, 0)
                 call_kernel(run_boxed, args, self._entries, "stimuli")
@@ -200,6 +220,8 @@ class Simulator:
         elif self._kernel is run_steps:
             # the closed loop's call (a few steps, no stimuli), with as little Python as can be:
             # the argument tuple of no inputs made once
+            if self._ch_dirty:
+                self._drop_channel_currents()
             args = (n_steps, self.dt, self._boxed(), self._no_inputs, 1, 0)
             call_kernel(run_boxed, args, self._entries, "no inputs")
         else:

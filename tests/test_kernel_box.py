@@ -135,3 +135,38 @@ def test_compile_makes_no_step_and_changes_nothing(which, net):
     assert all(np.array_equal(a, b) for a, b in zip(runs[0][:3], runs[1][:3], strict=True))
     assert runs[0][3] == runs[1][3]
     assert np.ptp(runs[0][0]) > 10.0  # the network moved
+
+
+@pytest.mark.parametrize("then", ["advance", "advance with trust", "run without stimuli"])
+def test_a_channel_current_ends_with_its_call(then):
+    """An input channel's current lasts for the steps it is given in: one step({'walk': 20})
+    then 2,000 steps without channels equal one step({'walk': 20}) then 2,000 step({'walk': 0})
+    calls, bit for bit (before the fix the kernel kept adding the last channel currents: the
+    walk command stayed on and V differed by up to 400 mV)."""
+    net = sns.compile_file(ROOT / "networks" / "simroach2" / "simroach2.yaml")
+    a, b = sns.Simulator(net, 0.1), sns.Simulator(net, 0.1)
+    a.step({"walk": 20.0})
+    b.step({"walk": 20.0})
+    if then == "advance":
+        a.advance(2000)
+    elif then == "advance with trust":
+        a.trust_arrays(True)
+        for _ in range(400):
+            a.advance(5)
+    else:
+        a.run(200.0, stimuli=[])
+    for _ in range(2000):
+        b.step({"walk": 0.0})
+    assert np.array_equal(a.V, b.V)
+    assert np.ptp(b.V) > 10.0
+
+
+def test_reset_drops_channel_currents():
+    """After reset() a simulator that had a channel current steps as a fresh one."""
+    net = sns.compile_file(ROOT / "networks" / "simroach2" / "simroach2.yaml")
+    a, fresh = sns.Simulator(net, 0.1), sns.Simulator(net, 0.1)
+    a.step({"walk": 20.0})
+    a.reset()
+    a.advance(1000)
+    fresh.advance(1000)
+    assert np.array_equal(a.V, fresh.V)
