@@ -21,9 +21,10 @@ demo: $(STAMP)
 	$(BIN)/sns walk --duration 2s --out out/walk
 	@echo "demo: SimRoach2 walked; out/walk/ holds walk.npz, walk.mp4, summary.json and the gait report (path, attitude, joints, gait .png)"
 
+# two worker processes, one test file at a time each (pyproject.toml, the test extra)
 test: $(STAMP)
 	$(BIN)/ruff check sns_compiler tests benchmarks tools
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 test-fast: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -m "not slow"
