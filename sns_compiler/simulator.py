@@ -69,7 +69,6 @@ class Simulator:
         self._entries: dict[tuple, Any] = {}
         self._no_ch_ptr = np.zeros(1, dtype=np.int64)
         self._no_rec = np.zeros((0, 0))
-        self._no_inputs = StepInputs(_EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, self._no_rec)
         self._stimuli: list[dict[str, Any]] = []
         self._ch_dirty = False  # channel currents left in the kernel's scratch by the last call
         self._box: Any = None  # the bundles as one argument (kernel.KernelBox), made at the first call
@@ -146,14 +145,19 @@ class Simulator:
         rec_every: int,
         rec_out: np.ndarray,
         phase: int,
+        key: Any = None,
     ) -> int:
+        """``n_steps`` kernel steps (the serial kernel through the boxed bundles); ``key``: the
+        caller's name for these argument types, when it knows they never vary (else found from
+        the arrays' dimensions and layout)."""
         if ch_ptr.shape[0] > 1:
             self._ch_dirty = True
         elif self._ch_dirty:
             self._drop_channel_currents()
         inputs = StepInputs(ch_vals, ch_ptr, ch_idx, rec_idx, rec_out)
         # the compiled entry point of these argument types, found once (kernel.call_kernel)
-        key = (ch_vals.ndim, rec_out.ndim, ch_vals.flags.c_contiguous, rec_out.flags.c_contiguous)
+        if key is None:
+            key = (ch_vals.ndim, rec_out.ndim, ch_vals.flags.c_contiguous, rec_out.flags.c_contiguous)
         if self._kernel is run_steps:
             return call_kernel(run_boxed, (n_steps, self.dt, self._boxed(), inputs, rec_every, phase),
                                self._entries, key)
@@ -210,22 +214,11 @@ class Simulator:
                 self._stim_block = (b0, block)
             k = self.steps - b0
             ch = block[k : k + n_steps]
-            if self._kernel is run_steps:  # (rows of a C-contiguous block: one entry point)
-                self._ch_dirty = net.ch_ptr.shape[0] > 1 or self._ch_dirty
-                inputs = StepInputs(ch, net.ch_ptr, net.ch_idx, _EMPTY_I, self._no_rec)
-                args = (n_steps, self.dt, self._boxed(), inputs, 1, 0)
-                call_kernel(run_boxed, args, self._entries, "stimuli")
-            else:
-                self._call(n_steps, ch, net.ch_ptr, net.ch_idx, _EMPTY_I, 1, self._no_rec, 0)
-        elif self._kernel is run_steps:
-            # the closed loop's call (a few steps, no stimuli), with as little Python as can be:
-            # the argument tuple of no inputs made once
-            if self._ch_dirty:
-                self._drop_channel_currents()
-            args = (n_steps, self.dt, self._boxed(), self._no_inputs, 1, 0)
-            call_kernel(run_boxed, args, self._entries, "no inputs")
+            # (rows of a C-contiguous block: always the same argument types)
+            self._call(n_steps, ch, net.ch_ptr, net.ch_idx, _EMPTY_I, 1, self._no_rec, 0, key="stimuli")
         else:
-            self._call(n_steps, _EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, 1, self._no_rec, 0)
+            self._call(n_steps, _EMPTY_F2, self._no_ch_ptr, _EMPTY_I, _EMPTY_I, 1, self._no_rec, 0,
+                       key="no inputs")
         self.steps += n_steps
         self.t = self.steps * self.dt
 

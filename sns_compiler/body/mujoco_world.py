@@ -407,21 +407,22 @@ class MujocoWorld:
         self.t += self.settings.dt
         self.steps += 1
 
+    def _base_orientation(self) -> np.ndarray:
+        """The base's principal-axes orientation now, quaternion wxyz (into ``self._orn``)."""
+        self._kinematics()
+        self._mj.mju_mulQuat(self._orn, self.mj_data.xquat[self._root], self._base_iquat)
+        return self._orn
+
     def base_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """(position of the base COM (cm), quaternion xyzw)."""
-        self._kinematics()
-        d = self.mj_data
-        self._mj.mju_mulQuat(self._orn, d.xquat[self._root], self._base_iquat)
-        return d.xipos[self._root].copy(), _quat_xyzw(self._orn)
+        orn = self._base_orientation()
+        return self.mj_data.xipos[self._root].copy(), _quat_xyzw(orn)
 
     def tilt(self) -> tuple[float, float, float]:
         """(roll, pitch, thorax COM height): rad, rad, cm (the base pose's, as floats)."""
-        self._kinematics()
-        d = self.mj_data
-        self._mj.mju_mulQuat(self._orn, d.xquat[self._root], self._base_iquat)
-        w, x, y, z = self._orn.tolist()
+        w, x, y, z = self._base_orientation().tolist()
         roll, pitch, _ = euler_from_quaternion((x, y, z, w))
-        return roll, pitch, float(d.xipos[self._root, 2])
+        return roll, pitch, float(self.mj_data.xipos[self._root, 2])
 
     def base_velocity(self) -> tuple[np.ndarray, np.ndarray]:
         """(linear velocity of the base COM [cm/s], angular velocity [rad/s]), world frame."""
